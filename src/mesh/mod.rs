@@ -1,0 +1,40 @@
+//! Periodic conforming meshes of a unit cell (DESIGN §3).
+//!
+//! - [`torus`]: the torus mesh with lattice offsets, edges, bending and hinge stencils.
+//! - `cdt`: constrained Delaunay meshing of a pattern (creases as constraints, matched boundary).
+
+pub mod torus;
+
+pub use torus::{
+    Assignment, BendingStencil, Corner, CreaseTag, EdgeSide, HingeStencil, MeshEdge, PeriodicMesh,
+};
+
+/// Problems building or checking a periodic mesh.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    /// A triangle names a vertex that does not exist.
+    #[error("triangle {triangle} refers to a vertex index out of range")]
+    BadVertexIndex { triangle: usize },
+    /// A triangle has zero or negative rest area (degenerate or clockwise).
+    #[error("triangle {triangle} is degenerate or clockwise (rest area {area:e} m^2)")]
+    DegenerateTriangle { triangle: usize, area: f64 },
+    /// An edge joins a vertex to its own periodic copy: the mesh is too coarse for the cell.
+    #[error(
+        "triangle {triangle} has an edge from vertex {vertex} to its own periodic copy; refine the mesh"
+    )]
+    SelfPeriodicEdge { triangle: usize, vertex: u32 },
+    /// An edge is not shared by exactly two triangles, so the cell is not a closed torus.
+    #[error(
+        "edge between vertices {vertices:?} has {triangles} triangle(s), expected 2 (the periodic boundary does not match)"
+    )]
+    NonManifoldEdge {
+        vertices: [u32; 2],
+        triangles: usize,
+    },
+    /// A crease segment does not coincide with a mesh edge.
+    #[error("crease segment between vertices {vertices:?} is not an edge of the mesh")]
+    CreaseEdgeMissing { vertices: [u32; 2] },
+    /// A regular mesh needs at least 2 x 2 cells.
+    #[error("a regular mesh needs at least 2 x 2 quads, got {nu} x {nv}")]
+    TooCoarse { nu: usize, nv: usize },
+}
