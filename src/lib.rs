@@ -8,6 +8,7 @@ pub mod lattice;
 pub mod material;
 pub mod mesh;
 pub mod shell;
+pub mod solve;
 pub mod stiffness;
 
 pub use lattice::Lattice;

@@ -1,0 +1,419 @@
+//! Sparse symmetric LDL^T over faer with a fixed pattern: the symbolic factorization (AMD
+//! ordering, supernodal or simplicial as faer chooses) is computed once per pattern and every
+//! numeric factorization reuses it. Reports the inertia of the factored matrix.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::cholesky::{
+    CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, supernodal::SupernodalLdltRef,
+};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par, Side};
+
+use super::SolveError;
+
+/// The lower triangle (row >= column) of a symmetric sparsity pattern in compressed columns.
+#[derive(Clone, Debug)]
+pub struct SymmetricPattern {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl SymmetricPattern {
+    /// Builds the pattern from (row, column) entries in any order, with duplicates and either
+    /// triangle. Returns the pattern and, for each entry, the index of its value slot, so an
+    /// assembler can add entry `k`'s value into `values[slots[k]]`.
+    pub fn from_entries(n: usize, entries: &[(u32, u32)]) -> (Self, Vec<u32>) {
+        let lower = |&(r, c): &(u32, u32)| if r >= c { (r, c) } else { (c, r) };
+        let mut cols: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for e in entries {
+            let (r, c) = lower(e);
+            cols[c as usize].push(r);
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        col_ptr.push(0);
+        for col in cols.iter_mut() {
+            col.sort_unstable();
+            col.dedup();
+            row_idx.extend(col.iter().map(|&r| r as usize));
+            col_ptr.push(row_idx.len());
+        }
+        let pattern = Self {
+            n,
+            col_ptr,
+            row_idx,
+        };
+        let slots = entries
+            .iter()
+            .map(|e| {
+                let (r, c) = lower(e);
+                pattern
+                    .slot(r as usize, c as usize)
+                    .expect("entry is in the pattern") as u32
+            })
+            .collect();
+        (pattern, slots)
+    }
+
+    /// Value index of entry (row, col) of the lower triangle, if present.
+    pub fn slot(&self, row: usize, col: usize) -> Option<usize> {
+        let (r, c) = if row >= col { (row, col) } else { (col, row) };
+        let range = self.col_ptr[c]..self.col_ptr[c + 1];
+        self.row_idx[range.clone()]
+            .binary_search(&r)
+            .ok()
+            .map(|k| range.start + k)
+    }
+
+    /// Matrix dimension.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Number of stored entries (lower triangle).
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+
+    fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        SymbolicSparseColMatRef::new_checked(self.n, self.n, &self.col_ptr, None, &self.row_idx)
+    }
+
+    /// y = A x for the symmetric matrix with lower-triangle `values`.
+    pub fn mul_vec(&self, values: &[f64], x: &[f64], y: &mut [f64]) {
+        y.fill(0.0);
+        for c in 0..self.n {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let r = self.row_idx[k];
+                let v = values[k];
+                y[r] += v * x[c];
+                if r != c {
+                    y[c] += v * x[r];
+                }
+            }
+        }
+    }
+
+    /// Diagonal of the symmetric matrix with lower-triangle `values`.
+    pub fn diagonal(&self, values: &[f64]) -> Vec<f64> {
+        (0..self.n)
+            .map(|c| self.slot(c, c).map_or(0.0, |k| values[k]))
+            .collect()
+    }
+}
+
+/// Counts of positive, negative and zero pivots of D in A = L D L^T, which by Sylvester's law
+/// of inertia are the counts of positive, negative and zero eigenvalues of A.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Inertia {
+    /// Positive pivots.
+    pub positive: usize,
+    /// Negative pivots.
+    pub negative: usize,
+    /// Zero (or non-finite) pivots.
+    pub zero: usize,
+}
+
+impl Inertia {
+    /// True when every pivot is positive (the matrix is positive definite).
+    pub fn is_positive_definite(&self) -> bool {
+        self.negative == 0 && self.zero == 0
+    }
+}
+
+/// A sparse LDL^T factorization that keeps its symbolic part across numeric refactorizations.
+pub struct SparseLdlt {
+    pattern: SymmetricPattern,
+    symbolic: SymbolicCholesky<usize>,
+    l_values: Vec<f64>,
+    buffer: MemBuffer,
+    factored: bool,
+    /// Relative pivot threshold: |d_i| <= threshold * max|A_ii| counts as a zero pivot.
+    pub zero_pivot_threshold: f64,
+}
+
+impl SparseLdlt {
+    /// Symbolic analysis (AMD ordering) of a pattern; done once per mesh.
+    pub fn new(pattern: SymmetricPattern) -> Result<Self, SolveError> {
+        Self::with_threshold(pattern, SupernodalThreshold::AUTO)
+    }
+
+    /// As [`SparseLdlt::new`], with faer's simplicial/supernodal selection threshold.
+    pub fn with_threshold(
+        pattern: SymmetricPattern,
+        threshold: SupernodalThreshold,
+    ) -> Result<Self, SolveError> {
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            params,
+        )
+        .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        let par = Par::Seq;
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(6, par),
+        ]);
+        let l_values = vec![0.0; symbolic.len_val()];
+        Ok(Self {
+            pattern,
+            symbolic,
+            l_values,
+            buffer: MemBuffer::new(req),
+            factored: false,
+            zero_pivot_threshold: 1e-13,
+        })
+    }
+
+    /// The pattern this factorization was built for.
+    pub fn pattern(&self) -> &SymmetricPattern {
+        &self.pattern
+    }
+
+    /// Number of non-zeros of the factor L.
+    pub fn factor_nnz(&self) -> usize {
+        self.l_values.len()
+    }
+
+    /// Numeric LDL^T of the matrix with lower-triangle `values` (in pattern order); returns the
+    /// inertia. No pivoting: an indefinite matrix factors when its leading minors are
+    /// non-singular, and the inertia is then exact; a zero pivot is reported as an error.
+    pub fn factorize(&mut self, values: &[f64]) -> Result<Inertia, SolveError> {
+        self.factored = false;
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(SolveError::NonFinite);
+        }
+        let a = SparseColMatRef::new(self.pattern.symbolic(), values);
+        let stack = MemStack::new(&mut self.buffer);
+        self.symbolic
+            .factorize_numeric_ldlt(
+                &mut self.l_values,
+                a,
+                Side::Lower,
+                LdltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .map_err(|e| SolveError::ZeroPivot(format!("{e:?}")))?;
+        let scale = self
+            .pattern
+            .diagonal(values)
+            .iter()
+            .fold(0.0f64, |m, d| m.max(d.abs()));
+        let inertia = self.inertia(scale * self.zero_pivot_threshold);
+        self.factored = true;
+        Ok(inertia)
+    }
+
+    fn inertia(&self, tol: f64) -> Inertia {
+        let mut inertia = Inertia::default();
+        let mut count = |d: f64| {
+            if !d.is_finite() || d.abs() <= tol {
+                inertia.zero += 1
+            } else if d > 0.0 {
+                inertia.positive += 1
+            } else {
+                inertia.negative += 1
+            }
+        };
+        match self.symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(sym) => {
+                // The simplicial factor stores each column's diagonal entry (D_jj) first.
+                let col_ptr = sym.col_ptr();
+                for j in 0..sym.nrows() {
+                    count(self.l_values[col_ptr[j]]);
+                }
+            }
+            SymbolicCholeskyRaw::Supernodal(sym) => {
+                let l = SupernodalLdltRef::new(sym, &self.l_values);
+                for s in 0..sym.n_supernodes() {
+                    let block = l.supernode(s).val();
+                    for j in 0..block.ncols() {
+                        count(block[(j, j)]);
+                    }
+                }
+            }
+        }
+        inertia
+    }
+
+    /// Solves A X = B in place for the last factored A; `rhs` holds the columns of B
+    /// (at most 6 at once without reallocation).
+    pub fn solve_in_place(&mut self, rhs: MatMut<'_, f64>) -> Result<(), SolveError> {
+        if !self.factored {
+            return Err(SolveError::NotFactored);
+        }
+        let need = self
+            .symbolic
+            .solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq);
+        if need.size_bytes() > self.buffer.len() {
+            self.buffer = MemBuffer::new(need);
+        }
+        let stack = MemStack::new(&mut self.buffer);
+        LdltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(
+            Conj::No,
+            rhs,
+            Par::Seq,
+            stack,
+        );
+        Ok(())
+    }
+
+    /// Solves A x = b for one right-hand side, in place.
+    pub fn solve_vec(&mut self, b: &mut [f64]) -> Result<(), SolveError> {
+        let n = b.len();
+        self.solve_in_place(MatMut::from_column_major_slice_mut(b, n, 1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Tridiagonal test matrix with the given diagonal and off-diagonal `off`.
+    fn tridiagonal(diag: &[f64], off: f64) -> (SymmetricPattern, Vec<f64>) {
+        let n = diag.len();
+        let mut entries = vec![];
+        let mut vals = vec![];
+        for i in 0..n {
+            entries.push((i as u32, i as u32));
+            vals.push(diag[i]);
+            if i + 1 < n {
+                entries.push((i as u32 + 1, i as u32));
+                vals.push(off);
+            }
+        }
+        let (p, slots) = SymmetricPattern::from_entries(n, &entries);
+        let mut values = vec![0.0; p.nnz()];
+        for (k, v) in slots.iter().zip(&vals) {
+            values[*k as usize] += v;
+        }
+        (p, values)
+    }
+
+    #[test]
+    fn solves_and_reports_inertia_of_indefinite_matrix() {
+        let diag = [4.0, -3.0, 5.0, 6.0, -7.0, 8.0];
+        let (p, values) = tridiagonal(&diag, 1.0);
+        let mut ldlt = SparseLdlt::new(p.clone()).unwrap();
+        let inertia = ldlt.factorize(&values).unwrap();
+        // Eigenvalue signs of this diagonally dominant matrix follow its diagonal.
+        assert_eq!(
+            inertia,
+            Inertia {
+                positive: 4,
+                negative: 2,
+                zero: 0
+            }
+        );
+        let x: Vec<f64> = (0..6).map(|i| 1.0 + i as f64).collect();
+        let mut b = vec![0.0; 6];
+        p.mul_vec(&values, &x, &mut b);
+        ldlt.solve_vec(&mut b).unwrap();
+        for (bi, xi) in b.iter().zip(&x) {
+            assert!((bi - xi).abs() < 1e-12, "{bi} vs {xi}");
+        }
+    }
+
+    #[test]
+    fn duplicate_entries_accumulate_in_one_slot() {
+        let (p, slots) =
+            SymmetricPattern::from_entries(2, &[(0, 0), (1, 0), (0, 1), (1, 1), (0, 0)]);
+        assert_eq!(p.nnz(), 3);
+        assert_eq!(slots[1], slots[2]);
+        assert_eq!(slots[0], slots[4]);
+    }
+
+    #[test]
+    fn singular_matrix_is_not_positive_definite() {
+        // The 1D periodic Laplacian is singular (constants are in its null space).
+        let n = 8;
+        let mut entries = vec![];
+        let mut vals = vec![];
+        for i in 0..n {
+            let j = (i + 1) % n;
+            for (r, c, v) in [(i, i, 1.0), (j, j, 1.0), (i, j, -1.0)] {
+                entries.push((r as u32, c as u32));
+                vals.push(v);
+            }
+        }
+        let (p, slots) = SymmetricPattern::from_entries(n, &entries);
+        let mut values = vec![0.0; p.nnz()];
+        for (k, v) in slots.iter().zip(&vals) {
+            values[*k as usize] += v;
+        }
+        let mut ldlt = SparseLdlt::new(p).unwrap();
+        match ldlt.factorize(&values) {
+            Ok(inertia) => assert!(!inertia.is_positive_definite(), "{inertia:?}"),
+            Err(SolveError::ZeroPivot(_)) => {}
+            Err(e) => panic!("unexpected error {e}"),
+        }
+    }
+
+    #[test]
+    fn inertia_of_shifted_grid_laplacian_matches_its_spectrum() {
+        // 2D Dirichlet Laplacian on an m x m grid minus sigma I: large enough for faer to use
+        // its supernodal factorization. Eigenvalues 4 - 2cos(pi i/(m+1)) - 2cos(pi j/(m+1)).
+        let m = 40;
+        let sigma = 1.234;
+        let idx = |i: usize, j: usize| (i + m * j) as u32;
+        let mut entries = vec![];
+        let mut vals = vec![];
+        for j in 0..m {
+            for i in 0..m {
+                entries.push((idx(i, j), idx(i, j)));
+                vals.push(4.0 - sigma);
+                if i + 1 < m {
+                    entries.push((idx(i + 1, j), idx(i, j)));
+                    vals.push(-1.0);
+                }
+                if j + 1 < m {
+                    entries.push((idx(i, j + 1), idx(i, j)));
+                    vals.push(-1.0);
+                }
+            }
+        }
+        let (p, slots) = SymmetricPattern::from_entries(m * m, &entries);
+        let mut values = vec![0.0; p.nnz()];
+        for (k, v) in slots.iter().zip(&vals) {
+            values[*k as usize] += v;
+        }
+        let mut expected_negative = 0;
+        let h = std::f64::consts::PI / (m as f64 + 1.0);
+        for i in 1..=m {
+            for j in 1..=m {
+                if 4.0 - 2.0 * (h * i as f64).cos() - 2.0 * (h * j as f64).cos() < sigma {
+                    expected_negative += 1;
+                }
+            }
+        }
+        let mut ldlt =
+            SparseLdlt::with_threshold(p.clone(), SupernodalThreshold::FORCE_SUPERNODAL).unwrap();
+        assert!(matches!(
+            ldlt.symbolic.raw(),
+            SymbolicCholeskyRaw::Supernodal(_)
+        ));
+        let inertia = ldlt.factorize(&values).unwrap();
+        assert_eq!(inertia.negative, expected_negative);
+        assert_eq!(inertia.positive, m * m - expected_negative);
+        let x: Vec<f64> = (0..m * m).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut b = vec![0.0; m * m];
+        p.mul_vec(&values, &x, &mut b);
+        ldlt.solve_vec(&mut b).unwrap();
+        let err = b
+            .iter()
+            .zip(&x)
+            .fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
+        assert!(err < 1e-9, "solve error {err}");
+    }
+}

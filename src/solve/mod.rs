@@ -1,0 +1,23 @@
+//! Linear and nonlinear solvers: sparse LDL^T with a reused symbolic factorization, Newton with
+//! a backtracking line search.
+
+pub mod ldlt;
+
+pub use ldlt::{Inertia, SparseLdlt, SymmetricPattern};
+
+/// Failures of the linear solvers.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// The symbolic analysis of the sparsity pattern failed.
+    #[error("symbolic factorization failed: {0}")]
+    Symbolic(String),
+    /// The matrix has a zero pivot (it is singular, or needs pivoting).
+    #[error("the matrix is singular (zero pivot: {0})")]
+    ZeroPivot(String),
+    /// The matrix holds NaN or infinite entries.
+    #[error("the matrix holds NaN or infinite entries")]
+    NonFinite,
+    /// A solve was asked for before a successful factorization.
+    #[error("solve called without a successful factorization")]
+    NotFactored,
+}
