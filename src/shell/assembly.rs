@@ -1,0 +1,302 @@
+//! Global energy, gradient and Hessian over the reduced (gauge-fixed) unknowns.
+//!
+//! One scatter for every element kind (STYLE item 3): an element's corners map to reduced
+//! DOFs through [`DofMap::corner_terms`] (lattice offsets included), its local Hessian is
+//! condensed to its unique DOFs, and written into a per-element block of a triplet buffer.
+//! The sparsity pattern and the triplet -> matrix-entry gather lists are built once; each
+//! assembly is a parallel element loop plus a parallel gather into the fixed pattern.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::dofs::{DofMap, DofTerm};
+use super::{LocalEval, Order};
+use crate::mesh::Corner;
+use crate::solve::SymmetricPattern;
+
+/// Most unique reduced DOFs one element can touch: 6 corners x 3 + 3 tiling DOFs.
+const MAX_ELEMENT_DOFS: usize = 24;
+
+/// The scatter plan of one element kind with `C` corners.
+pub struct ScatterPlan<const C: usize> {
+    corners: Vec<[Corner; C]>,
+    /// Unique reduced DOFs of element e: `dofs[dof_start[e]..dof_start[e + 1]]`.
+    dof_start: Vec<usize>,
+    dofs: Vec<u32>,
+    /// Terms of local DOF l of element e: `terms[e * 3C + l]`, as (unique index, coef).
+    terms: Vec<([(u8, f64); 3], u8)>,
+    /// First triplet of element e (its lower-triangle block, row-major over unique DOFs).
+    trip_start: Vec<usize>,
+}
+
+impl<const C: usize> ScatterPlan<C> {
+    /// Plans the scatter of elements with the given corners, triplets numbered from
+    /// `first_triplet`.
+    pub fn new(corners: Vec<[Corner; C]>, map: &DofMap, first_triplet: usize) -> Self {
+        let mut dof_start = vec![0];
+        let mut dofs = Vec::new();
+        let mut terms = Vec::with_capacity(corners.len() * 3 * C);
+        let mut trip_start = Vec::with_capacity(corners.len() + 1);
+        let mut next_trip = first_triplet;
+        for cs in &corners {
+            let start = dofs.len();
+            for c in cs {
+                for axis in 0..3 {
+                    let (ts, k) = map.corner_terms(*c, axis);
+                    let mut local = [(0u8, 0.0); 3];
+                    for (slot, t) in local.iter_mut().zip(&ts[..k]) {
+                        let DofTerm { dof, coef } = *t;
+                        let u = match dofs[start..].iter().position(|&d| d == dof) {
+                            Some(u) => u,
+                            None => {
+                                dofs.push(dof);
+                                dofs.len() - 1 - start
+                            }
+                        };
+                        *slot = (u as u8, coef);
+                    }
+                    terms.push((local, k as u8));
+                }
+            }
+            let nd = dofs.len() - start;
+            assert!(nd <= MAX_ELEMENT_DOFS);
+            dof_start.push(dofs.len());
+            trip_start.push(next_trip);
+            next_trip += nd * (nd + 1) / 2;
+        }
+        trip_start.push(next_trip);
+        Self { corners, dof_start, dofs, terms, trip_start }
+    }
+
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.corners.len()
+    }
+
+    /// True when there are no elements.
+    pub fn is_empty(&self) -> bool {
+        self.corners.is_empty()
+    }
+
+    /// Corners of element e.
+    pub fn corners(&self, e: usize) -> &[Corner; C] {
+        &self.corners[e]
+    }
+
+    fn element_dofs(&self, e: usize) -> &[u32] {
+        &self.dofs[self.dof_start[e]..self.dof_start[e + 1]]
+    }
+
+    /// The (row, col) entries of all triplets, in triplet order.
+    fn entries(&self, out: &mut Vec<(u32, u32)>) {
+        for e in 0..self.len() {
+            let d = self.element_dofs(e);
+            for a in 0..d.len() {
+                for b in 0..=a {
+                    out.push((d[a], d[b]));
+                }
+            }
+        }
+    }
+
+    fn triplets(&self) -> usize {
+        self.trip_start.last().copied().unwrap_or(0) - self.trip_start.first().copied().unwrap_or(0)
+    }
+
+    /// Condenses a local gradient and (when asked) Hessian of element e onto its unique DOFs;
+    /// adds the gradient into `grad` and writes the Hessian block into `trip`.
+    fn condense<const N: usize>(&self, e: usize, local: &LocalEval<N>, order: Order, grad: &mut [f64], trip: Option<&mut [f64]>) {
+        debug_assert_eq!(N, 3 * C);
+        let dofs = self.element_dofs(e);
+        let nd = dofs.len();
+        let terms = &self.terms[e * 3 * C..(e + 1) * 3 * C];
+        if order >= Order::Gradient {
+            for (l, (ts, k)) in terms.iter().enumerate() {
+                for &(u, c) in &ts[..*k as usize] {
+                    grad[dofs[u as usize] as usize] += c * local.gradient[l];
+                }
+            }
+        }
+        let Some(trip) = trip else { return };
+        // tmp = T^T H (nd x N), then block = tmp T (nd x nd).
+        let mut tmp = [[0.0f64; MAX_ELEMENT_DOFS]; MAX_ELEMENT_DOFS];
+        for (l1, (ts, k)) in terms.iter().enumerate() {
+            for &(u, c) in &ts[..*k as usize] {
+                let row = &mut tmp[u as usize];
+                for l2 in 0..N {
+                    row[l2] += c * local.hessian[l1][l2];
+                }
+            }
+        }
+        let mut block = [[0.0f64; MAX_ELEMENT_DOFS]; MAX_ELEMENT_DOFS];
+        for (l2, (ts, k)) in terms.iter().enumerate() {
+            for &(u2, c2) in &ts[..*k as usize] {
+                for u1 in 0..nd {
+                    block[u1][u2 as usize] += tmp[u1][l2] * c2;
+                }
+            }
+        }
+        let mut t = 0;
+        for a in 0..nd {
+            for b in 0..=a {
+                trip[t] = block[a][b];
+                t += 1;
+            }
+        }
+    }
+}
+
+/// A raw pointer that element loops share to write disjoint triplet blocks.
+#[derive(Clone, Copy)]
+struct SharedSlice(*mut f64, usize);
+unsafe impl Send for SharedSlice {}
+unsafe impl Sync for SharedSlice {}
+
+impl SharedSlice {
+    /// # Safety
+    /// Callers must take disjoint ranges.
+    unsafe fn range(&self, start: usize, end: usize) -> &mut [f64] {
+        assert!(start <= end && end <= self.1);
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(start), end - start) }
+    }
+}
+
+/// The fixed sparsity pattern and gather lists of a set of element kinds.
+pub struct GlobalPattern {
+    /// Lower-triangle pattern of the reduced Hessian.
+    pub pattern: SymmetricPattern,
+    gather_ptr: Vec<usize>,
+    gather_idx: Vec<u32>,
+    triplets: usize,
+}
+
+impl GlobalPattern {
+    /// Builds the pattern from the entries of all plans (in triplet order).
+    pub fn new(ndofs: usize, entries: &[(u32, u32)]) -> Self {
+        let (pattern, slots) = SymmetricPattern::from_entries(ndofs, entries);
+        let mut gather_ptr = vec![0usize; pattern.nnz() + 1];
+        for &s in &slots {
+            gather_ptr[s as usize + 1] += 1;
+        }
+        for k in 0..pattern.nnz() {
+            gather_ptr[k + 1] += gather_ptr[k];
+        }
+        let mut fill = gather_ptr.clone();
+        let mut gather_idx = vec![0u32; slots.len()];
+        for (t, &s) in slots.iter().enumerate() {
+            gather_idx[fill[s as usize]] = t as u32;
+            fill[s as usize] += 1;
+        }
+        Self { pattern, gather_ptr, gather_idx, triplets: entries.len() }
+    }
+
+    /// Number of triplets.
+    pub fn triplets(&self) -> usize {
+        self.triplets
+    }
+
+    /// Sums triplet values into the matrix values (pattern order), in parallel over entries.
+    pub fn gather(&self, trip: &[f64], values: &mut [f64]) {
+        values.par_iter_mut().enumerate().with_min_len(4096).for_each(|(k, v)| {
+            *v = self.gather_idx[self.gather_ptr[k]..self.gather_ptr[k + 1]].iter().map(|&t| trip[t as usize]).sum();
+        });
+    }
+}
+
+/// Builds the entry list of several plans, in triplet order.
+pub fn plan_entries(plans: &[&dyn PlanEntries]) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for p in plans {
+        p.push_entries(&mut out);
+    }
+    out
+}
+
+/// Object-safe access to a plan's entries and triplet count.
+pub trait PlanEntries {
+    /// Appends the plan's (row, col) entries in triplet order.
+    fn push_entries(&self, out: &mut Vec<(u32, u32)>);
+    /// Number of triplets of the plan.
+    fn triplet_count(&self) -> usize;
+}
+
+impl<const C: usize> PlanEntries for ScatterPlan<C> {
+    fn push_entries(&self, out: &mut Vec<(u32, u32)>) {
+        self.entries(out)
+    }
+    fn triplet_count(&self) -> usize {
+        self.triplets()
+    }
+}
+
+/// A kernel failure, with the element kind and index where it happened.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("{kind} element {element}: {source}")]
+pub struct ElementError {
+    /// Element kind ("membrane", "bending", "crease").
+    pub kind: &'static str,
+    /// Element index within its kind.
+    pub element: usize,
+    /// What the kernel reported.
+    pub source: super::ShellError,
+}
+
+/// Evaluates one element kind over a configuration of corner positions: returns its energy,
+/// adds its reduced gradient into `grad` (when `order >= Gradient`) and writes its Hessian
+/// triplets into `trip` (when `order == Hessian`; `trip` is the full triplet buffer).
+pub fn assemble_kind<const C: usize, const N: usize, F>(
+    kind: &'static str,
+    plan: &ScatterPlan<C>,
+    positions: impl Fn(&[Corner; C]) -> [DVec3; C] + Sync,
+    kernel: F,
+    order: Order,
+    grad: &mut [f64],
+    trip: &mut [f64],
+) -> Result<f64, ElementError>
+where
+    F: Fn(usize, &[DVec3; C], Order) -> Result<LocalEval<N>, super::ShellError> + Sync,
+{
+    if plan.is_empty() {
+        return Ok(0.0);
+    }
+    let ndofs = grad.len();
+    let shared = SharedSlice(trip.as_mut_ptr(), trip.len());
+    let with_grad = order >= Order::Gradient;
+    let (energy, g) = (0..plan.len())
+        .into_par_iter()
+        .with_min_len(256)
+        .try_fold(
+            || (0.0f64, if with_grad { vec![0.0; ndofs] } else { Vec::new() }),
+            |(mut energy, mut g), e| {
+                let x = positions(plan.corners(e));
+                let local = kernel(e, &x, order).map_err(|source| ElementError { kind, element: e, source })?;
+                energy += local.energy;
+                let block = if order == Order::Hessian {
+                    // SAFETY: element e alone owns triplets trip_start[e]..trip_start[e + 1].
+                    Some(unsafe { shared.range(plan.trip_start[e], plan.trip_start[e + 1]) })
+                } else {
+                    None
+                };
+                plan.condense(e, &local, order, &mut g, block);
+                Ok((energy, g))
+            },
+        )
+        .try_reduce(
+            || (0.0, Vec::new()),
+            |(e1, mut g1), (e2, g2)| {
+                if g1.is_empty() {
+                    return Ok((e1 + e2, g2));
+                }
+                for (a, b) in g1.iter_mut().zip(&g2) {
+                    *a += b;
+                }
+                Ok((e1 + e2, g1))
+            },
+        )?;
+    if with_grad && !g.is_empty() {
+        for (a, b) in grad.iter_mut().zip(&g) {
+            *a += b;
+        }
+    }
+    Ok(energy)
+}

@@ -1,0 +1,68 @@
+//! The deformed state of a periodic cell: vertex positions and tiling vectors (paper eq. 1).
+
+use glam::{DVec2, DVec3};
+use serde::{Deserialize, Serialize};
+
+use crate::mesh::{Corner, PeriodicMesh};
+
+/// Deformed positions `x_v` [m] of the master vertices and the deformed tiling vectors
+/// `t_a`, `t_b` [m]; a corner `(v, (i, j))` sits at `x_v + i t_a + j t_b`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CellConfig {
+    /// Master vertex positions.
+    pub positions: Vec<DVec3>,
+    /// Deformed tiling vector of lattice vector `a`.
+    pub ta: DVec3,
+    /// Deformed tiling vector of lattice vector `b`.
+    pub tb: DVec3,
+}
+
+fn lift(p: DVec2) -> DVec3 {
+    DVec3::new(p.x, p.y, 0.0)
+}
+
+impl CellConfig {
+    /// The flat rest state of a mesh (z = 0, tiling vectors = lattice vectors).
+    pub fn flat(mesh: &PeriodicMesh) -> Self {
+        Self {
+            positions: mesh.rest_positions.iter().map(|&p| lift(p)).collect(),
+            ta: lift(mesh.lattice.a),
+            tb: lift(mesh.lattice.b),
+        }
+    }
+
+    /// Deformed position of a corner.
+    #[inline]
+    pub fn corner(&self, c: Corner) -> DVec3 {
+        self.positions[c.vertex as usize] + c.offset[0] as f64 * self.ta + c.offset[1] as f64 * self.tb
+    }
+
+    /// Deformed positions of several corners.
+    #[inline]
+    pub fn corners<const C: usize>(&self, cs: &[Corner; C]) -> [DVec3; C] {
+        cs.map(|c| self.corner(c))
+    }
+
+    /// Projected cell area |t_a x t_b| [m^2] (the area K is measured per).
+    pub fn projected_area(&self) -> f64 {
+        self.ta.cross(self.tb).length()
+    }
+
+    /// True when every coordinate is finite.
+    pub fn is_finite(&self) -> bool {
+        self.positions.iter().all(|p| p.is_finite()) && self.ta.is_finite() && self.tb.is_finite()
+    }
+
+    /// Area-weighted centroid of the deformed cell surface (triangles at their corner positions).
+    pub fn centroid(&self, mesh: &PeriodicMesh) -> DVec3 {
+        let mut sum = DVec3::ZERO;
+        let mut area = 0.0;
+        for tri in &mesh.triangles {
+            let [p, q, r] = self.corners(tri);
+            let a = 0.5 * (q - p).cross(r - p).length();
+            sum += a * (p + q + r) / 3.0;
+            area += a;
+        }
+        sum / area
+    }
+}

@@ -1,0 +1,163 @@
+//! Gauge-fixed degrees of freedom and the corner -> DOF map (DESIGN §3).
+//!
+//! The full unknowns are `q = (x_1..x_n, t_a, t_b)`; a corner position is
+//! `x_v + i t_a + j t_b`, linear in `q`. Two gauges remove what the energy cannot see:
+//! - [`Gauge::Folding`]: vertex 0 fixed, `t_a = alpha (a_hat, 0)` (level and parallel to the
+//!   flat lattice vector `a`), `t_b = (b_x, b_y, 0)`: 3(n-1) + 3 unknowns.
+//! - [`Gauge::Fluctuation`]: tiling vectors fixed (set by the macro field), one vertex pinned
+//!   against periodic translation: 3(n-1) unknowns (DESIGN §6.4).
+
+use glam::DVec3;
+
+use super::config::CellConfig;
+use crate::mesh::{Corner, PeriodicMesh};
+
+/// Which unknowns are free.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Gauge {
+    /// Vertex 0 fixed, tiling vectors level, `t_a` parallel to the lattice vector `a`.
+    Folding,
+    /// Tiling vectors fixed, vertex `pinned` fixed.
+    Fluctuation {
+        /// The pinned vertex.
+        pinned: u32,
+    },
+}
+
+/// One contribution to a corner coordinate: `x_corner[axis] += coef * q[dof]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DofTerm {
+    /// Reduced DOF index.
+    pub dof: u32,
+    /// Coefficient.
+    pub coef: f64,
+}
+
+/// The map between the cell state and the reduced unknowns of a gauge.
+#[derive(Clone, Debug)]
+pub struct DofMap {
+    gauge: Gauge,
+    /// First reduced DOF of each vertex, or `None` when pinned.
+    vertex_base: Vec<Option<u32>>,
+    /// Reduced DOF of `alpha` (t_a = alpha * a_dir), Folding gauge only.
+    ta_dof: Option<u32>,
+    /// First reduced DOF of (t_b.x, t_b.y), Folding gauge only.
+    tb_base: Option<u32>,
+    /// Unit direction of the flat lattice vector a (z = 0).
+    a_dir: DVec3,
+    len: usize,
+}
+
+impl DofMap {
+    /// The DOF map of `gauge` for a mesh.
+    pub fn new(mesh: &PeriodicMesh, gauge: Gauge) -> Self {
+        let n = mesh.vertex_count();
+        let pinned = match gauge {
+            Gauge::Folding => 0,
+            Gauge::Fluctuation { pinned } => pinned as usize,
+        };
+        let mut next = 0u32;
+        let vertex_base = (0..n)
+            .map(|v| {
+                if v == pinned {
+                    None
+                } else {
+                    next += 3;
+                    Some(next - 3)
+                }
+            })
+            .collect();
+        let (ta_dof, tb_base) = match gauge {
+            Gauge::Folding => {
+                let ta = next;
+                next += 3;
+                (Some(ta), Some(ta + 1))
+            }
+            Gauge::Fluctuation { .. } => (None, None),
+        };
+        let a = mesh.lattice.a.normalize();
+        Self { gauge, vertex_base, ta_dof, tb_base, a_dir: DVec3::new(a.x, a.y, 0.0), len: next as usize }
+    }
+
+    /// The gauge.
+    pub fn gauge(&self) -> Gauge {
+        self.gauge
+    }
+
+    /// Number of reduced unknowns.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when there are no unknowns.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// First reduced DOF of a vertex, `None` when pinned.
+    pub fn vertex_dof(&self, v: u32) -> Option<u32> {
+        self.vertex_base[v as usize]
+    }
+
+    /// Reduced DOFs of the tiling vectors, `(alpha, t_b.x, t_b.y)`, in the folding gauge.
+    pub fn tiling_dofs(&self) -> Option<[u32; 3]> {
+        Some([self.ta_dof?, self.tb_base?, self.tb_base? + 1])
+    }
+
+    /// The terms of coordinate `axis` (0, 1, 2) of a corner: at most three.
+    pub fn corner_terms(&self, c: Corner, axis: usize) -> ([DofTerm; 3], usize) {
+        let mut terms = [DofTerm { dof: 0, coef: 0.0 }; 3];
+        let mut k = 0;
+        if let Some(base) = self.vertex_base[c.vertex as usize] {
+            terms[k] = DofTerm { dof: base + axis as u32, coef: 1.0 };
+            k += 1;
+        }
+        let [i, j] = c.offset;
+        if let Some(ta) = self.ta_dof
+            && i != 0
+            && self.a_dir[axis] != 0.0
+        {
+            terms[k] = DofTerm { dof: ta, coef: i as f64 * self.a_dir[axis] };
+            k += 1;
+        }
+        if let Some(tb) = self.tb_base
+            && j != 0
+            && axis < 2
+        {
+            terms[k] = DofTerm { dof: tb + axis as u32, coef: j as f64 };
+            k += 1;
+        }
+        (terms, k)
+    }
+
+    /// Applies `config += step * dq` in the reduced unknowns.
+    pub fn apply(&self, config: &mut CellConfig, dq: &[f64], step: f64) {
+        for (v, base) in self.vertex_base.iter().enumerate() {
+            if let Some(b) = *base {
+                let b = b as usize;
+                config.positions[v] += step * DVec3::new(dq[b], dq[b + 1], dq[b + 2]);
+            }
+        }
+        if let (Some(ta), Some(tb)) = (self.ta_dof, self.tb_base) {
+            config.ta += step * dq[ta as usize] * self.a_dir;
+            config.tb += step * DVec3::new(dq[tb as usize], dq[tb as usize + 1], 0.0);
+        }
+    }
+
+    /// Reduced gradient from a per-vertex gradient and the gradients with respect to t_a, t_b
+    /// (chain rule through the gauge).
+    pub fn reduce_gradient(&self, vertex_grad: &[DVec3], ga: DVec3, gb: DVec3, out: &mut [f64]) {
+        out.fill(0.0);
+        for (v, base) in self.vertex_base.iter().enumerate() {
+            if let Some(b) = *base {
+                let b = b as usize;
+                out[b..b + 3].copy_from_slice(&vertex_grad[v].to_array());
+            }
+        }
+        if let (Some(ta), Some(tb)) = (self.ta_dof, self.tb_base) {
+            out[ta as usize] = ga.dot(self.a_dir);
+            out[tb as usize] = gb.x;
+            out[tb as usize + 1] = gb.y;
+        }
+    }
+}

@@ -1,0 +1,316 @@
+//! The total discrete-shell energy of a periodic cell (DESIGN §4): membrane + bending + crease,
+//! its rest data, and its evaluation over the reduced unknowns of a gauge.
+
+use serde::{Deserialize, Serialize};
+
+use super::assembly::{ElementError, GlobalPattern, PlanEntries, ScatterPlan, assemble_kind, plan_entries};
+use super::bending::{self, BendingRest};
+use super::config::CellConfig;
+use super::dofs::{DofMap, Gauge};
+use super::hinge::{self, HingeRest};
+use super::membrane::{self, MembraneRest};
+use super::{Order, Projection, ShellError, dihedral};
+use crate::material::Material;
+use crate::mesh::{Corner, PeriodicMesh};
+
+/// How crease edges resist folding.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum CreaseModel {
+    /// Crease edges are left out of the shape operator and carry a rotational spring
+    /// W = (kappa/2) l (theta - theta0)^2 with `stiffness` = kappa [N m/(m rad)]; zero makes
+    /// them free hinges (perforated creases, the folding default).
+    Hinge {
+        /// Rotational stiffness per unit length kappa [N m / (m rad)].
+        stiffness: f64,
+    },
+    /// Crease edges rejoin the shape operator with their rest angle: bending across them costs
+    /// what bending the plain sheet costs (the default after the plastic reset, DESIGN §4.3).
+    MaterialDefault,
+}
+
+/// Energy split by element kind [J].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnergySplit {
+    /// Membrane (stretching) energy.
+    pub membrane: f64,
+    /// Facet bending energy.
+    pub bending: f64,
+    /// Crease spring energy.
+    pub crease: f64,
+}
+
+impl EnergySplit {
+    /// Total energy.
+    pub fn total(&self) -> f64 {
+        self.membrane + self.bending + self.crease
+    }
+}
+
+/// Problems building the energy of a mesh.
+#[derive(Debug, thiserror::Error)]
+pub enum EnergyBuildError {
+    /// Rest data of an element is invalid (degenerate rest triangle, bad rest angle).
+    #[error("{kind} element {element} (triangle/edge index): {source}")]
+    Rest {
+        /// Element kind.
+        kind: &'static str,
+        /// Element index.
+        element: usize,
+        /// The problem.
+        source: ShellError,
+    },
+    /// The material is not physical.
+    #[error("material: {0}")]
+    Material(String),
+    /// The rest-angle list does not match the mesh.
+    #[error("{given} rest angles given for {edges} mesh edges")]
+    RestAngleCount {
+        /// Angles given.
+        given: usize,
+        /// Mesh edges.
+        edges: usize,
+    },
+}
+
+/// Rest data of every element of a periodic cell.
+#[derive(Clone, Debug)]
+pub struct ShellEnergy {
+    /// The sheet material.
+    pub material: Material,
+    /// Element Hessian projection for Newton steps; `None` for derivative tests and K.
+    pub projection: Projection,
+    membrane: Vec<MembraneRest>,
+    membrane_corners: Vec<[Corner; 3]>,
+    bending: Vec<BendingRest>,
+    bending_corners: Vec<[Corner; 6]>,
+    hinges: Vec<HingeRest>,
+    hinge_corners: Vec<[Corner; 4]>,
+    hinge_edges: Vec<u32>,
+}
+
+/// Signed dihedral angle of every mesh edge at a configuration [rad] (FOLD sign: valley > 0).
+pub fn edge_angles(mesh: &PeriodicMesh, config: &CellConfig) -> Result<Vec<f64>, ElementError> {
+    mesh.hinge_stencils(|_| true)
+        .iter()
+        .map(|h| {
+            dihedral::angle(&config.corners(&h.corners)).map_err(|source| ElementError {
+                kind: "hinge",
+                element: h.edge as usize,
+                source,
+            })
+        })
+        .collect()
+}
+
+impl ShellEnergy {
+    /// The energy of a mesh with flat, unstrained facets. `crease_rest_angles`, one per mesh
+    /// edge, gives the rest angle of crease edges (all zero when `None`: the flat pattern);
+    /// non-crease edges always rest at zero (facets keep zero rest curvature).
+    pub fn new(
+        mesh: &PeriodicMesh,
+        material: Material,
+        crease_model: CreaseModel,
+        crease_rest_angles: Option<&[f64]>,
+    ) -> Result<Self, EnergyBuildError> {
+        material.validate().map_err(EnergyBuildError::Material)?;
+        if let Some(a) = crease_rest_angles
+            && a.len() != mesh.edges.len()
+        {
+            return Err(EnergyBuildError::RestAngleCount { given: a.len(), edges: mesh.edges.len() });
+        }
+        let rest_angle = |e: u32| crease_rest_angles.map_or(0.0, |a| a[e as usize]);
+        let is_crease = |e: u32| mesh.edges[e as usize].crease.is_some();
+        let hinge_active = matches!(crease_model, CreaseModel::Hinge { .. });
+
+        let mut membrane = Vec::with_capacity(mesh.triangles.len());
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            let rest = tri.map(|c| mesh.rest_corner(c));
+            membrane.push(
+                MembraneRest::new(rest)
+                    .map_err(|source| EnergyBuildError::Rest { kind: "membrane", element: t, source })?,
+            );
+        }
+        let stencils = mesh.bending_stencils();
+        let mut bending = Vec::with_capacity(stencils.len());
+        for s in &stencils {
+            let rest = [0, 1, 2].map(|k| mesh.rest_corner(s.corners[k]));
+            let active = s.edges.map(|e| !(is_crease(e) && hinge_active));
+            let angles = s.edges.map(|e| if is_crease(e) { rest_angle(e) } else { 0.0 });
+            bending.push(BendingRest::new(rest, active, angles).map_err(|source| EnergyBuildError::Rest {
+                kind: "bending",
+                element: s.triangle as usize,
+                source,
+            })?);
+        }
+        let mut hinges = Vec::new();
+        let mut hinge_corners = Vec::new();
+        let mut hinge_edges = Vec::new();
+        if let CreaseModel::Hinge { stiffness } = crease_model
+            && stiffness != 0.0
+        {
+            for h in mesh.hinge_stencils(|e| e.crease.is_some()) {
+                let l = (mesh.rest_corner(h.corners[1]) - mesh.rest_corner(h.corners[0])).length();
+                hinges.push(HingeRest::new(l, stiffness, rest_angle(h.edge)).map_err(|source| {
+                    EnergyBuildError::Rest { kind: "crease", element: h.edge as usize, source }
+                })?);
+                hinge_corners.push(h.corners);
+                hinge_edges.push(h.edge);
+            }
+        }
+        Ok(Self {
+            material,
+            projection: Projection::None,
+            membrane,
+            membrane_corners: mesh.triangles.clone(),
+            bending,
+            bending_corners: stencils.iter().map(|s| s.corners).collect(),
+            hinges,
+            hinge_corners,
+            hinge_edges,
+        })
+    }
+
+    /// Membrane rest data, one per triangle.
+    pub fn membrane_rest(&self) -> &[MembraneRest] {
+        &self.membrane
+    }
+
+    /// Bending rest data and stencil corners, one per triangle.
+    pub fn bending_elements(&self) -> (&[BendingRest], &[[Corner; 6]]) {
+        (&self.bending, &self.bending_corners)
+    }
+
+    /// Crease hinge rest data, stencil corners and mesh edges.
+    pub fn hinge_elements(&self) -> (&[HingeRest], &[[Corner; 4]], &[u32]) {
+        (&self.hinges, &self.hinge_corners, &self.hinge_edges)
+    }
+
+    /// Membrane element corners (the mesh triangles).
+    pub fn membrane_corners(&self) -> &[[Corner; 3]] {
+        &self.membrane_corners
+    }
+
+    /// Evaluates every element with `visit(kind, corners, local)` at a configuration; used by
+    /// homogenization, which needs local Hessians against macro fields.
+    pub fn for_each_hessian(
+        &self,
+        config: &CellConfig,
+        mut visit: impl FnMut(&[Corner], &[f64], usize),
+    ) -> Result<(), ElementError> {
+        let p = Projection::None;
+        let m = &self.material;
+        for (e, (rest, cs)) in self.membrane.iter().zip(&self.membrane_corners).enumerate() {
+            let l = membrane::evaluate(rest, m, &config.corners(cs), Order::Hessian, p)
+                .map_err(|source| ElementError { kind: "membrane", element: e, source })?;
+            visit(cs, l.hessian.as_flattened(), 9);
+        }
+        for (e, (rest, cs)) in self.bending.iter().zip(&self.bending_corners).enumerate() {
+            let l = bending::evaluate(rest, m, &config.corners(cs), Order::Hessian, p)
+                .map_err(|source| ElementError { kind: "bending", element: e, source })?;
+            visit(cs, l.hessian.as_flattened(), 18);
+        }
+        for (e, (rest, cs)) in self.hinges.iter().zip(&self.hinge_corners).enumerate() {
+            let l = hinge::evaluate(rest, &config.corners(cs), Order::Hessian, p)
+                .map_err(|source| ElementError { kind: "crease", element: e, source })?;
+            visit(cs, l.hessian.as_flattened(), 12);
+        }
+        Ok(())
+    }
+}
+
+/// A shell energy bound to the reduced unknowns of a gauge, with its fixed Hessian pattern.
+pub struct ShellSystem {
+    energy: ShellEnergy,
+    dofs: DofMap,
+    membrane_plan: ScatterPlan<3>,
+    bending_plan: ScatterPlan<6>,
+    hinge_plan: ScatterPlan<4>,
+    pattern: GlobalPattern,
+    triplets: Vec<f64>,
+}
+
+impl ShellSystem {
+    /// Plans the scatter of every element and builds the fixed sparsity pattern (once).
+    pub fn new(energy: ShellEnergy, mesh: &PeriodicMesh, gauge: Gauge) -> Self {
+        let dofs = DofMap::new(mesh, gauge);
+        let membrane_plan = ScatterPlan::new(energy.membrane_corners.clone(), &dofs, 0);
+        let t1 = membrane_plan.triplet_count();
+        let bending_plan = ScatterPlan::new(energy.bending_corners.clone(), &dofs, t1);
+        let t2 = t1 + bending_plan.triplet_count();
+        let hinge_plan = ScatterPlan::new(energy.hinge_corners.clone(), &dofs, t2);
+        let mut entries = plan_entries(&[&membrane_plan, &bending_plan, &hinge_plan]);
+        // Every unknown gets a diagonal entry, so the pattern is square even where an unknown
+        // is untouched (its zero pivot is then reported, not hidden).
+        entries.extend((0..dofs.len() as u32).map(|d| (d, d)));
+        let pattern = GlobalPattern::new(dofs.len(), &entries);
+        let triplets = vec![0.0; pattern.triplets()];
+        Self { energy, dofs, membrane_plan, bending_plan, hinge_plan, pattern, triplets }
+    }
+
+    /// The energy's rest data.
+    pub fn energy(&self) -> &ShellEnergy {
+        &self.energy
+    }
+
+    /// Mutable rest data (e.g. to switch the Hessian projection).
+    pub fn energy_mut(&mut self) -> &mut ShellEnergy {
+        &mut self.energy
+    }
+
+    /// The DOF map.
+    pub fn dofs(&self) -> &DofMap {
+        &self.dofs
+    }
+
+    /// The fixed lower-triangle Hessian pattern.
+    pub fn pattern(&self) -> &crate::solve::SymmetricPattern {
+        &self.pattern.pattern
+    }
+
+    /// Energy, and on request the reduced gradient (`grad`, length = number of unknowns) and
+    /// Hessian (`hessian`, values in [`Self::pattern`] order).
+    pub fn evaluate(
+        &mut self,
+        config: &CellConfig,
+        order: Order,
+        grad: &mut [f64],
+        hessian: Option<&mut [f64]>,
+    ) -> Result<EnergySplit, ElementError> {
+        grad.fill(0.0);
+        let order = if hessian.is_none() && order == Order::Hessian { Order::Gradient } else { order };
+        let e = &self.energy;
+        let (m, p) = (&e.material, e.projection);
+        let trip = &mut self.triplets;
+        let membrane = assemble_kind(
+            "membrane",
+            &self.membrane_plan,
+            |cs| config.corners(cs),
+            |i, x, o| membrane::evaluate(&e.membrane[i], m, x, o, p),
+            order,
+            grad,
+            trip,
+        )?;
+        let bending = assemble_kind(
+            "bending",
+            &self.bending_plan,
+            |cs| config.corners(cs),
+            |i, x, o| bending::evaluate(&e.bending[i], m, x, o, p),
+            order,
+            grad,
+            trip,
+        )?;
+        let crease = assemble_kind(
+            "crease",
+            &self.hinge_plan,
+            |cs| config.corners(cs),
+            |i, x, o| hinge::evaluate(&e.hinges[i], x, o, p),
+            order,
+            grad,
+            trip,
+        )?;
+        if let Some(h) = hessian {
+            self.pattern.gather(trip, h);
+        }
+        Ok(EnergySplit { membrane, bending, crease })
+    }
+}
