@@ -50,3 +50,15 @@ impl<const N: usize> LocalEval<N> {
         }
     }
 }
+
+pub mod bending;
+pub mod dihedral;
+pub mod error;
+pub mod fd_check;
+pub mod hinge;
+pub mod membrane;
+pub mod projection;
+#[cfg(test)]
+mod tests;
+
+pub use error::ShellError;
