@@ -65,7 +65,13 @@ impl<const C: usize> ScatterPlan<C> {
             next_trip += nd * (nd + 1) / 2;
         }
         trip_start.push(next_trip);
-        Self { corners, dof_start, dofs, terms, trip_start }
+        Self {
+            corners,
+            dof_start,
+            dofs,
+            terms,
+            trip_start,
+        }
     }
 
     /// Number of elements.
@@ -105,7 +111,14 @@ impl<const C: usize> ScatterPlan<C> {
 
     /// Condenses a local gradient and (when asked) Hessian of element e onto its unique DOFs;
     /// adds the gradient into `grad` and writes the Hessian block into `trip`.
-    fn condense<const N: usize>(&self, e: usize, local: &LocalEval<N>, order: Order, grad: &mut [f64], trip: Option<&mut [f64]>) {
+    fn condense<const N: usize>(
+        &self,
+        e: usize,
+        local: &LocalEval<N>,
+        order: Order,
+        grad: &mut [f64],
+        trip: Option<&mut [f64]>,
+    ) {
         debug_assert_eq!(N, 3 * C);
         let dofs = self.element_dofs(e);
         let nd = dofs.len();
@@ -187,7 +200,12 @@ impl GlobalPattern {
             gather_idx[fill[s as usize]] = t as u32;
             fill[s as usize] += 1;
         }
-        Self { pattern, gather_ptr, gather_idx, triplets: entries.len() }
+        Self {
+            pattern,
+            gather_ptr,
+            gather_idx,
+            triplets: entries.len(),
+        }
     }
 
     /// Number of triplets.
@@ -197,9 +215,16 @@ impl GlobalPattern {
 
     /// Sums triplet values into the matrix values (pattern order), in parallel over entries.
     pub fn gather(&self, trip: &[f64], values: &mut [f64]) {
-        values.par_iter_mut().enumerate().with_min_len(4096).for_each(|(k, v)| {
-            *v = self.gather_idx[self.gather_ptr[k]..self.gather_ptr[k + 1]].iter().map(|&t| trip[t as usize]).sum();
-        });
+        values
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(k, v)| {
+                *v = self.gather_idx[self.gather_ptr[k]..self.gather_ptr[k + 1]]
+                    .iter()
+                    .map(|&t| trip[t as usize])
+                    .sum();
+            });
     }
 }
 
@@ -266,10 +291,23 @@ where
         .into_par_iter()
         .with_min_len(256)
         .try_fold(
-            || (0.0f64, if with_grad { vec![0.0; ndofs] } else { Vec::new() }),
+            || {
+                (
+                    0.0f64,
+                    if with_grad {
+                        vec![0.0; ndofs]
+                    } else {
+                        Vec::new()
+                    },
+                )
+            },
             |(mut energy, mut g), e| {
                 let x = positions(plan.corners(e));
-                let local = kernel(e, &x, order).map_err(|source| ElementError { kind, element: e, source })?;
+                let local = kernel(e, &x, order).map_err(|source| ElementError {
+                    kind,
+                    element: e,
+                    source,
+                })?;
                 energy += local.energy;
                 let block = if order == Order::Hessian {
                     // SAFETY: element e alone owns triplets trip_start[e]..trip_start[e + 1].

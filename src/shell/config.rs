@@ -34,7 +34,9 @@ impl CellConfig {
     /// Deformed position of a corner.
     #[inline]
     pub fn corner(&self, c: Corner) -> DVec3 {
-        self.positions[c.vertex as usize] + c.offset[0] as f64 * self.ta + c.offset[1] as f64 * self.tb
+        self.positions[c.vertex as usize]
+            + c.offset[0] as f64 * self.ta
+            + c.offset[1] as f64 * self.tb
     }
 
     /// Deformed positions of several corners.

@@ -76,7 +76,14 @@ impl DofMap {
             Gauge::Fluctuation { .. } => (None, None),
         };
         let a = mesh.lattice.a.normalize();
-        Self { gauge, vertex_base, ta_dof, tb_base, a_dir: DVec3::new(a.x, a.y, 0.0), len: next as usize }
+        Self {
+            gauge,
+            vertex_base,
+            ta_dof,
+            tb_base,
+            a_dir: DVec3::new(a.x, a.y, 0.0),
+            len: next as usize,
+        }
     }
 
     /// The gauge.
@@ -109,7 +116,10 @@ impl DofMap {
         let mut terms = [DofTerm { dof: 0, coef: 0.0 }; 3];
         let mut k = 0;
         if let Some(base) = self.vertex_base[c.vertex as usize] {
-            terms[k] = DofTerm { dof: base + axis as u32, coef: 1.0 };
+            terms[k] = DofTerm {
+                dof: base + axis as u32,
+                coef: 1.0,
+            };
             k += 1;
         }
         let [i, j] = c.offset;
@@ -117,14 +127,20 @@ impl DofMap {
             && i != 0
             && self.a_dir[axis] != 0.0
         {
-            terms[k] = DofTerm { dof: ta, coef: i as f64 * self.a_dir[axis] };
+            terms[k] = DofTerm {
+                dof: ta,
+                coef: i as f64 * self.a_dir[axis],
+            };
             k += 1;
         }
         if let Some(tb) = self.tb_base
             && j != 0
             && axis < 2
         {
-            terms[k] = DofTerm { dof: tb + axis as u32, coef: j as f64 };
+            terms[k] = DofTerm {
+                dof: tb + axis as u32,
+                coef: j as f64,
+            };
             k += 1;
         }
         (terms, k)

@@ -3,7 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::assembly::{ElementError, GlobalPattern, PlanEntries, ScatterPlan, assemble_kind, plan_entries};
+use super::assembly::{
+    ElementError, GlobalPattern, PlanEntries, ScatterPlan, assemble_kind, plan_entries,
+};
 use super::bending::{self, BendingRest};
 use super::config::CellConfig;
 use super::dofs::{DofMap, Gauge};
@@ -116,7 +118,10 @@ impl ShellEnergy {
         if let Some(a) = crease_rest_angles
             && a.len() != mesh.edges.len()
         {
-            return Err(EnergyBuildError::RestAngleCount { given: a.len(), edges: mesh.edges.len() });
+            return Err(EnergyBuildError::RestAngleCount {
+                given: a.len(),
+                edges: mesh.edges.len(),
+            });
         }
         let rest_angle = |e: u32| crease_rest_angles.map_or(0.0, |a| a[e as usize]);
         let is_crease = |e: u32| mesh.edges[e as usize].crease.is_some();
@@ -126,8 +131,11 @@ impl ShellEnergy {
         for (t, tri) in mesh.triangles.iter().enumerate() {
             let rest = tri.map(|c| mesh.rest_corner(c));
             membrane.push(
-                MembraneRest::new(rest)
-                    .map_err(|source| EnergyBuildError::Rest { kind: "membrane", element: t, source })?,
+                MembraneRest::new(rest).map_err(|source| EnergyBuildError::Rest {
+                    kind: "membrane",
+                    element: t,
+                    source,
+                })?,
             );
         }
         let stencils = mesh.bending_stencils();
@@ -135,11 +143,15 @@ impl ShellEnergy {
         for s in &stencils {
             let rest = [0, 1, 2].map(|k| mesh.rest_corner(s.corners[k]));
             let active = s.edges.map(|e| !(is_crease(e) && hinge_active));
-            let angles = s.edges.map(|e| if is_crease(e) { rest_angle(e) } else { 0.0 });
-            bending.push(BendingRest::new(rest, active, angles).map_err(|source| EnergyBuildError::Rest {
-                kind: "bending",
-                element: s.triangle as usize,
-                source,
+            let angles = s
+                .edges
+                .map(|e| if is_crease(e) { rest_angle(e) } else { 0.0 });
+            bending.push(BendingRest::new(rest, active, angles).map_err(|source| {
+                EnergyBuildError::Rest {
+                    kind: "bending",
+                    element: s.triangle as usize,
+                    source,
+                }
             })?);
         }
         let mut hinges = Vec::new();
@@ -150,9 +162,13 @@ impl ShellEnergy {
         {
             for h in mesh.hinge_stencils(|e| e.crease.is_some()) {
                 let l = (mesh.rest_corner(h.corners[1]) - mesh.rest_corner(h.corners[0])).length();
-                hinges.push(HingeRest::new(l, stiffness, rest_angle(h.edge)).map_err(|source| {
-                    EnergyBuildError::Rest { kind: "crease", element: h.edge as usize, source }
-                })?);
+                hinges.push(HingeRest::new(l, stiffness, rest_angle(h.edge)).map_err(
+                    |source| EnergyBuildError::Rest {
+                        kind: "crease",
+                        element: h.edge as usize,
+                        source,
+                    },
+                )?);
                 hinge_corners.push(h.corners);
                 hinge_edges.push(h.edge);
             }
@@ -200,18 +216,33 @@ impl ShellEnergy {
         let p = Projection::None;
         let m = &self.material;
         for (e, (rest, cs)) in self.membrane.iter().zip(&self.membrane_corners).enumerate() {
-            let l = membrane::evaluate(rest, m, &config.corners(cs), Order::Hessian, p)
-                .map_err(|source| ElementError { kind: "membrane", element: e, source })?;
+            let l = membrane::evaluate(rest, m, &config.corners(cs), Order::Hessian, p).map_err(
+                |source| ElementError {
+                    kind: "membrane",
+                    element: e,
+                    source,
+                },
+            )?;
             visit(cs, l.hessian.as_flattened(), 9);
         }
         for (e, (rest, cs)) in self.bending.iter().zip(&self.bending_corners).enumerate() {
-            let l = bending::evaluate(rest, m, &config.corners(cs), Order::Hessian, p)
-                .map_err(|source| ElementError { kind: "bending", element: e, source })?;
+            let l = bending::evaluate(rest, m, &config.corners(cs), Order::Hessian, p).map_err(
+                |source| ElementError {
+                    kind: "bending",
+                    element: e,
+                    source,
+                },
+            )?;
             visit(cs, l.hessian.as_flattened(), 18);
         }
         for (e, (rest, cs)) in self.hinges.iter().zip(&self.hinge_corners).enumerate() {
-            let l = hinge::evaluate(rest, &config.corners(cs), Order::Hessian, p)
-                .map_err(|source| ElementError { kind: "crease", element: e, source })?;
+            let l = hinge::evaluate(rest, &config.corners(cs), Order::Hessian, p).map_err(
+                |source| ElementError {
+                    kind: "crease",
+                    element: e,
+                    source,
+                },
+            )?;
             visit(cs, l.hessian.as_flattened(), 12);
         }
         Ok(())
@@ -244,12 +275,25 @@ impl ShellSystem {
         entries.extend((0..dofs.len() as u32).map(|d| (d, d)));
         let pattern = GlobalPattern::new(dofs.len(), &entries);
         let triplets = vec![0.0; pattern.triplets()];
-        Self { energy, dofs, membrane_plan, bending_plan, hinge_plan, pattern, triplets }
+        Self {
+            energy,
+            dofs,
+            membrane_plan,
+            bending_plan,
+            hinge_plan,
+            pattern,
+            triplets,
+        }
     }
 
     /// The energy's rest data.
     pub fn energy(&self) -> &ShellEnergy {
         &self.energy
+    }
+
+    /// Gives the rest data back.
+    pub fn into_energy(self) -> ShellEnergy {
+        self.energy
     }
 
     /// Mutable rest data (e.g. to switch the Hessian projection).
@@ -277,7 +321,11 @@ impl ShellSystem {
         hessian: Option<&mut [f64]>,
     ) -> Result<EnergySplit, ElementError> {
         grad.fill(0.0);
-        let order = if hessian.is_none() && order == Order::Hessian { Order::Gradient } else { order };
+        let order = if hessian.is_none() && order == Order::Hessian {
+            Order::Gradient
+        } else {
+            order
+        };
         let e = &self.energy;
         let (m, p) = (&e.material, e.projection);
         let trip = &mut self.triplets;
@@ -311,6 +359,10 @@ impl ShellSystem {
         if let Some(h) = hessian {
             self.pattern.gather(trip, h);
         }
-        Ok(EnergySplit { membrane, bending, crease })
+        Ok(EnergySplit {
+            membrane,
+            bending,
+            crease,
+        })
     }
 }

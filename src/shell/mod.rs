@@ -51,8 +51,12 @@ impl<const N: usize> LocalEval<N> {
     }
 }
 
+pub mod assembly;
 pub mod bending;
+pub mod config;
 pub mod dihedral;
+pub mod dofs;
+pub mod energy;
 pub mod error;
 pub mod fd_check;
 pub mod hinge;

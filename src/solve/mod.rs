@@ -2,8 +2,10 @@
 //! a backtracking line search.
 
 pub mod ldlt;
+pub mod newton;
 
 pub use ldlt::{Inertia, SparseLdlt, SymmetricPattern};
+pub use newton::{NewtonError, NewtonReport, NewtonSettings, Objective, newton};
 
 /// Failures of the linear solvers.
 #[derive(Debug, thiserror::Error)]

@@ -1,0 +1,349 @@
+//! Plate homogenization of a folded cell (DESIGN §6, paper Sec. 5): plastic reset, relaxation
+//! to equilibrium, six macro fields, one factorization of the fluctuation Hessian with six
+//! right-hand sides, and K per unit projected area about the centroid plane.
+
+pub mod macro_fields;
+pub mod relax;
+
+use std::time::Instant;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::material::Material;
+use crate::mesh::PeriodicMesh;
+use crate::shell::Order;
+use crate::shell::assembly::ElementError;
+use crate::shell::config::CellConfig;
+use crate::shell::dofs::Gauge;
+use crate::shell::energy::{CreaseModel, EnergyBuildError, ShellEnergy, ShellSystem, edge_angles};
+use crate::solve::{Inertia, NewtonError, NewtonReport, NewtonSettings, SolveError, SparseLdlt};
+use crate::stiffness::PlateStiffness;
+pub use macro_fields::macro_displacement;
+pub use relax::relax;
+
+/// Settings of [`homogenize`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct HomogenizeSettings {
+    /// Crease stiffness after the plastic reset (DESIGN §4.3): the material default, or a
+    /// measured rotational spring.
+    pub crease_model: CreaseModel,
+    /// Newton settings of the relaxation; `gradient_tolerance` is relative to E h L (a force).
+    pub relax: NewtonSettings,
+    /// Skip the relaxation (only for states known to be in equilibrium, e.g. in tests).
+    pub skip_relaxation: bool,
+}
+
+impl Default for HomogenizeSettings {
+    fn default() -> Self {
+        Self {
+            crease_model: CreaseModel::MaterialDefault,
+            relax: NewtonSettings {
+                gradient_tolerance: 1e-10,
+                ..NewtonSettings::default()
+            },
+            skip_relaxation: false,
+        }
+    }
+}
+
+/// Wall-clock seconds of each stage.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct HomogenizeTimings {
+    /// Plastic reset (rest angles, rest data).
+    pub reset: f64,
+    /// Relaxation to equilibrium (Newton).
+    pub relax: f64,
+    /// Symbolic analysis of the fluctuation Hessian.
+    pub symbolic: f64,
+    /// Assembly of the fluctuation Hessian.
+    pub assemble: f64,
+    /// Numeric LDL^T of the fluctuation Hessian.
+    pub factorize: f64,
+    /// Six right-hand sides and their solves.
+    pub solve: f64,
+    /// The K integration pass.
+    pub integrate: f64,
+    /// Total.
+    pub total: f64,
+}
+
+/// The result of a homogenization.
+#[derive(Clone, Debug, Serialize)]
+pub struct Homogenized {
+    /// K per unit projected area about `reference_plane_z`.
+    pub stiffness: PlateStiffness,
+    /// z of the reference plane (area-weighted centroid of the relaxed cell) [m].
+    pub reference_plane_z: f64,
+    /// Projected cell area |t_a x t_b| of the relaxed cell [m^2].
+    pub cell_area: f64,
+    /// The relaxed equilibrium K is taken at.
+    #[serde(skip)]
+    pub relaxed: CellConfig,
+    /// How far the relaxation moved the vertices (largest displacement) [m].
+    pub relaxation_max_displacement: f64,
+    /// The relaxation's Newton report.
+    pub relaxation: NewtonReport,
+    /// Inertia of the fluctuation Hessian (all positive).
+    pub fluctuation_inertia: Inertia,
+    /// Unknowns of the fluctuation system.
+    pub fluctuation_unknowns: usize,
+    /// Non-zeros of its factor L.
+    pub factor_nnz: usize,
+    /// Timings.
+    pub timings: HomogenizeTimings,
+}
+
+/// Why a homogenization failed.
+#[derive(Debug, thiserror::Error)]
+pub enum HomogenizeError {
+    /// The cell state does not fit the mesh.
+    #[error("the cell state has {given} vertex positions, the mesh {expected}")]
+    StateMismatch {
+        /// Positions given.
+        given: usize,
+        /// Mesh vertices.
+        expected: usize,
+    },
+    /// The state holds NaN or infinite coordinates.
+    #[error("the cell state holds NaN or infinite coordinates")]
+    NonFiniteState,
+    /// The tiling vectors are degenerate.
+    #[error("the tiling vectors are parallel or zero (projected cell area {area:e} m^2)")]
+    DegenerateTiling {
+        /// |t_a x t_b|.
+        area: f64,
+    },
+    /// Rest data could not be built.
+    #[error(transparent)]
+    Build(#[from] EnergyBuildError),
+    /// An element could not be evaluated.
+    #[error(transparent)]
+    Element(#[from] ElementError),
+    /// The relaxation to equilibrium failed.
+    #[error("relaxation to equilibrium failed: {0}")]
+    Relax(#[from] NewtonError),
+    /// A linear solve failed.
+    #[error("fluctuation solve: {0}")]
+    Solve(#[from] SolveError),
+    /// The fluctuation Hessian is not positive definite: the folded cell has a mechanism (or
+    /// is not at a stable equilibrium), and K would be meaningless.
+    #[error(
+        "the fluctuation Hessian is not positive definite ({} negative, {} zero pivots of {}): the cell has a zero-energy mechanism or is not at a stable equilibrium; K is not defined",
+        inertia.negative, inertia.zero, inertia.positive + inertia.negative + inertia.zero
+    )]
+    Indefinite {
+        /// Inertia of the fluctuation Hessian.
+        inertia: Inertia,
+    },
+    /// A number of the result came out NaN or infinite.
+    #[error("the stiffness came out non-finite")]
+    NonFiniteResult,
+}
+
+/// Rotates a state rigidly so that the tiling vectors are level (z = 0) and `t_a` points along
+/// the flat lattice vector `a` (the folding gauge, DESIGN §3), keeping vertex 0 in place.
+pub fn canonicalize(mesh: &PeriodicMesh, config: &CellConfig) -> CellConfig {
+    let n = config.ta.cross(config.tb).normalize();
+    let to_up = glam::DQuat::from_rotation_arc(n, DVec3::Z);
+    let ta = to_up * config.ta;
+    let a = DVec3::new(mesh.lattice.a.x, mesh.lattice.a.y, 0.0).normalize();
+    let angle = a.y.atan2(a.x) - ta.y.atan2(ta.x);
+    let q = glam::DQuat::from_rotation_z(angle) * to_up;
+    let origin = config.positions[0];
+    CellConfig {
+        positions: config
+            .positions
+            .iter()
+            .map(|&p| origin + q * (p - origin))
+            .collect(),
+        ta: {
+            let t = q * config.ta;
+            DVec3::new(t.x, t.y, 0.0)
+        },
+        tb: {
+            let t = q * config.tb;
+            DVec3::new(t.x, t.y, 0.0)
+        },
+    }
+}
+
+/// Homogenizes a folded cell state into its plate stiffness (DESIGN §6).
+pub fn homogenize(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    state: &CellConfig,
+    settings: &HomogenizeSettings,
+) -> Result<Homogenized, HomogenizeError> {
+    let t_total = Instant::now();
+    let mut timings = HomogenizeTimings::default();
+    if state.positions.len() != mesh.vertex_count() {
+        return Err(HomogenizeError::StateMismatch {
+            given: state.positions.len(),
+            expected: mesh.vertex_count(),
+        });
+    }
+    if !state.is_finite() {
+        return Err(HomogenizeError::NonFiniteState);
+    }
+    let area = state.projected_area();
+    let scale = mesh.lattice.signed_area().abs();
+    if !(area > 1e-12 * scale) {
+        return Err(HomogenizeError::DegenerateTiling { area });
+    }
+
+    // 1. Plastic reset: crease rest angles := current angles.
+    let t = Instant::now();
+    let config = canonicalize(mesh, state);
+    let angles = edge_angles(mesh, &config)?;
+    let energy = ShellEnergy::new(mesh, *material, settings.crease_model, Some(&angles))?;
+    timings.reset = t.elapsed().as_secs_f64();
+
+    // 2. Relax to equilibrium with the tiling vectors free.
+    let t = Instant::now();
+    let (relaxed, relaxation, energy) = if settings.skip_relaxation {
+        (config.clone(), NewtonReport::default(), energy)
+    } else {
+        relax(mesh, energy, config.clone(), &settings.relax)?
+    };
+    timings.relax = t.elapsed().as_secs_f64();
+    let relaxation_max_displacement = relaxed
+        .positions
+        .iter()
+        .zip(&config.positions)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+
+    // 3. Fluctuation Hessian (tiling fixed, vertex 0 pinned), factorized once.
+    let t = Instant::now();
+    let mut system = ShellSystem::new(energy, mesh, Gauge::Fluctuation { pinned: 0 });
+    let ndofs = system.dofs().len();
+    let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
+    timings.symbolic = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let mut grad = vec![0.0; ndofs];
+    let mut hess = vec![0.0; system.pattern().nnz()];
+    system.evaluate(&relaxed, Order::Hessian, &mut grad, Some(&mut hess))?;
+    timings.assemble = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let inertia = match ldlt.factorize(&hess) {
+        Ok(i) => i,
+        Err(SolveError::ZeroPivot(_)) => {
+            return Err(HomogenizeError::Indefinite {
+                inertia: Inertia {
+                    positive: 0,
+                    negative: 0,
+                    zero: ndofs,
+                },
+            });
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if !inertia.is_positive_definite() {
+        return Err(HomogenizeError::Indefinite { inertia });
+    }
+    timings.factorize = t.elapsed().as_secs_f64();
+
+    // 4. Macro fields at every corner, right-hand sides -H u_bar, six solves.
+    let t = Instant::now();
+    let centroid = relaxed.centroid(mesh);
+    let dofs = system.dofs().clone();
+    let ubar =
+        |c: crate::mesh::Corner, k: usize| macro_displacement(k, relaxed.corner(c) - centroid);
+    let mut rhs = faer::Mat::<f64>::zeros(ndofs, 6);
+    system
+        .energy()
+        .for_each_hessian(&relaxed, |corners, h, n| {
+            for k in 0..6 {
+                let u: Vec<f64> = corners
+                    .iter()
+                    .flat_map(|&c| ubar(c, k).to_array())
+                    .collect();
+                for (l, c) in corners.iter().enumerate() {
+                    if let Some(base) = dofs.vertex_dof(c.vertex) {
+                        for axis in 0..3 {
+                            let row = &h[(3 * l + axis) * n..(3 * l + axis + 1) * n];
+                            let f: f64 = row.iter().zip(&u).map(|(a, b)| a * b).sum();
+                            rhs[(base as usize + axis, k)] -= f;
+                        }
+                    }
+                }
+            }
+        })?;
+    ldlt.solve_in_place(rhs.as_mut())?;
+    timings.solve = t.elapsed().as_secs_f64();
+
+    // 5. K_ij = u_i^T H u_j / area with u = u_bar + u_tilde at every corner (paper eq. 20).
+    let t = Instant::now();
+    let fluct = |c: crate::mesh::Corner, k: usize| match dofs.vertex_dof(c.vertex) {
+        Some(b) => DVec3::new(
+            rhs[(b as usize, k)],
+            rhs[(b as usize + 1, k)],
+            rhs[(b as usize + 2, k)],
+        ),
+        None => DVec3::ZERO,
+    };
+    let mut kmat = [[0.0f64; 6]; 6];
+    system
+        .energy()
+        .for_each_hessian(&relaxed, |corners, h, n| {
+            let u: Vec<Vec<f64>> = (0..6)
+                .map(|k| {
+                    corners
+                        .iter()
+                        .flat_map(|&c| (ubar(c, k) + fluct(c, k)).to_array())
+                        .collect()
+                })
+                .collect();
+            let hu: Vec<Vec<f64>> = u
+                .iter()
+                .map(|uk| {
+                    (0..n)
+                        .map(|r| {
+                            h[r * n..(r + 1) * n]
+                                .iter()
+                                .zip(uk)
+                                .map(|(a, b)| a * b)
+                                .sum()
+                        })
+                        .collect()
+                })
+                .collect();
+            for i in 0..6 {
+                for j in i..6 {
+                    kmat[i][j] += u[i].iter().zip(&hu[j]).map(|(a, b)| a * b).sum::<f64>();
+                }
+            }
+        })?;
+    for i in 0..6 {
+        for j in 0..i {
+            kmat[i][j] = kmat[j][i];
+        }
+    }
+    let cell_area = relaxed.projected_area();
+    for row in kmat.iter_mut() {
+        for v in row.iter_mut() {
+            *v /= cell_area;
+        }
+    }
+    timings.integrate = t.elapsed().as_secs_f64();
+    if kmat.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(HomogenizeError::NonFiniteResult);
+    }
+    timings.total = t_total.elapsed().as_secs_f64();
+    Ok(Homogenized {
+        stiffness: PlateStiffness { k: kmat },
+        reference_plane_z: centroid.z,
+        cell_area,
+        relaxed,
+        relaxation_max_displacement,
+        relaxation,
+        fluctuation_inertia: inertia,
+        fluctuation_unknowns: ndofs,
+        factor_nnz: ldlt.factor_nnz(),
+        timings,
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,266 @@
+//! Newton's method with a backtracking (Armijo) line search over a sparse Hessian with a fixed
+//! pattern, an optional rank-one term handled by Sherman-Morrison, and a diagonal shift when
+//! the Hessian is not positive definite.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Inertia, SolveError, SparseLdlt, SymmetricPattern};
+
+/// A smooth objective over reduced unknowns.
+pub trait Objective {
+    /// The point type the objective is evaluated at.
+    type State: Clone;
+    /// The fixed lower-triangle pattern of the Hessian.
+    fn pattern(&self) -> &SymmetricPattern;
+    /// Objective value.
+    fn value(&mut self, state: &Self::State) -> Result<f64, String>;
+    /// Value, gradient and Hessian (values in pattern order).
+    fn derivatives(
+        &mut self,
+        state: &Self::State,
+        grad: &mut [f64],
+        hessian: &mut [f64],
+    ) -> Result<f64, String>;
+    /// An extra rank-one Hessian term `w u u^T` of the last [`Objective::derivatives`] call, if
+    /// any (never added to the sparse matrix: it would couple every unknown it touches).
+    fn rank_one(&self) -> Option<(&[f64], f64)> {
+        None
+    }
+    /// The state `state + step * dq`.
+    fn advance(&self, state: &Self::State, dq: &[f64], step: f64) -> Self::State;
+}
+
+/// Settings of [`newton`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NewtonSettings {
+    /// Converged when the largest gradient entry is at most this [J/m or J/unit].
+    pub gradient_tolerance: f64,
+    /// Most Newton iterations.
+    pub max_iterations: usize,
+    /// Most halvings of the step in one line search.
+    pub max_line_search_steps: usize,
+    /// Armijo sufficient-decrease constant.
+    pub armijo: f64,
+    /// Shift the Hessian by `mu * max|H_ii|` (growing x10 from `initial_shift`) until it is
+    /// positive definite; with `false` an indefinite Hessian is an error.
+    pub allow_shift: bool,
+    /// First relative shift tried when the Hessian is not positive definite.
+    pub initial_shift: f64,
+}
+
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        Self {
+            gradient_tolerance: 1e-10,
+            max_iterations: 50,
+            max_line_search_steps: 40,
+            armijo: 1e-4,
+            allow_shift: true,
+            initial_shift: 1e-10,
+        }
+    }
+}
+
+/// Why Newton stopped without converging.
+#[derive(Debug, thiserror::Error)]
+pub enum NewtonError {
+    /// The iteration limit was reached.
+    #[error(
+        "Newton did not converge in {iterations} iterations (largest gradient entry {gradient:e})"
+    )]
+    MaxIterations {
+        /// Iterations done.
+        iterations: usize,
+        /// Largest gradient entry at the end.
+        gradient: f64,
+    },
+    /// The linear solve failed.
+    #[error("Newton iteration {iteration}: {source}")]
+    Factorization {
+        /// Iteration.
+        iteration: usize,
+        /// The linear-solver error.
+        source: SolveError,
+    },
+    /// The Hessian stayed indefinite under every shift tried (or shifting was not allowed).
+    #[error("Newton iteration {iteration}: the Hessian is not positive definite ({inertia:?})")]
+    Indefinite {
+        /// Iteration.
+        iteration: usize,
+        /// Inertia of the last factorization.
+        inertia: Inertia,
+    },
+    /// No step length decreased the objective.
+    #[error(
+        "Newton iteration {iteration}: the line search found no decrease (directional derivative {slope:e})"
+    )]
+    LineSearch {
+        /// Iteration.
+        iteration: usize,
+        /// g . dq of the failed direction.
+        slope: f64,
+    },
+    /// The objective could not be evaluated (e.g. a degenerate element).
+    #[error("Newton iteration {iteration}: {message}")]
+    Objective {
+        /// Iteration.
+        iteration: usize,
+        /// What the objective reported.
+        message: String,
+    },
+}
+
+/// What a converged Newton solve did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct NewtonReport {
+    /// Newton iterations (factorizations with a successful step).
+    pub iterations: usize,
+    /// Numeric factorizations, shifted retries included.
+    pub factorizations: usize,
+    /// Final objective value.
+    pub value: f64,
+    /// Largest gradient entry at the end.
+    pub gradient: f64,
+    /// Seconds spent in numeric factorization and solves.
+    pub linear_solve_s: f64,
+    /// Seconds spent assembling derivatives.
+    pub assembly_s: f64,
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Minimizes `objective` from `state` with a reused symbolic factorization `ldlt` (built once
+/// for `objective.pattern()`). Returns the minimizer and a report.
+pub fn newton<O: Objective>(
+    objective: &mut O,
+    state: O::State,
+    ldlt: &mut SparseLdlt,
+    settings: &NewtonSettings,
+) -> Result<(O::State, NewtonReport), NewtonError> {
+    let n = objective.pattern().dim();
+    let mut grad = vec![0.0; n];
+    let mut hess = vec![0.0; objective.pattern().nnz()];
+    let mut shifted = vec![0.0; hess.len()];
+    let diag_slots: Vec<usize> = (0..n)
+        .map(|i| objective.pattern().slot(i, i).expect("diagonal in pattern"))
+        .collect();
+    let mut report = NewtonReport::default();
+    let mut state = state;
+    let mut shift = 0.0f64;
+    for iteration in 0..=settings.max_iterations {
+        let t = std::time::Instant::now();
+        let value = objective
+            .derivatives(&state, &mut grad, &mut hess)
+            .map_err(|message| NewtonError::Objective { iteration, message })?;
+        report.assembly_s += t.elapsed().as_secs_f64();
+        report.value = value;
+        report.gradient = inf_norm(&grad);
+        if report.gradient <= settings.gradient_tolerance {
+            return Ok((state, report));
+        }
+        if iteration == settings.max_iterations {
+            break;
+        }
+        let t = std::time::Instant::now();
+        let scale = diag_slots
+            .iter()
+            .fold(0.0f64, |m, &k| m.max(hess[k].abs()))
+            .max(f64::MIN_POSITIVE);
+        // Factor H + shift * scale * I, raising the shift until it is positive definite; the
+        // shift relaxes again after a success.
+        shift = if shift > 0.0 { shift * 0.1 } else { 0.0 };
+        if shift < settings.initial_shift {
+            shift = 0.0;
+        }
+        let mut tries = 0;
+        loop {
+            shifted.copy_from_slice(&hess);
+            if shift > 0.0 {
+                for &k in &diag_slots {
+                    shifted[k] += shift * scale;
+                }
+            }
+            report.factorizations += 1;
+            let outcome = ldlt.factorize(&shifted);
+            let inertia = match outcome {
+                Ok(i) => i,
+                Err(SolveError::ZeroPivot(_)) => Inertia {
+                    positive: 0,
+                    negative: 0,
+                    zero: n,
+                },
+                Err(source) => return Err(NewtonError::Factorization { iteration, source }),
+            };
+            if inertia.is_positive_definite() {
+                break;
+            }
+            tries += 1;
+            if !settings.allow_shift || tries > 30 {
+                return Err(NewtonError::Indefinite { iteration, inertia });
+            }
+            shift = if shift == 0.0 {
+                settings.initial_shift
+            } else {
+                shift * 10.0
+            };
+        }
+        // dq = -(H + w u u^T)^-1 g by Sherman-Morrison on the sparse factorization.
+        let mut dq: Vec<f64> = grad.iter().map(|g| -g).collect();
+        ldlt.solve_vec(&mut dq)
+            .map_err(|source| NewtonError::Factorization { iteration, source })?;
+        if let Some((u, w)) = objective.rank_one() {
+            let mut z = u.to_vec();
+            ldlt.solve_vec(&mut z)
+                .map_err(|source| NewtonError::Factorization { iteration, source })?;
+            let denom = 1.0 + w * dot(u, &z);
+            let coef = w * dot(u, &dq) / denom;
+            for (d, zi) in dq.iter_mut().zip(&z) {
+                *d -= coef * zi;
+            }
+        }
+        report.linear_solve_s += t.elapsed().as_secs_f64();
+        let slope = dot(&grad, &dq);
+        if !(slope < 0.0) {
+            return Err(NewtonError::LineSearch { iteration, slope });
+        }
+        let mut step = 1.0;
+        let mut accepted = None;
+        // Near the minimum the predicted decrease drops below the round-off of the objective
+        // and Armijo cannot tell; the Newton step is then taken as it is.
+        if -slope <= 1e-13 * value.abs() {
+            let trial = objective.advance(&state, &dq, 1.0);
+            if objective.value(&trial).is_ok_and(|v| v.is_finite()) {
+                accepted = Some(trial);
+            }
+        }
+        for _ in 0..settings.max_line_search_steps {
+            if accepted.is_some() {
+                break;
+            }
+            let trial = objective.advance(&state, &dq, step);
+            if let Ok(v) = objective.value(&trial)
+                && v.is_finite()
+                && v <= value + settings.armijo * step * slope
+            {
+                accepted = Some(trial);
+                break;
+            }
+            step *= 0.5;
+        }
+        match accepted {
+            Some(s) => state = s,
+            None => return Err(NewtonError::LineSearch { iteration, slope }),
+        }
+        report.iterations += 1;
+    }
+    Err(NewtonError::MaxIterations {
+        iterations: report.iterations,
+        gradient: report.gradient,
+    })
+}
