@@ -1,0 +1,271 @@
+//! Cell state files: a folded (or flat) cell with everything needed to recompute its energy,
+//! as JSON, written atomically.
+//!
+//! ```json
+//! { "format": "foldmat-cell-state", "version": 1,
+//!   "pattern": { ...the pattern, as in its TOML... } | null, "pattern_path": "patterns/pleat.toml" | null,
+//!   "material": { "youngs_modulus": 3e9, "poisson_ratio": 0.3, "thickness": 1.5e-4 },
+//!   "mesh": { "lattice": {"a": [x, y], "b": [x, y]}, "rest_positions": [[x, y], ...],
+//!             "triangles": [[{"vertex": 0, "offset": [0, 0]}, ...], ...],
+//!             "creases": [{"ends": [corner, corner], "crease": 0, "assignment": "M"}, ...] },
+//!   "config": { "positions": [[x, y, z], ...], "ta": [x, y, z], "tb": [x, y, z] } }
+//! ```
+//! Rest data is the flat pattern (rest positions, zero rest curvature); crease rest angles of
+//! the plastic reset are recomputed from the configuration.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::material::Material;
+use crate::mesh::{Corner, CreaseTag, MeshError, PeriodicMesh};
+use crate::pattern::{Pattern, write_atomic};
+use crate::shell::config::CellConfig;
+
+/// The format tag of a state file.
+pub const STATE_FORMAT: &str = "foldmat-cell-state";
+
+/// A crease edge of a stored mesh.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CreaseEdgeRecord {
+    /// The edge's two corners.
+    pub ends: [Corner; 2],
+    /// Crease index in the pattern.
+    pub crease: u32,
+    /// Mountain or valley.
+    pub assignment: crate::mesh::Assignment,
+}
+
+/// A periodic mesh as stored in a state file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshRecord {
+    /// Lattice vectors [m].
+    pub lattice: crate::lattice::Lattice,
+    /// Rest positions of master vertices [m].
+    pub rest_positions: Vec<glam::DVec2>,
+    /// Triangles as corners.
+    pub triangles: Vec<[Corner; 3]>,
+    /// Crease edges.
+    pub creases: Vec<CreaseEdgeRecord>,
+}
+
+impl MeshRecord {
+    /// Record of a mesh.
+    pub fn from_mesh(mesh: &PeriodicMesh) -> Self {
+        Self {
+            lattice: mesh.lattice,
+            rest_positions: mesh.rest_positions.clone(),
+            triangles: mesh.triangles.clone(),
+            creases: mesh
+                .edges
+                .iter()
+                .filter_map(|e| {
+                    e.crease.map(|t| CreaseEdgeRecord { ends: e.ends, crease: t.crease, assignment: t.assignment })
+                })
+                .collect(),
+        }
+    }
+
+    /// Rebuilds and validates the mesh.
+    pub fn to_mesh(&self) -> Result<PeriodicMesh, MeshError> {
+        let creases: Vec<_> = self
+            .creases
+            .iter()
+            .map(|c| (c.ends[0], c.ends[1], CreaseTag { crease: c.crease, assignment: c.assignment }))
+            .collect();
+        PeriodicMesh::new(self.lattice, self.rest_positions.clone(), self.triangles.clone(), &creases)
+    }
+}
+
+/// The on-disk state.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StateFile {
+    /// Always [`STATE_FORMAT`].
+    pub format: String,
+    /// Format version (1).
+    pub version: u32,
+    /// The pattern the mesh was made from, embedded, if known.
+    pub pattern: Option<Pattern>,
+    /// Path of the pattern file, if it came from one.
+    pub pattern_path: Option<String>,
+    /// Sheet material.
+    pub material: Material,
+    /// The mesh.
+    pub mesh: MeshRecord,
+    /// Deformed positions and tiling vectors.
+    pub config: CellConfig,
+}
+
+/// A cell state in memory: mesh, material and configuration.
+#[derive(Clone, Debug)]
+pub struct CellState {
+    /// The pattern, if known.
+    pub pattern: Option<Pattern>,
+    /// Path of the pattern file, if known.
+    pub pattern_path: Option<String>,
+    /// Sheet material.
+    pub material: Material,
+    /// The periodic mesh.
+    pub mesh: PeriodicMesh,
+    /// The configuration.
+    pub config: CellConfig,
+}
+
+/// Problems reading or writing a state file.
+#[derive(Debug, thiserror::Error)]
+pub enum StateError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The JSON is malformed or does not follow the schema.
+    #[error("{path}: not a valid cell state: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// What is wrong (with line and column).
+        message: String,
+    },
+    /// The file is valid JSON of another format or version.
+    #[error("{path}: format {format:?} version {version} is not a foldmat cell state version 1")]
+    Format {
+        /// The file.
+        path: String,
+        /// Format tag found.
+        format: String,
+        /// Version found.
+        version: u32,
+    },
+    /// The mesh is inconsistent.
+    #[error("{path}: mesh: {source}")]
+    Mesh {
+        /// The file.
+        path: String,
+        /// The mesh problem.
+        source: MeshError,
+    },
+    /// The configuration does not fit the mesh or holds non-finite numbers.
+    #[error("{path}: configuration: {message}")]
+    Config {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl CellState {
+    /// Serializes to the state-file JSON.
+    pub fn to_json(&self) -> String {
+        let file = StateFile {
+            format: STATE_FORMAT.into(),
+            version: 1,
+            pattern: self.pattern.clone(),
+            pattern_path: self.pattern_path.clone(),
+            material: self.material,
+            mesh: MeshRecord::from_mesh(&self.mesh),
+            config: self.config.clone(),
+        };
+        serde_json::to_string_pretty(&file).expect("state serializes")
+    }
+
+    /// Parses and validates state-file JSON; `source` names it in messages.
+    pub fn from_json(text: &str, source: &str) -> Result<Self, StateError> {
+        let path = source.to_string();
+        let file: StateFile = serde_json::from_str(text).map_err(|e| StateError::Parse {
+            path: path.clone(),
+            message: format!("{e} (line {}, column {})", e.line(), e.column()),
+        })?;
+        if file.format != STATE_FORMAT || file.version != 1 {
+            return Err(StateError::Format { path, format: file.format, version: file.version });
+        }
+        let mesh = file.mesh.to_mesh().map_err(|source| StateError::Mesh { path: path.clone(), source })?;
+        file.material.validate().map_err(|message| StateError::Config { path: path.clone(), message })?;
+        let n = mesh.vertex_count();
+        if file.config.positions.len() != n {
+            return Err(StateError::Config {
+                path,
+                message: format!("{} positions for {n} mesh vertices", file.config.positions.len()),
+            });
+        }
+        if !file.config.is_finite() {
+            return Err(StateError::Config { path, message: "NaN or infinite coordinates".into() });
+        }
+        Ok(Self { pattern: file.pattern, pattern_path: file.pattern_path, material: file.material, mesh, config: file.config })
+    }
+
+    /// Reads a state file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, StateError> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|source| StateError::Io { path: p.display().to_string(), source })?;
+        Self::from_json(&text, &p.display().to_string())
+    }
+
+    /// Writes the state atomically (temporary file in the same folder, then rename).
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<(), StateError> {
+        let p = path.as_ref();
+        write_atomic(p, self.to_json().as_bytes()).map_err(|source| StateError::Io { path: p.display().to_string(), source })
+    }
+}
+
+/// Hand-made cell states with known geometry, for validation.
+pub mod examples {
+    use glam::{DVec2, DVec3};
+
+    use super::CellState;
+    use crate::lattice::Lattice;
+    use crate::material::Material;
+    use crate::mesh::{Assignment, Corner, CreaseTag, MeshError, PeriodicMesh};
+    use crate::shell::config::CellConfig;
+
+    /// The pleat (square cell of side `length`, a mountain crease at x = L/4 and a valley at
+    /// x = 3L/4, both along y) folded rigidly into a zigzag: flat facets inclined at
+    /// +-fold/2, so both creases have fold angle `fold_angle_deg` (mountain negative). The
+    /// mesh is the regular `n x n` lattice mesh (`n` a multiple of 4), so the creases are
+    /// mesh edges. The tiling vector across the pleats shortens to L cos(fold/2).
+    pub fn pleat_zigzag(length: f64, fold_angle_deg: f64, n: usize) -> Result<CellState, MeshError> {
+        assert!(n % 4 == 0 && n >= 4, "n must be a positive multiple of 4");
+        let lattice = Lattice { a: DVec2::new(length, 0.0), b: DVec2::new(0.0, length) };
+        let base = PeriodicMesh::regular(lattice, n, n)?;
+        let mut creases = vec![];
+        for (i, crease, assignment) in [(n / 4, 0, Assignment::Mountain), (3 * n / 4, 1, Assignment::Valley)] {
+            for j in 0..n {
+                let v0 = (i + j * n) as u32;
+                let v1 = (i + ((j + 1) % n) * n) as u32;
+                let off = if j + 1 == n { [0, 1] } else { [0, 0] };
+                creases.push((Corner::new(v0, [0, 0]), Corner::new(v1, off), CreaseTag { crease, assignment }));
+            }
+        }
+        let mesh = PeriodicMesh::new(lattice, base.rest_positions.clone(), base.triangles.clone(), &creases)?;
+        let phi = 0.5 * fold_angle_deg.to_radians();
+        let (c, s) = (phi.cos(), phi.sin());
+        // Arc length X along the profile -> (x, z): up at slope phi to L/4, down to 3L/4, up to L.
+        let profile = |x: f64| {
+            let q = length / 4.0;
+            if x <= q {
+                (x * c, x * s)
+            } else if x <= 3.0 * q {
+                (x * c, (2.0 * q - x) * s)
+            } else {
+                (x * c, (x - length) * s)
+            }
+        };
+        let positions = mesh
+            .rest_positions
+            .iter()
+            .map(|p| {
+                let (x, z) = profile(p.x);
+                DVec3::new(x, p.y, z)
+            })
+            .collect();
+        let config = CellConfig { positions, ta: DVec3::new(length * c, 0.0, 0.0), tb: DVec3::new(0.0, length, 0.0) };
+        Ok(CellState { pattern: None, pattern_path: None, material: Material::default(), mesh, config })
+    }
+}
