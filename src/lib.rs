@@ -7,6 +7,7 @@
 pub mod lattice;
 pub mod material;
 pub mod mesh;
+pub mod pattern;
 pub mod shell;
 pub mod stiffness;
 

@@ -1,0 +1,201 @@
+//! Plane geometry shared by pattern validation and the mesher: segment tests, curve sampling,
+//! and wrapping crease polylines into the unit cell.
+
+use glam::DVec2;
+use kurbo::{CubicBez, ParamCurve, ParamCurveArclen, Point};
+
+use super::CreaseCurve;
+use crate::lattice::Lattice;
+
+/// Lattice coordinates closer than this to 0 or 1 are snapped onto the cell boundary.
+pub const UV_SNAP: f64 = 1e-12;
+
+/// Distance from `p` to segment `a`-`b` and the parameter of the closest point.
+pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> (f64, f64) {
+    let d = b - a;
+    let len2 = d.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(d) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a + t * d - p).length(), t)
+}
+
+/// Parameters `(t, s)` where the lines through `p0`-`p1` and `q0`-`q1` cross
+/// (`p0 + t (p1 - p0) = q0 + s (q1 - q0)`), or `None` when they are (nearly) parallel.
+pub fn line_intersection(p0: DVec2, p1: DVec2, q0: DVec2, q1: DVec2) -> Option<(f64, f64)> {
+    let r = p1 - p0;
+    let s = q1 - q0;
+    let den = r.perp_dot(s);
+    let scale = r.length() * s.length();
+    if den.abs() <= 1e-14 * scale || scale == 0.0 {
+        return None;
+    }
+    let w = q0 - p0;
+    Some((w.perp_dot(s) / den, w.perp_dot(r) / den))
+}
+
+fn pt(p: DVec2) -> Point {
+    Point::new(p.x, p.y)
+}
+
+/// The cubic Bezier of four control points as a kurbo curve.
+pub fn cubic(points: &[DVec2; 4]) -> CubicBez {
+    CubicBez::new(pt(points[0]), pt(points[1]), pt(points[2]), pt(points[3]))
+}
+
+/// Arc length of a crease curve [m].
+pub fn curve_length(curve: &CreaseCurve) -> f64 {
+    match curve {
+        CreaseCurve::Segment { from, to } => (*to - *from).length(),
+        CreaseCurve::Polyline { points } => points.windows(2).map(|w| (w[1] - w[0]).length()).sum(),
+        CreaseCurve::CubicBezier { points } => cubic(points).arclen(1e-12 * scale_of(points)),
+    }
+}
+
+fn scale_of(points: &[DVec2]) -> f64 {
+    points
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.abs().max_element()))
+        .max(f64::MIN_POSITIVE)
+}
+
+/// The crease as a polyline in pattern coordinates [m], with the largest distance between the
+/// curve and the polyline (0 for straight pieces, which are kept exact). A Bezier is sampled at
+/// equal arc length with pieces no longer than `spacing` (and at least `min_pieces` of them);
+/// the deviation is measured at the arc-length midpoints of the pieces.
+pub fn sample_curve(curve: &CreaseCurve, spacing: f64, min_pieces: usize) -> (Vec<DVec2>, f64) {
+    match curve {
+        CreaseCurve::Segment { from, to } => (vec![*from, *to], 0.0),
+        CreaseCurve::Polyline { points } => (points.clone(), 0.0),
+        CreaseCurve::CubicBezier { points } => {
+            let c = cubic(points);
+            let acc = 1e-12 * scale_of(points);
+            let len = c.arclen(acc);
+            let n = ((len / spacing).ceil() as usize).max(min_pieces).max(1);
+            let at = |s: f64| {
+                let p = c.eval(c.inv_arclen(s, acc));
+                DVec2::new(p.x, p.y)
+            };
+            let mut out = Vec::with_capacity(n + 1);
+            out.push(points[0]);
+            for i in 1..n {
+                out.push(at(len * i as f64 / n as f64));
+            }
+            out.push(points[3]);
+            let mut dev = 0.0f64;
+            for i in 0..n {
+                let m = at(len * (i as f64 + 0.5) / n as f64);
+                dev = dev.max(point_segment_distance(m, out[i], out[i + 1]).0);
+            }
+            (out, dev)
+        }
+    }
+}
+
+/// A straight piece of a crease after wrapping into the cell: lattice coordinates of its ends,
+/// both in [0, 1]^2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrappedPiece {
+    /// Start, lattice coordinates (u, v).
+    pub p: DVec2,
+    /// End, lattice coordinates (u, v).
+    pub q: DVec2,
+    /// Index of the polyline segment this piece came from.
+    pub segment: usize,
+    /// Lattice cell (i, j) the piece was translated from.
+    pub cell: [i32; 2],
+}
+
+fn snap01(x: f64) -> f64 {
+    if x.abs() <= UV_SNAP {
+        0.0
+    } else if (x - 1.0).abs() <= UV_SNAP {
+        1.0
+    } else {
+        x
+    }
+}
+
+/// Splits each segment of a polyline (pattern coordinates) where it crosses a lattice line
+/// (integer u or v) and translates each piece into the cell. Split points are exact on the
+/// boundary (u or v exactly 0 or 1). A piece that lies on a lattice line goes to the left or
+/// bottom side of the cell (u = 0 or v = 0).
+pub fn wrap_polyline(lattice: &Lattice, points: &[DVec2]) -> Vec<WrappedPiece> {
+    let mut out = Vec::new();
+    for (si, w) in points.windows(2).enumerate() {
+        let p = lattice.to_lattice(w[0]);
+        let q = lattice.to_lattice(w[1]);
+        // Parameters of crossings with integer lines, each with the exact coordinate(s) it sets.
+        let mut cuts: Vec<(f64, Option<f64>, Option<f64>)> = Vec::new();
+        for axis in 0..2 {
+            let (a, b) = if axis == 0 { (p.x, q.x) } else { (p.y, q.y) };
+            if a == b {
+                continue;
+            }
+            let (lo, hi) = (a.min(b), a.max(b));
+            let mut k = lo.floor() + 1.0;
+            while k < hi {
+                let t = (k - a) / (b - a);
+                if t > 1e-13 && t < 1.0 - 1e-13 {
+                    if axis == 0 {
+                        cuts.push((t, Some(k), None));
+                    } else {
+                        cuts.push((t, None, Some(k)));
+                    }
+                }
+                k += 1.0;
+            }
+        }
+        cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
+        // Merge cuts at (nearly) the same parameter: a crossing through a lattice corner.
+        let mut merged: Vec<(f64, Option<f64>, Option<f64>)> = Vec::new();
+        for c in cuts {
+            if let Some(last) = merged.last_mut()
+                && (c.0 - last.0).abs() < 1e-12
+            {
+                last.1 = last.1.or(c.1);
+                last.2 = last.2.or(c.2);
+                continue;
+            }
+            merged.push(c);
+        }
+        let mut chain = vec![p];
+        for (t, u, v) in merged {
+            let mut x = p + t * (q - p);
+            if let Some(u) = u {
+                x.x = u;
+            }
+            if let Some(v) = v {
+                x.y = v;
+            }
+            chain.push(x);
+        }
+        chain.push(q);
+        for c in chain.windows(2) {
+            let mid = 0.5 * (c[0] + c[1]);
+            let cell = [mid.x.floor() as i32, mid.y.floor() as i32];
+            let shift = DVec2::new(cell[0] as f64, cell[1] as f64);
+            let a = c[0] - shift;
+            let b = c[1] - shift;
+            out.push(WrappedPiece {
+                p: DVec2::new(snap01(a.x), snap01(a.y)),
+                q: DVec2::new(snap01(b.x), snap01(b.y)),
+                segment: si,
+                cell,
+            });
+        }
+    }
+    out
+}
+
+/// Lattice coordinates reduced into [0, 1)^2 (values within [`UV_SNAP`] of 1 become 0).
+pub fn reduce_uv(uv: DVec2) -> DVec2 {
+    let r = |x: f64| {
+        let f = x - x.floor();
+        let f = snap01(f);
+        if f >= 1.0 { 0.0 } else { f }
+    };
+    DVec2::new(r(uv.x), r(uv.y))
+}
