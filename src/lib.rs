@@ -8,6 +8,7 @@ pub mod homogenize;
 pub mod lattice;
 pub mod material;
 pub mod mesh;
+pub mod pattern;
 pub mod shell;
 pub mod solve;
 pub mod stiffness;
