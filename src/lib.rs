@@ -11,6 +11,7 @@ pub mod mesh;
 pub mod pattern;
 pub mod shell;
 pub mod solve;
+pub mod state;
 pub mod stiffness;
 
 pub use lattice::Lattice;

@@ -62,7 +62,11 @@ impl MeshRecord {
                 .edges
                 .iter()
                 .filter_map(|e| {
-                    e.crease.map(|t| CreaseEdgeRecord { ends: e.ends, crease: t.crease, assignment: t.assignment })
+                    e.crease.map(|t| CreaseEdgeRecord {
+                        ends: e.ends,
+                        crease: t.crease,
+                        assignment: t.assignment,
+                    })
                 })
                 .collect(),
         }
@@ -73,9 +77,23 @@ impl MeshRecord {
         let creases: Vec<_> = self
             .creases
             .iter()
-            .map(|c| (c.ends[0], c.ends[1], CreaseTag { crease: c.crease, assignment: c.assignment }))
+            .map(|c| {
+                (
+                    c.ends[0],
+                    c.ends[1],
+                    CreaseTag {
+                        crease: c.crease,
+                        assignment: c.assignment,
+                    },
+                )
+            })
             .collect();
-        PeriodicMesh::new(self.lattice, self.rest_positions.clone(), self.triangles.clone(), &creases)
+        PeriodicMesh::new(
+            self.lattice,
+            self.rest_positions.clone(),
+            self.triangles.clone(),
+            &creases,
+        )
     }
 }
 
@@ -184,34 +202,64 @@ impl CellState {
             message: format!("{e} (line {}, column {})", e.line(), e.column()),
         })?;
         if file.format != STATE_FORMAT || file.version != 1 {
-            return Err(StateError::Format { path, format: file.format, version: file.version });
+            return Err(StateError::Format {
+                path,
+                format: file.format,
+                version: file.version,
+            });
         }
-        let mesh = file.mesh.to_mesh().map_err(|source| StateError::Mesh { path: path.clone(), source })?;
-        file.material.validate().map_err(|message| StateError::Config { path: path.clone(), message })?;
+        let mesh = file.mesh.to_mesh().map_err(|source| StateError::Mesh {
+            path: path.clone(),
+            source,
+        })?;
+        file.material
+            .validate()
+            .map_err(|message| StateError::Config {
+                path: path.clone(),
+                message,
+            })?;
         let n = mesh.vertex_count();
         if file.config.positions.len() != n {
             return Err(StateError::Config {
                 path,
-                message: format!("{} positions for {n} mesh vertices", file.config.positions.len()),
+                message: format!(
+                    "{} positions for {n} mesh vertices",
+                    file.config.positions.len()
+                ),
             });
         }
         if !file.config.is_finite() {
-            return Err(StateError::Config { path, message: "NaN or infinite coordinates".into() });
+            return Err(StateError::Config {
+                path,
+                message: "NaN or infinite coordinates".into(),
+            });
         }
-        Ok(Self { pattern: file.pattern, pattern_path: file.pattern_path, material: file.material, mesh, config: file.config })
+        Ok(Self {
+            pattern: file.pattern,
+            pattern_path: file.pattern_path,
+            material: file.material,
+            mesh,
+            config: file.config,
+        })
     }
 
     /// Reads a state file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, StateError> {
         let p = path.as_ref();
-        let text = std::fs::read_to_string(p).map_err(|source| StateError::Io { path: p.display().to_string(), source })?;
+        let text = std::fs::read_to_string(p).map_err(|source| StateError::Io {
+            path: p.display().to_string(),
+            source,
+        })?;
         Self::from_json(&text, &p.display().to_string())
     }
 
     /// Writes the state atomically (temporary file in the same folder, then rename).
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), StateError> {
         let p = path.as_ref();
-        write_atomic(p, self.to_json().as_bytes()).map_err(|source| StateError::Io { path: p.display().to_string(), source })
+        write_atomic(p, self.to_json().as_bytes()).map_err(|source| StateError::Io {
+            path: p.display().to_string(),
+            source,
+        })
     }
 }
 
@@ -230,20 +278,39 @@ pub mod examples {
     /// +-fold/2, so both creases have fold angle `fold_angle_deg` (mountain negative). The
     /// mesh is the regular `n x n` lattice mesh (`n` a multiple of 4), so the creases are
     /// mesh edges. The tiling vector across the pleats shortens to L cos(fold/2).
-    pub fn pleat_zigzag(length: f64, fold_angle_deg: f64, n: usize) -> Result<CellState, MeshError> {
+    pub fn pleat_zigzag(
+        length: f64,
+        fold_angle_deg: f64,
+        n: usize,
+    ) -> Result<CellState, MeshError> {
         assert!(n % 4 == 0 && n >= 4, "n must be a positive multiple of 4");
-        let lattice = Lattice { a: DVec2::new(length, 0.0), b: DVec2::new(0.0, length) };
+        let lattice = Lattice {
+            a: DVec2::new(length, 0.0),
+            b: DVec2::new(0.0, length),
+        };
         let base = PeriodicMesh::regular(lattice, n, n)?;
         let mut creases = vec![];
-        for (i, crease, assignment) in [(n / 4, 0, Assignment::Mountain), (3 * n / 4, 1, Assignment::Valley)] {
+        for (i, crease, assignment) in [
+            (n / 4, 0, Assignment::Mountain),
+            (3 * n / 4, 1, Assignment::Valley),
+        ] {
             for j in 0..n {
                 let v0 = (i + j * n) as u32;
                 let v1 = (i + ((j + 1) % n) * n) as u32;
                 let off = if j + 1 == n { [0, 1] } else { [0, 0] };
-                creases.push((Corner::new(v0, [0, 0]), Corner::new(v1, off), CreaseTag { crease, assignment }));
+                creases.push((
+                    Corner::new(v0, [0, 0]),
+                    Corner::new(v1, off),
+                    CreaseTag { crease, assignment },
+                ));
             }
         }
-        let mesh = PeriodicMesh::new(lattice, base.rest_positions.clone(), base.triangles.clone(), &creases)?;
+        let mesh = PeriodicMesh::new(
+            lattice,
+            base.rest_positions.clone(),
+            base.triangles.clone(),
+            &creases,
+        )?;
         let phi = 0.5 * fold_angle_deg.to_radians();
         let (c, s) = (phi.cos(), phi.sin());
         // Arc length X along the profile -> (x, z): up at slope phi to L/4, down to 3L/4, up to L.
@@ -265,7 +332,17 @@ pub mod examples {
                 DVec3::new(x, p.y, z)
             })
             .collect();
-        let config = CellConfig { positions, ta: DVec3::new(length * c, 0.0, 0.0), tb: DVec3::new(0.0, length, 0.0) };
-        Ok(CellState { pattern: None, pattern_path: None, material: Material::default(), mesh, config })
+        let config = CellConfig {
+            positions,
+            ta: DVec3::new(length * c, 0.0, 0.0),
+            tb: DVec3::new(0.0, length, 0.0),
+        };
+        Ok(CellState {
+            pattern: None,
+            pattern_path: None,
+            material: Material::default(),
+            mesh,
+            config,
+        })
     }
 }
