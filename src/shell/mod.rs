@@ -66,3 +66,5 @@ pub mod projection;
 mod tests;
 
 pub use error::ShellError;
+#[cfg(test)]
+mod system_tests;

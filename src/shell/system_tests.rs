@@ -1,0 +1,141 @@
+//! The assembled system against finite differences: the DOF map, lattice offsets and the
+//! scatter are right when the reduced gradient and Hessian match differences of the reduced
+//! energy (the kernels themselves are checked by `fd_check`).
+
+use glam::{DVec2, DVec3};
+use rand::{Rng, SeedableRng};
+
+use super::Order;
+use super::config::CellConfig;
+use super::dofs::Gauge;
+use super::energy::{CreaseModel, ShellEnergy, ShellSystem};
+use crate::lattice::Lattice;
+use crate::material::Material;
+use crate::mesh::{Assignment, Corner, CreaseTag, PeriodicMesh};
+
+fn perturbed_system(gauge: Gauge, seed: u64) -> (ShellSystem, CellConfig) {
+    let lattice = Lattice {
+        a: DVec2::new(0.01, 0.0),
+        b: DVec2::new(0.003, 0.012),
+    };
+    let base = PeriodicMesh::regular(lattice, 4, 4).unwrap();
+    // Tag one column of edges as a valley crease, so hinges across the boundary are tested.
+    let creases: Vec<_> = (0..4)
+        .map(|j| {
+            let off = if j == 3 { [0, 1] } else { [0, 0] };
+            (
+                Corner::new(j * 4, [0, 0]),
+                Corner::new(((j + 1) % 4) * 4, off),
+                CreaseTag {
+                    crease: 0,
+                    assignment: Assignment::Valley,
+                },
+            )
+        })
+        .collect();
+    let mesh = PeriodicMesh::new(lattice, base.rest_positions, base.triangles, &creases).unwrap();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut config = CellConfig::flat(&mesh);
+    for p in config.positions.iter_mut().skip(1) {
+        *p += DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ) * 4e-4;
+    }
+    config.ta = DVec3::new(0.0098, 0.0, 0.0);
+    config.tb = DVec3::new(0.0031, 0.0118, 0.0);
+    let energy = ShellEnergy::new(
+        &mesh,
+        Material::default(),
+        CreaseModel::Hinge { stiffness: 0.05 },
+        None,
+    )
+    .unwrap();
+    (ShellSystem::new(energy, &mesh, gauge), config)
+}
+
+fn check(gauge: Gauge) {
+    let (mut sys, config) = perturbed_system(gauge, 7);
+    let n = sys.dofs().len();
+    let mut g = vec![0.0; n];
+    let mut h = vec![0.0; sys.pattern().nnz()];
+    let split = sys
+        .evaluate(&config, Order::Hessian, &mut g, Some(&mut h))
+        .unwrap();
+    assert!(
+        split.membrane > 0.0 && split.bending > 0.0 && split.crease > 0.0,
+        "{split:?}"
+    );
+    let step = 1e-7;
+    let mut scratch = vec![0.0; n];
+    let energy_at = |sys: &mut ShellSystem, dq: &[f64], s: f64, grad: &mut [f64]| {
+        let mut c = config.clone();
+        sys.dofs().apply(&mut c, dq, s);
+        sys.evaluate(&c, Order::Gradient, grad, None)
+            .unwrap()
+            .total()
+    };
+    let gmax = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut e_dir = vec![0.0; n];
+    let mut hv = vec![0.0; n];
+    let mut gp = vec![0.0; n];
+    let mut gm = vec![0.0; n];
+    for d in 0..n {
+        e_dir.fill(0.0);
+        e_dir[d] = 1.0;
+        let fd = (energy_at(&mut sys, &e_dir, step, &mut scratch)
+            - energy_at(&mut sys, &e_dir, -step, &mut scratch))
+            / (2.0 * step);
+        assert!(
+            (fd - g[d]).abs() <= 1e-5 * gmax,
+            "gradient dof {d}: analytic {} fd {fd}",
+            g[d]
+        );
+        energy_at(&mut sys, &e_dir, step, &mut gp);
+        energy_at(&mut sys, &e_dir, -step, &mut gm);
+        sys.pattern().mul_vec(&h, &e_dir, &mut hv);
+        let hmax = hv.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for r in 0..n {
+            let fd = (gp[r] - gm[r]) / (2.0 * step);
+            assert!(
+                (fd - hv[r]).abs() <= 1e-5 * hmax.max(1e-30),
+                "Hessian ({r},{d}): analytic {} fd {fd}",
+                hv[r]
+            );
+        }
+    }
+}
+
+#[test]
+fn folding_gauge_gradient_and_hessian_match_finite_differences() {
+    check(Gauge::Folding);
+}
+
+#[test]
+fn fluctuation_gauge_gradient_and_hessian_match_finite_differences() {
+    check(Gauge::Fluctuation { pinned: 5 });
+}
+
+#[test]
+fn energy_is_invariant_to_rigid_motions_of_the_whole_cell() {
+    let (mut sys, config) = perturbed_system(Gauge::Folding, 3);
+    let e0 = sys
+        .evaluate(&config, Order::Energy, &mut [], None)
+        .unwrap()
+        .total();
+    let q = glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.4, -1.1, 2.0);
+    let shift = DVec3::new(0.3, -2.0, 1.5);
+    let moved = CellConfig {
+        positions: config.positions.iter().map(|&p| q * p + shift).collect(),
+        ta: q * config.ta,
+        tb: q * config.tb,
+    };
+    let e1 = sys
+        .evaluate(&moved, Order::Energy, &mut [], None)
+        .unwrap()
+        .total();
+    // Relative tolerance: the energy is a difference of O(1)-scaled lengths, so round-off of
+    // coordinates of size ~2 m against strains ~1e-2 limits agreement to about 1e-9.
+    assert!((e1 - e0).abs() <= 1e-8 * e0, "{e0} vs {e1}");
+}
