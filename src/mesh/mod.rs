@@ -1,9 +1,14 @@
 //! Periodic conforming meshes of a unit cell (DESIGN §3).
 //!
 //! - [`torus`]: the torus mesh with lattice offsets, edges, bending and hinge stencils.
-//! - `cdt`: constrained Delaunay meshing of a pattern (creases as constraints, matched boundary).
+//! - [`cdt`]: constrained Delaunay meshing of a pattern (creases as constraints, matched boundary).
+//! - [`obj`]: tiling into plain meshes and OBJ export.
 
+pub mod cdt;
+pub mod obj;
 pub mod torus;
+
+pub use cdt::{MeshQuality, MeshingError, mesh_pattern};
 
 pub use torus::{
     Assignment, BendingStencil, Corner, CreaseTag, EdgeSide, HingeStencil, MeshEdge, PeriodicMesh,

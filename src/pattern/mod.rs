@@ -17,6 +17,8 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 pub use error::{CreaseEnd, CreaseRef, PatternError};
+pub use validate::REL_TOL;
+pub(crate) use validate::collinear_overlap as validate_overlap;
 
 use crate::lattice::Lattice;
 use crate::material::Material;

@@ -76,7 +76,7 @@ impl Pattern {
         let file_s = || file.to_owned();
         self.check_finite(file)?;
         let area = self.lattice.signed_area();
-        if !(area > 0.0) {
+        if area <= 0.0 {
             let hint = if area < 0.0 {
                 "; the lattice is left-handed: swap a and b".to_owned()
             } else {
@@ -95,7 +95,7 @@ impl Pattern {
                 message,
             })?;
         let h = self.mesh.target_edge_length;
-        if !(h > 0.0) {
+        if h <= 0.0 {
             return Err(PatternError::MeshSettings {
                 file: file_s(),
                 message: format!("target_edge_length must be a positive length [m], got {h}"),

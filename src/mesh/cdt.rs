@@ -1,0 +1,618 @@
+//! Periodic conforming meshing of a pattern: constrained Delaunay triangulation (spade) of the
+//! parallelogram cell with the creases and the cell boundary as constraints (DESIGN §3).
+//!
+//! Steps:
+//! 1. Sample each crease (Beziers at equal arc length, spacing = target edge length), split it
+//!    where it crosses a lattice line and translate the pieces into the cell (lattice
+//!    coordinates, split points exactly on the boundary).
+//! 2. Merge coincident points, and split pieces at crease-crease crossings and T-junctions
+//!    computed here, so that vertices where creases meet are exact shared vertices.
+//! 3. Put boundary points in matched pairs: every parameter used on the left side is used on
+//!    the right side (v), and likewise bottom/top (u); the four corners are one point. Sides
+//!    and creases are subdivided at the target spacing between these feature points.
+//! 4. Triangulate in a box slightly larger than the cell (spade's refinement can fail on a
+//!    slanted convex hull), refine to the target size and minimum angle while keeping every
+//!    constraint edge (so the boundary stays matched), and keep the triangles whose centroid
+//!    lies inside the cell.
+//! 5. Identify each right/top boundary vertex with its left/bottom partner as one master
+//!    vertex and give each triangle corner its lattice offset.
+
+use std::collections::HashMap;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+use glam::DVec2;
+use spade::{
+    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
+};
+
+use super::torus::EdgeKey;
+use super::{Corner, CreaseTag, MeshError, PeriodicMesh};
+use crate::lattice::Lattice;
+use crate::pattern::geometry::{self, UV_SNAP};
+use crate::pattern::{Pattern, PatternError};
+
+/// Summary numbers of a generated mesh.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MeshQuality {
+    /// Number of master vertices.
+    pub vertices: usize,
+    /// Number of triangles.
+    pub triangles: usize,
+    /// Number of mesh edges tagged as crease edges.
+    pub crease_edges: usize,
+    /// Smallest triangle angle [deg].
+    pub min_angle_deg: f64,
+    /// Longest edge [m].
+    pub max_edge_length: f64,
+}
+
+impl MeshQuality {
+    /// Measures a periodic mesh.
+    pub fn of(mesh: &PeriodicMesh) -> Self {
+        let mut min_angle = f64::INFINITY;
+        for t in 0..mesh.triangles.len() {
+            let p = mesh.triangles[t].map(|c| mesh.rest_corner(c));
+            for k in 0..3 {
+                let e1 = p[(k + 1) % 3] - p[k];
+                let e2 = p[(k + 2) % 3] - p[k];
+                let ang = e1.perp_dot(e2).atan2(e1.dot(e2)).abs();
+                min_angle = min_angle.min(ang);
+            }
+        }
+        let max_edge = mesh
+            .edges
+            .iter()
+            .map(|e| (mesh.rest_corner(e.ends[1]) - mesh.rest_corner(e.ends[0])).length())
+            .fold(0.0, f64::max);
+        Self {
+            vertices: mesh.vertex_count(),
+            triangles: mesh.triangles.len(),
+            crease_edges: mesh.crease_edges().len(),
+            min_angle_deg: min_angle.to_degrees(),
+            max_edge_length: max_edge,
+        }
+    }
+}
+
+/// Problems meshing a pattern.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshingError {
+    /// The pattern itself is invalid.
+    #[error(transparent)]
+    Pattern(#[from] PatternError),
+    /// Two creases overlap along a line (they must cross or meet at points).
+    #[error("creases {a} and {b} overlap along a common line near ({x:.6}, {y:.6}) m")]
+    CreasesOverlap { a: usize, b: usize, x: f64, y: f64 },
+    /// Spade rejected a point or a constraint (coordinates out of range, conflicting edges).
+    #[error("triangulation failed: {0}")]
+    Triangulation(String),
+    /// Spade's refinement panicked; the panic was caught.
+    #[error(
+        "mesh refinement failed inside spade ({0}); try another target_edge_length or min_angle_deg"
+    )]
+    RefinementPanic(String),
+    /// Refinement ran out of its vertex budget (usually a min_angle_deg above ~30).
+    #[error(
+        "mesh refinement did not finish within {limit} vertices; lower min_angle_deg or raise target_edge_length"
+    )]
+    RefinementIncomplete { limit: usize },
+    /// The triangles do not form a valid torus mesh (a bug, or a mesh too coarse for the cell).
+    #[error("the generated mesh is not a valid periodic mesh: {0}")]
+    Topology(#[from] MeshError),
+}
+
+/// One straight crease piece between two nodes.
+#[derive(Clone, Copy, Debug)]
+struct Seg {
+    a: usize,
+    b: usize,
+    crease: u32,
+    /// Distance within which a point counts as lying on this piece [m].
+    tol: f64,
+}
+
+/// Node set in lattice coordinates, merging points closer than `tol` (pattern metric).
+struct Nodes<'l> {
+    lattice: &'l Lattice,
+    uv: Vec<DVec2>,
+    grid: HashMap<(i64, i64), Vec<usize>>,
+    cell: f64,
+    tol: f64,
+}
+
+impl<'l> Nodes<'l> {
+    fn new(lattice: &'l Lattice, tol: f64) -> Self {
+        Self {
+            lattice,
+            uv: Vec::new(),
+            grid: HashMap::new(),
+            cell: 4.0 * tol,
+            tol,
+        }
+    }
+
+    fn xy(&self, i: usize) -> DVec2 {
+        self.lattice.from_lattice(self.uv[i])
+    }
+
+    fn key(&self, x: DVec2) -> (i64, i64) {
+        (
+            (x.x / self.cell).floor() as i64,
+            (x.y / self.cell).floor() as i64,
+        )
+    }
+
+    fn find(&self, uv: DVec2) -> Option<usize> {
+        let x = self.lattice.from_lattice(uv);
+        let (i, j) = self.key(x);
+        for di in -1..=1 {
+            for dj in -1..=1 {
+                if let Some(list) = self.grid.get(&(i + di, j + dj)) {
+                    for &n in list {
+                        if (self.xy(n) - x).length() <= self.tol {
+                            return Some(n);
+                        }
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    fn add(&mut self, uv: DVec2) -> usize {
+        let uv = DVec2::new(snap01(uv.x), snap01(uv.y));
+        if let Some(n) = self.find(uv) {
+            return n;
+        }
+        let k = self.key(self.lattice.from_lattice(uv));
+        self.uv.push(uv);
+        self.grid.entry(k).or_default().push(self.uv.len() - 1);
+        self.uv.len() - 1
+    }
+}
+
+fn snap01(x: f64) -> f64 {
+    if x.abs() <= UV_SNAP {
+        0.0
+    } else if (x - 1.0).abs() <= UV_SNAP {
+        1.0
+    } else {
+        x
+    }
+}
+
+/// Splits crease pieces at their crossings and T-junctions; returns the final pieces.
+fn split_at_intersections(nodes: &mut Nodes, segs: &[Seg]) -> Result<Vec<Seg>, MeshingError> {
+    let m = segs.len();
+    let ends: Vec<[DVec2; 2]> = segs
+        .iter()
+        .map(|s| [nodes.xy(s.a), nodes.xy(s.b)])
+        .collect();
+    let bbox: Vec<(DVec2, DVec2)> = ends
+        .iter()
+        .zip(segs)
+        .map(|(e, s)| (e[0].min(e[1]) - s.tol, e[0].max(e[1]) + s.tol))
+        .collect();
+    // Sweep over x to prune pairs.
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&i, &j| bbox[i].0.x.total_cmp(&bbox[j].0.x));
+    let mut splits: Vec<Vec<(f64, usize)>> = vec![Vec::new(); m];
+    for (oi, &i) in order.iter().enumerate() {
+        for &j in &order[oi + 1..] {
+            if bbox[j].0.x > bbox[i].1.x {
+                break;
+            }
+            if bbox[j].0.y > bbox[i].1.y || bbox[j].1.y < bbox[i].0.y {
+                continue;
+            }
+            let (si, sj) = (segs[i], segs[j]);
+            let shared = [si.a, si.b].iter().any(|n| *n == sj.a || *n == sj.b);
+            let [p0, p1] = ends[i];
+            let [q0, q1] = ends[j];
+            let tol = si.tol.max(sj.tol);
+            if let Some(x) = crate::pattern::validate_overlap(p0, p1, q0, q1, tol) {
+                return Err(MeshingError::CreasesOverlap {
+                    a: si.crease as usize,
+                    b: sj.crease as usize,
+                    x: x.x,
+                    y: x.y,
+                });
+            }
+            if shared {
+                continue;
+            }
+            // T-junctions: an end of one piece on the other piece.
+            let mut touched = false;
+            for (node, x, other, o) in [
+                (si.a, p0, j, &sj),
+                (si.b, p1, j, &sj),
+                (sj.a, q0, i, &si),
+                (sj.b, q1, i, &si),
+            ] {
+                let [r0, r1] = ends[other];
+                let (d, t) = geometry::point_segment_distance(x, r0, r1);
+                if d <= o.tol.max(tol) {
+                    if t > 0.0 && t < 1.0 {
+                        splits[other].push((t, node));
+                    }
+                    touched = true;
+                }
+            }
+            if touched {
+                continue;
+            }
+            if let Some((t, s)) = geometry::line_intersection(p0, p1, q0, q1)
+                && t > 0.0
+                && t < 1.0
+                && s > 0.0
+                && s < 1.0
+            {
+                let x = p0 + t * (p1 - p0);
+                let uv = nodes.lattice.to_lattice(x);
+                let n = nodes.add(uv);
+                splits[i].push((t, n));
+                splits[j].push((s, n));
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(m);
+    for (k, s) in segs.iter().enumerate() {
+        let sp = &mut splits[k];
+        sp.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut chain = vec![s.a];
+        chain.extend(sp.iter().map(|&(_, n)| n));
+        chain.push(s.b);
+        chain.dedup();
+        for w in chain.windows(2) {
+            out.push(Seg {
+                a: w[0],
+                b: w[1],
+                ..*s
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Sorted, merged parameters in (0, 1) along one pair of sides, with subdivision points at
+/// spacing `h` (side length `len`) between them; includes 0 and 1.
+fn side_params(mut feats: Vec<f64>, len: f64, h: f64, tol: f64) -> Vec<f64> {
+    feats.retain(|&t| t > 0.0 && t < 1.0);
+    feats.sort_by(f64::total_cmp);
+    let mut merged: Vec<f64> = vec![0.0];
+    for t in feats {
+        if (t - merged.last().unwrap()) * len > tol {
+            merged.push(t);
+        }
+    }
+    if (1.0 - merged.last().unwrap()) * len <= tol && merged.len() > 1 {
+        merged.pop();
+    }
+    merged.push(1.0);
+    let mut out = vec![0.0];
+    for w in merged.windows(2) {
+        let n = (((w[1] - w[0]) * len / h).ceil() as usize).max(1);
+        for k in 1..n {
+            out.push(w[0] + (w[1] - w[0]) * k as f64 / n as f64);
+        }
+        out.push(w[1]);
+    }
+    out
+}
+
+fn nearest(params: &[f64], t: f64) -> usize {
+    let k = params.partition_point(|&p| p < t);
+    let mut best = k.min(params.len() - 1);
+    if k > 0 && (params[k - 1] - t).abs() < (params[best] - t).abs() {
+        best = k - 1;
+    }
+    best
+}
+
+/// A point handed to spade, with the torus corner it becomes.
+#[derive(Clone, Copy, Debug)]
+struct MeshPoint {
+    pos: DVec2,
+    corner: Corner,
+}
+
+/// Meshes a pattern into a periodic (torus) mesh; see the module docs for the method.
+///
+/// Guarantees: every crease is covered by crease edges (tagged with the crease index and
+/// assignment); the boundary points of opposite sides are identified exactly; master vertices
+/// lie in the cell, lattice coordinates in [0, 1)^2; triangles are counter-clockwise.
+pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), MeshingError> {
+    pattern.validate(&format!("pattern \"{}\"", pattern.name))?;
+    let lat = pattern.lattice;
+    let h = pattern.mesh.target_edge_length;
+    let tol = crate::pattern::REL_TOL * pattern.cell_scale();
+    let (len_a, len_b) = (lat.a.length(), lat.b.length());
+
+    // 1. Wrapped crease pieces.
+    let mut nodes = Nodes::new(&lat, tol);
+    let mut segs = Vec::new();
+    for (ci, c) in pattern.creases.iter().enumerate() {
+        let (pts, dev) = geometry::sample_curve(&c.curve, h, 1);
+        for piece in geometry::wrap_polyline(&lat, &pts) {
+            let a = nodes.add(piece.p);
+            let b = nodes.add(piece.q);
+            if a != b {
+                segs.push(Seg {
+                    a,
+                    b,
+                    crease: ci as u32,
+                    tol: tol.max(1.5 * dev),
+                });
+            }
+        }
+    }
+    // 2. Crossings and T-junctions.
+    let segs = split_at_intersections(&mut nodes, &segs)?;
+
+    // 3. Matched boundary parameters.
+    let on = |x: f64| x == 0.0 || x == 1.0;
+    let mut feat_u_sides = Vec::new(); // v of points on the left/right sides
+    let mut feat_v_sides = Vec::new(); // u of points on the bottom/top sides
+    for uv in &nodes.uv {
+        if on(uv.x) {
+            feat_u_sides.push(uv.y);
+        }
+        if on(uv.y) {
+            feat_v_sides.push(uv.x);
+        }
+    }
+    let pv = side_params(feat_u_sides, len_b, h, tol);
+    let pu = side_params(feat_v_sides, len_a, h, tol);
+
+    let mut pts: Vec<MeshPoint> = Vec::new();
+    let mut masters = 0u32;
+    let point = |pts: &mut Vec<MeshPoint>, uv: DVec2, corner: Corner| {
+        pts.push(MeshPoint {
+            pos: lat.from_lattice(uv),
+            corner,
+        });
+        pts.len() - 1
+    };
+    // Corners: one master vertex, four points.
+    let m0 = masters;
+    masters += 1;
+    let corner_ids = [[0, 0], [1, 0], [0, 1], [1, 1]].map(|o| {
+        point(
+            &mut pts,
+            DVec2::new(o[0] as f64, o[1] as f64),
+            Corner::new(m0, o),
+        )
+    });
+    // side_ids[s][k]: point of parameter k on side s (0 left, 1 right, 2 bottom, 3 top).
+    let mut side_ids: [Vec<usize>; 4] = Default::default();
+    side_ids[0].push(corner_ids[0]);
+    side_ids[1].push(corner_ids[1]);
+    for &v in &pv[1..pv.len() - 1] {
+        let m = masters;
+        masters += 1;
+        side_ids[0].push(point(&mut pts, DVec2::new(0.0, v), Corner::new(m, [0, 0])));
+        side_ids[1].push(point(&mut pts, DVec2::new(1.0, v), Corner::new(m, [1, 0])));
+    }
+    side_ids[0].push(corner_ids[2]);
+    side_ids[1].push(corner_ids[3]);
+    side_ids[2].push(corner_ids[0]);
+    side_ids[3].push(corner_ids[2]);
+    for &u in &pu[1..pu.len() - 1] {
+        let m = masters;
+        masters += 1;
+        side_ids[2].push(point(&mut pts, DVec2::new(u, 0.0), Corner::new(m, [0, 0])));
+        side_ids[3].push(point(&mut pts, DVec2::new(u, 1.0), Corner::new(m, [0, 1])));
+    }
+    side_ids[2].push(corner_ids[1]);
+    side_ids[3].push(corner_ids[3]);
+
+    // Nodes to points.
+    let node_point: Vec<usize> = nodes
+        .uv
+        .iter()
+        .map(|&uv| {
+            if on(uv.x) {
+                let k = nearest(&pv, uv.y);
+                side_ids[if uv.x == 0.0 { 0 } else { 1 }][k]
+            } else if on(uv.y) {
+                let k = nearest(&pu, uv.x);
+                side_ids[if uv.y == 0.0 { 2 } else { 3 }][k]
+            } else {
+                let m = masters;
+                masters += 1;
+                point(&mut pts, uv, Corner::new(m, [0, 0]))
+            }
+        })
+        .collect();
+
+    // Crease constraint chains: (point, point, tag). Pieces along the boundary use the
+    // boundary points between their ends.
+    let mut crease_edges: Vec<(usize, usize, CreaseTag)> = Vec::new();
+    for s in &segs {
+        let tag = CreaseTag {
+            crease: s.crease,
+            assignment: pattern.creases[s.crease as usize].assignment,
+        };
+        let (ua, ub) = (nodes.uv[s.a], nodes.uv[s.b]);
+        let side = if on(ua.x) && ua.x == ub.x {
+            Some((if ua.x == 0.0 { 0 } else { 1 }, &pv, ua.y, ub.y))
+        } else if on(ua.y) && ua.y == ub.y {
+            Some((if ua.y == 0.0 { 2 } else { 3 }, &pu, ua.x, ub.x))
+        } else {
+            None
+        };
+        if let Some((side, params, t0, t1)) = side {
+            let (k0, k1) = (nearest(params, t0), nearest(params, t1));
+            for k in k0.min(k1)..k0.max(k1) {
+                crease_edges.push((side_ids[side][k], side_ids[side][k + 1], tag));
+            }
+            continue;
+        }
+        let (xa, xb) = (lat.from_lattice(ua), lat.from_lattice(ub));
+        let n = (((xb - xa).length() / h).ceil() as usize).max(1);
+        let mut prev = node_point[s.a];
+        for k in 1..=n {
+            let next = if k == n {
+                node_point[s.b]
+            } else {
+                let m = masters;
+                masters += 1;
+                let uv = ua + (ub - ua) * (k as f64 / n as f64);
+                point(&mut pts, uv, Corner::new(m, [0, 0]))
+            };
+            crease_edges.push((prev, next, tag));
+            prev = next;
+        }
+    }
+
+    // 4. Triangulate in a slightly larger box, refine, keep the cell.
+    let corners = [DVec2::ZERO, lat.a, lat.b, lat.a + lat.b];
+    let lo = corners
+        .iter()
+        .fold(DVec2::splat(f64::INFINITY), |m, c| m.min(*c));
+    let hi = corners
+        .iter()
+        .fold(DVec2::splat(f64::NEG_INFINITY), |m, c| m.max(*c));
+    let margin = (2.0 * h).max(0.02 * (hi - lo).max_element());
+    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
+        ConstrainedDelaunayTriangulation::new();
+    let tri_err = |e: spade::InsertionError| MeshingError::Triangulation(format!("{e:?}"));
+    for c in [
+        DVec2::new(lo.x - margin, lo.y - margin),
+        DVec2::new(hi.x + margin, lo.y - margin),
+        DVec2::new(hi.x + margin, hi.y + margin),
+        DVec2::new(lo.x - margin, hi.y + margin),
+    ] {
+        cdt.insert(Point2::new(c.x, c.y)).map_err(tri_err)?;
+    }
+    let mut handle_point: HashMap<usize, usize> = HashMap::new();
+    let mut handles = Vec::with_capacity(pts.len());
+    for (i, p) in pts.iter().enumerate() {
+        let hd = cdt.insert(Point2::new(p.pos.x, p.pos.y)).map_err(tri_err)?;
+        if let Some(&j) = handle_point.get(&hd.index()) {
+            return Err(MeshingError::Triangulation(format!(
+                "mesh points {j} and {i} coincide at ({}, {}) m",
+                p.pos.x, p.pos.y
+            )));
+        }
+        handle_point.insert(hd.index(), i);
+        handles.push(hd);
+    }
+    let constrain = |cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
+                     i: usize,
+                     j: usize|
+     -> Result<(), MeshingError> {
+        let (a, b) = (handles[i], handles[j]);
+        if cdt.exists_constraint(a, b) {
+            return Ok(());
+        }
+        if !cdt.can_add_constraint(a, b) {
+            return Err(MeshingError::Triangulation(format!(
+                "constraint from ({}, {}) to ({}, {}) m crosses another constraint",
+                pts[i].pos.x, pts[i].pos.y, pts[j].pos.x, pts[j].pos.y
+            )));
+        }
+        cdt.add_constraint(a, b);
+        if !cdt.exists_constraint(a, b) {
+            return Err(MeshingError::Triangulation(format!(
+                "constraint from ({}, {}) to ({}, {}) m passes through another mesh point",
+                pts[i].pos.x, pts[i].pos.y, pts[j].pos.x, pts[j].pos.y
+            )));
+        }
+        Ok(())
+    };
+    for ids in &side_ids {
+        for w in ids.windows(2) {
+            constrain(&mut cdt, w[0], w[1])?;
+        }
+    }
+    for &(i, j, _) in &crease_edges {
+        constrain(&mut cdt, i, j)?;
+    }
+    let box_area = (hi - lo + 2.0 * margin).element_product();
+    let tri_area = 3f64.sqrt() / 4.0 * h * h;
+    let limit = (8.0 * box_area / tri_area) as usize + 10 * pts.len() + 1000;
+    let params = RefinementParameters::<f64>::new()
+        .with_angle_limit(AngleLimit::from_deg(pattern.mesh.min_angle_deg))
+        .with_max_allowed_area(tri_area)
+        .with_max_additional_vertices(limit)
+        .keep_constraint_edges();
+    let result = catch_unwind(AssertUnwindSafe(|| cdt.refine(params))).map_err(|e| {
+        let msg = e
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| e.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "panic".into());
+        MeshingError::RefinementPanic(msg)
+    })?;
+    if !result.refinement_complete {
+        return Err(MeshingError::RefinementIncomplete { limit });
+    }
+
+    // 5. Torus mesh.
+    let mut rest = vec![DVec2::ZERO; masters as usize];
+    for p in &pts {
+        if p.corner.offset == [0, 0] {
+            rest[p.corner.vertex as usize] = p.pos;
+        }
+    }
+    let mut steiner: HashMap<usize, u32> = HashMap::new();
+    let mut triangles = Vec::new();
+    for f in cdt.inner_faces() {
+        let vs = f.vertices();
+        let xs = vs.map(|v| DVec2::new(v.position().x, v.position().y));
+        let centroid = lat.to_lattice((xs[0] + xs[1] + xs[2]) / 3.0);
+        if !(centroid.x > 0.0 && centroid.x < 1.0 && centroid.y > 0.0 && centroid.y < 1.0) {
+            continue;
+        }
+        let mut tri = [Corner::new(0, [0, 0]); 3];
+        for k in 0..3 {
+            let idx = vs[k].fix().index();
+            tri[k] = if let Some(&pi) = handle_point.get(&idx) {
+                pts[pi].corner
+            } else {
+                let m = *steiner.entry(idx).or_insert_with(|| {
+                    rest.push(xs[k]);
+                    (rest.len() - 1) as u32
+                });
+                Corner::new(m, [0, 0])
+            };
+        }
+        if (xs[1] - xs[0]).perp_dot(xs[2] - xs[0]) < 0.0 {
+            tri.swap(1, 2);
+        }
+        triangles.push(tri);
+    }
+    for (&idx, &m) in &steiner {
+        let uv = lat.to_lattice(rest[m as usize]);
+        if !(uv.x > 0.0 && uv.x < 1.0 && uv.y > 0.0 && uv.y < 1.0) {
+            return Err(MeshingError::Triangulation(format!(
+                "refinement put vertex {idx} on or outside the cell boundary at ({}, {}) m",
+                rest[m as usize].x, rest[m as usize].y
+            )));
+        }
+    }
+    let mut mesh = PeriodicMesh::new(lat, rest, triangles, &[])?;
+    // Tag crease edges through one edge map (PeriodicMesh::new would rebuild it per crease).
+    let map: HashMap<EdgeKey, usize> = mesh
+        .edges
+        .iter()
+        .enumerate()
+        .map(|(i, e)| (EdgeKey::new(e.ends[0], e.ends[1]), i))
+        .collect();
+    for &(i, j, tag) in &crease_edges {
+        let (p, q) = (pts[i].corner, pts[j].corner);
+        let Some(&e) = map.get(&EdgeKey::new(p, q)) else {
+            return Err(MeshError::CreaseEdgeMissing {
+                vertices: [p.vertex, q.vertex],
+            }
+            .into());
+        };
+        mesh.edges[e].crease = Some(tag);
+    }
+    let q = MeshQuality::of(&mesh);
+    Ok((mesh, q))
+}
+
+#[cfg(test)]
+mod tests;
