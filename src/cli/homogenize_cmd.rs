@@ -1,0 +1,33 @@
+//! `foldmat homogenize`.
+
+use std::path::Path;
+
+use anyhow::Context;
+use foldmat::homogenize::{HomogenizeSettings, homogenize};
+
+use super::input::load_cell;
+use super::report::{stiffness_json, stiffness_text};
+
+pub fn run(input: &Path, edge_length: Option<f64>, as_json: bool) -> anyhow::Result<()> {
+    let loaded = load_cell(input, edge_length)?;
+    let s = &loaded.state;
+    let h = homogenize(
+        &s.mesh,
+        &s.material,
+        &s.config,
+        &HomogenizeSettings::default(),
+    )
+    .with_context(|| format!("{}: homogenization failed", input.display()))?;
+    if as_json {
+        let mut v = stiffness_json(&h, &s.material, &loaded.quality, loaded.mesh_s);
+        v["input"] = input.display().to_string().into();
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("{}", input.display());
+        print!(
+            "{}",
+            stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s)
+        );
+    }
+    Ok(())
+}

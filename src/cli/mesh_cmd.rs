@@ -1,0 +1,65 @@
+//! `foldmat mesh`.
+
+use std::path::Path;
+
+use foldmat::mesh::obj::{write_cell_obj, write_tiled_obj};
+use serde_json::json;
+
+use super::input::load_pattern;
+
+pub fn run(
+    pattern_path: &Path,
+    obj: Option<&Path>,
+    tiled_obj: Option<&Path>,
+    tiles: usize,
+    edge_length: Option<f64>,
+    as_json: bool,
+) -> anyhow::Result<()> {
+    anyhow::ensure!(tiles >= 1, "--tiles must be at least 1");
+    let (pattern, loaded) = load_pattern(pattern_path, edge_length)?;
+    let mesh = &loaded.state.mesh;
+    let c = &loaded.state.config;
+    if let Some(p) = obj {
+        write_cell_obj(p, mesh, &c.positions, c.ta, c.tb)?;
+    }
+    if let Some(p) = tiled_obj {
+        write_tiled_obj(p, mesh, &c.positions, c.ta, c.tb, tiles)?;
+    }
+    let q = loaded.quality;
+    if as_json {
+        let out = json!({
+            "pattern": pattern.name,
+            "mesh": q,
+            "target_edge_length": pattern.mesh.target_edge_length,
+            "requested_min_angle_deg": pattern.mesh.min_angle_deg,
+            "creases": pattern.creases.len(),
+            "time_s": loaded.mesh_s,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!(
+            "pattern {} ({}): {} creases",
+            pattern.name,
+            pattern_path.display(),
+            pattern.creases.len()
+        );
+        println!(
+            "mesh: {} vertices, {} triangles, {} crease edges, meshed in {:.3} s",
+            q.vertices, q.triangles, q.crease_edges, loaded.mesh_s
+        );
+        println!(
+            "quality: min angle {:.2} deg (asked {:.1}), max edge {:.3e} m (target {:.3e} m)",
+            q.min_angle_deg,
+            pattern.mesh.min_angle_deg,
+            q.max_edge_length,
+            pattern.mesh.target_edge_length
+        );
+        if let Some(p) = obj {
+            println!("wrote {}", p.display());
+        }
+        if let Some(p) = tiled_obj {
+            println!("wrote {} ({tiles} x {tiles} tiles)", p.display());
+        }
+    }
+    Ok(())
+}
