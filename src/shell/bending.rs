@@ -36,6 +36,9 @@
 //! (counter-clockwise at rest), then the flap vertex opposite edge 0, 1, 2, where edge `i` runs
 //! from corner `i+1` to corner `i+2`; point `k` at entries `3k..3k+3`.
 
+// Index loops mirror the indices of the formulas in the docs.
+#![allow(clippy::needless_range_loop)]
+
 use glam::{DVec2, DVec3};
 
 use super::dihedral::{self, wrap_angle};
@@ -156,6 +159,14 @@ impl BendingRest {
         [[m[0], m[1]], [m[1], m[2]]]
     }
 
+    /// Energy `phi^T K phi / 2` and `K phi` for angle changes `phi`.
+    #[inline]
+    fn quadratic(&self, material: &Material, phi: &[f64; 3]) -> (f64, [f64; 3]) {
+        let k = self.stiffness(material);
+        let kphi: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| k[i][j] * phi[j]).sum());
+        (0.5 * (0..3).map(|i| phi[i] * kphi[i]).sum::<f64>(), kphi)
+    }
+
     /// The constant quadratic form `K` of the energy in the angle changes [J/rad^2].
     fn stiffness(&self, material: &Material) -> [[f64; 3]; 3] {
         let h = material.thickness;
@@ -187,6 +198,24 @@ pub fn shape_operator(rest: &BendingRest, x: &[DVec3; 6]) -> Result<[[f64; 2]; 2
     Ok(rest.combine(&theta))
 }
 
+/// Bending energy W [J] alone: the cheap path (angles only, no derivatives, no 18 x 18 output).
+///
+/// Fails like [`evaluate`].
+pub fn energy(rest: &BendingRest, material: &Material, x: &[DVec3; 6]) -> Result<f64, ShellError> {
+    let mut phi = [0.0; 3];
+    for i in 0..3 {
+        if rest.active[i] {
+            phi[i] = wrap_angle(dihedral::angle(&hinge_of(x, i))? - rest.rest_angles[i]);
+        }
+    }
+    let w = rest.quadratic(material, &phi).0;
+    if w.is_finite() {
+        Ok(w)
+    } else {
+        Err(ShellError::NonFinite { what: "energy" })
+    }
+}
+
 /// Bending energy [J] and, per `order`, gradient [N] and Hessian [N/m] of one stencil (formula
 /// and 18-DOF order in the module docs). `projection` is applied to the Hessian only.
 ///
@@ -199,8 +228,12 @@ pub fn evaluate(
     order: Order,
     projection: Projection,
 ) -> Result<LocalEval<18>, ShellError> {
-    let k = rest.stiffness(material);
     let mut out = LocalEval::zero();
+    if order == Order::Energy {
+        out.energy = energy(rest, material, x)?;
+        return Ok(out);
+    }
+    let k = rest.stiffness(material);
     let mut phi = [0.0; 3];
     let mut grads = [[0.0; 12]; 3];
     let mut hesss = [[[0.0; 12]; 12]; 3];
@@ -210,8 +243,7 @@ pub fn evaluate(
         }
         let hx = hinge_of(x, i);
         let t = match order {
-            Order::Energy => dihedral::angle(&hx)?,
-            Order::Gradient => {
+            Order::Energy | Order::Gradient => {
                 let (t, g) = dihedral::angle_gradient(&hx)?;
                 grads[i] = g;
                 t
@@ -226,12 +258,8 @@ pub fn evaluate(
         phi[i] = wrap_angle(t - rest.rest_angles[i]);
     }
     // K phi (zero rows/columns for inactive edges, since their c_i = 0).
-    let kphi: [f64; 3] = std::array::from_fn(|i| (0..3).map(|j| k[i][j] * phi[j]).sum());
-    out.energy = 0.5 * (0..3).map(|i| phi[i] * kphi[i]).sum::<f64>();
-    if order == Order::Energy {
-        check_finite(&out, order)?;
-        return Ok(out);
-    }
+    let (w, kphi) = rest.quadratic(material, &phi);
+    out.energy = w;
 
     // Gradients of the angles scattered into the 18 local DOFs.
     let mut j18 = [[0.0; 18]; 3];

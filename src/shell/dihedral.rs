@@ -57,6 +57,9 @@
 //! [`ShellError::DegenerateHinge`] then, and [`ShellError::NonFinite`] if an output overflows.
 //! Near `+-pi` the angle jumps by `2 pi` across the branch cut; the derivatives are smooth there.
 
+// Index loops mirror the indices of the formulas in the docs.
+#![allow(clippy::needless_range_loop)]
+
 use glam::{DMat3, DVec3};
 
 use super::error::{ShellError, check_finite};
@@ -194,10 +197,11 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
     DMat3::from_cols(a * b.x, a * b.y, a * b.z)
 }
 
+/// Angle [rad], gradient [rad/m] and Hessian [rad/m^2] of a hinge, in the module's order.
+pub type AngleDerivatives = (f64, [f64; 12], [[f64; 12]; 12]);
+
 /// Dihedral angle [rad], gradient [rad/m] and Hessian [rad/m^2] (12 x 12, module order).
-pub fn angle_gradient_hessian(
-    x: &[DVec3; 4],
-) -> Result<(f64, [f64; 12], [[f64; 12]; 12]), ShellError> {
+pub fn angle_gradient_hessian(x: &[DVec3; 4]) -> Result<AngleDerivatives, ShellError> {
     let f = frame(x)?;
     let p = grad_parts(&f, x);
     let g = flatten(&gradient_of(&p));

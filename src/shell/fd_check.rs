@@ -372,7 +372,7 @@ pub fn check_kernel<const N: usize>(
         }
     }
     let hessian_asymmetry = if hmax > 0.0 { asym / hmax } else { asym };
-    if !(hessian_asymmetry <= settings.rtol) {
+    if hessian_asymmetry.is_nan() || hessian_asymmetry > settings.rtol {
         return Err(FdError::Asymmetric {
             asymmetry: hessian_asymmetry,
             tolerance: settings.rtol,

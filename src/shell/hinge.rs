@@ -18,6 +18,9 @@
 //! 12 DOFs in [`crate::mesh::HingeStencil`] order: edge end 0, edge end 1, the opposite vertex of
 //! side 0 (so 0, 1, 2 is counter-clockwise at rest), the opposite vertex of side 1.
 
+// Index loops mirror the indices of the formulas in the docs.
+#![allow(clippy::needless_range_loop)]
+
 use glam::DVec3;
 
 use super::dihedral::{self, wrap_angle};
@@ -65,6 +68,17 @@ pub(crate) fn check_rest_angle(angle: f64) -> Result<(), ShellError> {
     }
 }
 
+/// Crease energy W [J] alone (the cheap path for line searches).
+pub fn energy(rest: &HingeRest, x: &[DVec3; 4]) -> Result<f64, ShellError> {
+    let phi = wrap_angle(dihedral::angle(x)? - rest.rest_angle);
+    let w = 0.5 * rest.stiffness * rest.length * phi * phi;
+    if w.is_finite() {
+        Ok(w)
+    } else {
+        Err(ShellError::NonFinite { what: "energy" })
+    }
+}
+
 /// Crease energy [J] and, per `order`, gradient [N] and Hessian [N/m] (formula and 12-DOF order
 /// in the module docs).
 ///
@@ -79,10 +93,7 @@ pub fn evaluate(
     let k = rest.stiffness * rest.length;
     let mut out = LocalEval::zero();
     match order {
-        Order::Energy => {
-            let phi = wrap_angle(dihedral::angle(x)? - rest.rest_angle);
-            out.energy = 0.5 * k * phi * phi;
-        }
+        Order::Energy => out.energy = energy(rest, x)?,
         Order::Gradient => {
             let (t, g) = dihedral::angle_gradient(x)?;
             let phi = wrap_angle(t - rest.rest_angle);

@@ -26,6 +26,9 @@
 //! 9 DOFs: corners 0, 1, 2 of the triangle (counter-clockwise at rest), corner `k` at entries
 //! `3k..3k+3` (x, y, z).
 
+// Index loops mirror the indices of the formulas in the docs.
+#![allow(clippy::needless_range_loop)]
+
 use glam::{DMat3, DVec2, DVec3};
 
 use super::error::{ShellError, check_finite};
@@ -93,6 +96,24 @@ pub fn green_strain(rest: &MembraneRest, x: &[DVec3; 3]) -> [[f64; 2]; 2] {
         [0.5 * (f0.length_squared() - 1.0), gxy],
         [gxy, 0.5 * (f1.length_squared() - 1.0)],
     ]
+}
+
+/// Membrane energy W [J] alone (the cheap path for line searches).
+pub fn energy(rest: &MembraneRest, material: &Material, x: &[DVec3; 3]) -> Result<f64, ShellError> {
+    let [f0, f1] = rest.deformation_gradient(x);
+    let g00 = 0.5 * (f0.length_squared() - 1.0);
+    let g11 = 0.5 * (f1.length_squared() - 1.0);
+    let g01 = 0.5 * f0.dot(f1);
+    let tr = g00 + g11;
+    let tr_g2 = g00 * g00 + 2.0 * g01 * g01 + g11 * g11;
+    let w = rest.area
+        * material.thickness
+        * (material.mu() * tr_g2 + 0.5 * material.lambda_plane_stress() * tr * tr);
+    if w.is_finite() {
+        Ok(w)
+    } else {
+        Err(ShellError::NonFinite { what: "energy" })
+    }
 }
 
 /// Membrane energy [J] and, per `order`, gradient [N] and Hessian [N/m] of one triangle

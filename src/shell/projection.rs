@@ -13,6 +13,9 @@
 //!
 //! Never used in derivative tests or when the stiffness K is computed.
 
+// Index loops mirror the indices of the formulas in the docs.
+#![allow(clippy::needless_range_loop)]
+
 use super::Projection;
 
 /// Cyclic Jacobi eigen-decomposition of a symmetric matrix `a` (only the symmetric part is
