@@ -799,21 +799,61 @@ fn sorted_eigenvalues<const N: usize>(a: &[[f64; N]; N]) -> [f64; N] {
     l
 }
 
-#[test]
-fn jacobi_eigen_reconstructs_and_is_orthonormal() {
-    let mut rng = StdRng::seed_from_u64(41);
-    for _ in 0..10 {
-        let a: [[f64; 18]; 18] = random_symmetric(&mut rng);
-        let (l, v) = symmetric_eigen(&a);
-        for r in 0..18 {
-            for c in 0..18 {
-                let rec: f64 = (0..18).map(|k| v[r][k] * l[k] * v[c][k]).sum();
-                assert!((rec - a[r][c]).abs() < 1e-12, "reconstruction");
-                let dot: f64 = (0..18).map(|k| v[k][r] * v[k][c]).sum();
-                let id = if r == c { 1.0 } else { 0.0 };
-                assert!((dot - id).abs() < 1e-12, "orthonormality");
-            }
+fn assert_decomposition<const N: usize>(a: &[[f64; N]; N]) {
+    let (l, v) = symmetric_eigen(a);
+    let scale = a.iter().flatten().fold(1e-300_f64, |m, x| m.max(x.abs()));
+    for r in 0..N {
+        for c in 0..N {
+            let rec: f64 = (0..N).map(|k| v[r][k] * l[k] * v[c][k]).sum();
+            assert!(
+                (rec - a[r][c]).abs() < 1e-13 * scale,
+                "reconstruction {r},{c}"
+            );
+            let dot: f64 = (0..N).map(|k| v[k][r] * v[k][c]).sum();
+            let id = if r == c { 1.0 } else { 0.0 };
+            assert!((dot - id).abs() < 1e-13, "orthonormality {r},{c}");
         }
+    }
+}
+
+#[test]
+fn symmetric_eigen_reconstructs_and_is_orthonormal() {
+    let mut rng = StdRng::seed_from_u64(41);
+    for _ in 0..20 {
+        let a: [[f64; 18]; 18] = random_symmetric(&mut rng);
+        assert_decomposition(&a);
+        let a: [[f64; 9]; 9] = random_symmetric(&mut rng);
+        assert_decomposition(&a);
+    }
+    // Structured cases: zero, identity (all eigenvalues equal), diagonal, rank one, 1x1, 2x2,
+    // and a graded matrix spanning 20 decades.
+    assert_decomposition(&[[0.0; 6]; 6]);
+    let id: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| (i == j) as u8 as f64));
+    assert_decomposition(&id);
+    let diag: [[f64; 5]; 5] =
+        std::array::from_fn(|i| std::array::from_fn(|j| if i == j { i as f64 - 2.0 } else { 0.0 }));
+    assert_decomposition(&diag);
+    let u = [1.0, -2.0, 0.5, 3.0, 0.0, 1.5];
+    let rank1: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| u[i] * u[j]));
+    assert_decomposition(&rank1);
+    assert_decomposition(&[[-3.0]]);
+    assert_decomposition(&[[1.0, 2.0], [2.0, -1.0]]);
+    let graded: [[f64; 6]; 6] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| 10f64.powi(-2 * (i + j) as i32) * if i == j { 1.0 } else { 0.3 })
+    });
+    assert_decomposition(&graded);
+    // Eigenvalues of a known matrix: tridiag(-1, 2, -1), lambda_k = 2 - 2 cos(k pi/(N+1)).
+    let t: [[f64; 8]; 8] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| match i.abs_diff(j) {
+            0 => 2.0,
+            1 => -1.0,
+            _ => 0.0,
+        })
+    });
+    let l = sorted_eigenvalues(&t);
+    for k in 0..8 {
+        let expect = 2.0 - 2.0 * ((k + 1) as f64 * PI / 9.0).cos();
+        assert!((l[k] - expect).abs() < 1e-14, "{l:?}");
     }
 }
 
