@@ -29,7 +29,11 @@ use super::torus::EdgeKey;
 use super::{Corner, CreaseTag, MeshError, PeriodicMesh};
 use crate::lattice::Lattice;
 use crate::pattern::geometry::{self, UV_SNAP};
-use crate::pattern::{Pattern, PatternError};
+use crate::pattern::{CreaseCurve, Pattern, PatternError};
+
+/// Curved creases are sampled so that the polyline stays within this fraction of the target
+/// edge length of the curve (finer than the target spacing where the curve bends sharply).
+pub const BEZIER_MAX_DEVIATION: f64 = 0.01;
 
 /// Summary numbers of a generated mesh.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -274,6 +278,70 @@ fn split_at_intersections(nodes: &mut Nodes, segs: &[Seg]) -> Result<Vec<Seg>, M
     Ok(out)
 }
 
+/// Removes interior sample points of curved creases that sit much closer to a feature point
+/// (a crossing, a boundary point, an end) than to their other neighbour, joining their two
+/// pieces: the short piece would force a sliver triangle next to the kept constraint edges.
+fn drop_crowded_samples(
+    nodes: &Nodes,
+    mut segs: Vec<Seg>,
+    samples: &std::collections::HashSet<usize>,
+) -> Vec<Seg> {
+    let mut incident: Vec<Vec<usize>> = vec![Vec::new(); nodes.uv.len()];
+    for (k, s) in segs.iter().enumerate() {
+        incident[s.a].push(k);
+        incident[s.b].push(k);
+    }
+    let mut dead = vec![false; segs.len()];
+    let other = |s: &Seg, n: usize| if s.a == n { s.b } else { s.a };
+    let removable = |n: usize, incident: &[Vec<usize>], segs: &[Seg]| {
+        samples.contains(&n)
+            && incident[n].len() == 2
+            && segs[incident[n][0]].crease == segs[incident[n][1]].crease
+    };
+    let mut order: Vec<usize> = samples.iter().copied().collect();
+    order.sort_unstable();
+    for n in order {
+        if !removable(n, &incident, &segs) {
+            continue;
+        }
+        let (k1, k2) = (incident[n][0], incident[n][1]);
+        let (x, y) = (other(&segs[k1], n), other(&segs[k2], n));
+        if x == y {
+            continue;
+        }
+        let (l1, l2) = (
+            (nodes.xy(x) - nodes.xy(n)).length(),
+            (nodes.xy(y) - nodes.xy(n)).length(),
+        );
+        let crowded = (l1 < 0.5 * l2 && !removable(x, &incident, &segs))
+            || (l2 < 0.5 * l1 && !removable(y, &incident, &segs));
+        if !crowded {
+            continue;
+        }
+        dead[k1] = true;
+        dead[k2] = true;
+        let joined = Seg {
+            a: x,
+            b: y,
+            crease: segs[k1].crease,
+            tol: segs[k1].tol.max(segs[k2].tol),
+        };
+        segs.push(joined);
+        dead.push(false);
+        let k = segs.len() - 1;
+        incident[n].clear();
+        for (m, old) in [(x, k1), (y, k2)] {
+            incident[m].retain(|&j| j != old);
+            incident[m].push(k);
+        }
+    }
+    segs.into_iter()
+        .zip(dead)
+        .filter(|(_, d)| !d)
+        .map(|(s, _)| s)
+        .collect()
+}
+
 /// Sorted, merged parameters in (0, 1) along one pair of sides, with subdivision points at
 /// spacing `h` (side length `len`) between them; includes 0 and 1.
 fn side_params(mut feats: Vec<f64>, len: f64, h: f64, tol: f64) -> Vec<f64> {
@@ -331,8 +399,17 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
     // 1. Wrapped crease pieces.
     let mut nodes = Nodes::new(&lat, tol);
     let mut segs = Vec::new();
+    let mut sample_uv = Vec::new();
     for (ci, c) in pattern.creases.iter().enumerate() {
-        let (pts, dev) = geometry::sample_curve(&c.curve, h, 1);
+        let (pts, dev) = geometry::sample_curve_within(&c.curve, h, BEZIER_MAX_DEVIATION * h);
+        if matches!(c.curve, CreaseCurve::CubicBezier { .. }) {
+            for x in &pts[1..pts.len() - 1] {
+                let uv = geometry::reduce_uv(lat.to_lattice(*x));
+                if uv.x != 0.0 && uv.y != 0.0 {
+                    sample_uv.push(uv);
+                }
+            }
+        }
         for piece in geometry::wrap_polyline(&lat, &pts) {
             let a = nodes.add(piece.p);
             let b = nodes.add(piece.q);
@@ -346,10 +423,13 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
             }
         }
     }
-    // 2. Crossings and T-junctions.
+    let samples: std::collections::HashSet<usize> =
+        sample_uv.iter().filter_map(|&uv| nodes.find(uv)).collect();
+    // 2. Crossings and T-junctions, then drop curve samples crowding a feature point.
     let segs = split_at_intersections(&mut nodes, &segs)?;
+    let segs = drop_crowded_samples(&nodes, segs, &samples);
 
-    // 3. Matched boundary parameters.
+    // 3. Matched boundary parameters, crease chains between nodes.
     let on = |x: f64| x == 0.0 || x == 1.0;
     let mut feat_u_sides = Vec::new(); // v of points on the left/right sides
     let mut feat_v_sides = Vec::new(); // u of points on the bottom/top sides
@@ -361,9 +441,127 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
             feat_v_sides.push(uv.x);
         }
     }
-    let pv = side_params(feat_u_sides, len_b, h, tol);
-    let pu = side_params(feat_v_sides, len_a, h, tol);
+    let mut geo = Geometry {
+        pv: side_params(feat_u_sides, len_b, h, tol),
+        pu: side_params(feat_v_sides, len_a, h, tol),
+        chains: Vec::new(),
+        boundary_creases: Vec::new(),
+    };
+    for s in &segs {
+        let tag = CreaseTag {
+            crease: s.crease,
+            assignment: pattern.creases[s.crease as usize].assignment,
+        };
+        let (ua, ub) = (nodes.uv[s.a], nodes.uv[s.b]);
+        if on(ua.x) && ua.x == ub.x {
+            geo.boundary_creases
+                .push((if ua.x == 0.0 { 0 } else { 1 }, ua.y, ub.y, tag));
+        } else if on(ua.y) && ua.y == ub.y {
+            geo.boundary_creases
+                .push((if ua.y == 0.0 { 2 } else { 3 }, ua.x, ub.x, tag));
+        } else {
+            let n = (((lat.from_lattice(ub) - lat.from_lattice(ua)).length() / h).ceil() as usize)
+                .max(1);
+            let uv = (0..=n)
+                .map(|k| ua + (ub - ua) * (k as f64 / n as f64))
+                .collect();
+            geo.chains.push(Chain {
+                ends: [s.a, s.b],
+                uv,
+                tag,
+            });
+        }
+    }
 
+    // 4-5. Triangulate and refine; split constraint edges next to bad triangles and repeat.
+    let threshold = pattern.mesh.min_angle_deg - SPLIT_SLACK_DEG;
+    let mut round = 0;
+    loop {
+        let built = build(pattern, &nodes.uv, &geo)?;
+        if std::env::var_os("FOLDMAT_MESH_DEBUG").is_some() {
+            eprintln!(
+                "round {round}: min angle {:.2} deg, {} splits",
+                built.min_angle,
+                built.splits.len()
+            );
+        }
+        if built.splits.is_empty() || round >= MAX_SPLIT_ROUNDS || built.min_angle >= threshold {
+            return Ok(built.result);
+        }
+        round += 1;
+        let mut chain_splits: Vec<(usize, usize)> = Vec::new();
+        let mut side_splits: [Vec<usize>; 2] = Default::default();
+        for s in built.splits {
+            match s {
+                Origin::Chain(k, m) => chain_splits.push((k, m)),
+                Origin::Side(pair, k) => side_splits[pair].push(k),
+            }
+        }
+        chain_splits.sort_unstable();
+        chain_splits.dedup();
+        for &(k, m) in chain_splits.iter().rev() {
+            let c = &mut geo.chains[k];
+            let mid = 0.5 * (c.uv[m] + c.uv[m + 1]);
+            c.uv.insert(m + 1, mid);
+        }
+        for (pair, mut ks) in side_splits.into_iter().enumerate() {
+            ks.sort_unstable();
+            ks.dedup();
+            let params = if pair == 0 { &mut geo.pv } else { &mut geo.pu };
+            for &k in ks.iter().rev() {
+                let mid = 0.5 * (params[k] + params[k + 1]);
+                params.insert(k + 1, mid);
+            }
+        }
+    }
+}
+
+/// Slack [deg] below the requested minimum angle that is accepted without splitting
+/// constraint edges further.
+const SPLIT_SLACK_DEG: f64 = 1.0;
+/// At most this many rounds of constraint splitting (each re-triangulates the cell).
+const MAX_SPLIT_ROUNDS: usize = 6;
+
+/// A crease piece between two nodes, subdivided: lattice coordinates from node `ends[0]` to
+/// node `ends[1]`.
+struct Chain {
+    ends: [usize; 2],
+    uv: Vec<DVec2>,
+    tag: CreaseTag,
+}
+
+/// Everything the triangulation is built from.
+struct Geometry {
+    /// Parameters v of the matched points on the left/right sides, 0 and 1 included.
+    pv: Vec<f64>,
+    /// Parameters u of the matched points on the bottom/top sides, 0 and 1 included.
+    pu: Vec<f64>,
+    chains: Vec<Chain>,
+    /// Crease pieces along the boundary: side (0 left, 1 right, 2 bottom, 3 top), parameter
+    /// range, tag.
+    boundary_creases: Vec<(usize, f64, f64, CreaseTag)>,
+}
+
+/// Where a constraint edge came from: piece `m` of chain `k`, or interval `k` of side pair 0
+/// (left/right) or 1 (bottom/top).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Origin {
+    Chain(usize, usize),
+    Side(usize, usize),
+}
+
+struct Built {
+    result: (PeriodicMesh, MeshQuality),
+    min_angle: f64,
+    /// Constraint edges encroached by the opposite vertex of a triangle below the threshold.
+    splits: Vec<Origin>,
+}
+
+fn build(pattern: &Pattern, node_uv: &[DVec2], geo: &Geometry) -> Result<Built, MeshingError> {
+    let lat = pattern.lattice;
+    let h = pattern.mesh.target_edge_length;
+    let on = |x: f64| x == 0.0 || x == 1.0;
+    let (pv, pu) = (&geo.pv, &geo.pu);
     let mut pts: Vec<MeshPoint> = Vec::new();
     let mut masters = 0u32;
     let point = |pts: &mut Vec<MeshPoint>, uv: DVec2, corner: Corner| {
@@ -407,15 +605,14 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
     side_ids[3].push(corner_ids[3]);
 
     // Nodes to points.
-    let node_point: Vec<usize> = nodes
-        .uv
+    let node_point: Vec<usize> = node_uv
         .iter()
         .map(|&uv| {
             if on(uv.x) {
-                let k = nearest(&pv, uv.y);
+                let k = nearest(pv, uv.y);
                 side_ids[if uv.x == 0.0 { 0 } else { 1 }][k]
             } else if on(uv.y) {
-                let k = nearest(&pu, uv.x);
+                let k = nearest(pu, uv.x);
                 side_ids[if uv.y == 0.0 { 2 } else { 3 }][k]
             } else {
                 let m = masters;
@@ -425,47 +622,39 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
         })
         .collect();
 
-    // Crease constraint chains: (point, point, tag). Pieces along the boundary use the
-    // boundary points between their ends.
+    // Crease constraint edges (point, point, tag, origin).
     let mut crease_edges: Vec<(usize, usize, CreaseTag)> = Vec::new();
-    for s in &segs {
-        let tag = CreaseTag {
-            crease: s.crease,
-            assignment: pattern.creases[s.crease as usize].assignment,
-        };
-        let (ua, ub) = (nodes.uv[s.a], nodes.uv[s.b]);
-        let side = if on(ua.x) && ua.x == ub.x {
-            Some((if ua.x == 0.0 { 0 } else { 1 }, &pv, ua.y, ub.y))
-        } else if on(ua.y) && ua.y == ub.y {
-            Some((if ua.y == 0.0 { 2 } else { 3 }, &pu, ua.x, ub.x))
-        } else {
-            None
-        };
-        if let Some((side, params, t0, t1)) = side {
-            let (k0, k1) = (nearest(params, t0), nearest(params, t1));
-            for k in k0.min(k1)..k0.max(k1) {
-                crease_edges.push((side_ids[side][k], side_ids[side][k + 1], tag));
-            }
-            continue;
+    let mut origins: HashMap<(usize, usize), Origin> = HashMap::new();
+    for &(side, t0, t1, tag) in &geo.boundary_creases {
+        let params = if side < 2 { pv } else { pu };
+        let (k0, k1) = (nearest(params, t0), nearest(params, t1));
+        for k in k0.min(k1)..k0.max(k1) {
+            crease_edges.push((side_ids[side][k], side_ids[side][k + 1], tag));
         }
-        let (xa, xb) = (lat.from_lattice(ua), lat.from_lattice(ub));
-        let n = (((xb - xa).length() / h).ceil() as usize).max(1);
-        let mut prev = node_point[s.a];
+    }
+    for (ci, c) in geo.chains.iter().enumerate() {
+        let n = c.uv.len() - 1;
+        let mut prev = node_point[c.ends[0]];
         for k in 1..=n {
             let next = if k == n {
-                node_point[s.b]
+                node_point[c.ends[1]]
             } else {
                 let m = masters;
                 masters += 1;
-                let uv = ua + (ub - ua) * (k as f64 / n as f64);
-                point(&mut pts, uv, Corner::new(m, [0, 0]))
+                point(&mut pts, c.uv[k], Corner::new(m, [0, 0]))
             };
-            crease_edges.push((prev, next, tag));
+            crease_edges.push((prev, next, c.tag));
+            origins.insert((prev.min(next), prev.max(next)), Origin::Chain(ci, k - 1));
             prev = next;
         }
     }
+    for (side, ids) in side_ids.iter().enumerate() {
+        for (k, w) in ids.windows(2).enumerate() {
+            origins.insert((w[0].min(w[1]), w[0].max(w[1])), Origin::Side(side / 2, k));
+        }
+    }
 
-    // 4. Triangulate in a slightly larger box, refine, keep the cell.
+    // Triangulate in a slightly larger box, refine, keep the cell.
     let corners = [DVec2::ZERO, lat.a, lat.b, lat.a + lat.b];
     let lo = corners
         .iter()
@@ -549,7 +738,9 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
         return Err(MeshingError::RefinementIncomplete { limit });
     }
 
-    // 5. Torus mesh.
+    // Torus mesh.
+    let threshold = (pattern.mesh.min_angle_deg - SPLIT_SLACK_DEG).to_radians();
+    let mut splits = Vec::new();
     let mut rest = vec![DVec2::ZERO; masters as usize];
     for p in &pts {
         if p.corner.offset == [0, 0] {
@@ -577,6 +768,25 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
                 });
                 Corner::new(m, [0, 0])
             };
+        }
+        // Constraint edges encroached by the opposite corner of a bad triangle.
+        let angle = |k: usize| {
+            let (e1, e2) = (xs[(k + 1) % 3] - xs[k], xs[(k + 2) % 3] - xs[k]);
+            e1.perp_dot(e2).atan2(e1.dot(e2)).abs()
+        };
+        if (0..3).map(angle).fold(f64::INFINITY, f64::min) < threshold {
+            for k in 0..3 {
+                if angle(k) <= std::f64::consts::FRAC_PI_2 {
+                    continue;
+                }
+                let ids =
+                    [(k + 1) % 3, (k + 2) % 3].map(|j| handle_point.get(&vs[j].fix().index()));
+                if let [Some(&a), Some(&b)] = ids
+                    && let Some(&o) = origins.get(&(a.min(b), a.max(b)))
+                {
+                    splits.push(o);
+                }
+            }
         }
         if (xs[1] - xs[0]).perp_dot(xs[2] - xs[0]) < 0.0 {
             tri.swap(1, 2);
@@ -611,7 +821,11 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
         mesh.edges[e].crease = Some(tag);
     }
     let q = MeshQuality::of(&mesh);
-    Ok((mesh, q))
+    Ok(Built {
+        min_angle: q.min_angle_deg,
+        result: (mesh, q),
+        splits,
+    })
 }
 
 #[cfg(test)]

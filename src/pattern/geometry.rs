@@ -94,6 +94,20 @@ pub fn sample_curve(curve: &CreaseCurve, spacing: f64, min_pieces: usize) -> (Ve
     }
 }
 
+/// Like [`sample_curve`], with more pieces where needed so that the polyline stays within
+/// `max_dev` [m] of a curved crease (at most 64 times as many pieces as `spacing` asks for).
+pub fn sample_curve_within(curve: &CreaseCurve, spacing: f64, max_dev: f64) -> (Vec<DVec2>, f64) {
+    let (mut pts, mut dev) = sample_curve(curve, spacing, 1);
+    let base = pts.len() - 1;
+    while dev > max_dev && pts.len() - 1 < 64 * base {
+        // Chord deviation falls with the square of the piece length.
+        let factor = (dev / max_dev).sqrt().ceil().clamp(2.0, 8.0) as usize;
+        let n = (pts.len() - 1) * factor;
+        (pts, dev) = sample_curve(curve, spacing, n);
+    }
+    (pts, dev)
+}
+
 /// A straight piece of a crease after wrapping into the cell: lattice coordinates of its ends,
 /// both in [0, 1]^2.
 #[derive(Clone, Copy, Debug, PartialEq)]

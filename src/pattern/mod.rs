@@ -103,6 +103,10 @@ impl Default for MeshSettings {
 }
 
 /// A periodic crease pattern.
+///
+/// Serde goes through the file structs of [`file`] (the TOML schema); deserializing with serde
+/// does not validate: call [`Pattern::validate`], or use [`Pattern::from_toml_str`] /
+/// [`Pattern::load`], which do.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "file::PatternFile", into = "file::PatternFile")]
 pub struct Pattern {
@@ -223,7 +227,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = dir.join(format!(".{name}.tmp{}-{n}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;

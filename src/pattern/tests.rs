@@ -271,3 +271,23 @@ fn unmatched_boundary_crossing() {
     );
     parse(&ok).unwrap();
 }
+
+#[test]
+fn written_toml_reads_well() {
+    let p = Pattern::load(shipped("miura")).unwrap();
+    let text = p.to_toml_string();
+    assert_eq!(text.matches("[[crease]]").count(), 6);
+    assert!(text.contains("assignment = \"M\""));
+    assert!(
+        text.contains("segment = [[0.0025, 0.004330127018922193], [0.0125, 0.004330127018922193]]")
+    );
+    assert!(text.contains("[lattice]\na = [0.02, 0.0]\n"));
+    assert_eq!(Pattern::from_toml_str(&text, "mem").unwrap(), p);
+}
+
+#[test]
+fn too_coarse_mesh_is_rejected() {
+    let text = BASE.replace("target_edge_length = 0.002", "target_edge_length = 0.01");
+    let e = parse(&text).unwrap_err();
+    assert!(matches!(e, PatternError::MeshSettings { .. }), "{e:?}");
+}

@@ -101,7 +101,8 @@ impl Pattern {
                 message: format!("target_edge_length must be a positive length [m], got {h}"),
             });
         }
-        let min_side = self.lattice.a.length().min(area / self.lattice.a.length());
+        // Narrowest width of the cell: its height over the longer side.
+        let min_side = area / self.cell_scale();
         if h > min_side / 3.0 {
             return Err(PatternError::MeshSettings {
                 file: file_s(),
@@ -302,8 +303,14 @@ impl Pattern {
             }
             ends.push((first, pieces.len() - 1));
         }
+        let bbox = |p: &Piece| (p.p.min(p.q) - p.tol, p.p.max(p.q) + p.tol);
         for (k, a) in pieces.iter().enumerate() {
+            let (alo, ahi) = bbox(a);
             for b in &pieces[k + 1..] {
+                let (blo, bhi) = bbox(b);
+                if blo.x > ahi.x || blo.y > ahi.y || bhi.x < alo.x || bhi.y < alo.y {
+                    continue;
+                }
                 if let Some(x) = collinear_overlap(a.p, a.q, b.p, b.q, a.tol.max(b.tol)) {
                     return Err(PatternError::Overlap {
                         file: file.to_owned(),

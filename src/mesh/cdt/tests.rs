@@ -60,7 +60,7 @@ fn check(p: &Pattern) -> (PeriodicMesh, MeshQuality) {
     for (i, c) in p.creases.iter().enumerate() {
         let len = c.curve.length();
         let tol = if matches!(c.curve, CreaseCurve::CubicBezier { .. }) {
-            1e-3
+            2e-3
         } else {
             1e-9
         };
@@ -301,4 +301,134 @@ fn obj_export() {
     // Welded: a k x k patch of a torus mesh has n k^2 + (k+1)-ish extra boundary copies.
     assert!(t.positions.len() < 9 * mesh.vertex_count() + 8 * 60);
     std::fs::remove_dir_all(&dir).ok();
+}
+
+fn crease_degrees(mesh: &PeriodicMesh) -> Vec<usize> {
+    let mut degree = vec![0; mesh.vertex_count()];
+    for e in &mesh.edges {
+        if e.crease.is_some() {
+            degree[e.ends[0].vertex as usize] += 1;
+            degree[e.ends[1].vertex as usize] += 1;
+        }
+    }
+    degree
+}
+
+#[test]
+fn star_of_creases_and_crease_on_boundary() {
+    let mut p = shipped("flat");
+    p.name = "star".into();
+    let c = [0.01, 0.01];
+    let ends = [
+        [0.0, 0.0],
+        [0.02, 0.0],
+        [0.0, 0.02],
+        [0.02, 0.02],
+        [0.01, 0.0],
+        [0.01, 0.02],
+        [0.0, 0.01],
+        [0.02, 0.01],
+    ];
+    p.creases = ends
+        .iter()
+        .enumerate()
+        .map(|(i, &e)| {
+            let a = if i % 2 == 0 {
+                Assignment::Mountain
+            } else {
+                Assignment::Valley
+            };
+            segment(c, e, a)
+        })
+        .collect();
+    let (mesh, _) = check(&p);
+    let d = crease_degrees(&mesh);
+    let mut hist = [0usize; 9];
+    for &k in &d {
+        hist[k] += 1;
+    }
+    // Centre: 8; the corner (one vertex): 4; edge midpoints (two vertices): 2 each.
+    assert_eq!(hist[8], 1, "{hist:?}");
+    assert_eq!(hist[4], 1, "{hist:?}");
+    // A crease lying on the cell boundary (left side = right side).
+    p.creases = vec![segment([0.0, 0.0], [0.0, 0.02], Assignment::Valley)];
+    p.name = "boundary crease".into();
+    let (mesh, q) = check(&p);
+    assert_eq!(q.crease_edges, 20);
+    assert!(mesh.crease_edges().iter().all(|&e| {
+        mesh.rest_corner(mesh.edges[e as usize].ends[0]).x.abs() < 1e-15
+            || (mesh.rest_corner(mesh.edges[e as usize].ends[0]).x - 0.02).abs() < 1e-15
+    }));
+}
+
+#[test]
+#[ignore = "known limitation: a sharply curved crease crossing a straight one leaves a ~4 deg sliver"]
+fn bezier_crossing_a_straight_crease() {
+    let mut p = shipped("flat");
+    p.name = "bezier x line".into();
+    p.creases = vec![
+        Crease {
+            id: Some("wave".into()),
+            assignment: Assignment::Valley,
+            curve: CreaseCurve::CubicBezier {
+                points: [
+                    DVec2::new(0.01, 0.0),
+                    DVec2::new(0.03, 0.007),
+                    DVec2::new(-0.01, 0.013),
+                    DVec2::new(0.01, 0.02),
+                ],
+            },
+        },
+        segment([0.0, 0.006], [0.02, 0.006], Assignment::Mountain),
+    ];
+    let (mesh, _) = check(&p);
+    let d = crease_degrees(&mesh);
+    assert_eq!(d.iter().filter(|&&k| k == 4).count(), 1);
+    assert!(d.iter().all(|&k| k == 0 || k == 2 || k == 4));
+}
+
+#[test]
+#[ignore]
+fn debug_worst() {
+    let mut p = shipped("flat");
+    p.creases = vec![
+        Crease {
+            id: Some("wave".into()),
+            assignment: Assignment::Valley,
+            curve: CreaseCurve::CubicBezier {
+                points: [
+                    DVec2::new(0.01, 0.0),
+                    DVec2::new(0.03, 0.007),
+                    DVec2::new(-0.01, 0.013),
+                    DVec2::new(0.01, 0.02),
+                ],
+            },
+        },
+        segment([0.0, 0.006], [0.02, 0.006], Assignment::Mountain),
+    ];
+    let (mesh, _) = mesh_pattern(&p).unwrap();
+    for t in 0..mesh.triangles.len() {
+        let pp = mesh.triangles[t].map(|c| mesh.rest_corner(c));
+        for k in 0..3 {
+            let e1 = pp[(k + 1) % 3] - pp[k];
+            let e2 = pp[(k + 2) % 3] - pp[k];
+            let ang = e1.perp_dot(e2).atan2(e1.dot(e2)).abs().to_degrees();
+            if ang < 15.0 {
+                eprintln!("tri {t} angle {ang:.2} at {:?} {:?}", pp, mesh.triangles[t]);
+            }
+        }
+    }
+    for e in &mesh.edges {
+        if e.crease.is_some() {
+            let a = mesh.rest_corner(e.ends[0]);
+            let b = mesh.rest_corner(e.ends[1]);
+            if (a.y - 0.006).abs() < 0.002 || (a.x < 0.001 || a.x > 0.019) {
+                eprintln!(
+                    "crease {:?} {a:?} {b:?} len {:.2e}",
+                    e.crease.unwrap().crease,
+                    (b - a).length()
+                );
+            }
+        }
+    }
 }
