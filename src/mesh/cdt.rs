@@ -433,7 +433,13 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
     let on = |x: f64| x == 0.0 || x == 1.0;
     let mut feat_u_sides = Vec::new(); // v of points on the left/right sides
     let mut feat_v_sides = Vec::new(); // u of points on the bottom/top sides
-    for uv in &nodes.uv {
+    // Nodes still used by a crease piece (dropped curve samples are not).
+    let mut used = vec![false; nodes.uv.len()];
+    for s in &segs {
+        used[s.a] = true;
+        used[s.b] = true;
+    }
+    for (uv, _) in nodes.uv.iter().zip(&used).filter(|(_, u)| **u) {
         if on(uv.x) {
             feat_u_sides.push(uv.y);
         }
@@ -447,6 +453,22 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
         chains: Vec::new(),
         boundary_creases: Vec::new(),
     };
+    // Local spacing at crease junctions (nodes with 3 or more pieces): the shortest piece
+    // there. Straight pieces are graded down to it, so that all constraint edges meeting at a
+    // junction have similar lengths.
+    let piece_len = |s: &Seg| {
+        let len = (nodes.xy(s.b) - nodes.xy(s.a)).length();
+        len / (len / h).ceil().max(1.0)
+    };
+    let mut junction: Vec<(usize, f64)> = vec![(0, f64::INFINITY); nodes.uv.len()];
+    for s in &segs {
+        let l = piece_len(s);
+        for n in [s.a, s.b] {
+            junction[n].0 += 1;
+            junction[n].1 = junction[n].1.min(l);
+        }
+    }
+    let local = |n: usize| (junction[n].0 >= 3).then_some(junction[n].1);
     for s in &segs {
         let tag = CreaseTag {
             crease: s.crease,
@@ -460,10 +482,10 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
             geo.boundary_creases
                 .push((if ua.y == 0.0 { 2 } else { 3 }, ua.x, ub.x, tag));
         } else {
-            let n = (((lat.from_lattice(ub) - lat.from_lattice(ua)).length() / h).ceil() as usize)
-                .max(1);
-            let uv = (0..=n)
-                .map(|k| ua + (ub - ua) * (k as f64 / n as f64))
+            let len = (lat.from_lattice(ub) - lat.from_lattice(ua)).length();
+            let uv = graded(len, h, local(s.a), local(s.b))
+                .into_iter()
+                .map(|t| ua + (ub - ua) * t)
                 .collect();
             geo.chains.push(Chain {
                 ends: [s.a, s.b],
@@ -477,7 +499,7 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
     let threshold = pattern.mesh.min_angle_deg - SPLIT_SLACK_DEG;
     let mut round = 0;
     loop {
-        let built = build(pattern, &nodes.uv, &geo)?;
+        let built = build(pattern, &nodes.uv, &used, &geo)?;
         if std::env::var_os("FOLDMAT_MESH_DEBUG").is_some() {
             eprintln!(
                 "round {round}: min angle {:.2} deg, {} splits",
@@ -514,6 +536,45 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
             }
         }
     }
+}
+
+/// Parameters in [0, 1] (0 and 1 included) subdividing a straight piece of length `len` at
+/// spacing about `h`, graded (factor 1.6 per piece) from `la` / `lb` at the ends when given.
+fn graded(len: f64, h: f64, la: Option<f64>, lb: Option<f64>) -> Vec<f64> {
+    let n = (len / h).ceil().max(1.0);
+    let hu = len / n;
+    let ramp = |l: Option<f64>| {
+        let mut out = Vec::new();
+        if let Some(mut l) = l {
+            while l < 0.7 * hu {
+                out.push(l);
+                l *= 1.6;
+            }
+        }
+        out
+    };
+    let (mut ra, mut rb) = (ramp(la), ramp(lb));
+    let sum = |r: &Vec<f64>| r.iter().sum::<f64>();
+    while sum(&ra) + sum(&rb) > len - 0.5 * hu && !(ra.is_empty() && rb.is_empty()) {
+        if sum(&ra) >= sum(&rb) {
+            ra.pop();
+        } else {
+            rb.pop();
+        }
+    }
+    let mid = len - sum(&ra) - sum(&rb);
+    let nm = (mid / hu).round().max(1.0) as usize;
+    let mut pieces = ra;
+    pieces.extend(std::iter::repeat_n(mid / nm as f64, nm));
+    pieces.extend(rb.into_iter().rev());
+    let mut t = vec![0.0];
+    let mut acc = 0.0;
+    for p in &pieces[..pieces.len() - 1] {
+        acc += p;
+        t.push(acc / len);
+    }
+    t.push(1.0);
+    t
 }
 
 /// Slack [deg] below the requested minimum angle that is accepted without splitting
@@ -557,7 +618,12 @@ struct Built {
     splits: Vec<Origin>,
 }
 
-fn build(pattern: &Pattern, node_uv: &[DVec2], geo: &Geometry) -> Result<Built, MeshingError> {
+fn build(
+    pattern: &Pattern,
+    node_uv: &[DVec2],
+    used: &[bool],
+    geo: &Geometry,
+) -> Result<Built, MeshingError> {
     let lat = pattern.lattice;
     let h = pattern.mesh.target_edge_length;
     let on = |x: f64| x == 0.0 || x == 1.0;
@@ -607,8 +673,11 @@ fn build(pattern: &Pattern, node_uv: &[DVec2], geo: &Geometry) -> Result<Built, 
     // Nodes to points.
     let node_point: Vec<usize> = node_uv
         .iter()
-        .map(|&uv| {
-            if on(uv.x) {
+        .zip(used)
+        .map(|(&uv, &used)| {
+            if !used {
+                usize::MAX
+            } else if on(uv.x) {
                 let k = nearest(pv, uv.y);
                 side_ids[if uv.x == 0.0 { 0 } else { 1 }][k]
             } else if on(uv.y) {
@@ -774,16 +843,25 @@ fn build(pattern: &Pattern, node_uv: &[DVec2], geo: &Geometry) -> Result<Built, 
             let (e1, e2) = (xs[(k + 1) % 3] - xs[k], xs[(k + 2) % 3] - xs[k]);
             e1.perp_dot(e2).atan2(e1.dot(e2)).abs()
         };
-        if (0..3).map(angle).fold(f64::INFINITY, f64::min) < threshold {
+        let is_constraint = |i: usize, j: usize| {
+            let ids = [i, j].map(|v| handle_point.get(&vs[v].fix().index()));
+            match ids {
+                [Some(&a), Some(&b)] => origins.get(&(a.min(b), a.max(b))).copied(),
+                _ => None,
+            }
+        };
+        let kmin = (0..3)
+            .min_by(|&i, &j| angle(i).total_cmp(&angle(j)))
+            .unwrap();
+        // A small angle between two constraint edges is an input angle: splitting cannot help.
+        let input_angle = is_constraint(kmin, (kmin + 1) % 3).is_some()
+            && is_constraint(kmin, (kmin + 2) % 3).is_some();
+        if angle(kmin) < threshold && !input_angle {
             for k in 0..3 {
                 if angle(k) <= std::f64::consts::FRAC_PI_2 {
                     continue;
                 }
-                let ids =
-                    [(k + 1) % 3, (k + 2) % 3].map(|j| handle_point.get(&vs[j].fix().index()));
-                if let [Some(&a), Some(&b)] = ids
-                    && let Some(&o) = origins.get(&(a.min(b), a.max(b)))
-                {
+                if let Some(o) = is_constraint((k + 1) % 3, (k + 2) % 3) {
                     splits.push(o);
                 }
             }
