@@ -4,6 +4,7 @@
 //! See `DESIGN.md` (shared) and the README for the conventions; the method is that of the
 //! origami-homogenization paper, whose equation numbers the rustdoc cites.
 
+pub mod analysis;
 pub mod lattice;
 pub mod material;
 pub mod mesh;

@@ -1,1 +1,258 @@
-//! Analysis of a plate stiffness and a folded cell (paper Sec. 5.3, 6.1, 6.2).
+//! Analysis of a plate stiffness and a folded cell (paper Sec. 5.3, 6.1, 6.2; DESIGN §7).
+//!
+//! - [`polar`]: directional stiffness, Poisson ratios and coupling profiles (eqs. 22-29).
+//! - [`symmetry`]: material symmetry class of A and of D, size of B.
+//! - [`centrosymmetry`]: point-inversion test of a folded periodic cell (Sec. 6.2).
+//! - [`plot`]: headless PNG / SVG figure in the layout of a row of paper Fig. 9.
+//!
+//! [`analyze_stiffness`] bundles the first two into one serializable [`StiffnessAnalysis`].
+//! K is taken as given, about whatever reference plane it was computed for (DESIGN §2): B and
+//! D, and so the bending profiles and the coupling, depend on that choice.
+
+pub mod centrosymmetry;
+mod linalg;
+pub mod plot;
+pub mod polar;
+pub mod symmetry;
+
+use serde::{Deserialize, Serialize};
+
+pub use centrosymmetry::{CentrosymmetryReport, CentrosymmetrySettings};
+pub use plot::{PlotCrease, PlotError, PlotInput, write_plot};
+pub use polar::{Compliance, DirectionalResponse, Profiles};
+pub use symmetry::{CouplingReport, Deviations, SymmetryClass, SymmetryReport};
+
+use crate::stiffness::PlateStiffness;
+
+/// Settings of [`analyze_stiffness`]; every field has a default (serde `default`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AnalysisSettings {
+    /// Angle step of the polar profiles [deg]; the grid is `i * 360 / n`,
+    /// `n = round(360 / step)`, over `[0, 360)`. Default 1.
+    pub angle_step_deg: f64,
+    /// Relative tolerance of the symmetry classes (deviation in Mandel norm relative to the
+    /// block's norm, see [`symmetry`]). Default 1e-3.
+    pub symmetry_tolerance: f64,
+    /// B is reported as vanishing when `|B| / sqrt(|A| |D|)` is below this. Default 1e-3.
+    pub coupling_tolerance: f64,
+    /// Singularity test for K: smallest admissible Cholesky pivot of K scaled to unit
+    /// diagonal (roughly an inverse condition number of the scaled K). Default 1e-12.
+    pub singular_tolerance: f64,
+}
+
+impl Default for AnalysisSettings {
+    fn default() -> Self {
+        Self {
+            angle_step_deg: 1.0,
+            symmetry_tolerance: 1e-3,
+            coupling_tolerance: 1e-3,
+            singular_tolerance: 1e-12,
+        }
+    }
+}
+
+/// Problems analysing a stiffness.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum AnalysisError {
+    /// K holds NaN or infinite entries.
+    #[error("the stiffness matrix K has non-finite entries")]
+    NonFiniteStiffness,
+    /// K is not positive definite (a negative or zero diagonal entry or pivot).
+    #[error(
+        "the stiffness matrix K is not positive definite (entry/pivot {index} is {value:e}); the folded state is not a stable equilibrium or K is wrong"
+    )]
+    NotPositiveDefinite {
+        /// Index (0..6) of the offending diagonal entry or pivot.
+        index: usize,
+        /// Its value (diagonal entry in K's units, or pivot of the unit-diagonal scaled K).
+        value: f64,
+    },
+    /// K is singular to the given tolerance: some macro strain costs no energy (a mechanism),
+    /// so directional stiffnesses vanish or are undefined.
+    #[error(
+        "the stiffness matrix K is singular: pivot {index} of the unit-diagonal scaled K is {pivot:e} < {tolerance:e} (a zero-energy mechanism)"
+    )]
+    SingularStiffness {
+        /// Index (0..6) of the pivot.
+        index: usize,
+        /// Pivot of the scaled matrix.
+        pivot: f64,
+        /// Tolerance it was compared with.
+        tolerance: f64,
+    },
+    /// The angle step is not positive and finite or gives an unusable grid.
+    #[error("angle step {0} deg is not usable (need a positive step giving 4 to 3.6e6 directions)")]
+    BadAngleStep(f64),
+    /// A tolerance is negative or not finite.
+    #[error("tolerance `{name}` = {value} must be finite and non-negative")]
+    BadTolerance {
+        /// Field name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// An extreme value of a profile with its direction.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Extremum {
+    /// The value, in the profile's unit.
+    pub value: f64,
+    /// Its direction [deg] in `[0, 180)` (profiles are pi-periodic), refined beyond the grid by
+    /// golden-section search on the closed-form profile.
+    pub alpha_deg: f64,
+}
+
+/// Headline numbers of a stiffness; units as named.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Largest directional membrane stiffness [N/m].
+    pub membrane_stiffness_max: Extremum,
+    /// Smallest directional membrane stiffness [N/m].
+    pub membrane_stiffness_min: Extremum,
+    /// Largest directional bending stiffness [N m].
+    pub bending_stiffness_max: Extremum,
+    /// Smallest directional bending stiffness [N m].
+    pub bending_stiffness_min: Extremum,
+    /// Largest membrane Poisson ratio [-].
+    pub membrane_poisson_max: Extremum,
+    /// Smallest (most negative) membrane Poisson ratio [-].
+    pub membrane_poisson_min: Extremum,
+    /// Largest bending Poisson ratio [-].
+    pub bending_poisson_max: Extremum,
+    /// Smallest bending Poisson ratio [-].
+    pub bending_poisson_min: Extremum,
+    /// Largest coupling eta [1/m].
+    pub coupling_max: Extremum,
+    /// `|B| / sqrt(|A| |D|)` [-] (see [`CouplingReport`]).
+    pub coupling_ratio: f64,
+}
+
+/// Everything [`analyze_stiffness`] finds; serializes to JSON with these field names.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct StiffnessAnalysis {
+    /// Polar profiles on the angle grid.
+    pub profiles: Profiles,
+    /// Symmetry class of the membrane stiffness A.
+    pub membrane_symmetry: SymmetryReport,
+    /// Symmetry class of the bending stiffness D.
+    pub bending_symmetry: SymmetryReport,
+    /// Size of the stretch-bend coupling B.
+    pub coupling: CouplingReport,
+    /// Extremes of the profiles.
+    pub summary: Summary,
+    /// The settings used.
+    pub settings: AnalysisSettings,
+}
+
+fn check_tolerance(name: &'static str, value: f64) -> Result<(), AnalysisError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(AnalysisError::BadTolerance { name, value })
+    }
+}
+
+/// Profiles, symmetry classes of A and D, size of B and summary numbers of a plate stiffness.
+///
+/// Errors (never NaN): non-finite, indefinite or singular K, bad settings.
+pub fn analyze_stiffness(
+    k: &PlateStiffness,
+    settings: &AnalysisSettings,
+) -> Result<StiffnessAnalysis, AnalysisError> {
+    check_tolerance("symmetry_tolerance", settings.symmetry_tolerance)?;
+    check_tolerance("coupling_tolerance", settings.coupling_tolerance)?;
+    check_tolerance("singular_tolerance", settings.singular_tolerance)?;
+    let compliance = Compliance::new(k, settings.singular_tolerance)?;
+    let profiles = polar::profiles_of(&compliance, settings.angle_step_deg)?;
+    let coupling = symmetry::coupling(k, settings.coupling_tolerance);
+    let summary = summarize(&compliance, &profiles, coupling.ratio);
+    Ok(StiffnessAnalysis {
+        membrane_symmetry: symmetry::classify(&k.a(), settings.symmetry_tolerance),
+        bending_symmetry: symmetry::classify(&k.d(), settings.symmetry_tolerance),
+        coupling,
+        summary,
+        profiles,
+        settings: *settings,
+    })
+}
+
+/// Which quantity of a [`DirectionalResponse`] an extremum is sought for.
+#[derive(Clone, Copy)]
+enum Quantity {
+    KMem,
+    KBend,
+    NuMem,
+    NuBend,
+    Eta,
+}
+
+impl Quantity {
+    fn of(self, r: &DirectionalResponse) -> f64 {
+        match self {
+            Quantity::KMem => r.k_mem,
+            Quantity::KBend => r.k_bend,
+            Quantity::NuMem => r.nu_mem,
+            Quantity::NuBend => r.nu_bend,
+            Quantity::Eta => r.eta,
+        }
+    }
+
+    fn column(self, p: &Profiles) -> &[f64] {
+        match self {
+            Quantity::KMem => &p.k_mem,
+            Quantity::KBend => &p.k_bend,
+            Quantity::NuMem => &p.nu_mem,
+            Quantity::NuBend => &p.nu_bend,
+            Quantity::Eta => &p.eta,
+        }
+    }
+}
+
+/// Extremum of a profile: best grid point, then golden-section refinement on the
+/// neighbouring grid interval with the exact profile. `sign` = +1 for a maximum, -1 for a
+/// minimum.
+fn extremum(c: &Compliance, p: &Profiles, q: Quantity, sign: f64) -> Extremum {
+    let col = q.column(p);
+    let mut best = 0;
+    for i in 1..col.len() {
+        if sign * col[i] > sign * col[best] {
+            best = i;
+        }
+    }
+    let step = 360.0 / col.len() as f64;
+    let a0 = p.alpha_deg[best];
+    let f = |a: f64| -sign * q.of(&c.response(a.to_radians()));
+    let (a, fa) = linalg::golden_min(f, a0 - step, a0 + step, 1e-9);
+    let (a, v) = if -fa * sign >= col[best] * sign {
+        (a, -fa * sign)
+    } else {
+        (a0, col[best])
+    };
+    let r = a.round();
+    let a = if (a - r).abs() < 1e-6 { r } else { a };
+    let a = a.rem_euclid(180.0);
+    Extremum {
+        value: v,
+        alpha_deg: if a == 0.0 { 0.0 } else { a },
+    }
+}
+
+fn summarize(c: &Compliance, p: &Profiles, coupling_ratio: f64) -> Summary {
+    Summary {
+        membrane_stiffness_max: extremum(c, p, Quantity::KMem, 1.0),
+        membrane_stiffness_min: extremum(c, p, Quantity::KMem, -1.0),
+        bending_stiffness_max: extremum(c, p, Quantity::KBend, 1.0),
+        bending_stiffness_min: extremum(c, p, Quantity::KBend, -1.0),
+        membrane_poisson_max: extremum(c, p, Quantity::NuMem, 1.0),
+        membrane_poisson_min: extremum(c, p, Quantity::NuMem, -1.0),
+        bending_poisson_max: extremum(c, p, Quantity::NuBend, 1.0),
+        bending_poisson_min: extremum(c, p, Quantity::NuBend, -1.0),
+        coupling_max: extremum(c, p, Quantity::Eta, 1.0),
+        coupling_ratio,
+    }
+}
+
+#[cfg(test)]
+mod tests;
