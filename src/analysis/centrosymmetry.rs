@@ -211,11 +211,6 @@ impl Aabb {
         self.hi = self.hi.max(p);
     }
 
-    fn merge(&mut self, o: &Aabb) {
-        self.lo = self.lo.min(o.lo);
-        self.hi = self.hi.max(o.hi);
-    }
-
     fn dist2(&self, p: DVec3) -> f64 {
         let d = (self.lo - p).max(p - self.hi).max(DVec3::ZERO);
         d.length_squared()
@@ -707,8 +702,11 @@ mod tests {
     }
 
     /// The same periodic surface described by another cell: vertices with x below `cut` are
-    /// moved one tiling vector on (their corners' offsets compensate).
+    /// moved one tiling vector on (their corners' offsets compensate), and so are triangles
+    /// whose centroid lies below `cut` (all three corners' offsets), so both the master
+    /// vertices and the cell mesh change while the periodic surface does not.
     fn recut(cell: &Cell, cut: f64) -> Cell {
+        let corner_x = |c: &Corner| cell.positions[c.vertex as usize].x + c.offset[0] as f64 * cell.t_a.x;
         let moved: Vec<bool> = cell.positions.iter().map(|p| p.x < cut).collect();
         let positions = cell
             .positions
@@ -720,7 +718,10 @@ mod tests {
             .triangles
             .iter()
             .map(|t| {
+                let cx = t.iter().map(corner_x).sum::<f64>() / 3.0;
+                let by = if cx < cut { 1 } else { 0 };
                 t.map(|c| {
+                    let c = c.shifted([by, 0]);
                     if moved[c.vertex as usize] {
                         c.shifted([-1, 0])
                     } else {
@@ -747,15 +748,17 @@ mod tests {
     #[test]
     fn closest_point_regions() {
         let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
-        let q = |p: DVec3| closest_point_on_triangle(p, a, b, c);
-        assert_eq!(q(DVec3::new(0.2, 0.3, 1.0)), DVec3::new(0.2, 0.3, 0.0));
-        assert_eq!(q(DVec3::new(-1.0, -1.0, 0.5)), a);
-        assert_eq!(q(DVec3::new(2.0, -0.1, 0.0)), b);
-        assert_eq!(q(DVec3::new(-0.1, 3.0, 0.0)), c);
-        assert_eq!(q(DVec3::new(0.5, -2.0, 0.0)), DVec3::new(0.5, 0.0, 0.0));
-        assert_eq!(q(DVec3::new(-2.0, 0.5, 0.0)), DVec3::new(0.0, 0.5, 0.0));
-        let e = q(DVec3::new(1.0, 1.0, 0.0));
-        assert!((e - DVec3::new(0.5, 0.5, 0.0)).length() < 1e-15);
+        let near = |p: DVec3, want: DVec3| {
+            let got = closest_point_on_triangle(p, a, b, c);
+            assert!((got - want).length() < 1e-15, "{p}: {got} != {want}");
+        };
+        near(DVec3::new(0.2, 0.3, 1.0), DVec3::new(0.2, 0.3, 0.0));
+        near(DVec3::new(-1.0, -1.0, 0.5), a);
+        near(DVec3::new(2.0, -0.1, 0.0), b);
+        near(DVec3::new(-0.1, 3.0, 0.0), c);
+        near(DVec3::new(0.5, -2.0, 0.0), DVec3::new(0.5, 0.0, 0.0));
+        near(DVec3::new(-2.0, 0.5, 0.0), DVec3::new(0.0, 0.5, 0.0));
+        near(DVec3::new(1.0, 1.0, -0.3), DVec3::new(0.5, 0.5, 0.0));
         // Degenerate triangle.
         let d = closest_point_on_triangle(DVec3::new(0.5, 1.0, 0.0), a, b, 2.0 * b);
         assert!((d - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-15);

@@ -766,6 +766,107 @@ mod tests {
         assert!((total - 1.0).abs() < 1e-12, "{total}");
     }
 
+    /// A Miura-like cell with an auxetic, coupled stiffness: exercises every panel.
+    fn sample_input_parts() -> (Lattice, Vec<PlotCrease>, Profiles, Profiles) {
+        use crate::analysis::symmetry::rotate_material;
+        use crate::stiffness::PlateStiffness;
+        let lattice = Lattice {
+            a: DVec2::new(0.03, 0.0),
+            b: DVec2::new(0.008, 0.025),
+        };
+        let zig = |y: f64| {
+            vec![
+                DVec2::new(-0.005, y),
+                DVec2::new(0.0075, y + 0.004),
+                DVec2::new(0.0225, y),
+                DVec2::new(0.035, y + 0.004),
+            ]
+        };
+        let creases = vec![
+            PlotCrease {
+                points: zig(0.004),
+                assignment: Assignment::Mountain,
+            },
+            PlotCrease {
+                points: zig(0.0165),
+                assignment: Assignment::Valley,
+            },
+            PlotCrease {
+                points: vec![DVec2::new(0.0075, -0.01), DVec2::new(0.0155, 0.04)],
+                assignment: Assignment::Valley,
+            },
+            PlotCrease {
+                points: vec![DVec2::new(0.0225, -0.01), DVec2::new(0.0305, 0.04)],
+                assignment: Assignment::Mountain,
+            },
+        ];
+        let a = rotate_material(&[[4e4, -6e4, 0.0], [-6e4, 1.2e5, 0.0], [0.0, 0.0, 2e4]], 10.0);
+        let d = rotate_material(&[[2e-3, -2e-4, 0.0], [-2e-4, 6e-4, 0.0], [0.0, 0.0, 4e-4]], 10.0);
+        let b = [[1.5, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 0.5]];
+        let k = PlateStiffness::from_blocks(a, b, d);
+        let cur = crate::analysis::polar::profiles(&k, 1.0, 1e-12).unwrap();
+        let a0 = [[6e4, -4e4, 0.0], [-4e4, 1.0e5, 0.0], [0.0, 0.0, 2.5e4]];
+        let d0 = [[1.6e-3, -1e-4, 0.0], [-1e-4, 5e-4, 0.0], [0.0, 0.0, 3e-4]];
+        let k0 = PlateStiffness::from_blocks(a0, [[0.0; 3]; 3], d0);
+        let prev = crate::analysis::polar::profiles(&k0, 1.0, 1e-12).unwrap();
+        (lattice, creases, cur, prev)
+    }
+
+    #[test]
+    fn writes_png_and_svg() {
+        let (lattice, creases, cur, prev) = sample_input_parts();
+        assert!(cur.nu_mem.iter().any(|&v| v < -1.0));
+        let input = PlotInput {
+            title: Some("test pattern: Miura-like cell, folding magnitude 40\u{b0}"),
+            lattice: Some(lattice),
+            creases: &creases,
+            profiles: &cur,
+            previous: Some(&prev),
+        };
+        let dir = std::env::temp_dir().join(format!("foldmat-plot-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let png = dir.join("analysis.png");
+        let svg = dir.join("analysis.svg");
+        write_plot(&png, &input).unwrap();
+        write_plot(&svg, &input).unwrap();
+
+        let bytes = std::fs::read(&png).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        assert_eq!(&bytes[12..16], b"IHDR");
+        let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+        let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+        let (fw, fh) = figure_size(&input);
+        assert_eq!((w, h), ((2.0 * fw) as u32, (2.0 * fh) as u32));
+        assert!(bytes.len() > 10_000);
+
+        let text = std::fs::read_to_string(&svg).unwrap();
+        assert!(text.contains("<svg") && text.trim_end().ends_with("</svg>"));
+        assert!(text.contains("Membrane Poisson ratio"));
+        assert!(text.contains(&format!("width=\"{}\"", fw as u32)));
+        // No temporary files are left behind.
+        let leftovers = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .map(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+                    .unwrap_or(false)
+            })
+            .count();
+        assert_eq!(leftovers, 0);
+        // Keep a copy for looking at when FOLDMAT_PLOT_KEEP names a directory.
+        if let Some(keep) = std::env::var_os("FOLDMAT_PLOT_KEEP") {
+            let keep = std::path::PathBuf::from(keep);
+            std::fs::copy(&png, keep.join("analysis.png")).unwrap();
+            std::fs::copy(&svg, keep.join("analysis.svg")).unwrap();
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+
+        assert!(matches!(
+            write_plot(Path::new("x.pdf"), &input),
+            Err(PlotError::UnsupportedExtension(_))
+        ));
+    }
+
     #[test]
     fn nice_ring_steps() {
         assert_eq!(nice_rings(4.5e5), (1e5, 5));
