@@ -2,6 +2,8 @@
 //! test, 3x3 products, the Voigt rotation with engineering shear, and a 3x3 symmetric
 //! eigensolver (cyclic Jacobi). Everything is fixed-size and allocation free.
 
+#![allow(clippy::needless_range_loop)] // index loops read like the formulas here
+
 /// 3x3 matrix, row major.
 pub type M3 = [[f64; 3]; 3];
 /// 6x6 matrix, row major.
@@ -51,7 +53,7 @@ pub(crate) fn spd_inverse6(k: &M6, rel_tol: f64) -> Result<M6, InverseFailure> {
         for p in 0..j {
             d -= l[j][p] * l[j][p];
         }
-        if !(d > rel_tol) {
+        if d.is_nan() || d <= rel_tol {
             return Err(InverseFailure::SmallPivot(j, d));
         }
         let ljj = d.sqrt();
@@ -296,7 +298,11 @@ mod tests {
         let mut k = [[0.0; 6]; 6];
         for (i, row) in k.iter_mut().enumerate() {
             for (j, v) in row.iter_mut().enumerate() {
-                *v = if i == j { 4.0 + i as f64 } else { 0.3 / (1.0 + (i + j) as f64) };
+                *v = if i == j {
+                    4.0 + i as f64
+                } else {
+                    0.3 / (1.0 + (i + j) as f64)
+                };
             }
         }
         // Scale the second block to mimic D.

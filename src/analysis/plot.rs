@@ -85,7 +85,9 @@ fn register_font() -> Result<(), PlotError> {
     if ok {
         Ok(())
     } else {
-        Err(PlotError::Drawing("the embedded font could not be loaded".into()))
+        Err(PlotError::Drawing(
+            "the embedded font could not be loaded".into(),
+        ))
     }
 }
 
@@ -258,6 +260,15 @@ impl<DB: DrawingBackend> Painter<'_, DB> {
         self.line(&pts, color, w)
     }
 
+    /// Width of a text at `size` in scale-1 units.
+    fn text_width(&self, s: &str, size: f64) -> f64 {
+        let style = TextStyle::from((FONT, size * self.scale).into_font());
+        match self.area.estimate_text_size(s, &style) {
+            Ok((w, _)) => w as f64 / self.scale,
+            Err(_) => 0.6 * size * s.chars().count() as f64,
+        }
+    }
+
     fn text(
         &self,
         s: &str,
@@ -415,7 +426,14 @@ fn draw_polar<DB: DrawingBackend>(
         (e, "-") => format!("[\u{d7}10{}]", superscript(e)),
         (e, u) => format!("[\u{d7}10{} {u}]", superscript(e)),
     };
-    p.text(&sub, (cx, oy + 35.0), 12.0, SUBTLE, HPos::Center, VPos::Center)?;
+    p.text(
+        &sub,
+        (cx, oy + 35.0),
+        12.0,
+        SUBTLE,
+        HPos::Center,
+        VPos::Center,
+    )?;
 
     // Grid: spokes every 30 degrees, rings.
     for k in 0..12 {
@@ -472,8 +490,19 @@ fn draw_polar<DB: DrawingBackend>(
 
     // Curves: previous (faded) first, then current.
     if let Some(q) = prev {
-        let curve = closed_curve(&q.alpha_deg, sel(q), to_xy);
-        p.line(&curve, PREVIOUS, 1.3)?;
+        if signed {
+            for (run, negative) in signed_runs(&q.alpha_deg, sel(q)) {
+                let pts: Vec<Pt> = run.iter().map(|&(a, v)| to_xy(a, v)).collect();
+                if negative {
+                    p.dashed(&pts, PREVIOUS, 1.3, 4.0)?;
+                } else {
+                    p.line(&pts, PREVIOUS, 1.3)?;
+                }
+            }
+        } else {
+            let curve = closed_curve(&q.alpha_deg, sel(q), to_xy);
+            p.line(&curve, PREVIOUS, 1.3)?;
+        }
     }
     if signed {
         for (run, negative) in signed_runs(&cur.alpha_deg, sel(cur)) {
@@ -509,7 +538,7 @@ fn draw_polar<DB: DrawingBackend>(
     if prev.is_some() {
         items.push(("previous", PREVIOUS, false));
     }
-    let item_w = |s: &str| 26.0 + 6.2 * s.chars().count() as f64;
+    let item_w = |s: &str| 25.0 + p.text_width(s, 10.5);
     let total: f64 = items.iter().map(|(s, _, _)| item_w(s) + 10.0).sum::<f64>() - 10.0;
     let mut lx = cx - total / 2.0;
     for (label, color, dashed) in items {
@@ -605,7 +634,11 @@ fn clip_unit_square(p0: DVec2, p1: DVec2) -> Option<(f64, f64)> {
 /// Polylines of a crease wrapped into the cell: pieces in lattice coordinates (u, v) in the
 /// unit square, for every lattice translate that meets the cell.
 fn wrapped_pieces(lattice: &Lattice, crease: &PlotCrease) -> Vec<Vec<DVec2>> {
-    let uv: Vec<DVec2> = crease.points.iter().map(|&q| lattice.to_lattice(q)).collect();
+    let uv: Vec<DVec2> = crease
+        .points
+        .iter()
+        .map(|&q| lattice.to_lattice(q))
+        .collect();
     if uv.len() < 2 {
         return Vec::new();
     }
@@ -676,12 +709,7 @@ fn draw_pattern<DB: DrawingBackend>(
         HPos::Center,
         VPos::Center,
     )?;
-    let corners = [
-        DVec2::ZERO,
-        lattice.a,
-        lattice.a + lattice.b,
-        lattice.b,
-    ];
+    let corners = [DVec2::ZERO, lattice.a, lattice.a + lattice.b, lattice.b];
     let (mut lo, mut hi) = (corners[0], corners[0]);
     for &c in &corners {
         lo = lo.min(c);
@@ -722,10 +750,24 @@ fn draw_pattern<DB: DrawingBackend>(
     let ly = oy + PANEL_H - 22.0;
     let lx = cx - 85.0;
     p.line(&[(lx, ly), (lx + 22.0, ly)], VERMILLION, 2.0)?;
-    p.text("mountain", (lx + 27.0, ly), 10.5, TEXT, HPos::Left, VPos::Center)?;
+    p.text(
+        "mountain",
+        (lx + 27.0, ly),
+        10.5,
+        TEXT,
+        HPos::Left,
+        VPos::Center,
+    )?;
     let lx = lx + 95.0;
     p.dashed(&[(lx, ly), (lx + 22.0, ly)], BLUE_OI, 2.0, 5.0)?;
-    p.text("valley", (lx + 27.0, ly), 10.5, TEXT, HPos::Left, VPos::Center)?;
+    p.text(
+        "valley",
+        (lx + 27.0, ly),
+        10.5,
+        TEXT,
+        HPos::Left,
+        VPos::Center,
+    )?;
     Ok(())
 }
 
@@ -774,34 +816,49 @@ mod tests {
             a: DVec2::new(0.03, 0.0),
             b: DVec2::new(0.008, 0.025),
         };
-        let zig = |y: f64| {
-            vec![
-                DVec2::new(-0.005, y),
-                DVec2::new(0.0075, y + 0.004),
-                DVec2::new(0.0225, y),
-                DVec2::new(0.035, y + 0.004),
-            ]
+        // Miura-ori on a sheared cell: two zigzag creases along a, and the two crease lines
+        // along b split into segments of alternating assignment. The zigzag starts at a
+        // negative x so that the wrapping into the cell is exercised.
+        let (a, b) = (lattice.a, lattice.b);
+        let zig = |t: f64| {
+            (0..=4)
+                .map(|i| {
+                    let u = -0.25 + 0.5 * i as f64 / 2.0;
+                    let bump = if i % 2 == 0 { 0.0 } else { 0.12 };
+                    a * u + b * (t + bump)
+                })
+                .collect::<Vec<_>>()
         };
-        let creases = vec![
+        let mut creases = vec![
             PlotCrease {
-                points: zig(0.004),
+                points: zig(0.2),
                 assignment: Assignment::Mountain,
             },
             PlotCrease {
-                points: zig(0.0165),
+                points: zig(0.7),
                 assignment: Assignment::Valley,
-            },
-            PlotCrease {
-                points: vec![DVec2::new(0.0075, -0.01), DVec2::new(0.0155, 0.04)],
-                assignment: Assignment::Valley,
-            },
-            PlotCrease {
-                points: vec![DVec2::new(0.0225, -0.01), DVec2::new(0.0305, 0.04)],
-                assignment: Assignment::Mountain,
             },
         ];
-        let a = rotate_material(&[[4e4, -6e4, 0.0], [-6e4, 1.2e5, 0.0], [0.0, 0.0, 2e4]], 10.0);
-        let d = rotate_material(&[[2e-3, -2e-4, 0.0], [-2e-4, 6e-4, 0.0], [0.0, 0.0, 4e-4]], 10.0);
+        for (k, (v0, v1)) in [(0.2, 0.7), (0.7, 1.2)].into_iter().enumerate() {
+            for (j, u) in [0.25, 0.75].into_iter().enumerate() {
+                creases.push(PlotCrease {
+                    points: vec![a * u + b * v0, a * u + b * v1],
+                    assignment: if (j + k) % 2 == 0 {
+                        Assignment::Mountain
+                    } else {
+                        Assignment::Valley
+                    },
+                });
+            }
+        }
+        let a = rotate_material(
+            &[[4e4, -6e4, 0.0], [-6e4, 1.2e5, 0.0], [0.0, 0.0, 2e4]],
+            10.0,
+        );
+        let d = rotate_material(
+            &[[2e-3, -2e-4, 0.0], [-2e-4, 6e-4, 0.0], [0.0, 0.0, 4e-4]],
+            10.0,
+        );
         let b = [[1.5, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 0.5]];
         let k = PlateStiffness::from_blocks(a, b, d);
         let cur = crate::analysis::polar::profiles(&k, 1.0, 1e-12).unwrap();

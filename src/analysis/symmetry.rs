@@ -177,16 +177,10 @@ pub fn classify(c: &M3, tolerance: f64) -> SymmetryReport {
     }
     let mandel_at = |theta_deg: f64| linalg::mandel(&in_rotated_frame(c, theta_deg));
     let iso = isotropic_deviation(&m0, norm);
-    let (tet_angle, tet_r2) = linalg::periodic_min(
-        |t| tetragonal_residual2(&mandel_at(t)),
-        45.0,
-        180,
-    );
-    let (ortho_angle, ortho_r2) = linalg::periodic_min(
-        |t| orthotropic_residual2(&mandel_at(t)),
-        90.0,
-        360,
-    );
+    let (tet_angle, tet_r2) =
+        linalg::periodic_min(|t| tetragonal_residual2(&mandel_at(t)), 45.0, 180);
+    let (ortho_angle, ortho_r2) =
+        linalg::periodic_min(|t| orthotropic_residual2(&mandel_at(t)), 90.0, 360);
     let tet = tet_r2.max(0.0).sqrt() / norm;
     let ortho = ortho_r2.max(0.0).sqrt() / norm;
     // Keep the ordering exact (the searches are independent and each accurate to round-off).
@@ -197,12 +191,11 @@ pub fn classify(c: &M3, tolerance: f64) -> SymmetryReport {
     let stiffer = |angle: f64, period: f64| {
         let m = mandel_at(angle);
         let other = mandel_at(angle + period);
-        let a = if m[0][0] >= other[0][0] {
+        if m[0][0] >= other[0][0] {
             angle
         } else {
             angle + period
-        };
-        a
+        }
     };
     let ortho_axis = stiffer(ortho_angle, 90.0).rem_euclid(180.0);
     let tet_axis = stiffer(tet_angle, 45.0).rem_euclid(90.0);
@@ -218,7 +211,8 @@ pub fn classify(c: &M3, tolerance: f64) -> SymmetryReport {
     };
     SymmetryReport {
         class,
-        principal_angle_deg: principal.map(|a| clean_angle(a, if tet < tolerance { 90.0 } else { 180.0 })),
+        principal_angle_deg: principal
+            .map(|a| clean_angle(a, if tet < tolerance { 90.0 } else { 180.0 })),
         nearest_orthotropic_angle_deg: clean_angle(ortho_axis, 180.0),
         deviation: Deviations {
             isotropic: iso,

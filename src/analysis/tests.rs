@@ -52,7 +52,11 @@ fn flat_sheet_profiles_are_isotropic_uniaxial_stress() {
     assert_eq!(p.alpha_deg[1], 1.0);
     for i in 0..p.len() {
         assert!(rel(p.k_mem[i], E * H) < 1e-9, "k_mem {}", p.k_mem[i]);
-        assert!(rel(p.k_bend[i], E * H.powi(3) / 12.0) < 1e-9, "k_bend {}", p.k_bend[i]);
+        assert!(
+            rel(p.k_bend[i], E * H.powi(3) / 12.0) < 1e-9,
+            "k_bend {}",
+            p.k_bend[i]
+        );
         assert!(rel(p.nu_mem[i], NU) < 1e-9, "nu_mem {}", p.nu_mem[i]);
         assert!(rel(p.nu_bend[i], NU) < 1e-9, "nu_bend {}", p.nu_bend[i]);
         assert_eq!(p.eta[i], 0.0);
@@ -188,8 +192,8 @@ fn coupling_eta_follows_b() {
     assert!(an.coupling.ratio > 1e-2 && an.coupling.ratio < 1.0);
     assert!(rel(an.summary.coupling_max.value, eta_max) < 1e-3);
 
-    let an0 = analyze_stiffness(&PlateStiffness::from_blocks(a, [[0.0; 3]; 3], d), &settings)
-        .unwrap();
+    let an0 =
+        analyze_stiffness(&PlateStiffness::from_blocks(a, [[0.0; 3]; 3], d), &settings).unwrap();
     assert!(an0.profiles.eta.iter().all(|&v| v == 0.0));
     assert!(an0.coupling.vanishes);
 }
