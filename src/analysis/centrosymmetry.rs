@@ -562,6 +562,25 @@ fn gauss_newton_step(e: &Eval) -> DVec3 {
     DVec3::from_array(step)
 }
 
+/// [`check`] for a [`crate::mesh::PeriodicMesh`] with deformed positions, using the flat cell's
+/// perimeter 2 (|a| + |b|) as the boundary length L.
+pub fn check_mesh(
+    mesh: &crate::mesh::PeriodicMesh,
+    positions: &[DVec3],
+    t_a: DVec3,
+    t_b: DVec3,
+    settings: &CentrosymmetrySettings,
+) -> Result<CentrosymmetryReport, CentrosymmetryError> {
+    check(
+        positions,
+        &mesh.triangles,
+        t_a,
+        t_b,
+        mesh.lattice.perimeter(),
+        settings,
+    )
+}
+
 /// Tests a folded periodic cell for centrosymmetry (see the module documentation).
 ///
 /// - `positions`: deformed master vertex positions x_v [m];

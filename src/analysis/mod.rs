@@ -142,8 +142,43 @@ pub struct StiffnessAnalysis {
     pub coupling: CouplingReport,
     /// Extremes of the profiles.
     pub summary: Summary,
+    /// Units of the numbers above.
+    pub units: Units,
     /// The settings used.
     pub settings: AnalysisSettings,
+}
+
+/// Units of the fields of [`StiffnessAnalysis`] (SI), written into the JSON beside them.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Units {
+    /// Directions: "deg".
+    pub alpha: &'static str,
+    /// Membrane stiffness: "N/m".
+    pub k_mem: &'static str,
+    /// Bending stiffness: "N m".
+    pub k_bend: &'static str,
+    /// Poisson ratios: "-".
+    pub nu: &'static str,
+    /// Coupling eta (curvature per unit stretch): "1/m".
+    pub eta: &'static str,
+    /// Norm of A in the symmetry report: "N/m".
+    pub a: &'static str,
+    /// Norm of D in the symmetry report: "N m".
+    pub d: &'static str,
+}
+
+impl Default for Units {
+    fn default() -> Self {
+        Self {
+            alpha: "deg",
+            k_mem: "N/m",
+            k_bend: "N m",
+            nu: "-",
+            eta: "1/m",
+            a: "N/m",
+            d: "N m",
+        }
+    }
 }
 
 fn check_tolerance(name: &'static str, value: f64) -> Result<(), AnalysisError> {
@@ -156,6 +191,7 @@ fn check_tolerance(name: &'static str, value: f64) -> Result<(), AnalysisError> 
 
 /// Profiles, symmetry classes of A and D, size of B and summary numbers of a plate stiffness.
 ///
+/// K is used as `(K + K^T) / 2` for the profiles (a homogenized K is symmetric to round-off).
 /// Errors (never NaN): non-finite, indefinite or singular K, bad settings.
 pub fn analyze_stiffness(
     k: &PlateStiffness,
@@ -174,6 +210,7 @@ pub fn analyze_stiffness(
         coupling,
         summary,
         profiles,
+        units: Units::default(),
         settings: *settings,
     })
 }

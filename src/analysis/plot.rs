@@ -181,16 +181,30 @@ fn render_png(tmp: &Path, input: &PlotInput) -> Result<(), PlotError> {
     Ok(())
 }
 
+/// SVG coordinates are whole numbers in plotters, so the drawing is made at 4x and the
+/// `width`/`height` attributes are set back to the base size (the `viewBox` keeps the 4x
+/// coordinates): a quarter-pixel resolution for smooth curves.
+const SVG_OVERSAMPLE: f64 = 4.0;
+
 fn render_svg(tmp: &Path, input: &PlotInput) -> Result<(), PlotError> {
     let (w, h) = figure_size(input);
+    let (w, h) = (w.round() as u32, h.round() as u32);
+    let k = SVG_OVERSAMPLE;
+    let (sw, sh) = ((w as f64 * k) as u32, (h as f64 * k) as u32);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (w.round() as u32, h.round() as u32))
-            .into_drawing_area();
-        draw_figure(&root, input, 1.0)?;
+        let root = SVGBackend::with_string(&mut svg, (sw, sh)).into_drawing_area();
+        draw_figure(&root, input, k)?;
         root.present()
             .map_err(|e| PlotError::Drawing(e.to_string()))?;
     }
+    let header = format!("<svg width=\"{sw}\" height=\"{sh}\"");
+    if !svg.starts_with(&header) {
+        return Err(PlotError::Drawing(
+            "unexpected SVG header from plotters".into(),
+        ));
+    }
+    let svg = format!("<svg width=\"{w}\" height=\"{h}\"{}", &svg[header.len()..]);
     std::fs::write(tmp, svg).map_err(|source| PlotError::Io {
         path: tmp.to_path_buf(),
         source,
@@ -899,7 +913,13 @@ mod tests {
         let text = std::fs::read_to_string(&svg).unwrap();
         assert!(text.contains("<svg") && text.trim_end().ends_with("</svg>"));
         assert!(text.contains("Membrane Poisson ratio"));
-        assert!(text.contains(&format!("width=\"{}\"", fw as u32)));
+        assert!(text.starts_with(&format!(
+            "<svg width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\"",
+            fw as u32,
+            fh as u32,
+            4 * fw as u32,
+            4 * fh as u32
+        )));
         // No temporary files are left behind.
         let leftovers = std::fs::read_dir(&dir)
             .unwrap()

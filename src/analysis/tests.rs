@@ -275,4 +275,5 @@ fn json_field_names() {
     assert!(v["coupling"]["ratio"].is_number());
     assert!(v["summary"]["membrane_stiffness_max"]["alpha_deg"].is_number());
     assert!(v["settings"]["angle_step_deg"].is_number());
+    assert_eq!(v["units"]["k_bend"], "N m");
 }
