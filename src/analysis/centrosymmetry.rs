@@ -78,23 +78,23 @@ impl Default for CentrosymmetrySettings {
 /// Result of [`check`]; lengths in metres, field names are the JSON keys.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct CentrosymmetryReport {
-    /// The centre of inversion found, x0 [m].
+    /// The centre of inversion found, x0 \[m\].
     pub center: DVec3,
-    /// Mean distance of the reflected vertices from the periodic surface, d_avg [m].
+    /// Mean distance of the reflected vertices from the periodic surface, d_avg \[m\].
     pub d_avg: f64,
-    /// Largest distance, d_max [m].
+    /// Largest distance, d_max \[m\].
     pub d_max: f64,
-    /// d_avg / L [-].
+    /// d_avg / L \[-\].
     pub d_avg_over_l: f64,
-    /// d_max / L [-].
+    /// d_max / L \[-\].
     pub d_max_over_l: f64,
-    /// The boundary length L used [m].
+    /// The boundary length L used \[m\].
     pub boundary_length: f64,
     /// Centre updates taken.
     pub iterations: usize,
     /// Whether `|u_avg| < convergence_tolerance * L` was reached.
     pub converged: bool,
-    /// Final |u_avg| / L [-].
+    /// Final |u_avg| / L \[-\].
     pub u_avg_over_l: f64,
     /// Verdict with the strict threshold: `d_avg / L < strict_threshold`.
     pub centrosymmetric: bool,
@@ -124,7 +124,7 @@ pub enum CentrosymmetryError {
     /// The tiling vectors are (nearly) parallel or zero.
     #[error("the tiling vectors t_a, t_b are degenerate (|t_a x t_b| = {area:e} m^2)")]
     DegenerateTiling {
-        /// |t_a x t_b| [m^2].
+        /// |t_a x t_b| \[m^2\].
         area: f64,
     },
     /// The boundary length is not positive and finite.
@@ -492,7 +492,7 @@ fn soup(
 
 /// Mismatch of the reflected vertices at a centre `x0`.
 struct Eval {
-    /// Mean squared distance [m^2].
+    /// Mean squared distance \[m^2\].
     f: f64,
     u_avg: DVec3,
     d_avg: f64,
@@ -583,11 +583,11 @@ pub fn check_mesh(
 
 /// Tests a folded periodic cell for centrosymmetry (see the module documentation).
 ///
-/// - `positions`: deformed master vertex positions x_v [m];
+/// - `positions`: deformed master vertex positions x_v \[m\];
 /// - `triangles`: the periodic mesh's triangles (corner = vertex + lattice offset; a corner's
 ///   position is `x_v + i t_a + j t_b`), e.g. [`crate::mesh::PeriodicMesh::triangles`];
-/// - `t_a`, `t_b`: deformed tiling vectors [m];
-/// - `boundary_length`: the cell boundary length L [m] that d_avg is compared with.
+/// - `t_a`, `t_b`: deformed tiling vectors \[m\];
+/// - `boundary_length`: the cell boundary length L \[m\] that d_avg is compared with.
 pub fn check(
     positions: &[DVec3],
     triangles: &[[Corner; 3]],
@@ -673,7 +673,7 @@ mod tests {
     use crate::mesh::PeriodicMesh;
     use glam::DVec2;
 
-    /// Rest cell length across the pleats and along them [m].
+    /// Rest cell length across the pleats and along them \[m\].
     const LX: f64 = 0.04;
     const LY: f64 = 0.02;
 

@@ -28,7 +28,7 @@ use crate::stiffness::PlateStiffness;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AnalysisSettings {
-    /// Angle step of the polar profiles [deg]; the grid is `i * 360 / n`,
+    /// Angle step of the polar profiles \[deg\]; the grid is `i * 360 / n`,
     /// `n = round(360 / step)`, over `[0, 360)`. Default 1.
     pub angle_step_deg: f64,
     /// Relative tolerance of the symmetry classes (deviation in Mandel norm relative to the
@@ -99,7 +99,7 @@ pub enum AnalysisError {
 pub struct Extremum {
     /// The value, in the profile's unit.
     pub value: f64,
-    /// Its direction [deg] in `[0, 180)` (profiles are pi-periodic), refined beyond the grid by
+    /// Its direction \[deg\] in `[0, 180)` (profiles are pi-periodic), refined beyond the grid by
     /// golden-section search on the closed-form profile.
     pub alpha_deg: f64,
 }
@@ -107,25 +107,25 @@ pub struct Extremum {
 /// Headline numbers of a stiffness; units as named.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Summary {
-    /// Largest directional membrane stiffness [N/m].
+    /// Largest directional membrane stiffness \[N/m\].
     pub membrane_stiffness_max: Extremum,
-    /// Smallest directional membrane stiffness [N/m].
+    /// Smallest directional membrane stiffness \[N/m\].
     pub membrane_stiffness_min: Extremum,
-    /// Largest directional bending stiffness [N m].
+    /// Largest directional bending stiffness \[N m\].
     pub bending_stiffness_max: Extremum,
-    /// Smallest directional bending stiffness [N m].
+    /// Smallest directional bending stiffness \[N m\].
     pub bending_stiffness_min: Extremum,
-    /// Largest membrane Poisson ratio [-].
+    /// Largest membrane Poisson ratio \[-\].
     pub membrane_poisson_max: Extremum,
-    /// Smallest (most negative) membrane Poisson ratio [-].
+    /// Smallest (most negative) membrane Poisson ratio \[-\].
     pub membrane_poisson_min: Extremum,
-    /// Largest bending Poisson ratio [-].
+    /// Largest bending Poisson ratio \[-\].
     pub bending_poisson_max: Extremum,
-    /// Smallest bending Poisson ratio [-].
+    /// Smallest bending Poisson ratio \[-\].
     pub bending_poisson_min: Extremum,
-    /// Largest coupling eta [1/m].
+    /// Largest coupling eta \[1/m\].
     pub coupling_max: Extremum,
-    /// `|B| / sqrt(|A| |D|)` [-] (see [`CouplingReport`]).
+    /// `|B| / sqrt(|A| |D|)` \[-\] (see [`CouplingReport`]).
     pub coupling_ratio: f64,
 }
 

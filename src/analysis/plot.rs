@@ -27,11 +27,11 @@ use super::polar::Profiles;
 use crate::lattice::Lattice;
 use crate::mesh::Assignment;
 
-/// One crease of the pattern panel: a polyline in pattern coordinates [m] (it may leave the
+/// One crease of the pattern panel: a polyline in pattern coordinates \[m\] (it may leave the
 /// cell; it is wrapped and clipped to the cell) and its assignment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlotCrease {
-    /// Polyline vertices [m].
+    /// Polyline vertices \[m\].
     pub points: Vec<DVec2>,
     /// Mountain or valley.
     pub assignment: Assignment,

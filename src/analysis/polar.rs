@@ -41,20 +41,20 @@ pub fn bending_direction(alpha: f64) -> [f64; 6] {
 /// Directional response in one direction (see [`Compliance::response`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct DirectionalResponse {
-    /// Directional membrane stiffness `k*_mem` [N/m] (eq. 27 with eq. 23).
+    /// Directional membrane stiffness `k*_mem` \[N/m\] (eq. 27 with eq. 23).
     pub k_mem: f64,
-    /// Directional bending stiffness `k*_bend` [N m] (eq. 27 with eq. 24).
+    /// Directional bending stiffness `k*_bend` \[N m\] (eq. 27 with eq. 24).
     pub k_bend: f64,
-    /// Membrane Poisson ratio `-eps(alpha + pi/2) / eps(alpha)` [-] (eq. 28).
+    /// Membrane Poisson ratio `-eps(alpha + pi/2) / eps(alpha)` \[-\] (eq. 28).
     pub nu_mem: f64,
-    /// Bending Poisson ratio `-kappa(alpha + pi/2) / kappa(alpha)` [-] (eq. 28).
+    /// Bending Poisson ratio `-kappa(alpha + pi/2) / kappa(alpha)` \[-\] (eq. 28).
     pub nu_bend: f64,
-    /// Stretch-bend coupling `eta` [1/m] (eq. 29): curvature magnitude induced by the optimal
+    /// Stretch-bend coupling `eta` \[1/m\] (eq. 29): curvature magnitude induced by the optimal
     /// unit stretch.
     pub eta: f64,
     /// The optimal membrane state `s*_mem` for a unit stretch (eq. 25).
     pub s_mem: [f64; 6],
-    /// The optimal bending state `s*_bend` for a unit normal curvature [1/m] (eq. 25).
+    /// The optimal bending state `s*_bend` for a unit normal curvature \[1/m\] (eq. 25).
     pub s_bend: [f64; 6],
 }
 
@@ -116,7 +116,7 @@ impl Compliance {
         (w.map(|v| v / q), 1.0 / q)
     }
 
-    /// Directional stiffnesses, Poisson ratios and coupling in direction `alpha` [rad].
+    /// Directional stiffnesses, Poisson ratios and coupling in direction `alpha` \[rad\].
     ///
     /// - Poisson ratios (eq. 28): the transverse strain of `s*` is its normal strain in the
     ///   perpendicular direction, `eps(alpha + pi/2) = c_mem(alpha + pi/2)^T s*_mem`, and
@@ -152,17 +152,17 @@ impl Compliance {
 /// Polar profiles on an angle grid; field names are the JSON keys.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Profiles {
-    /// Directions alpha [deg], counter-clockwise from the x axis, in `[0, 360)`.
+    /// Directions alpha \[deg\], counter-clockwise from the x axis, in `[0, 360)`.
     pub alpha_deg: Vec<f64>,
-    /// Directional membrane stiffness k*_mem [N/m].
+    /// Directional membrane stiffness k*_mem \[N/m\].
     pub k_mem: Vec<f64>,
-    /// Directional bending stiffness k*_bend [N m].
+    /// Directional bending stiffness k*_bend \[N m\].
     pub k_bend: Vec<f64>,
-    /// Membrane Poisson ratio nu_mem [-].
+    /// Membrane Poisson ratio nu_mem \[-\].
     pub nu_mem: Vec<f64>,
-    /// Bending Poisson ratio nu_bend [-].
+    /// Bending Poisson ratio nu_bend \[-\].
     pub nu_bend: Vec<f64>,
-    /// Stretch-bend coupling eta [1/m] (curvature per unit stretch).
+    /// Stretch-bend coupling eta \[1/m\] (curvature per unit stretch).
     pub eta: Vec<f64>,
 }
 
