@@ -71,7 +71,7 @@ pub struct SymmetryReport {
     /// Principal angle \[deg\]: orthotropic in `[0, 180)` (stiffer axis), tetragonal in
     /// `[0, 90)`; `None` (JSON `null`) otherwise.
     pub principal_angle_deg: Option<f64>,
-    /// Orientation \[deg, in `[0, 180)`] of the stiffer axis of the nearest orthotropic matrix,
+    /// Orientation (deg, in `[0, 180)`) of the stiffer axis of the nearest orthotropic matrix,
     /// reported for every class (meaningless for an isotropic block).
     pub nearest_orthotropic_angle_deg: f64,
     /// Relative deviation from each class.
