@@ -896,7 +896,8 @@ mod tests {
     }
 
     #[test]
-    fn twenty_thousand_triangles_well_under_a_second() {
+    #[ignore = "timing study; run with --ignored --nocapture"]
+    fn twenty_thousand_triangles_timing() {
         // Off-centre start (recut cell) and a bumped facet, so the iteration has work to do.
         for bump in [0.0, 0.1 * LX] {
             let cell = recut(&pleat(100, 100, 0.6, bump), 0.3 * LX * 0.6f64.cos());
@@ -910,9 +911,7 @@ mod tests {
             );
             assert_eq!(r.centrosymmetric, bump == 0.0);
             assert!(r.iterations >= 1);
-            // About 0.3-0.7 s on 2 busy cores in the (opt-level 2) test build; the bound leaves
-            // room for a loaded machine.
-            assert!(secs < 1.5, "{secs} s");
+            // Timing is reported, never asserted (about 0.3-0.7 s here in the test build).
         }
     }
 

@@ -176,9 +176,10 @@ impl PeriodicMesh {
             triangle_edges: vec![],
         };
         mesh.rebuild_topology()?;
+        let index = mesh.edge_index_map();
         for &(p, q, tag) in creases {
             let key = EdgeKey::new(p, q);
-            let Some(&e) = mesh.edge_index_map().get(&key) else {
+            let Some(&e) = index.get(&key) else {
                 return Err(MeshError::CreaseEdgeMissing {
                     vertices: [p.vertex, q.vertex],
                 });

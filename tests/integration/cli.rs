@@ -1,0 +1,104 @@
+//! The `foldmat` binary: JSON schema of `homogenize --json`, and clear errors on bad input.
+
+use std::process::Command;
+
+fn foldmat(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_foldmat"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn homogenize_json_has_the_documented_fields() {
+    let out = foldmat(&["homogenize", "patterns/flat.toml", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "A",
+        "B",
+        "D",
+        "K",
+        "reference_plane_z",
+        "cell_area",
+        "mesh",
+        "material",
+        "timings_s",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let a = v["A"].as_array().unwrap();
+    assert_eq!(a.len(), 3);
+    let k = v["K"].as_array().unwrap();
+    assert_eq!(k.len(), 6);
+    // A11 = E h / (1 - nu^2) for the default material.
+    let a11 = a[0][0].as_f64().unwrap();
+    let want = 3e9 * 1.5e-4 / (1.0 - 0.09);
+    assert!((a11 / want - 1.0).abs() < 1e-9, "{a11} vs {want}");
+    assert!(v["mesh"]["vertices"].as_u64().unwrap() > 100);
+    assert!((v["cell_area"].as_f64().unwrap() - 4e-4).abs() < 1e-15);
+}
+
+#[test]
+fn bad_pattern_file_fails_with_a_message_naming_the_file_and_line() {
+    let dir = std::env::temp_dir().join(format!("foldmat-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        "name = \"x\"\n[lattice]\na = [0.02, 0.0]\nb = [0.0, 0.02]\nwobble = 3\n",
+    )
+    .unwrap();
+    let out = foldmat(&["homogenize", bad.to_str().unwrap()]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml") && err.contains("wobble"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn unknown_input_kind_is_rejected() {
+    let out = foldmat(&["homogenize", "README.md"]);
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("expected a pattern (.toml) or a cell state (.json)")
+    );
+}
+
+#[test]
+fn mesh_command_reports_counts_and_writes_obj() {
+    let dir = std::env::temp_dir().join(format!("foldmat-mesh-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = dir.join("cell.obj");
+    let tiled = dir.join("tiled.obj");
+    let out = foldmat(&[
+        "mesh",
+        "patterns/miura.toml",
+        "--obj",
+        obj.to_str().unwrap(),
+        "--tiled-obj",
+        tiled.to_str().unwrap(),
+        "--tiles",
+        "2",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["mesh"]["crease_edges"].as_u64().unwrap() > 0);
+    let cell = std::fs::read_to_string(&obj).unwrap();
+    let patch = std::fs::read_to_string(&tiled).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let faces = |s: &str| s.lines().filter(|l| l.starts_with("f ")).count();
+    assert_eq!(faces(&patch), 4 * faces(&cell));
+}

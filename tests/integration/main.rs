@@ -1,0 +1,5 @@
+//! Integration tests: one binary, a module per topic (STYLE item 11).
+
+mod cli;
+mod flat_sheet;
+mod robustness;
