@@ -65,7 +65,24 @@ pub fn relax(
     settings: &NewtonSettings,
 ) -> Result<(CellConfig, NewtonReport, ShellEnergy), NewtonError> {
     let scale = force_scale(mesh, &energy);
-    let system = ShellSystem::new(energy, mesh, Gauge::Folding);
+    let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
+    // Already in equilibrium (e.g. a flat sheet): skip the symbolic factorization.
+    let mut grad = vec![0.0; system.dofs().len()];
+    let e = system
+        .evaluate(&config, Order::Gradient, &mut grad, None)
+        .map_err(|e| NewtonError::Objective {
+            iteration: 0,
+            message: e.to_string(),
+        })?;
+    let gmax = grad.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+    if gmax <= settings.gradient_tolerance * scale {
+        let report = NewtonReport {
+            value: e.total(),
+            gradient: gmax,
+            ..Default::default()
+        };
+        return Ok((config, report, system.into_energy()));
+    }
     let mut ldlt =
         SparseLdlt::new(system.pattern().clone()).map_err(|source| NewtonError::Factorization {
             iteration: 0,

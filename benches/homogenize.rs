@@ -1,0 +1,100 @@
+//! Meshing + homogenization timings at ~1k and ~20k vertices, the share spent in numeric
+//! factorization, and the flat sheet's D error against mesh size (speed against error).
+//!
+//! `cargo bench --bench homogenize` (prints tables; asserts nothing).
+
+use std::time::Instant;
+
+use foldmat::Material;
+use foldmat::homogenize::{HomogenizeSettings, homogenize};
+use foldmat::mesh::mesh_pattern;
+use foldmat::pattern::Pattern;
+use foldmat::shell::config::CellConfig;
+
+fn pattern(name: &str, edge: f64) -> Pattern {
+    let mut p = Pattern::load(format!(
+        "{}/patterns/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    p.mesh.target_edge_length = edge;
+    p
+}
+
+fn main() {
+    faer::set_global_parallelism(faer::Par::Seq);
+    println!("## Meshing + homogenization (flat state), best of 3");
+    println!(
+        "| pattern | vertices | unknowns | nnz(L) | mesh s | homogenize s | relax s | symbolic s | factorize s | solves s | factorize share |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, edge) in [
+        ("flat", 8.5e-4),
+        ("miura", 7.8e-4),
+        ("flat", 1.9e-4),
+        ("miura", 1.7e-4),
+    ] {
+        let p = pattern(name, edge);
+        let mut best: Option<(f64, foldmat::homogenize::Homogenized, usize)> = None;
+        for _ in 0..3 {
+            let t = Instant::now();
+            let (mesh, q) = mesh_pattern(&p).unwrap();
+            let mesh_s = t.elapsed().as_secs_f64();
+            let h = homogenize(
+                &mesh,
+                &p.material,
+                &CellConfig::flat(&mesh),
+                &HomogenizeSettings::default(),
+            )
+            .unwrap();
+            if best
+                .as_ref()
+                .is_none_or(|b| h.timings.total + mesh_s < b.0 + b.1.timings.total)
+            {
+                best = Some((mesh_s, h, q.vertices));
+            }
+        }
+        let (mesh_s, h, n) = best.unwrap();
+        let t = &h.timings;
+        println!(
+            "| {name} | {n} | {} | {} | {mesh_s:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0} % |",
+            h.fluctuation_unknowns,
+            h.factor_nnz,
+            t.total,
+            t.relax,
+            t.symbolic,
+            t.factorize,
+            t.solve,
+            100.0 * t.factorize / t.total
+        );
+    }
+
+    println!("\n## Flat sheet: D error of the paper's bending operator on Delaunay meshes");
+    println!("| vertices | time s | D11 err | D22 err | D12 err | D33 (twist) err |");
+    println!("|---|---|---|---|---|---|");
+    let m = Material::default();
+    let d0 = m.bending_modulus();
+    let nu = m.poisson_ratio;
+    for edge in [2e-3, 1e-3, 5e-4, 2.5e-4] {
+        let p = pattern("flat", edge);
+        let t = Instant::now();
+        let (mesh, q) = mesh_pattern(&p).unwrap();
+        let h = homogenize(
+            &mesh,
+            &p.material,
+            &CellConfig::flat(&mesh),
+            &HomogenizeSettings::default(),
+        )
+        .unwrap();
+        let s = t.elapsed().as_secs_f64();
+        let d = h.stiffness.d();
+        println!(
+            "| {} | {s:.3} | {:+.3} | {:+.3} | {:+.3} | {:+.3} |",
+            q.vertices,
+            d[0][0] / d0 - 1.0,
+            d[1][1] / d0 - 1.0,
+            d[0][1] / (nu * d0) - 1.0,
+            d[2][2] / (d0 * (1.0 - nu) / 2.0) - 1.0
+        );
+    }
+}
