@@ -1,9 +1,11 @@
 //! Linear and nonlinear solvers: sparse LDL^T with a reused symbolic factorization, Newton with
-//! a backtracking line search.
+//! a backtracking line search, shift-invert Lanczos for the smallest generalized eigenpairs.
 
+pub mod eigen;
 pub mod ldlt;
 pub mod newton;
 
+pub use eigen::{EigenError, EigenPairs, EigenSettings, SturmCheck, smallest_eigenpairs};
 pub use ldlt::{Inertia, SparseLdlt, SymmetricPattern};
 pub use newton::{NewtonError, NewtonReport, NewtonSettings, Objective, newton};
 
