@@ -1054,7 +1054,7 @@ mod tests {
     }
 
     #[test]
-    fn clustered_eigenvalues_of_a_nearly_square_grid() {
+    fn clustered_eigenvalues_of_weakly_coupled_chains() {
         // Two weakly coupled identical chains: pairs split by 1e-7 relative.
         let n = 100;
         let mut t = vec![];
