@@ -4,6 +4,11 @@
 //! See `DESIGN.md` (shared) and the README for the conventions; the method is that of the
 //! origami-homogenization paper, whose equation numbers the rustdoc cites.
 
+// Index loops over small fixed-size matrices read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+// `!(x > 0.0)` is the deliberate NaN-rejecting form of a positivity check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod analysis;
 pub mod homogenize;
 pub mod lattice;

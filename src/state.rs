@@ -283,7 +283,10 @@ pub mod examples {
         fold_angle_deg: f64,
         n: usize,
     ) -> Result<CellState, MeshError> {
-        assert!(n % 4 == 0 && n >= 4, "n must be a positive multiple of 4");
+        assert!(
+            n.is_multiple_of(4) && n >= 4,
+            "n must be a positive multiple of 4"
+        );
         let lattice = Lattice {
             a: DVec2::new(length, 0.0),
             b: DVec2::new(0.0, length),

@@ -168,7 +168,7 @@ unsafe impl Sync for SharedSlice {}
 impl SharedSlice {
     /// # Safety
     /// Callers must take disjoint ranges.
-    unsafe fn range(&self, start: usize, end: usize) -> &mut [f64] {
+    unsafe fn range<'a>(self, start: usize, end: usize) -> &'a mut [f64] {
         assert!(start <= end && end <= self.1);
         unsafe { std::slice::from_raw_parts_mut(self.0.add(start), end - start) }
     }

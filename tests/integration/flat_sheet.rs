@@ -74,3 +74,70 @@ fn delaunay_flat_sheet_a_exact_b_zero_d_within_stated_error() {
         assert!(errs[0] > 0.0 && errs[1] > 0.0 && errs[3] > 0.0, "{errs:?}");
     }
 }
+
+#[test]
+fn rotated_and_sheared_delaunay_cells_keep_a_and_zero_b() {
+    use foldmat::Lattice;
+    use glam::DVec2;
+    let m = Material::default();
+    let q = m.plane_stress_matrix();
+    let d0 = m.bending_modulus();
+    let l = 0.02;
+    let rot = |v: DVec2| DVec2::from_angle(30f64.to_radians()).rotate(v);
+    for (name, lattice) in [
+        (
+            "rotated 30 deg",
+            Lattice {
+                a: rot(DVec2::new(l, 0.0)),
+                b: rot(DVec2::new(0.0, l)),
+            },
+        ),
+        (
+            "sheared",
+            Lattice {
+                a: DVec2::new(l, 0.0),
+                b: DVec2::new(0.3 * l, l),
+            },
+        ),
+    ] {
+        let mut p =
+            Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/flat.toml")).unwrap();
+        p.lattice = lattice;
+        let (mesh, _) = mesh_pattern(&p).unwrap();
+        let h = homogenize(
+            &mesh,
+            &p.material,
+            &CellConfig::flat(&mesh),
+            &HomogenizeSettings::default(),
+        )
+        .unwrap();
+        let (a, b, d) = (h.stiffness.a(), h.stiffness.b(), h.stiffness.d());
+        for i in 0..3 {
+            for j in 0..3 {
+                // The material is isotropic, so "rotated back" A equals A.
+                assert!(
+                    (a[i][j] - m.thickness * q[i][j]).abs() <= 1e-9 * m.thickness * q[0][0],
+                    "{name}: A[{i}][{j}]"
+                );
+                assert!(
+                    b[i][j].abs() <= 1e-12 * q[0][0] * m.thickness.powi(2),
+                    "{name}: B[{i}][{j}] = {}",
+                    b[i][j]
+                );
+            }
+        }
+        // D within the stated Delaunay error of every block entry, measured against its scale.
+        let errs = [
+            d[0][0] / d0 - 1.0,
+            d[1][1] / d0 - 1.0,
+            d[2][2] / (d0 * (1.0 - m.poisson_ratio) / 2.0) - 1.0,
+        ];
+        println!("{name}: D errors {errs:?}");
+        assert!(
+            errs[0].abs() < D_NORMAL_ERROR
+                && errs[1].abs() < D_NORMAL_ERROR
+                && errs[2].abs() < D_TWIST_ERROR,
+            "{name}: {errs:?}"
+        );
+    }
+}
