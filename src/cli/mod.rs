@@ -1,5 +1,6 @@
 //! Subcommands of the `foldmat` command line (anyhow for errors; the library is typed).
 
+mod fold_cmd;
 mod homogenize_cmd;
 mod input;
 mod mesh_cmd;
@@ -39,6 +40,16 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Fold a flat pattern along its crease mode; write the trajectory, last state and a tiled OBJ.
+    Fold {
+        /// Pattern file (TOML).
+        pattern: PathBuf,
+        #[command(flatten)]
+        fold: fold_cmd::FoldArgs,
+        /// Output folder.
+        #[arg(short = 'o', long = "out", default_value = "out")]
+        out: PathBuf,
+    },
     /// Homogenize a flat pattern or a cell state into its plate stiffness K = [[A, B], [B^T, D]].
     Homogenize {
         /// Pattern file (.toml, homogenized flat) or cell state (.json).
@@ -55,6 +66,7 @@ enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Fold { pattern, fold, out } => fold_cmd::run(&pattern, &fold, &out),
         Command::Mesh {
             pattern,
             obj,

@@ -10,12 +10,12 @@ use crate::solve::{
 };
 
 /// The shell energy as a Newton objective over the folding gauge's unknowns.
-pub struct ShellObjective {
+pub struct ShellObjective<'a> {
     /// The bound system.
-    pub system: ShellSystem,
+    pub system: &'a mut ShellSystem,
 }
 
-impl Objective for ShellObjective {
+impl Objective for ShellObjective<'_> {
     type State = CellConfig;
 
     fn pattern(&self) -> &SymmetricPattern {
@@ -88,11 +88,13 @@ pub fn relax(
             iteration: 0,
             source,
         })?;
-    let mut objective = ShellObjective { system };
+    let mut objective = ShellObjective {
+        system: &mut system,
+    };
     let settings = NewtonSettings {
         gradient_tolerance: settings.gradient_tolerance * scale,
         ..*settings
     };
     let (state, report) = newton(&mut objective, config, &mut ldlt, &settings)?;
-    Ok((state, report, objective.system.into_energy()))
+    Ok((state, report, system.into_energy()))
 }

@@ -84,6 +84,11 @@ impl<const C: usize> ScatterPlan<C> {
         self.corners.is_empty()
     }
 
+    /// The range of triplets this plan writes.
+    pub fn triplet_range(&self) -> (usize, usize) {
+        (self.trip_start[0], *self.trip_start.last().unwrap())
+    }
+
     /// Corners of element e.
     pub fn corners(&self, e: usize) -> &[Corner; C] {
         &self.corners[e]

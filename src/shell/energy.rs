@@ -201,6 +201,14 @@ impl ShellEnergy {
         (&self.hinges, &self.hinge_corners, &self.hinge_edges)
     }
 
+    /// Sets the rest angle of every crease hinge from its mesh edge (baseline folding methods
+    /// move the hinge targets step by step).
+    pub fn set_hinge_rest_angles(&mut self, rest_angle: impl Fn(u32) -> f64) {
+        for (h, &e) in self.hinges.iter_mut().zip(&self.hinge_edges) {
+            h.rest_angle = rest_angle(e);
+        }
+    }
+
     /// Membrane element corners (the mesh triangles).
     pub fn membrane_corners(&self) -> &[[Corner; 3]] {
         &self.membrane_corners
@@ -256,8 +264,23 @@ pub struct ShellSystem {
     membrane_plan: ScatterPlan<3>,
     bending_plan: ScatterPlan<6>,
     hinge_plan: ScatterPlan<4>,
+    /// The crease-angle functional Phi = sum_e w_e theta_e over crease edges (folding).
+    crease_plan: ScatterPlan<4>,
+    crease_edges: Vec<u32>,
     pattern: GlobalPattern,
     triplets: Vec<f64>,
+}
+
+/// A request to evaluate the crease-angle functional Phi(x) = sum_e w_e theta_e(x) over the crease
+/// edges (in [`ShellSystem::crease_edges`] order) beside the energy: its value is returned, its
+/// reduced gradient written to `gradient`, and `hessian_scale * Hess(Phi)` added to the Hessian.
+pub struct CreaseFunctional<'a> {
+    /// Weight w_e of each crease edge.
+    pub weights: &'a [f64],
+    /// Factor of Hess(Phi) added to the assembled Hessian.
+    pub hessian_scale: f64,
+    /// Output: reduced gradient of Phi.
+    pub gradient: &'a mut [f64],
 }
 
 impl ShellSystem {
@@ -269,7 +292,11 @@ impl ShellSystem {
         let bending_plan = ScatterPlan::new(energy.bending_corners.clone(), &dofs, t1);
         let t2 = t1 + bending_plan.triplet_count();
         let hinge_plan = ScatterPlan::new(energy.hinge_corners.clone(), &dofs, t2);
-        let mut entries = plan_entries(&[&membrane_plan, &bending_plan, &hinge_plan]);
+        let t3 = t2 + hinge_plan.triplet_count();
+        let stencils = mesh.hinge_stencils(|e| e.crease.is_some());
+        let crease_edges = stencils.iter().map(|h| h.edge).collect();
+        let crease_plan = ScatterPlan::new(stencils.iter().map(|h| h.corners).collect(), &dofs, t3);
+        let mut entries = plan_entries(&[&membrane_plan, &bending_plan, &hinge_plan, &crease_plan]);
         // Every unknown gets a diagonal entry, so the pattern is square even where an unknown
         // is untouched (its zero pivot is then reported, not hidden).
         entries.extend((0..dofs.len() as u32).map(|d| (d, d)));
@@ -281,9 +308,21 @@ impl ShellSystem {
             membrane_plan,
             bending_plan,
             hinge_plan,
+            crease_plan,
+            crease_edges,
             pattern,
             triplets,
         }
+    }
+
+    /// Mesh edges of the crease functional, in weight order.
+    pub fn crease_edges(&self) -> &[u32] {
+        &self.crease_edges
+    }
+
+    /// Corners of the crease hinge stencils, in [`Self::crease_edges`] order.
+    pub fn crease_stencil(&self, i: usize) -> &[Corner; 4] {
+        self.crease_plan.corners(i)
     }
 
     /// The energy's rest data.
@@ -320,6 +359,20 @@ impl ShellSystem {
         grad: &mut [f64],
         hessian: Option<&mut [f64]>,
     ) -> Result<EnergySplit, ElementError> {
+        self.evaluate_with(config, order, grad, hessian, None)
+            .map(|(e, _)| e)
+    }
+
+    /// As [`Self::evaluate`], with the crease-angle functional evaluated beside it; returns the
+    /// energy split and Phi (zero without a request).
+    pub fn evaluate_with(
+        &mut self,
+        config: &CellConfig,
+        order: Order,
+        grad: &mut [f64],
+        hessian: Option<&mut [f64]>,
+        functional: Option<CreaseFunctional<'_>>,
+    ) -> Result<(EnergySplit, f64), ElementError> {
         grad.fill(0.0);
         let order = if hessian.is_none() && order == Order::Hessian {
             Order::Gradient
@@ -356,13 +409,48 @@ impl ShellSystem {
             grad,
             trip,
         )?;
+        let phi = match functional {
+            Some(f) => {
+                let (w, hs) = (f.weights, f.hessian_scale);
+                f.gradient.fill(0.0);
+                assemble_kind(
+                    "crease angle",
+                    &self.crease_plan,
+                    |cs| config.corners(cs),
+                    |i, x, o| {
+                        let mut l = dihedral::evaluate(x, o)?;
+                        l.energy *= w[i];
+                        for g in l.gradient.iter_mut() {
+                            *g *= w[i];
+                        }
+                        for v in l.hessian.as_flattened_mut() {
+                            *v *= w[i] * hs;
+                        }
+                        Ok(l)
+                    },
+                    order,
+                    f.gradient,
+                    trip,
+                )?
+            }
+            None => {
+                if order == Order::Hessian && !self.crease_plan.is_empty() {
+                    let (a, b) = self.crease_plan.triplet_range();
+                    trip[a..b].fill(0.0);
+                }
+                0.0
+            }
+        };
         if let Some(h) = hessian {
             self.pattern.gather(trip, h);
         }
-        Ok(EnergySplit {
-            membrane,
-            bending,
-            crease,
-        })
+        Ok((
+            EnergySplit {
+                membrane,
+                bending,
+                crease,
+            },
+            phi,
+        ))
     }
 }

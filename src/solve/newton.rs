@@ -46,6 +46,12 @@ pub struct NewtonSettings {
     pub allow_shift: bool,
     /// First relative shift tried when the Hessian is not positive definite.
     pub initial_shift: f64,
+    /// Smallest relative shift always applied (regularizes mechanisms that a rank-one term
+    /// stiffens; iterative refinement removes its effect on the step).
+    pub min_shift: f64,
+    /// Iterative-refinement steps against the unshifted Hessian when a shift or a rank-one
+    /// term is present.
+    pub refinement_steps: usize,
 }
 
 impl Default for NewtonSettings {
@@ -57,6 +63,8 @@ impl Default for NewtonSettings {
             armijo: 1e-4,
             allow_shift: true,
             initial_shift: 1e-10,
+            min_shift: 0.0,
+            refinement_steps: 2,
         }
     }
 }
@@ -127,6 +135,12 @@ pub struct NewtonReport {
     pub assembly_s: f64,
 }
 
+/// Per-iteration diagnostics on stderr when `FOLDMAT_NEWTON_DEBUG` is set.
+fn debug_enabled() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("FOLDMAT_NEWTON_DEBUG").is_some())
+}
+
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
@@ -178,6 +192,7 @@ pub fn newton<O: Objective>(
         if shift < settings.initial_shift {
             shift = 0.0;
         }
+        shift = shift.max(settings.min_shift);
         let mut tries = 0;
         loop {
             shifted.copy_from_slice(&hess);
@@ -210,18 +225,48 @@ pub fn newton<O: Objective>(
                 shift * 10.0
             };
         }
-        // dq = -(H + w u u^T)^-1 g by Sherman-Morrison on the sparse factorization.
-        let mut dq: Vec<f64> = grad.iter().map(|g| -g).collect();
-        ldlt.solve_vec(&mut dq)
-            .map_err(|source| NewtonError::Factorization { iteration, source })?;
-        if let Some((u, w)) = objective.rank_one() {
-            let mut z = u.to_vec();
-            ldlt.solve_vec(&mut z)
+        // dq = -(H + w u u^T)^-1 g by Sherman-Morrison on the sparse factorization of the
+        // (possibly shifted) H, then iterative refinement against the unshifted H + w u u^T:
+        // H may be singular along mechanisms that only the rank-one term stiffens, where the
+        // shifted solve alone loses digits.
+        let rank_one = objective.rank_one().map(|(u, w)| (u.to_vec(), w));
+        let mut z = None;
+        if let Some((u, _)) = &rank_one {
+            let mut zz = u.clone();
+            ldlt.solve_vec(&mut zz)
                 .map_err(|source| NewtonError::Factorization { iteration, source })?;
-            let denom = 1.0 + w * dot(u, &z);
-            let coef = w * dot(u, &dq) / denom;
-            for (d, zi) in dq.iter_mut().zip(&z) {
-                *d -= coef * zi;
+            z = Some(zz);
+        }
+        let mut apply_inverse = |r: &mut Vec<f64>| -> Result<(), SolveError> {
+            ldlt.solve_vec(r)?;
+            if let (Some((u, w)), Some(z)) = (&rank_one, &z) {
+                let coef = w * dot(u, r) / (1.0 + w * dot(u, z));
+                for (d, zi) in r.iter_mut().zip(z) {
+                    *d -= coef * zi;
+                }
+            }
+            Ok(())
+        };
+        let mut dq: Vec<f64> = grad.iter().map(|g| -g).collect();
+        apply_inverse(&mut dq)
+            .map_err(|source| NewtonError::Factorization { iteration, source })?;
+        if shift > 0.0 || rank_one.is_some() {
+            let pattern = objective.pattern();
+            let mut hd = vec![0.0; n];
+            for _ in 0..settings.refinement_steps {
+                pattern.mul_vec(&hess, &dq, &mut hd);
+                if let Some((u, w)) = &rank_one {
+                    let ud = w * dot(u, &dq);
+                    for (h, ui) in hd.iter_mut().zip(u) {
+                        *h += ud * ui;
+                    }
+                }
+                let mut r: Vec<f64> = grad.iter().zip(&hd).map(|(g, h)| -g - h).collect();
+                apply_inverse(&mut r)
+                    .map_err(|source| NewtonError::Factorization { iteration, source })?;
+                for (d, ri) in dq.iter_mut().zip(&r) {
+                    *d += ri;
+                }
             }
         }
         report.linear_solve_s += t.elapsed().as_secs_f64();
@@ -252,6 +297,12 @@ pub fn newton<O: Objective>(
                 break;
             }
             step *= 0.5;
+        }
+        if debug_enabled() {
+            eprintln!(
+                "newton it {iteration}: value {value:.6e} |g| {:.3e} shift {shift:.1e} tries {tries} step {step:.3e} slope {slope:.3e}",
+                report.gradient
+            );
         }
         match accepted {
             Some(s) => state = s,

@@ -1,0 +1,438 @@
+//! Folding a flat periodic pattern into its energetically optimal folded state (paper Sec. 4.2,
+//! DESIGN §5): crease modes, penalty-driven steps along the chosen mode, and the two baselines
+//! of paper Fig. 3 on the same mesh and energy.
+
+pub mod metrics;
+pub mod modes;
+pub mod objective;
+pub mod trajectory;
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::homogenize::relax::ShellObjective;
+use crate::material::Material;
+use crate::mesh::PeriodicMesh;
+use crate::shell::config::CellConfig;
+use crate::shell::dihedral;
+use crate::shell::dofs::Gauge;
+use crate::shell::energy::{CreaseModel, EnergyBuildError, EnergySplit, ShellEnergy, ShellSystem};
+use crate::shell::{Order, Projection};
+use crate::solve::{NewtonSettings, SparseLdlt, newton};
+pub use metrics::{StrainStats, folding_magnitude_deg};
+pub use modes::{CreaseMode, ModeError, crease_modes};
+use objective::{StepObjective, crease_functional};
+
+/// How the fold is driven.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum FoldMethod {
+    /// Paper eq. 8: one penalty on progress along the crease mode, energy free otherwise.
+    #[default]
+    CreaseMode,
+    /// Baseline (a): every crease pulled to a target angle of growing magnitude with its M/V sign.
+    TargetAngles,
+    /// Baseline (b): every crease pulled to its own target taken from the crease mode.
+    ModalTargets,
+}
+
+/// Settings of a fold.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FoldSettings {
+    /// Driving method.
+    pub method: FoldMethod,
+    /// Stop when the folding magnitude (RMS crease angle) reaches this [deg].
+    pub target_magnitude_deg: f64,
+    /// Most folding steps.
+    pub max_steps: usize,
+    /// How many smallest eigenmodes to compute (paper: a fixed number).
+    pub mode_count: usize,
+    /// Which crease mode to follow, by rank of agreement with the M/V assignment (0 = best).
+    pub mode: usize,
+    /// Step size s of d_beta = s |c|^2 (paper eq. 8, s = 30); with c scaled to an RMS of
+    /// 1 mrad this advances the crease angles by about s mrad per step.
+    pub step_scale: f64,
+    /// Penalty coefficient k_p (paper: 1), in units of the reference stiffness
+    /// 1e-4 E h L^2 / |c|^4, so that a shortfall of one unit of s costs 1e-4 E h L^2 / 2.
+    pub penalty: f64,
+    /// Crease rotational stiffness during folding [N m/(m rad)] (0: free creases).
+    pub crease_stiffness: f64,
+    /// Baseline target springs, in units of D / L [N m/(m rad)] (D the plate modulus, L the
+    /// cell size).
+    pub baseline_stiffness: f64,
+    /// Element Hessian projection for the Newton steps.
+    pub projection: Projection,
+    /// Newton settings of each step; `gradient_tolerance` is relative to E h L.
+    pub newton: NewtonSettings,
+    /// Halve the step at most this many times when Newton fails, before giving up.
+    pub max_step_halvings: usize,
+    /// Refine the last step so the fold lands on the target magnitude (within 0.05 deg).
+    pub land_on_target: bool,
+}
+
+impl Default for FoldSettings {
+    fn default() -> Self {
+        Self {
+            method: FoldMethod::CreaseMode,
+            target_magnitude_deg: 60.0,
+            max_steps: 200,
+            mode_count: 6,
+            mode: 0,
+            step_scale: 30.0,
+            penalty: 1.0,
+            crease_stiffness: 0.0,
+            baseline_stiffness: 1e4,
+            projection: Projection::None,
+            newton: NewtonSettings {
+                gradient_tolerance: 1e-9,
+                max_iterations: 60,
+                min_shift: 1e-9,
+                ..NewtonSettings::default()
+            },
+            max_step_halvings: 6,
+            land_on_target: true,
+        }
+    }
+}
+
+/// What one accepted step reached.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FoldStep {
+    /// Step number (0 = the flat start).
+    pub step: usize,
+    /// Folding magnitude: RMS crease angle [deg].
+    pub fold_magnitude_deg: f64,
+    /// Progress beta = c^T theta of the crease mode [rad^2 scale of c].
+    pub beta: f64,
+    /// Elastic energy split [J] (the crease part is the crease springs', zero for free creases).
+    pub energy: EnergySplit,
+    /// Energy of the driving penalty [J] (not elastic).
+    pub penalty_energy: f64,
+    /// Membrane strain statistics.
+    pub strain: StrainStats,
+    /// Newton iterations of the step (all tries).
+    pub newton_iterations: usize,
+    /// Step size scale used (s after any halvings and landing refinement).
+    pub step_scale: f64,
+    /// Wall time of the step [s].
+    pub time_s: f64,
+}
+
+/// Why a fold stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StopReason {
+    /// The target folding magnitude was reached.
+    ReachedMagnitude,
+    /// The step limit was reached first.
+    StepLimit,
+    /// The observer asked to stop.
+    Cancelled,
+}
+
+/// A finished (or stopped) fold.
+#[derive(Clone, Debug)]
+pub struct FoldOutcome {
+    /// The ranked crease modes at the flat state.
+    pub modes: Vec<CreaseMode>,
+    /// The rank of the mode followed.
+    pub chosen_mode: usize,
+    /// Per-step statistics, step 0 first.
+    pub steps: Vec<FoldStep>,
+    /// The states, step 0 (flat) first.
+    pub states: Vec<CellConfig>,
+    /// Why it stopped.
+    pub stop: StopReason,
+    /// Total wall time [s].
+    pub time_s: f64,
+    /// Seconds in numeric factorizations and solves (the floor of the Newton iterations).
+    pub linear_solve_s: f64,
+    /// Numeric factorizations done.
+    pub factorizations: usize,
+}
+
+impl FoldOutcome {
+    /// The last state.
+    pub fn last_state(&self) -> &CellConfig {
+        self.states.last().expect("a fold has its flat state")
+    }
+
+    /// The last step's statistics.
+    pub fn last_step(&self) -> &FoldStep {
+        self.steps.last().expect("a fold has its flat step")
+    }
+}
+
+/// Why a fold failed.
+#[derive(Debug, thiserror::Error)]
+pub enum FoldError {
+    /// The settings are invalid.
+    #[error("fold settings: {0}")]
+    Settings(String),
+    /// Rest data could not be built.
+    #[error(transparent)]
+    Build(#[from] EnergyBuildError),
+    /// The crease modes could not be computed.
+    #[error(transparent)]
+    Modes(#[from] ModeError),
+    /// The requested mode rank does not exist.
+    #[error("mode {requested} requested, only {available} crease modes were found")]
+    NoSuchMode {
+        /// Requested rank.
+        requested: usize,
+        /// Modes found.
+        available: usize,
+    },
+    /// A step failed even after halving; the outcome holds every step before it.
+    #[error("folding step {step} failed after {halvings} step halvings: {message}")]
+    StepFailed {
+        /// The step that failed.
+        step: usize,
+        /// Halvings tried.
+        halvings: usize,
+        /// The last Newton error.
+        message: String,
+        /// The fold up to the last good state.
+        outcome: Box<FoldOutcome>,
+    },
+}
+
+/// Length-weighted RMS and the per-edge angle list of the crease edges.
+fn crease_angles(system: &ShellSystem, config: &CellConfig) -> Result<Vec<f64>, String> {
+    (0..system.crease_edges().len())
+        .map(|i| {
+            dihedral::angle(&config.corners(system.crease_stencil(i))).map_err(|e| e.to_string())
+        })
+        .collect()
+}
+
+/// Folds a flat pattern from its flat state. `observer` sees every accepted step and the state
+/// it reached; returning `false` stops the fold (reported as [`StopReason::Cancelled`]).
+pub fn fold(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    settings: &FoldSettings,
+    observer: &mut dyn FnMut(&FoldStep, &CellConfig) -> bool,
+) -> Result<FoldOutcome, FoldError> {
+    let t_total = Instant::now();
+    let s = settings;
+    if !(s.target_magnitude_deg > 0.0 && s.target_magnitude_deg < 180.0) {
+        return Err(FoldError::Settings(format!(
+            "target magnitude must lie in (0, 180) degrees, got {}",
+            s.target_magnitude_deg
+        )));
+    }
+    if !(s.step_scale > 0.0 && s.step_scale.is_finite()) || !(s.penalty > 0.0) || s.mode_count == 0
+    {
+        return Err(FoldError::Settings(
+            "step scale, penalty and mode count must be positive".into(),
+        ));
+    }
+    if s.crease_stiffness < 0.0 || !s.crease_stiffness.is_finite() {
+        return Err(FoldError::Settings(format!(
+            "crease stiffness must be >= 0, got {}",
+            s.crease_stiffness
+        )));
+    }
+
+    // Crease modes at the flat state, with free creases (paper Sec. 4.2).
+    let flat = CellConfig::flat(mesh);
+    let free = ShellEnergy::new(mesh, *material, CreaseModel::Hinge { stiffness: 0.0 }, None)?;
+    let mut free_system = ShellSystem::new(free, mesh, Gauge::Folding);
+    let modes = crease_modes(mesh, &mut free_system, &flat, s.mode_count)?;
+    let mode = modes.get(s.mode).ok_or(FoldError::NoSuchMode {
+        requested: s.mode,
+        available: modes.len(),
+    })?;
+    let c = mode.c.clone();
+
+    // The energy the fold runs on.
+    let l_cell = mesh.lattice.signed_area().abs().sqrt();
+    let (model, driving_hinges) = match s.method {
+        FoldMethod::CreaseMode => (
+            CreaseModel::Hinge {
+                stiffness: s.crease_stiffness,
+            },
+            false,
+        ),
+        _ => (
+            CreaseModel::Hinge {
+                stiffness: s.crease_stiffness
+                    + s.baseline_stiffness * material.bending_modulus() / l_cell,
+            },
+            true,
+        ),
+    };
+    let mut energy = ShellEnergy::new(mesh, *material, model, None)?;
+    energy.projection = s.projection;
+    let membrane_rest = energy.membrane_rest().to_vec();
+    let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
+    let mut ldlt = SparseLdlt::new(system.pattern().clone())
+        .map_err(|e| FoldError::Settings(format!("symbolic factorization: {e}")))?;
+    let edges = system.crease_edges().to_vec();
+    let lengths: Vec<f64> = edges
+        .iter()
+        .map(|&e| {
+            let ed = mesh.edges[e as usize];
+            (mesh.rest_corner(ed.ends[1]) - mesh.rest_corner(ed.ends[0])).length()
+        })
+        .collect();
+    let signs: Vec<f64> = edges
+        .iter()
+        .map(|&e| mesh.edges[e as usize].crease.unwrap().assignment.sign())
+        .collect();
+    let c2: f64 = c.iter().map(|x| x * x).sum();
+    let k_ref = 1e-4 * material.youngs_modulus * material.thickness * l_cell * l_cell;
+    let weight = s.penalty * k_ref / (c2 * c2);
+    let force_scale = material.youngs_modulus * material.thickness * l_cell;
+    let newton_settings = NewtonSettings {
+        gradient_tolerance: s.newton.gradient_tolerance * force_scale,
+        ..s.newton
+    };
+
+    let elastic = |system: &mut ShellSystem, x: &CellConfig| -> Result<EnergySplit, String> {
+        system
+            .evaluate(x, Order::Energy, &mut [], None)
+            .map_err(|e| e.to_string())
+    };
+    let mut outcome = FoldOutcome {
+        modes: modes.clone(),
+        chosen_mode: s.mode,
+        steps: vec![FoldStep {
+            step: 0,
+            ..Default::default()
+        }],
+        states: vec![flat.clone()],
+        stop: StopReason::StepLimit,
+        time_s: 0.0,
+        linear_solve_s: 0.0,
+        factorizations: 0,
+    };
+    observer(&outcome.steps[0], &flat);
+    let mut x = flat;
+    // The baselines' target parameter (growing by s mrad per step).
+    let mut target_t = 0.0;
+    for step in 1..=s.max_steps {
+        let t_step = Instant::now();
+        let m_prev = outcome.last_step().fold_magnitude_deg;
+        let mut scale = s.step_scale;
+        let mut halvings = 0;
+        let mut newton_iterations = 0;
+        let mut landing_tries = 0;
+        let (x_new, penalty_energy, m_new, scale_used) = loop {
+            // One try of this step with step scale `scale`.
+            let attempt = match s.method {
+                FoldMethod::CreaseMode => {
+                    let phi_n = crease_functional(&system, &x, &c)
+                        .map_err(|m| step_failed(step, 0, m, &outcome))?;
+                    let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
+                    let mut obj = StepObjective::new(&mut system, &c, weight, target);
+                    newton(&mut obj, x.clone(), &mut ldlt, &newton_settings).map(|(xn, rep)| {
+                        let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN) - target;
+                        (xn, rep, 0.5 * weight * r * r)
+                    })
+                }
+                FoldMethod::TargetAngles | FoldMethod::ModalTargets => {
+                    let t = target_t + scale * 1e-3;
+                    let method = s.method;
+                    let index: std::collections::HashMap<u32, usize> =
+                        edges.iter().enumerate().map(|(i, &e)| (e, i)).collect();
+                    system.energy_mut().set_hinge_rest_angles(|e| {
+                        let i = index[&e];
+                        match method {
+                            FoldMethod::TargetAngles => signs[i] * t,
+                            _ => t * c[i] / crate::fold::modes::MODE_RMS,
+                        }
+                    });
+                    let mut obj = ShellObjective {
+                        system: &mut system,
+                    };
+                    let r = newton(&mut obj, x.clone(), &mut ldlt, &newton_settings);
+                    r.map(|(xn, rep)| {
+                        let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
+                        (xn, rep, crease)
+                    })
+                }
+            };
+            match attempt {
+                Ok((xn, rep, pen)) => {
+                    newton_iterations += rep.iterations;
+                    outcome.linear_solve_s += rep.linear_solve_s;
+                    outcome.factorizations += rep.factorizations;
+                    let angles = crease_angles(&system, &xn)
+                        .map_err(|m| step_failed(step, halvings, m, &outcome))?;
+                    let m = folding_magnitude_deg(&lengths, &angles);
+                    let over = m - s.target_magnitude_deg;
+                    if s.land_on_target && over > 0.05 && landing_tries < 4 && m > m_prev {
+                        // Secant on the step scale towards the target magnitude.
+                        let f = ((s.target_magnitude_deg - m_prev) / (m - m_prev)).clamp(0.05, 1.0);
+                        scale *= f;
+                        landing_tries += 1;
+                        continue;
+                    }
+                    break (xn, pen, m, scale);
+                }
+                Err(e) => {
+                    if halvings >= s.max_step_halvings {
+                        return Err(step_failed(step, halvings, e.to_string(), &outcome));
+                    }
+                    halvings += 1;
+                    scale *= 0.5;
+                }
+            }
+        };
+        if driving_hinges {
+            target_t += scale_used * 1e-3;
+        }
+        let split =
+            elastic(&mut system, &x_new).map_err(|m| step_failed(step, halvings, m, &outcome))?;
+        // The baselines' hinges are the driving springs: report their energy as penalty.
+        let (energy, penalty_energy) = if driving_hinges {
+            (
+                EnergySplit {
+                    crease: 0.0,
+                    ..split
+                },
+                penalty_energy,
+            )
+        } else {
+            (split, penalty_energy)
+        };
+        let beta = crease_functional(&system, &x_new, &c).unwrap_or(f64::NAN);
+        let record = FoldStep {
+            step,
+            fold_magnitude_deg: m_new,
+            beta,
+            energy,
+            penalty_energy,
+            strain: metrics::membrane_strain(&membrane_rest, mesh, &x_new),
+            newton_iterations,
+            step_scale: scale_used,
+            time_s: t_step.elapsed().as_secs_f64(),
+        };
+        x = x_new;
+        outcome.steps.push(record);
+        outcome.states.push(x.clone());
+        if !observer(&record, &x) {
+            outcome.stop = StopReason::Cancelled;
+            break;
+        }
+        if m_new >= s.target_magnitude_deg - 0.05 {
+            outcome.stop = StopReason::ReachedMagnitude;
+            break;
+        }
+    }
+    outcome.time_s = t_total.elapsed().as_secs_f64();
+    Ok(outcome)
+}
+
+fn step_failed(step: usize, halvings: usize, message: String, outcome: &FoldOutcome) -> FoldError {
+    FoldError::StepFailed {
+        step,
+        halvings,
+        message,
+        outcome: Box::new(outcome.clone()),
+    }
+}

@@ -1,0 +1,230 @@
+//! Crease modes (paper Sec. 4.2, eqs. 3-5): the smallest generalized eigenmodes H v = lambda M v
+//! of the shell with free creases, mapped to crease-angle space c = J v, oriented and ranked by
+//! their agreement with the M/V assignment.
+
+use serde::Serialize;
+
+use crate::mesh::PeriodicMesh;
+use crate::shell::Order;
+use crate::shell::config::CellConfig;
+use crate::shell::dihedral;
+use crate::shell::energy::ShellSystem;
+use crate::solve::{EigenError, EigenSettings, smallest_eigenpairs};
+
+/// Lumped (diagonal) mass in the reduced unknowns of a system: each vertex carries a third of
+/// the area of its triangles divided by the cell area (so the sheet has unit mass), each of the
+/// three tiling unknowns the cell's mass (DESIGN §5.1). Dimensionless; only the shape of M
+/// matters for the modes.
+pub fn lumped_mass(mesh: &PeriodicMesh, system: &ShellSystem) -> Vec<f64> {
+    let cell = mesh.lattice.signed_area().abs();
+    let mut vertex = vec![0.0; mesh.vertex_count()];
+    for t in 0..mesh.triangles.len() {
+        let a = mesh.rest_area(t) / cell;
+        for c in mesh.triangles[t] {
+            vertex[c.vertex as usize] += a / 3.0;
+        }
+    }
+    let dofs = system.dofs();
+    let mut m = vec![1.0; dofs.len()];
+    for (v, mv) in vertex.iter().enumerate() {
+        if let Some(b) = dofs.vertex_dof(v as u32) {
+            for k in 0..3 {
+                m[b as usize + k] = *mv;
+            }
+        }
+    }
+    m
+}
+
+/// One crease mode.
+#[derive(Clone, Debug, Serialize)]
+pub struct CreaseMode {
+    /// Rank by agreement (0 = best).
+    pub rank: usize,
+    /// Index of the eigenpair (0 = smallest eigenvalue).
+    pub eigen_index: usize,
+    /// Generalized eigenvalue lambda (M is unit-mass, so lambda is in J per m^2 of mode).
+    pub eigenvalue: f64,
+    /// Agreement with the M/V assignment, sum_e s_e c_e l_e / sum_e |c_e| l_e in [-1, 1]
+    /// (s_e = +1 valley, -1 mountain); 1 means every crease moves as assigned.
+    pub agreement: f64,
+    /// Crease angle rates c = J v per crease edge (in `ShellSystem::crease_edges` order),
+    /// oriented to agree with the assignment and scaled to an RMS of 1 mrad.
+    pub c: Vec<f64>,
+    /// A one-line picture: per pattern crease, its assignment letter when it moves as assigned
+    /// (upper case), lower case when it moves against it, '.' when it barely moves.
+    pub picture: String,
+}
+
+/// RMS the crease modes are scaled to [rad]: with the paper's s = 30, a folding step then
+/// advances the crease angles by about 30 c, i.e. an RMS of 30 mrad (1.7 degrees).
+pub const MODE_RMS: f64 = 1e-3;
+
+/// J v: the first-order crease-angle change of a reduced displacement v.
+pub fn crease_rates(
+    system: &ShellSystem,
+    config: &CellConfig,
+    v: &[f64],
+) -> Result<Vec<f64>, crate::shell::ShellError> {
+    let dofs = system.dofs();
+    (0..system.crease_edges().len())
+        .map(|i| {
+            let cs = system.crease_stencil(i);
+            let (_, g) = dihedral::angle_gradient(&config.corners(cs))?;
+            let mut rate = 0.0;
+            for (k, c) in cs.iter().enumerate() {
+                for axis in 0..3 {
+                    let (terms, n) = dofs.corner_terms(*c, axis);
+                    for t in &terms[..n] {
+                        rate += g[3 * k + axis] * t.coef * v[t.dof as usize];
+                    }
+                }
+            }
+            Ok(rate)
+        })
+        .collect()
+}
+
+/// Why the crease modes could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum ModeError {
+    /// The pattern has no crease edges.
+    #[error("the pattern has no creases to fold")]
+    NoCreases,
+    /// An element could not be evaluated.
+    #[error(transparent)]
+    Element(#[from] crate::shell::assembly::ElementError),
+    /// A kernel failed.
+    #[error(transparent)]
+    Shell(#[from] crate::shell::ShellError),
+    /// The eigensolver failed.
+    #[error("crease-mode eigensolver: {0}")]
+    Eigen(#[from] EigenError),
+    /// No mode moves the creases.
+    #[error("none of the {0} smallest modes moves the creases")]
+    NoCreaseMotion(usize),
+}
+
+/// Computes the `count` smallest modes of `system` (whose creases should be free) at `config`
+/// and returns them as crease modes, ranked by agreement with the assignment.
+pub fn crease_modes(
+    mesh: &PeriodicMesh,
+    system: &mut ShellSystem,
+    config: &CellConfig,
+    count: usize,
+) -> Result<Vec<CreaseMode>, ModeError> {
+    if system.crease_edges().is_empty() {
+        return Err(ModeError::NoCreases);
+    }
+    let n = system.dofs().len();
+    let mut grad = vec![0.0; n];
+    let mut hess = vec![0.0; system.pattern().nnz()];
+    system.evaluate(config, Order::Hessian, &mut grad, Some(&mut hess))?;
+    let mass = lumped_mass(mesh, system);
+    let pairs = smallest_eigenpairs(
+        system.pattern(),
+        &hess,
+        &mass,
+        &EigenSettings::with_count(count.min(n)),
+    )?;
+    let edges: Vec<_> = system
+        .crease_edges()
+        .iter()
+        .map(|&e| mesh.edges[e as usize])
+        .collect();
+    let lengths: Vec<f64> = edges
+        .iter()
+        .map(|e| (mesh.rest_corner(e.ends[1]) - mesh.rest_corner(e.ends[0])).length())
+        .collect();
+    let signs: Vec<f64> = edges
+        .iter()
+        .map(|e| e.crease.expect("crease edge").assignment.sign())
+        .collect();
+    let mut modes = Vec::new();
+    for (i, v) in pairs.vectors.iter().enumerate() {
+        let mut c = crease_rates(system, config, v)?;
+        let rms = (c.iter().zip(&lengths).map(|(c, l)| l * c * c).sum::<f64>()
+            / lengths.iter().sum::<f64>())
+        .sqrt();
+        if !(rms > 0.0) || !rms.is_finite() {
+            continue;
+        }
+        let num: f64 = c
+            .iter()
+            .zip(&signs)
+            .zip(&lengths)
+            .map(|((c, s), l)| s * c * l)
+            .sum();
+        let den: f64 = c.iter().zip(&lengths).map(|(c, l)| c.abs() * l).sum();
+        let mut agreement = num / den;
+        let flip = if agreement < 0.0 { -1.0 } else { 1.0 };
+        agreement *= flip;
+        for x in c.iter_mut() {
+            *x *= flip * MODE_RMS / rms;
+        }
+        let picture = picture(mesh, system.crease_edges(), &c);
+        modes.push(CreaseMode {
+            rank: 0,
+            eigen_index: i,
+            eigenvalue: pairs.values[i],
+            agreement,
+            c,
+            picture,
+        });
+    }
+    if modes.is_empty() {
+        return Err(ModeError::NoCreaseMotion(pairs.values.len()));
+    }
+    modes.sort_by(|a, b| {
+        b.agreement
+            .total_cmp(&a.agreement)
+            .then(a.eigenvalue.total_cmp(&b.eigenvalue))
+    });
+    for (r, m) in modes.iter_mut().enumerate() {
+        m.rank = r;
+    }
+    Ok(modes)
+}
+
+fn picture(mesh: &PeriodicMesh, edges: &[u32], c: &[f64]) -> String {
+    let ncrease = edges
+        .iter()
+        .map(|&e| mesh.edges[e as usize].crease.unwrap().crease as usize + 1)
+        .max()
+        .unwrap_or(0);
+    let mut sum = vec![0.0; ncrease];
+    let mut count = vec![0usize; ncrease];
+    let mut assignment = vec![None; ncrease];
+    for (&e, &ci) in edges.iter().zip(c) {
+        let tag = mesh.edges[e as usize].crease.unwrap();
+        sum[tag.crease as usize] += ci;
+        count[tag.crease as usize] += 1;
+        assignment[tag.crease as usize] = Some(tag.assignment);
+    }
+    let means: Vec<f64> = sum
+        .iter()
+        .zip(&count)
+        .map(|(s, &n)| if n > 0 { s / n as f64 } else { 0.0 })
+        .collect();
+    let big = means.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    means
+        .iter()
+        .zip(&assignment)
+        .map(|(m, a)| match a {
+            None => ' ',
+            Some(_) if m.abs() < 0.1 * big => '.',
+            Some(a) => {
+                let letter = if matches!(a, crate::mesh::Assignment::Mountain) {
+                    'M'
+                } else {
+                    'V'
+                };
+                if m * a.sign() > 0.0 {
+                    letter
+                } else {
+                    letter.to_ascii_lowercase()
+                }
+            }
+        })
+        .collect()
+}
