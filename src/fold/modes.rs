@@ -45,8 +45,11 @@ pub struct CreaseMode {
     pub eigen_index: usize,
     /// Generalized eigenvalue lambda (M is unit-mass, so lambda is in J per m^2 of mode).
     pub eigenvalue: f64,
-    /// Agreement with the M/V assignment, sum_e s_e c_e l_e / sum_e |c_e| l_e in [-1, 1]
-    /// (s_e = +1 valley, -1 mountain); 1 means every crease moves as assigned.
+    /// Agreement with the M/V assignment: the length-weighted cosine between c and the sign
+    /// vector s (s_e = +1 valley, -1 mountain), in [0, 1] after orientation; 1 means every crease
+    /// moves as assigned, by the same amount.
+    /// The eigenpairs this mode combines (one, or a cluster of equal eigenvalues).
+    pub combined_from: Vec<usize>,
     pub agreement: f64,
     /// Crease angle rates c = J v per crease edge (in `ShellSystem::crease_edges` order),
     /// oriented to agree with the assignment and scaled to an RMS of 1 mrad.
@@ -140,23 +143,66 @@ pub fn crease_modes(
         .iter()
         .map(|e| e.crease.expect("crease edge").assignment.sign())
         .collect();
+    let total: f64 = lengths.iter().sum();
+    let weighted_dot = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .zip(&lengths)
+            .map(|((x, y), l)| l * x * y)
+            .sum::<f64>()
+            / total
+    };
+    let raw: Vec<Vec<f64>> = pairs
+        .vectors
+        .iter()
+        .map(|v| crease_rates(system, config, v))
+        .collect::<Result<_, _>>()?;
+    // Candidates: every eigenmode, and for every cluster of (near-)equal eigenvalues the
+    // combination in its span that best matches the assignment (its eigenbasis is arbitrary:
+    // the flat Miura-ori has a two-dimensional null space, of which only one direction folds
+    // every crease as assigned).
+    let mut candidates: Vec<(usize, f64, Vec<f64>, Vec<usize>)> = raw
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (i, pairs.values[i], c.clone(), vec![i]))
+        .collect();
+    for cluster in degenerate_clusters(&pairs.values) {
+        if cluster.len() < 2 {
+            continue;
+        }
+        // Least squares min |C a - s|_L over the cluster's crease vectors C.
+        let m = cluster.len();
+        let mut gram = vec![vec![0.0; m]; m];
+        let mut rhs = vec![0.0; m];
+        for (a, &i) in cluster.iter().enumerate() {
+            rhs[a] = weighted_dot(&raw[i], &signs);
+            for (b, &j) in cluster.iter().enumerate() {
+                gram[a][b] = weighted_dot(&raw[i], &raw[j]);
+            }
+        }
+        if let Some(alpha) = solve_small_spd(gram, rhs) {
+            let mut c = vec![0.0; lengths.len()];
+            for (a, &i) in cluster.iter().enumerate() {
+                for (ce, re) in c.iter_mut().zip(&raw[i]) {
+                    *ce += alpha[a] * re;
+                }
+            }
+            let lambda = cluster
+                .iter()
+                .map(|&i| pairs.values[i])
+                .fold(f64::NEG_INFINITY, f64::max);
+            candidates.push((cluster[0], lambda, c, cluster.clone()));
+        }
+    }
     let mut modes = Vec::new();
-    for (i, v) in pairs.vectors.iter().enumerate() {
-        let mut c = crease_rates(system, config, v)?;
-        let rms = (c.iter().zip(&lengths).map(|(c, l)| l * c * c).sum::<f64>()
-            / lengths.iter().sum::<f64>())
-        .sqrt();
+    for (eigen_index, eigenvalue, mut c, combined_from) in candidates {
+        let norm2 = weighted_dot(&c, &c);
+        let rms = norm2.sqrt();
         if !(rms > 0.0) || !rms.is_finite() {
             continue;
         }
-        let num: f64 = c
-            .iter()
-            .zip(&signs)
-            .zip(&lengths)
-            .map(|((c, s), l)| s * c * l)
-            .sum();
-        let den: f64 = c.iter().zip(&lengths).map(|(c, l)| c.abs() * l).sum();
-        let mut agreement = num / den;
+        // Cosine between c and the assignment signs, length weighted.
+        let mut agreement = weighted_dot(&c, &signs) / (rms * weighted_dot(&signs, &signs).sqrt());
         let flip = if agreement < 0.0 { -1.0 } else { 1.0 };
         agreement *= flip;
         for x in c.iter_mut() {
@@ -165,11 +211,12 @@ pub fn crease_modes(
         let picture = picture(mesh, system.crease_edges(), &c);
         modes.push(CreaseMode {
             rank: 0,
-            eigen_index: i,
-            eigenvalue: pairs.values[i],
+            eigen_index,
+            eigenvalue,
             agreement,
             c,
             picture,
+            combined_from,
         });
     }
     if modes.is_empty() {
@@ -227,4 +274,56 @@ fn picture(mesh: &PeriodicMesh, edges: &[u32], c: &[f64]) -> String {
             }
         })
         .collect()
+}
+
+/// Groups ascending eigenvalues into clusters of numerically equal values: neighbours closer
+/// than 1e-6 of the largest magnitude computed.
+fn degenerate_clusters(values: &[f64]) -> Vec<Vec<usize>> {
+    let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for (i, v) in values.iter().enumerate() {
+        match out.last_mut() {
+            Some(last) if (v - values[*last.last().unwrap()]).abs() <= 1e-6 * scale => last.push(i),
+            _ => out.push(vec![i]),
+        }
+    }
+    out
+}
+
+/// Solves a small symmetric positive (semi)definite system by Cholesky with a relative pivot
+/// floor; `None` when it is singular.
+fn solve_small_spd(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    let scale = (0..n).fold(0.0f64, |m, i| m.max(a[i][i]));
+    for j in 0..n {
+        let mut d = a[j][j];
+        for k in 0..j {
+            d -= a[j][k] * a[j][k];
+        }
+        if !(d > 1e-12 * scale) {
+            return None;
+        }
+        let d = d.sqrt();
+        a[j][j] = d;
+        for i in j + 1..n {
+            let mut v = a[i][j];
+            for k in 0..j {
+                v -= a[i][k] * a[j][k];
+            }
+            a[i][j] = v / d;
+        }
+    }
+    for i in 0..n {
+        for k in 0..i {
+            b[i] -= a[i][k] * b[k];
+        }
+        b[i] /= a[i][i];
+    }
+    for i in (0..n).rev() {
+        for k in i + 1..n {
+            b[i] -= a[k][i] * b[k];
+        }
+        b[i] /= a[i][i];
+    }
+    Some(b)
 }
