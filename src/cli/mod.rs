@@ -5,6 +5,7 @@ mod homogenize_cmd;
 mod input;
 mod mesh_cmd;
 mod report;
+mod run_cmd;
 
 use std::path::PathBuf;
 
@@ -50,6 +51,19 @@ enum Command {
         #[arg(short = 'o', long = "out", default_value = "out")]
         out: PathBuf,
     },
+    /// The main job: fold a pattern, homogenize the folded cell, print K.
+    Run {
+        /// Pattern file (TOML).
+        pattern: PathBuf,
+        #[command(flatten)]
+        fold: fold_cmd::FoldArgs,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Also write the trajectory, last state and tiled OBJ into this folder.
+        #[arg(short = 'o', long = "out")]
+        out: Option<PathBuf>,
+    },
     /// Homogenize a flat pattern or a cell state into its plate stiffness K = [[A, B], [B^T, D]].
     Homogenize {
         /// Pattern file (.toml, homogenized flat) or cell state (.json).
@@ -67,6 +81,12 @@ enum Command {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Fold { pattern, fold, out } => fold_cmd::run(&pattern, &fold, &out),
+        Command::Run {
+            pattern,
+            fold,
+            json,
+            out,
+        } => run_cmd::run(&pattern, &fold, json, out.as_ref()),
         Command::Mesh {
             pattern,
             obj,

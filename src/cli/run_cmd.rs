@@ -1,0 +1,82 @@
+//! `foldmat run`: fold, homogenize the last state, print K (the main job).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use foldmat::fold::metrics::max_facet_nonplanarity;
+use foldmat::homogenize::{HomogenizeSettings, homogenize};
+use serde_json::json;
+
+use super::fold_cmd::{FoldArgs, fold_pattern, print_summary, write_outputs};
+use super::report::{stiffness_json, stiffness_text};
+
+pub fn run(
+    path: &Path,
+    args: &FoldArgs,
+    as_json: bool,
+    out: Option<&PathBuf>,
+) -> anyhow::Result<()> {
+    let (loaded, outcome, settings) = fold_pattern(path, args)?;
+    let s = &loaded.state;
+    let last = outcome.last_state();
+    let h = homogenize(&s.mesh, &s.material, last, &HomogenizeSettings::default())
+        .with_context(|| format!("{}: homogenizing the folded state failed", path.display()))?;
+    let step = outcome.last_step();
+    let nonplanarity = max_facet_nonplanarity(&s.mesh, last);
+    let written = match out {
+        Some(dir) => write_outputs(
+            dir,
+            &loaded,
+            &outcome,
+            &settings,
+            path.file_stem().and_then(|x| x.to_str()).unwrap_or("run"),
+        )?,
+        None => vec![],
+    };
+    let energy = step.energy;
+    if as_json {
+        let v = json!({
+            "input": path.display().to_string(),
+            "fold": {
+                "fold_magnitude_deg": step.fold_magnitude_deg,
+                "max_membrane_strain": step.strain.max,
+                "rms_membrane_strain": step.strain.rms,
+                "max_facet_nonplanarity": nonplanarity,
+                "steps": outcome.steps.len() - 1,
+                "stop": outcome.stop,
+                "energy": { "membrane": energy.membrane, "bending": energy.bending, "crease": energy.crease, "total": energy.total() },
+                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture})),
+                "time_s": outcome.time_s,
+                "linear_solve_s": outcome.linear_solve_s,
+                "factorizations": outcome.factorizations,
+            },
+            "stiffness": stiffness_json(&h, &s.material, &loaded.quality, loaded.mesh_s),
+            "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("{}", path.display());
+        print_summary(&outcome);
+        println!(
+            "folded: {:.2} deg RMS crease angle in {} steps ({:.2} s); max membrane strain {:.3e}, RMS {:.3e}; facet non-planarity {:.2e}",
+            step.fold_magnitude_deg,
+            outcome.steps.len() - 1,
+            outcome.time_s,
+            step.strain.max,
+            step.strain.rms,
+            nonplanarity
+        );
+        println!(
+            "energy: membrane {:.4e} J, bending {:.4e} J, crease {:.4e} J",
+            energy.membrane, energy.bending, energy.crease
+        );
+        print!(
+            "{}",
+            stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s)
+        );
+        for p in written {
+            println!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}
