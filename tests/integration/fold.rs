@@ -184,3 +184,52 @@ fn observer_can_cancel_a_fold() {
     assert_eq!(out.stop, foldmat::fold::StopReason::Cancelled);
     assert_eq!(out.steps.len(), 3);
 }
+
+#[test]
+fn crease_mode_beats_both_baselines_at_equal_magnitude() {
+    use foldmat::fold::FoldMethod;
+    println!("| pattern | method | magnitude [deg] | total energy [J] | max membrane strain |");
+    for name in ["miura", "curved-pleat"] {
+        let mut p = load(name);
+        // A coarser mesh than shipped keeps the test quick; the ordering is the same.
+        p.mesh.target_edge_length = 1.4e-3;
+        let (mesh, _) = mesh_pattern(&p).unwrap();
+        let run = |method| {
+            let s = FoldSettings {
+                method,
+                target_magnitude_deg: 45.0,
+                ..FoldSettings::default()
+            };
+            let out = fold(&mesh, &p.material, &s, &mut |_, _| true).unwrap();
+            let last = *out.last_step();
+            println!(
+                "| {name} | {method:?} | {:.2} | {:.4e} | {:.3e} |",
+                last.fold_magnitude_deg,
+                last.energy.total(),
+                last.strain.max
+            );
+            assert!(
+                (last.fold_magnitude_deg - 45.0).abs() < 0.1,
+                "{method:?} landed at {}",
+                last.fold_magnitude_deg
+            );
+            last
+        };
+        let ours = run(FoldMethod::CreaseMode);
+        for baseline in [FoldMethod::TargetAngles, FoldMethod::ModalTargets] {
+            let b = run(baseline);
+            assert!(
+                ours.energy.total() < b.energy.total(),
+                "{name}: energy {} vs {baseline:?} {}",
+                ours.energy.total(),
+                b.energy.total()
+            );
+            assert!(
+                ours.strain.max < b.strain.max,
+                "{name}: strain {} vs {baseline:?} {}",
+                ours.strain.max,
+                b.strain.max
+            );
+        }
+    }
+}
