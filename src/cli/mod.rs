@@ -1,5 +1,7 @@
 //! Subcommands of the `foldmat` command line (anyhow for errors; the library is typed).
 
+mod analysis_report;
+mod analyze_cmd;
 mod fold_cmd;
 mod homogenize_cmd;
 mod input;
@@ -63,6 +65,21 @@ enum Command {
         /// Also write the trajectory, last state and tiled OBJ into this folder.
         #[arg(short = 'o', long = "out")]
         out: Option<PathBuf>,
+        /// Write the analysis plot (.png or .svg).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
+    },
+    /// Analyse a cell state or a stiffness: polar profiles, symmetry classes, coupling,
+    /// centrosymmetry; optionally a Fig. 9-style plot.
+    Analyze {
+        /// A cell state (.json) or the output of `homogenize --json` / `run --json`.
+        input: PathBuf,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Write the plot (.png or .svg).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
     },
     /// Homogenize a flat pattern or a cell state into its plate stiffness K = [[A, B], [B^T, D]].
     Homogenize {
@@ -86,7 +103,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             fold,
             json,
             out,
-        } => run_cmd::run(&pattern, &fold, json, out.as_ref()),
+            plot,
+        } => run_cmd::run(&pattern, &fold, json, out.as_ref(), plot.as_deref()),
+        Command::Analyze { input, json, plot } => analyze_cmd::run(&input, json, plot.as_deref()),
         Command::Mesh {
             pattern,
             obj,

@@ -7,6 +7,9 @@ use foldmat::fold::metrics::max_facet_nonplanarity;
 use foldmat::homogenize::{HomogenizeSettings, homogenize};
 use serde_json::json;
 
+use foldmat::state::CellState;
+
+use super::analysis_report::{analyze, json_fields, plot, text};
 use super::fold_cmd::{FoldArgs, fold_pattern, print_summary, write_outputs};
 use super::report::{stiffness_json, stiffness_text};
 
@@ -15,6 +18,7 @@ pub fn run(
     args: &FoldArgs,
     as_json: bool,
     out: Option<&PathBuf>,
+    plot_path: Option<&Path>,
 ) -> anyhow::Result<()> {
     let (loaded, outcome, settings) = fold_pattern(path, args)?;
     let s = &loaded.state;
@@ -34,6 +38,19 @@ pub fn run(
         None => vec![],
     };
     let energy = step.energy;
+    let folded = CellState {
+        config: h.relaxed.clone(),
+        ..s.clone()
+    };
+    let report = analyze(&h.stiffness, Some(&folded))?;
+    if let Some(p) = plot_path {
+        let title = format!(
+            "{} folded to {:.0} deg",
+            s.pattern.as_ref().map_or("pattern", |p| p.name.as_str()),
+            step.fold_magnitude_deg
+        );
+        plot(p, &report, s.pattern.as_ref(), &title)?;
+    }
     if as_json {
         let v = json!({
             "input": path.display().to_string(),
@@ -53,6 +70,8 @@ pub fn run(
             "stiffness": stiffness_json(&h, &s.material, &loaded.quality, loaded.mesh_s),
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         });
+        let mut v = v;
+        json_fields(&report, &mut v);
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("{}", path.display());
@@ -74,6 +93,10 @@ pub fn run(
             "{}",
             stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s)
         );
+        print!("{}", text(&report));
+        if let Some(p) = plot_path {
+            println!("wrote {}", p.display());
+        }
         for p in written {
             println!("wrote {}", p.display());
         }

@@ -102,3 +102,51 @@ fn mesh_command_reports_counts_and_writes_obj() {
     let faces = |s: &str| s.lines().filter(|l| l.starts_with("f ")).count();
     assert_eq!(faces(&patch), 4 * faces(&cell));
 }
+
+#[test]
+fn analyze_reads_states_and_stiffness_json_and_plots() {
+    let dir = std::env::temp_dir().join(format!("foldmat-analyze-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // A hand-folded zigzag state: centrosymmetric, B vanishes, A and D orthotropic.
+    let state = foldmat::state::examples::pleat_zigzag(0.02, 60.0, 8).unwrap();
+    let state_path = dir.join("zigzag.json");
+    state.save(&state_path).unwrap();
+    let png = dir.join("zigzag.png");
+    let out = foldmat(&[
+        "analyze",
+        state_path.to_str().unwrap(),
+        "--json",
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["centrosymmetry"]["centrosymmetric"], true);
+    assert_eq!(v["coupling"]["vanishes"], true);
+    assert_eq!(v["symmetry"]["A"]["class"], "orthotropic");
+    for key in ["k_mem", "k_bend", "nu_mem", "nu_bend", "eta", "alpha_deg"] {
+        assert_eq!(v["profiles"][key].as_array().unwrap().len(), 360, "{key}");
+    }
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    // The flat sheet's stiffness from homogenize --json: isotropic, nu = 0.3 everywhere.
+    let k = foldmat(&["homogenize", "patterns/flat.toml", "--json"]);
+    let k_path = dir.join("flat-k.json");
+    std::fs::write(&k_path, &k.stdout).unwrap();
+    let out = foldmat(&["analyze", k_path.to_str().unwrap(), "--json"]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["symmetry"]["A"]["class"], "isotropic");
+    for nu in v["profiles"]["nu_mem"].as_array().unwrap() {
+        assert!((nu.as_f64().unwrap() - 0.3).abs() < 1e-9);
+    }
+    assert!(v["centrosymmetry"].is_null());
+}
