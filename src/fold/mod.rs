@@ -224,8 +224,7 @@ pub fn fold(
             s.target_magnitude_deg
         )));
     }
-    if !(s.step_scale > 0.0 && s.step_scale.is_finite()) || !(s.penalty > 0.0) || s.mode_count == 0
-    {
+    if !(s.step_scale > 0.0 && s.step_scale.is_finite() && s.penalty > 0.0) || s.mode_count == 0 {
         return Err(FoldError::Settings(
             "step scale, penalty and mode count must be positive".into(),
         ));

@@ -222,9 +222,12 @@ pub fn crease_modes(
     if modes.is_empty() {
         return Err(ModeError::NoCreaseMotion(pairs.values.len()));
     }
+    // Rank by agreement in bands of 0.02 (closer agreements are a tie), then by eigenvalue:
+    // among modes that move the creases alike, the softest comes first.
+    let band = |a: f64| (a / 0.02).floor() as i64;
     modes.sort_by(|a, b| {
-        b.agreement
-            .total_cmp(&a.agreement)
+        band(b.agreement)
+            .cmp(&band(a.agreement))
             .then(a.eigenvalue.total_cmp(&b.eigenvalue))
     });
     for (r, m) in modes.iter_mut().enumerate() {
