@@ -435,3 +435,6 @@ fn step_failed(step: usize, halvings: usize, message: String, outcome: &FoldOutc
         outcome: Box::new(outcome.clone()),
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,77 @@
+//! Crease modes on real shell Hessians against a dense eigensolver.
+
+use faer::{Mat, Side};
+
+use super::modes::lumped_mass;
+use crate::mesh::mesh_pattern;
+use crate::pattern::Pattern;
+use crate::shell::Order;
+use crate::shell::config::CellConfig;
+use crate::shell::dofs::Gauge;
+use crate::shell::energy::{CreaseModel, ShellEnergy, ShellSystem};
+use crate::solve::{EigenSettings, smallest_eigenpairs};
+
+fn coarse(name: &str) -> Pattern {
+    let mut p = Pattern::load(format!(
+        "{}/patterns/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    p.mesh.target_edge_length = 3.5e-3;
+    p
+}
+
+#[test]
+fn shell_modes_match_a_dense_generalized_eigensolver() {
+    for name in ["curved-pleat", "miura"] {
+        let p = coarse(name);
+        let (mesh, _) = mesh_pattern(&p).unwrap();
+        let energy = ShellEnergy::new(
+            &mesh,
+            p.material,
+            CreaseModel::Hinge { stiffness: 0.0 },
+            None,
+        )
+        .unwrap();
+        let mut system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+        let config = CellConfig::flat(&mesh);
+        let n = system.dofs().len();
+        let mut g = vec![0.0; n];
+        let mut h = vec![0.0; system.pattern().nnz()];
+        system
+            .evaluate(&config, Order::Hessian, &mut g, Some(&mut h))
+            .unwrap();
+        let mass = lumped_mass(&mesh, &system);
+        let pairs = smallest_eigenpairs(system.pattern(), &h, &mass, &EigenSettings::with_count(6))
+            .unwrap();
+        // Dense reference on M^-1/2 H M^-1/2.
+        let mut k = Mat::<f64>::zeros(n, n);
+        let mut e = vec![0.0; n];
+        let mut col = vec![0.0; n];
+        for j in 0..n {
+            e.fill(0.0);
+            e[j] = 1.0;
+            system.pattern().mul_vec(&h, &e, &mut col);
+            for i in 0..n {
+                k[(i, j)] = col[i] / (mass[i] * mass[j]).sqrt();
+            }
+        }
+        let eig = k.self_adjoint_eigen(Side::Lower).unwrap();
+        let mut dense: Vec<f64> = (0..n).map(|i| eig.S().column_vector()[i]).collect();
+        dense.sort_by(f64::total_cmp);
+        let scale = dense[n - 1].abs();
+        println!(
+            "{name}: {n} unknowns, sparse {:?}\n dense {:?}",
+            pairs.values,
+            &dense[..6]
+        );
+        for (a, b) in pairs.values.iter().zip(&dense) {
+            // Relative to the eigenvalue, with an absolute floor at the dense solver's accuracy
+            // (eps times the largest eigenvalue) for the zero modes of the mechanism.
+            assert!(
+                (a - b).abs() <= 1e-8 * b.abs() + 1e-12 * scale,
+                "{name}: {a} vs {b}"
+            );
+        }
+    }
+}
