@@ -16,6 +16,7 @@ pub mod lattice;
 pub mod material;
 pub mod mesh;
 pub mod pattern;
+pub mod pipeline;
 pub mod shell;
 pub mod solve;
 pub mod state;

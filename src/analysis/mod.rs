@@ -13,6 +13,7 @@ pub mod centrosymmetry;
 mod linalg;
 pub mod plot;
 pub mod polar;
+pub mod sweep_plot;
 pub mod symmetry;
 
 use serde::{Deserialize, Serialize};
