@@ -12,6 +12,7 @@
 pub mod analysis;
 pub mod homogenize;
 pub mod lattice;
+pub mod library;
 pub mod material;
 pub mod mesh;
 pub mod pattern;

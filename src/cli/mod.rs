@@ -3,6 +3,7 @@
 mod homogenize_cmd;
 mod input;
 mod mesh_cmd;
+mod pattern_cmd;
 mod report;
 
 use std::path::PathBuf;
@@ -50,6 +51,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Generate a built-in pattern family (`--list` shows families, parameters, symmetry).
+    Pattern {
+        /// Family name, e.g. miura-ori.
+        name: Option<String>,
+        /// Parameter override NAME=VALUE (repeatable).
+        #[arg(long = "param", value_name = "NAME=VALUE")]
+        params: Vec<String>,
+        /// Pattern file to write (TOML); without it the pattern is printed.
+        #[arg(short, long, value_name = "FILE.toml")]
+        output: Option<PathBuf>,
+        /// List the families with their parameters and symmetry.
+        #[arg(long)]
+        list: bool,
+    },
 }
 
 /// Runs a parsed command line.
@@ -75,5 +90,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             edge_length,
             json,
         } => homogenize_cmd::run(&input, edge_length, json),
+        Command::Pattern {
+            name,
+            params,
+            output,
+            list,
+        } => pattern_cmd::run(name.as_deref(), &params, output.as_deref(), list),
     }
 }

@@ -2,4 +2,5 @@
 
 mod cli;
 mod flat_sheet;
+mod library;
 mod robustness;

@@ -1,0 +1,84 @@
+//! `foldmat pattern`: list the built-in families, or generate one into a pattern file.
+
+use std::path::Path;
+
+use anyhow::Context;
+use foldmat::library::{self, Family};
+use foldmat::mesh::mesh_pattern;
+
+/// Parses "k=v" parameter overrides.
+fn parse_params(raw: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
+    raw.iter()
+        .map(|kv| {
+            let (k, v) = kv
+                .split_once('=')
+                .with_context(|| format!("--param {kv:?}: expected NAME=VALUE, e.g. gamma=70"))?;
+            let value: f64 = v
+                .trim()
+                .parse()
+                .with_context(|| format!("--param {kv:?}: {v:?} is not a number"))?;
+            Ok((k.trim().to_owned(), value))
+        })
+        .collect()
+}
+
+fn list() {
+    for f in library::families() {
+        let sym = f
+            .symmetry(&f.defaults())
+            .map(|s| s.to_string())
+            .unwrap_or_else(|e| format!("(defaults do not generate: {e})"));
+        println!("{}", f.name);
+        println!("  {}", f.description);
+        println!("  follows: {}", f.follows);
+        println!("  symmetry: {sym}");
+        for s in f.params {
+            println!("  --param {}", Family::describe_param(s));
+        }
+        println!();
+    }
+}
+
+pub fn run(
+    name: Option<&str>,
+    params: &[String],
+    output: Option<&Path>,
+    list_families: bool,
+) -> anyhow::Result<()> {
+    if list_families {
+        anyhow::ensure!(
+            name.is_none() && params.is_empty() && output.is_none(),
+            "--list takes no family, --param or -o"
+        );
+        list();
+        return Ok(());
+    }
+    let Some(name) = name else {
+        let names: Vec<&str> = library::families().iter().map(|f| f.name).collect();
+        anyhow::bail!(
+            "name a pattern family (or --list); the families are: {}",
+            names.join(", ")
+        );
+    };
+    let family = library::family(name)?;
+    let overrides = parse_params(params)?;
+    let refs: Vec<(&str, f64)> = overrides.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+    let p = family.params(&refs)?;
+    let (pattern, symmetry) = family.generate_with_symmetry(&p)?;
+    let (_, quality) = mesh_pattern(&pattern)
+        .with_context(|| format!("{name}: the generated pattern does not mesh"))?;
+    match output {
+        Some(path) => {
+            pattern.save(path)?;
+            println!(
+                "wrote {} ({name}: {}; {} creases; symmetry {symmetry}; mesh check {} vertices)",
+                path.display(),
+                p.summary(family.params),
+                pattern.creases.len(),
+                quality.vertices
+            );
+        }
+        None => print!("{}", pattern.to_toml_string()),
+    }
+    Ok(())
+}

@@ -1,0 +1,125 @@
+//! `foldmat pattern`: list, write (and read back), and clear errors on bad input.
+
+use std::process::Command;
+
+use foldmat::pattern::Pattern;
+
+fn foldmat(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_foldmat"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn list_shows_every_family_with_parameters_and_symmetry() {
+    let out = foldmat(&["pattern", "--list"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for f in foldmat::library::families() {
+        assert!(text.contains(&format!("{}\n", f.name)), "{}", f.name);
+    }
+    assert!(
+        text.contains("--param gamma = 60 deg in [35, 85]"),
+        "{text}"
+    );
+    assert!(
+        text.contains("symmetry: 3-fold rotation, no mirror (isotropic)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("symmetry: 4-fold rotation, no mirror (tetragonal)"),
+        "{text}"
+    );
+}
+
+#[test]
+fn writes_a_pattern_that_loads_back_with_the_given_parameter() {
+    let dir = std::env::temp_dir().join(format!("foldmat-lib-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("s.toml");
+    let out = foldmat(&[
+        "pattern",
+        "sine-waves",
+        "--param",
+        "amplitude=0.002",
+        "--param",
+        "wavelength=0.03",
+        "-o",
+        file.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let msg = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        msg.contains("amplitude = 0.002 m") && msg.contains("vertices"),
+        "{msg}"
+    );
+    let p = Pattern::load(&file).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(p.name, "sine-waves");
+    assert!((p.lattice.a.x - 0.03).abs() < 1e-15);
+    let ys: Vec<f64> = p
+        .creases
+        .iter()
+        .map(|c| c.curve.start().y.max(c.curve.end().y))
+        .collect();
+    let top = ys.iter().cloned().fold(f64::MIN, f64::max);
+    // The valley row sits at 1.5 spacing = 7.5 mm; its crest is 2 mm above.
+    assert!((top - 0.0095).abs() < 1e-12, "{top}");
+}
+
+#[test]
+fn bad_family_parameter_or_value_fails_listing_the_choices() {
+    let out = foldmat(&["pattern", "miura"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("unknown pattern family \"miura\"") && err.contains("miura-ori"),
+        "{err}"
+    );
+
+    let out = foldmat(&["pattern", "miura-ori", "--param", "gama=50"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("unknown parameter \"gama\"") && err.contains("gamma in [35, 85] deg"),
+        "{err}"
+    );
+
+    let out = foldmat(&["pattern", "miura-ori", "--param", "gamma=95"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("gamma = 95 is out of range [35, 85] deg"),
+        "{err}"
+    );
+
+    let out = foldmat(&["pattern", "miura-ori", "--param", "gamma"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("expected NAME=VALUE"));
+}
+
+#[test]
+fn shipped_library_files_load_and_mesh() {
+    for (stem, _, _) in foldmat::library::shipped_files() {
+        let path = format!("patterns/{stem}.toml");
+        let out = foldmat(&["mesh", &path, "--json"]);
+        assert!(
+            out.status.success(),
+            "{stem}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let n = v["mesh"]["vertices"].as_u64().unwrap();
+        assert!((900..=3200).contains(&n), "{stem}: {n} vertices");
+    }
+}
