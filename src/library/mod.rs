@@ -346,12 +346,14 @@ pub fn family(name: &str) -> Result<&'static Family, LibraryError> {
         })
 }
 
+/// A shipped pattern file: (file stem, family, parameter overrides).
+pub type ShippedFile = (&'static str, &'static str, Vec<(&'static str, f64)>);
+
 /// The pattern files shipped in `patterns/` that the library writes: (file stem, family,
 /// parameter overrides). Regenerate them with
 /// `cargo test --lib library::tests::regenerate_pattern_files -- --ignored`.
-pub fn shipped_files() -> Vec<(&'static str, &'static str, Vec<(&'static str, f64)>)> {
-    let mut v: Vec<(&'static str, &'static str, Vec<(&'static str, f64)>)> =
-        FAMILIES.iter().map(|f| (f.name, f.name, vec![])).collect();
+pub fn shipped_files() -> Vec<ShippedFile> {
+    let mut v: Vec<ShippedFile> = FAMILIES.iter().map(|f| (f.name, f.name, vec![])).collect();
     for (stem, amp) in [
         ("sine-wave-0", 0.0),
         ("sine-wave-1", 0.0015),

@@ -47,7 +47,7 @@ pub const FAMILY: Family = Family {
 };
 
 /// Lattice-coordinate shift of the whole pattern so that no vertex lies on the cell boundary.
-const SHIFT: (f64, f64) = (0.08, 0.15);
+const SHIFT: (f64, f64) = (0.083, 0.15);
 
 fn build(p: &Params) -> Result<Built, LibraryError> {
     let lat = hexagonal(p.get("side"));

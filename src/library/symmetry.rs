@@ -118,7 +118,10 @@ impl Symmetry {
 
 impl fmt::Display for Symmetry {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}-fold rotation", self.rotation_order())?;
+        match self.rotation_order() {
+            1 => write!(f, "no rotation")?,
+            n => write!(f, "{n}-fold rotation")?,
+        }
         let m = self.mirror_axes_deg();
         if m.is_empty() {
             write!(f, ", no mirror")?;
