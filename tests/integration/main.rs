@@ -3,4 +3,5 @@
 mod cli;
 mod flat_sheet;
 mod fold;
+mod library;
 mod robustness;
