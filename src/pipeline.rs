@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::analysis::centrosymmetry::{CentrosymmetryReport, CentrosymmetrySettings, check_mesh};
 use crate::analysis::{AnalysisSettings, StiffnessAnalysis, analyze_stiffness};
 use crate::fold::{FoldOutcome, FoldSettings, fold};
-use crate::homogenize::{Homogenized, HomogenizeSettings, homogenize};
+use crate::homogenize::{HomogenizeSettings, Homogenized, homogenize};
 use crate::mesh::{MeshQuality, PeriodicMesh, mesh_pattern};
 use crate::pattern::Pattern;
 
@@ -34,13 +34,35 @@ pub struct PatternResult {
 pub fn run_pattern(pattern: &Pattern, settings: &FoldSettings) -> Result<PatternResult, String> {
     let t = Instant::now();
     let (mesh, quality) = mesh_pattern(pattern).map_err(|e| format!("meshing: {e}"))?;
-    let fold = fold(&mesh, &pattern.material, settings, &mut |_, _| true).map_err(|e| format!("folding: {e}"))?;
-    let homogenized = homogenize(&mesh, &pattern.material, fold.last_state(), &HomogenizeSettings::default())
-        .map_err(|e| format!("homogenization: {e}"))?;
-    let analysis = analyze_stiffness(&homogenized.stiffness, &AnalysisSettings::default()).map_err(|e| format!("analysis: {e}"))?;
+    let fold = fold(&mesh, &pattern.material, settings, &mut |_, _| true)
+        .map_err(|e| format!("folding: {e}"))?;
+    let homogenized = homogenize(
+        &mesh,
+        &pattern.material,
+        fold.last_state(),
+        &HomogenizeSettings::default(),
+    )
+    .map_err(|e| format!("homogenization: {e}"))?;
+    let analysis = analyze_stiffness(&homogenized.stiffness, &AnalysisSettings::default())
+        .map_err(|e| format!("analysis: {e}"))?;
     let r = &homogenized.relaxed;
-    let centrosymmetry = check_mesh(&mesh, &r.positions, r.ta, r.tb, &CentrosymmetrySettings::default()).map_err(|e| format!("centrosymmetry: {e}"))?;
-    Ok(PatternResult { mesh, quality, fold, homogenized, analysis, centrosymmetry, time_s: t.elapsed().as_secs_f64() })
+    let centrosymmetry = check_mesh(
+        &mesh,
+        &r.positions,
+        r.ta,
+        r.tb,
+        &CentrosymmetrySettings::default(),
+    )
+    .map_err(|e| format!("centrosymmetry: {e}"))?;
+    Ok(PatternResult {
+        mesh,
+        quality,
+        fold,
+        homogenized,
+        analysis,
+        centrosymmetry,
+        time_s: t.elapsed().as_secs_f64(),
+    })
 }
 
 /// One line of a sweep or gallery table.
@@ -90,7 +112,12 @@ impl SummaryRow {
     /// The summary of a finished pipeline.
     pub fn of(pattern: &str, value: f64, r: &PatternResult) -> Self {
         let s = &r.analysis.summary;
-        let class = |c: crate::analysis::symmetry::SymmetryClass| serde_json::to_value(c).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+        let class = |c: crate::analysis::symmetry::SymmetryClass| {
+            serde_json::to_value(c)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default()
+        };
         let last = r.fold.last_step();
         Self {
             pattern: pattern.into(),
@@ -157,9 +184,30 @@ pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
     for r in rows {
         out += &format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
-            r.pattern, r.value, r.vertices, r.fold_magnitude_deg, r.max_membrane_strain, r.fold_time_s, r.k_mem_max, r.k_mem_max_deg, r.k_mem_min, r.k_mem_min_deg,
-            r.k_bend_max, r.k_bend_max_deg, r.k_bend_min, r.k_bend_min_deg, r.nu_mem_min, r.nu_mem_max, r.nu_bend_min, r.nu_bend_max, r.coupling_ratio, r.a_class, r.d_class,
-            r.centro_d_avg_over_l, r.centrosymmetric, r.error.replace('"', "'")
+            r.pattern,
+            r.value,
+            r.vertices,
+            r.fold_magnitude_deg,
+            r.max_membrane_strain,
+            r.fold_time_s,
+            r.k_mem_max,
+            r.k_mem_max_deg,
+            r.k_mem_min,
+            r.k_mem_min_deg,
+            r.k_bend_max,
+            r.k_bend_max_deg,
+            r.k_bend_min,
+            r.k_bend_min_deg,
+            r.nu_mem_min,
+            r.nu_mem_max,
+            r.nu_bend_min,
+            r.nu_bend_max,
+            r.coupling_ratio,
+            r.a_class,
+            r.d_class,
+            r.centro_d_avg_over_l,
+            r.centrosymmetric,
+            r.error.replace('"', "'")
         );
     }
     out
@@ -168,18 +216,36 @@ pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
 /// Parses a range `START:STOP:COUNT` (COUNT >= 2 values, both ends included) or a single value.
 pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
     let parts: Vec<&str> = text.split(':').collect();
-    let num = |s: &str| s.trim().parse::<f64>().map_err(|_| format!("{s:?} in {text:?} is not a number")).and_then(|v| if v.is_finite() { Ok(v) } else { Err(format!("{text:?}: not finite")) });
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("{s:?} in {text:?} is not a number"))
+            .and_then(|v| {
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(format!("{text:?}: not finite"))
+                }
+            })
+    };
     match parts.as_slice() {
         [v] => Ok(vec![num(v)?]),
         [a, b, n] => {
             let (a, b) = (num(a)?, num(b)?);
-            let n: usize = n.trim().parse().map_err(|_| format!("{n:?} in {text:?} is not a count"))?;
+            let n: usize = n
+                .trim()
+                .parse()
+                .map_err(|_| format!("{n:?} in {text:?} is not a count"))?;
             if n < 2 {
                 return Err(format!("{text:?}: a range needs at least 2 values"));
             }
-            Ok((0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect())
+            Ok((0..n)
+                .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                .collect())
         }
-        _ => Err(format!("{text:?}: expected START:STOP:COUNT or a single value")),
+        _ => Err(format!(
+            "{text:?}: expected START:STOP:COUNT or a single value"
+        )),
     }
 }
 
@@ -189,7 +255,10 @@ mod tests {
 
     #[test]
     fn ranges_include_both_ends() {
-        assert_eq!(parse_range("0:0.4:5").unwrap(), vec![0.0, 0.1, 0.2, 0.30000000000000004, 0.4]);
+        assert_eq!(
+            parse_range("0:0.4:5").unwrap(),
+            vec![0.0, 0.1, 0.2, 0.30000000000000004, 0.4]
+        );
         assert_eq!(parse_range("60").unwrap(), vec![60.0]);
         assert!(parse_range("1:2").is_err());
         assert!(parse_range("1:2:1").is_err());

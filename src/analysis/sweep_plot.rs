@@ -22,25 +22,49 @@ const BLUE: RGBColor = RGBColor(0, 114, 178);
 const VERMILLION: RGBColor = RGBColor(213, 94, 0);
 
 /// Writes the two-panel sweep plot (`.png` or `.svg`), atomically.
-pub fn write_sweep_plot(path: &Path, title: &str, x_label: &str, s: &SweepSeries) -> Result<(), PlotError> {
+pub fn write_sweep_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    s: &SweepSeries,
+) -> Result<(), PlotError> {
     if s.x.len() < 2 {
         return Err(PlotError::BadProfiles);
     }
     register_font()?;
-    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let size = (1600u32, 640u32);
     let result = match ext.as_deref() {
         Some("png") => {
             let tmp = tmp.with_extension("png");
-            let r = draw(&BitMapBackend::new(&tmp, size).into_drawing_area(), title, x_label, s);
+            let r = draw(
+                &BitMapBackend::new(&tmp, size).into_drawing_area(),
+                title,
+                x_label,
+                s,
+            );
             r.map(|()| tmp)
         }
         Some("svg") => {
             let tmp = tmp.with_extension("svg");
-            let r = draw(&SVGBackend::new(&tmp, size).into_drawing_area(), title, x_label, s);
+            let r = draw(
+                &SVGBackend::new(&tmp, size).into_drawing_area(),
+                title,
+                x_label,
+                s,
+            );
             r.map(|()| tmp)
         }
         _ => return Err(PlotError::UnsupportedExtension(path.to_path_buf())),
@@ -48,19 +72,35 @@ pub fn write_sweep_plot(path: &Path, title: &str, x_label: &str, s: &SweepSeries
     let tmp = result?;
     std::fs::rename(&tmp, path).map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
-        PlotError::Io { path: path.to_path_buf(), source }
+        PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
     })
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shift>, title: &str, x_label: &str, s: &SweepSeries) -> Result<(), PlotError> {
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    s: &SweepSeries,
+) -> Result<(), PlotError> {
     let err = |e: &dyn std::fmt::Display| PlotError::Drawing(e.to_string());
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let root = root.titled(title, (FONT, 28)).map_err(|e| err(&e))?;
     let panels = root.split_evenly((1, 2));
     let xmin = s.x.iter().copied().fold(f64::INFINITY, f64::min);
     let xmax = s.x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    for (panel, (name, unit, (hi, lo))) in panels.iter().zip([("membrane stiffness", "N/m", &s.membrane), ("bending stiffness", "N m", &s.bending)]) {
-        let all: Vec<f64> = hi.iter().chain(lo.iter()).copied().filter(|v| *v > 0.0 && v.is_finite()).collect();
+    for (panel, (name, unit, (hi, lo))) in panels.iter().zip([
+        ("membrane stiffness", "N/m", &s.membrane),
+        ("bending stiffness", "N m", &s.bending),
+    ]) {
+        let all: Vec<f64> = hi
+            .iter()
+            .chain(lo.iter())
+            .copied()
+            .filter(|v| *v > 0.0 && v.is_finite())
+            .collect();
         if all.is_empty() {
             continue;
         }
@@ -81,14 +121,21 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shift>, titl
             .y_label_formatter(&|v| format!("{v:.2e}"))
             .draw()
             .map_err(|e| err(&e))?;
-        for (label, ys, color) in [("largest (stiff direction)", hi, BLUE), ("smallest (soft direction)", lo, VERMILLION)] {
+        for (label, ys, color) in [
+            ("largest (stiff direction)", hi, BLUE),
+            ("smallest (soft direction)", lo, VERMILLION),
+        ] {
             let pts: Vec<(f64, f64)> = s.x.iter().copied().zip(ys.iter().copied()).collect();
             chart
                 .draw_series(LineSeries::new(pts.clone(), color.stroke_width(3)))
                 .map_err(|e| err(&e))?
                 .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled()))).map_err(|e| err(&e))?;
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3))
+                });
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))
+                .map_err(|e| err(&e))?;
         }
         chart
             .configure_series_labels()

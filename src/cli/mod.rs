@@ -3,12 +3,14 @@
 mod analysis_report;
 mod analyze_cmd;
 mod fold_cmd;
+mod gallery_cmd;
 mod homogenize_cmd;
 mod input;
 mod mesh_cmd;
 mod pattern_cmd;
 mod report;
 mod run_cmd;
+mod sweep_cmd;
 
 use std::path::PathBuf;
 
@@ -82,6 +84,42 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         plot: Option<PathBuf>,
     },
+    /// Sweep a library family's parameter or the folding magnitude: fold and homogenize each
+    /// variant (in parallel), write a CSV and a plot of principal stiffness against the value.
+    Sweep {
+        /// A library family (see `foldmat pattern --list`) or a pattern file (magnitude sweeps).
+        input: String,
+        /// NAME=START:STOP:COUNT to sweep, or NAME=VALUE to fix (families only).
+        #[arg(long = "param", value_name = "NAME=RANGE")]
+        params: Vec<String>,
+        /// Folding magnitude [deg]: one value, or START:STOP:COUNT to sweep it.
+        #[arg(long, default_value = "60", value_name = "DEG_OR_RANGE")]
+        magnitude: String,
+        /// Crease mode to follow, by rank (0 = best agreement).
+        #[arg(long, default_value_t = 0)]
+        mode: usize,
+        /// Driving method.
+        #[arg(long, value_enum, default_value_t = foldmat::fold::FoldMethod::CreaseMode)]
+        method: foldmat::fold::FoldMethod,
+        /// Hide the progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Output folder.
+        #[arg(short = 'o', long = "out", default_value = "out")]
+        out: PathBuf,
+    },
+    /// Run every pattern of a folder (default: patterns/) and write an overview image, an index
+    /// page, a summary CSV and one Fig. 9-style row per pattern.
+    Gallery {
+        /// Folder of pattern files.
+        #[arg(long, default_value = "patterns")]
+        patterns: PathBuf,
+        #[command(flatten)]
+        fold: fold_cmd::FoldArgs,
+        /// Output folder.
+        #[arg(short = 'o', long = "out", default_value = "out/gallery")]
+        out: PathBuf,
+    },
     /// Homogenize a flat pattern or a cell state into its plate stiffness K = [[A, B], [B^T, D]].
     Homogenize {
         /// Pattern file (.toml, homogenized flat) or cell state (.json).
@@ -120,6 +158,20 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             plot,
         } => run_cmd::run(&pattern, &fold, json, out.as_ref(), plot.as_deref()),
+        Command::Sweep {
+            input,
+            params,
+            magnitude,
+            mode,
+            method,
+            quiet,
+            out,
+        } => sweep_cmd::run(&input, &params, &magnitude, mode, method, quiet, &out),
+        Command::Gallery {
+            patterns,
+            fold,
+            out,
+        } => gallery_cmd::run(&patterns, &out, &fold),
         Command::Analyze { input, json, plot } => analyze_cmd::run(&input, json, plot.as_deref()),
         Command::Mesh {
             pattern,
