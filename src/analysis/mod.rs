@@ -33,9 +33,13 @@ pub struct AnalysisSettings {
     /// `n = round(360 / step)`, over `[0, 360)`. Default 1.
     pub angle_step_deg: f64,
     /// Relative tolerance of the symmetry classes (deviation in Mandel norm relative to the
-    /// block's norm, see [`symmetry`]). Default 1e-3.
+    /// block's norm, see [`symmetry`]). Default 2e-2: the discretization has an anisotropy of
+    /// its own on unstructured meshes (the paper's bending operator gives a flat isotropic
+    /// sheet's D a measured 0.7 % deviation from isotropy on the Delaunay mesh of
+    /// patterns/flat.toml), so a tighter default would class every D anisotropic.
     pub symmetry_tolerance: f64,
-    /// B is reported as vanishing when `|B| / sqrt(|A| |D|)` is below this. Default 1e-3.
+    /// B is reported as vanishing when `|B| / sqrt(|A| |D|)` is below this. Default 2e-2: the
+    /// folded Miura-ori, centrosymmetric to 1e-13, shows mesh-induced ratios of 5e-4 to 7e-3.
     pub coupling_tolerance: f64,
     /// Singularity test for K: smallest admissible Cholesky pivot of K scaled to unit
     /// diagonal (roughly an inverse condition number of the scaled K). Default 1e-12.
@@ -46,8 +50,8 @@ impl Default for AnalysisSettings {
     fn default() -> Self {
         Self {
             angle_step_deg: 1.0,
-            symmetry_tolerance: 1e-3,
-            coupling_tolerance: 1e-3,
+            symmetry_tolerance: 2e-2,
+            coupling_tolerance: 2e-2,
             singular_tolerance: 1e-12,
         }
     }
