@@ -22,6 +22,9 @@ pub struct FoldArgs {
     /// Crease mode to follow, by rank of agreement with the M/V assignment (0 = best).
     #[arg(long, default_value_t = 0)]
     pub mode: usize,
+    /// How many smallest eigenmodes to compute and rank.
+    #[arg(long, default_value_t = 6)]
+    pub modes: usize,
     /// Driving method: the paper's crease-mode method or one of the two baselines.
     #[arg(long, value_enum, default_value_t = FoldMethod::CreaseMode)]
     pub method: FoldMethod,
@@ -43,6 +46,7 @@ impl FoldArgs {
             target_magnitude_deg: self.magnitude,
             max_steps: self.steps,
             mode: self.mode,
+            mode_count: self.modes,
             step_scale: self.step_scale,
             ..FoldSettings::default()
         }

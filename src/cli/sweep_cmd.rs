@@ -59,6 +59,7 @@ pub fn run(
         magnitude: magnitudes[0],
         steps: 400,
         mode,
+        modes: 6,
         method,
         step_scale: 30.0,
         edge_length: None,

@@ -279,14 +279,22 @@ fn picture(mesh: &PeriodicMesh, edges: &[u32], c: &[f64]) -> String {
         .collect()
 }
 
-/// Groups ascending eigenvalues into clusters of numerically equal values: neighbours closer
-/// than 1e-6 of the largest magnitude computed.
+/// Groups ascending eigenvalues into clusters of nearly equal values: neighbours within 5 % of
+/// each other (symmetric patterns have degenerate mode pairs, which an unstructured mesh splits
+/// by about a percent), or both within 1e-6 of the largest magnitude of zero (mechanisms).
 fn degenerate_clusters(values: &[f64]) -> Vec<Vec<usize>> {
     let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut out: Vec<Vec<usize>> = Vec::new();
     for (i, v) in values.iter().enumerate() {
         match out.last_mut() {
-            Some(last) if (v - values[*last.last().unwrap()]).abs() <= 1e-6 * scale => last.push(i),
+            Some(last)
+                if {
+                    let u = values[*last.last().unwrap()];
+                    (v - u).abs() <= 1e-6 * scale || (v - u).abs() <= 0.05 * v.abs().max(u.abs())
+                } =>
+            {
+                last.push(i)
+            }
             _ => out.push(vec![i]),
         }
     }
