@@ -5,3 +5,4 @@ mod flat_sheet;
 mod fold;
 mod library;
 mod robustness;
+mod symmetry_laws;
