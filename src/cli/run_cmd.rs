@@ -42,14 +42,16 @@ pub fn run(
         config: h.relaxed.clone(),
         ..s.clone()
     };
-    let report = analyze(&h.stiffness, Some(&folded))?;
-    if let Some(p) = plot_path {
+    // K is printed even when it cannot be analysed (e.g. not positive definite); the command
+    // then ends with the analysis error.
+    let analysis = analyze(&h.stiffness, Some(&folded));
+    if let (Some(p), Ok(report)) = (plot_path, &analysis) {
         let title = format!(
             "{} folded to {:.0} deg",
             s.pattern.as_ref().map_or("pattern", |p| p.name.as_str()),
             step.fold_magnitude_deg
         );
-        plot(p, &report, s.pattern.as_ref(), &title)?;
+        plot(p, report, s.pattern.as_ref(), &title)?;
     }
     if as_json {
         let v = json!({
@@ -71,7 +73,10 @@ pub fn run(
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         });
         let mut v = v;
-        json_fields(&report, &mut v);
+        match &analysis {
+            Ok(report) => json_fields(report, &mut v),
+            Err(e) => v["analysis_error"] = format!("{e:#}").into(),
+        }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("{}", path.display());
@@ -93,13 +98,15 @@ pub fn run(
             "{}",
             stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s)
         );
-        print!("{}", text(&report));
-        if let Some(p) = plot_path {
-            println!("wrote {}", p.display());
+        if let Ok(report) = &analysis {
+            print!("{}", text(report));
+            if let Some(p) = plot_path {
+                println!("wrote {}", p.display());
+            }
         }
         for p in written {
             println!("wrote {}", p.display());
         }
     }
-    Ok(())
+    analysis.map(|_| ())
 }

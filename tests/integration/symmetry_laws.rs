@@ -7,9 +7,16 @@ use foldmat::pattern::Pattern;
 use foldmat::pipeline::{PatternResult, run_pattern};
 
 fn folded(name: &str) -> PatternResult {
-    let mut p = Pattern::load(format!("{}/patterns/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let mut p = Pattern::load(format!(
+        "{}/patterns/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
     p.mesh.target_edge_length = 1e-3;
-    let s = FoldSettings { target_magnitude_deg: 30.0, ..FoldSettings::default() };
+    let s = FoldSettings {
+        target_magnitude_deg: 30.0,
+        ..FoldSettings::default()
+    };
     run_pattern(&p, &s).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
@@ -23,10 +30,20 @@ fn off_axis(deg: f64) -> f64 {
 fn mirror_symmetric_patterns_are_orthotropic_about_their_mirrors() {
     for name in ["sine-wave-1", "miura-ori", "curved-miura"] {
         let r = folded(name);
-        for (block, sym) in [("A", &r.analysis.membrane_symmetry), ("D", &r.analysis.bending_symmetry)] {
-            assert_eq!(sym.class, SymmetryClass::Orthotropic, "{name} {block}: {sym:?}");
+        for (block, sym) in [
+            ("A", &r.analysis.membrane_symmetry),
+            ("D", &r.analysis.bending_symmetry),
+        ] {
+            assert_eq!(
+                sym.class,
+                SymmetryClass::Orthotropic,
+                "{name} {block}: {sym:?}"
+            );
             let angle = sym.principal_angle_deg.unwrap();
-            assert!(off_axis(angle) < 1.0, "{name} {block}: principal axis {angle} deg is not the mirror (0 or 90)");
+            assert!(
+                off_axis(angle) < 1.0,
+                "{name} {block}: principal axis {angle} deg is not the mirror (0 or 90)"
+            );
         }
     }
 }
@@ -34,8 +51,18 @@ fn mirror_symmetric_patterns_are_orthotropic_about_their_mirrors() {
 #[test]
 fn shearing_the_curved_miura_makes_it_anisotropic() {
     let r = folded("sheared-curved-miura");
-    assert_eq!(r.analysis.membrane_symmetry.class, SymmetryClass::Anisotropic, "{:?}", r.analysis.membrane_symmetry);
-    assert_eq!(r.analysis.bending_symmetry.class, SymmetryClass::Anisotropic, "{:?}", r.analysis.bending_symmetry);
+    assert_eq!(
+        r.analysis.membrane_symmetry.class,
+        SymmetryClass::Anisotropic,
+        "{:?}",
+        r.analysis.membrane_symmetry
+    );
+    assert_eq!(
+        r.analysis.bending_symmetry.class,
+        SymmetryClass::Anisotropic,
+        "{:?}",
+        r.analysis.bending_symmetry
+    );
     assert!(!r.centrosymmetry.centrosymmetric);
 }
 
@@ -43,11 +70,23 @@ fn shearing_the_curved_miura_makes_it_anisotropic() {
 fn centrosymmetric_folded_states_have_no_stretch_bend_coupling() {
     for name in ["miura-ori", "sine-wave-1"] {
         let r = folded(name);
-        assert!(r.centrosymmetry.centrosymmetric, "{name}: d_avg/L = {}", r.centrosymmetry.d_avg_over_l);
-        assert!(r.analysis.coupling.vanishes, "{name}: |B| ratio {}", r.analysis.coupling.ratio);
+        assert!(
+            r.centrosymmetry.centrosymmetric,
+            "{name}: d_avg/L = {}",
+            r.centrosymmetry.d_avg_over_l
+        );
+        assert!(
+            r.analysis.coupling.vanishes,
+            "{name}: |B| ratio {}",
+            r.analysis.coupling.ratio
+        );
     }
     // Paper Sec. 6.2 (ii): the curved Miura-ori is not centrosymmetric, yet B ~ 0.
     let r = folded("curved-miura");
     assert!(!r.centrosymmetry.centrosymmetric);
-    assert!(r.analysis.coupling.vanishes, "curved Miura |B| ratio {}", r.analysis.coupling.ratio);
+    assert!(
+        r.analysis.coupling.vanishes,
+        "curved Miura |B| ratio {}",
+        r.analysis.coupling.ratio
+    );
 }
