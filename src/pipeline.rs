@@ -31,7 +31,12 @@ pub struct PatternResult {
 }
 
 /// Runs mesh -> fold -> homogenize -> analyse; the error names the stage that failed.
-pub fn run_pattern(pattern: &Pattern, settings: &FoldSettings) -> Result<PatternResult, String> {
+/// `full_reset` homogenizes after the stress-free reset instead of the creases-only one.
+pub fn run_pattern(
+    pattern: &Pattern,
+    settings: &FoldSettings,
+    full_reset: bool,
+) -> Result<PatternResult, String> {
     let t = Instant::now();
     let (mesh, quality) = mesh_pattern(pattern).map_err(|e| format!("meshing: {e}"))?;
     let fold = fold(&mesh, &pattern.material, settings, &mut |_, _| true)
@@ -40,7 +45,10 @@ pub fn run_pattern(pattern: &Pattern, settings: &FoldSettings) -> Result<Pattern
         &mesh,
         &pattern.material,
         fold.last_state(),
-        &HomogenizeSettings::default(),
+        &HomogenizeSettings {
+            full_reset,
+            ..HomogenizeSettings::default()
+        },
     )
     .map_err(|e| format!("homogenization: {e}"))?;
     let analysis = analyze_stiffness(&homogenized.stiffness, &AnalysisSettings::default())

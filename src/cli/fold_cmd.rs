@@ -37,6 +37,10 @@ pub struct FoldArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Homogenize after a full plastic reset (the folded state becomes stress free) instead of
+    /// the creases-only reset: use it when residual stress makes K indefinite.
+    #[arg(long)]
+    pub full_reset: bool,
 }
 
 impl FoldArgs {

@@ -8,14 +8,22 @@ use foldmat::homogenize::{HomogenizeSettings, homogenize};
 use super::input::load_cell;
 use super::report::{stiffness_json, stiffness_text};
 
-pub fn run(input: &Path, edge_length: Option<f64>, as_json: bool) -> anyhow::Result<()> {
+pub fn run(
+    input: &Path,
+    edge_length: Option<f64>,
+    full_reset: bool,
+    as_json: bool,
+) -> anyhow::Result<()> {
     let loaded = load_cell(input, edge_length)?;
     let s = &loaded.state;
     let h = homogenize(
         &s.mesh,
         &s.material,
         &s.config,
-        &HomogenizeSettings::default(),
+        &HomogenizeSettings {
+            full_reset,
+            ..HomogenizeSettings::default()
+        },
     )
     .with_context(|| format!("{}: homogenization failed", input.display()))?;
     if as_json {

@@ -127,6 +127,9 @@ enum Command {
         /// Override the pattern's target edge length [m] (patterns only).
         #[arg(long, value_name = "METRES")]
         edge_length: Option<f64>,
+        /// Full plastic reset: the state becomes stress free (default: creases only).
+        #[arg(long)]
+        full_reset: bool,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -191,8 +194,9 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Homogenize {
             input,
             edge_length,
+            full_reset,
             json,
-        } => homogenize_cmd::run(&input, edge_length, json),
+        } => homogenize_cmd::run(&input, edge_length, full_reset, json),
         Command::Pattern {
             name,
             params,

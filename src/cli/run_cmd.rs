@@ -23,8 +23,16 @@ pub fn run(
     let (loaded, outcome, settings) = fold_pattern(path, args)?;
     let s = &loaded.state;
     let last = outcome.last_state();
-    let h = homogenize(&s.mesh, &s.material, last, &HomogenizeSettings::default())
-        .with_context(|| format!("{}: homogenizing the folded state failed", path.display()))?;
+    let h = homogenize(
+        &s.mesh,
+        &s.material,
+        last,
+        &HomogenizeSettings {
+            full_reset: args.full_reset,
+            ..HomogenizeSettings::default()
+        },
+    )
+    .with_context(|| format!("{}: homogenizing the folded state failed", path.display()))?;
     let step = outcome.last_step();
     let nonplanarity = max_facet_nonplanarity(&s.mesh, last);
     let written = match out {
@@ -44,7 +52,15 @@ pub fn run(
     };
     // K is printed even when it cannot be analysed (e.g. not positive definite); the command
     // then ends with the analysis error.
-    let analysis = analyze(&h.stiffness, Some(&folded));
+    let analysis = analyze(&h.stiffness, Some(&folded)).map_err(|e| {
+        if args.full_reset {
+            e
+        } else {
+            e.context(
+                "residual stress of the creases-only reset can make K indefinite; try --full-reset",
+            )
+        }
+    });
     if let (Some(p), Ok(report)) = (plot_path, &analysis) {
         let title = format!(
             "{} folded to {:.0} deg",

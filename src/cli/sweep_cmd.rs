@@ -64,6 +64,7 @@ pub fn run(
         step_scale: 30.0,
         edge_length: None,
         quiet,
+        full_reset: false,
     };
     let swept = swept.context(
         "nothing to sweep: give --param NAME=START:STOP:COUNT or --magnitude START:STOP:COUNT",
@@ -131,7 +132,7 @@ pub fn run(
         .map(|((pattern, magnitude), &value)| {
             let mut settings = fold.settings();
             settings.target_magnitude_deg = *magnitude;
-            let row = match run_pattern(pattern, &settings) {
+            let row = match run_pattern(pattern, &settings, fold.full_reset) {
                 Ok(r) => SummaryRow::of(&pattern.name, value, &r),
                 Err(e) => SummaryRow::failed(&pattern.name, value, e),
             };

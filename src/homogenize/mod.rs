@@ -32,6 +32,9 @@ pub struct HomogenizeSettings {
     pub relax: NewtonSettings,
     /// Skip the relaxation (only for states known to be in equilibrium, e.g. in tests).
     pub skip_relaxation: bool,
+    /// Full plastic reset: the folded state becomes stress free (facets keep their folded
+    /// shape) instead of the creases-only reset of DESIGN §6.1. Off by default.
+    pub full_reset: bool,
 }
 
 impl Default for HomogenizeSettings {
@@ -43,6 +46,7 @@ impl Default for HomogenizeSettings {
                 ..NewtonSettings::default()
             },
             skip_relaxation: false,
+            full_reset: false,
         }
     }
 }
@@ -196,7 +200,10 @@ pub fn homogenize(
     let t = Instant::now();
     let config = canonicalize(mesh, state);
     let angles = edge_angles(mesh, &config)?;
-    let energy = ShellEnergy::new(mesh, *material, settings.crease_model, Some(&angles))?;
+    let mut energy = ShellEnergy::new(mesh, *material, settings.crease_model, Some(&angles))?;
+    if settings.full_reset {
+        energy.make_stress_free_at(&config)?;
+    }
     timings.reset = t.elapsed().as_secs_f64();
 
     // 2. Relax to equilibrium with the tiling vectors free.

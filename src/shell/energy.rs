@@ -201,6 +201,65 @@ impl ShellEnergy {
         (&self.hinges, &self.hinge_corners, &self.hinge_edges)
     }
 
+    /// Makes `config` the stress-free rest state of every element: membrane rest metric and
+    /// bending rest (metric and every dihedral angle) taken from the deformed triangles. This is
+    /// a full plastic reset (facets keep their folded shape), an alternative to the creases-only
+    /// reset of DESIGN §6.1 for states whose residual stress would otherwise enter K.
+    pub fn make_stress_free_at(&mut self, config: &CellConfig) -> Result<(), EnergyBuildError> {
+        let flat = |x: [glam::DVec3; 3]| {
+            let (e1, e2) = (x[1] - x[0], x[2] - x[0]);
+            let l1 = e1.length();
+            let u = e1 / l1;
+            [
+                glam::DVec2::ZERO,
+                glam::DVec2::new(l1, 0.0),
+                glam::DVec2::new(e2.dot(u), e2.cross(u).length()),
+            ]
+        };
+        for (t, cs) in self.membrane_corners.iter().enumerate() {
+            self.membrane[t] = MembraneRest::new(flat(config.corners(cs))).map_err(|source| {
+                EnergyBuildError::Rest {
+                    kind: "membrane",
+                    element: t,
+                    source,
+                }
+            })?;
+        }
+        for (t, cs) in self.bending_corners.iter().enumerate() {
+            let x = config.corners(cs);
+            let old = &self.bending[t];
+            let active = old.active();
+            let mut angles = [0.0; 3];
+            for k in 0..3 {
+                angles[k] = dihedral::angle(&[x[(k + 1) % 3], x[(k + 2) % 3], x[k], x[3 + k]])
+                    .map_err(|source| EnergyBuildError::Rest {
+                        kind: "bending",
+                        element: t,
+                        source,
+                    })?;
+            }
+            self.bending[t] =
+                BendingRest::new(flat([x[0], x[1], x[2]]), active, angles).map_err(|source| {
+                    EnergyBuildError::Rest {
+                        kind: "bending",
+                        element: t,
+                        source,
+                    }
+                })?;
+        }
+        for (i, cs) in self.hinge_corners.iter().enumerate() {
+            let x = config.corners(cs);
+            self.hinges[i].rest_angle =
+                dihedral::angle(&x).map_err(|source| EnergyBuildError::Rest {
+                    kind: "crease",
+                    element: i,
+                    source,
+                })?;
+            self.hinges[i].length = (x[1] - x[0]).length();
+        }
+        Ok(())
+    }
+
     /// Sets the rest angle of every crease hinge from its mesh edge (baseline folding methods
     /// move the hinge targets step by step).
     pub fn set_hinge_rest_angles(&mut self, rest_angle: impl Fn(u32) -> f64) {

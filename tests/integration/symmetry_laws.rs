@@ -17,7 +17,7 @@ fn folded(name: &str) -> PatternResult {
         target_magnitude_deg: 30.0,
         ..FoldSettings::default()
     };
-    run_pattern(&p, &s).unwrap_or_else(|e| panic!("{name}: {e}"))
+    run_pattern(&p, &s, false).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// Distance of an angle from the nearest multiple of 90 degrees.
