@@ -6,6 +6,7 @@ mod input;
 mod mesh_cmd;
 mod report;
 mod run_cmd;
+mod view_cmd;
 
 use std::path::PathBuf;
 
@@ -75,6 +76,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Open the desktop app: edit creases, watch the fold, live polar plots.
+    View(view_cmd::ViewArgs),
 }
 
 /// Runs a parsed command line.
@@ -107,5 +110,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             edge_length,
             json,
         } => homogenize_cmd::run(&input, edge_length, json),
+        Command::View(args) => view_cmd::run(&args),
     }
 }

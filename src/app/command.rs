@@ -1,0 +1,132 @@
+//! Every user action as a value. Panels push commands while they draw a frame; the session
+//! applies them after the frame ([`super::Session::apply`]), so the state never changes while
+//! it is being drawn and every action can be replayed in a test.
+
+use std::path::PathBuf;
+
+use glam::{DVec2, Vec2};
+
+use super::state::{ColorMode, DragTarget, Tool};
+use crate::lattice::Lattice;
+use crate::pattern::{Crease, Pattern};
+
+/// A user action.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    // --- editing (each accepted edit is one undo step) ---
+    /// Adds a crease.
+    AddCrease(Crease),
+    /// Deletes crease `index`.
+    DeleteCrease(usize),
+    /// Flips crease `index` between mountain and valley.
+    ToggleAssignment(usize),
+    /// Moves a control point (one undo step); end points move as vertices (see
+    /// [`super::edit::move_point`]).
+    MovePoint {
+        /// The point.
+        point: super::state::PointRef,
+        /// Where to [m].
+        to: DVec2,
+    },
+    /// Sets both lattice vectors (creases follow affinely).
+    SetLattice(Lattice),
+    /// Replaces the whole pattern (e.g. regenerated from family parameters).
+    ReplacePattern(Pattern),
+    /// Starts dragging a point or a lattice handle (the drag is one undo step).
+    BeginDrag(DragTarget),
+    /// Moves the dragged thing to a position [m].
+    DragTo(DVec2),
+    /// Ends the drag: the pattern is meshed again.
+    EndDrag,
+    /// Selects a crease (or none).
+    SelectCrease(Option<usize>),
+    /// Picks the editor tool.
+    SetTool(Tool),
+    /// Assignment of new creases.
+    SetNewAssignment(crate::mesh::Assignment),
+    /// Snapping on or off.
+    SetSnap(bool),
+    /// Undoes the last edit.
+    Undo,
+    /// Redoes the last undone edit.
+    Redo,
+    /// Overrides the mesher's target edge length [m] (`None`: the pattern's).
+    SetEdgeLength(Option<f64>),
+
+    // --- files ---
+    /// Opens a pattern file.
+    Open(PathBuf),
+    /// Saves to the current path.
+    Save,
+    /// Saves to a new path (which becomes the current one).
+    SaveAs(PathBuf),
+    /// Replaces the pattern with the newer autosave offered at open.
+    RestoreAutosave,
+    /// Declines the offered autosave.
+    DiscardAutosave,
+
+    // --- folding ---
+    /// Starts folding from the flat state (or resumes a paused fold).
+    StartFold,
+    /// Pauses the running fold.
+    PauseFold,
+    /// Takes one step (starting a paused fold when none runs).
+    StepFold,
+    /// Stops the fold (the computed steps are kept).
+    CancelFold,
+    /// Shows step `n` of the trajectory.
+    SelectStep(usize),
+    /// Follows the newest step while folding.
+    SetFollowLatest(bool),
+    /// Picks the crease mode (rank) the next fold follows.
+    SelectMode(usize),
+    /// Target folding magnitude [deg].
+    SetTargetMagnitude(f64),
+    /// Most fold steps.
+    SetMaxSteps(usize),
+
+    // --- 3D view ---
+    /// Tiles shown along a and b.
+    SetTiles([usize; 2]),
+    /// Colour mode.
+    SetColorMode(ColorMode),
+    /// Wireframe on or off.
+    SetWireframe(bool),
+    /// Crease lines on or off.
+    SetShowCreases(bool),
+    /// Orbits the camera by a pointer drag [px].
+    Orbit(Vec2),
+    /// Pans by a drag [px] in a view of the given height [px].
+    Pan(Vec2, f32),
+    /// Zooms by a factor (> 1 closer).
+    Zoom(f32),
+    /// Frames the tiled cell.
+    ResetCamera,
+
+    // --- exports ---
+    /// Saves a screenshot of the window as PNG (taken by the window, written by the session).
+    Screenshot(PathBuf),
+    /// Writes the analysis plot of the shown step (PNG or SVG by extension).
+    ExportPlot(PathBuf),
+    /// Writes the shown step as a cell state file (JSON, as `foldmat fold` writes).
+    ExportState(PathBuf),
+    /// Writes the trajectory (JSON lines, as `foldmat fold` writes).
+    ExportTrajectory(PathBuf),
+    /// Saves the whole app state (JSON).
+    SaveAppState(PathBuf),
+}
+
+impl Command {
+    /// Whether the command edits the pattern (and so makes one undo step).
+    pub fn is_edit(&self) -> bool {
+        matches!(
+            self,
+            Command::AddCrease(_)
+                | Command::DeleteCrease(_)
+                | Command::ToggleAssignment(_)
+                | Command::MovePoint { .. }
+                | Command::SetLattice(_)
+                | Command::ReplacePattern(_)
+        )
+    }
+}

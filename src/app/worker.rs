@@ -1,0 +1,418 @@
+//! Background work: folding (through [`crate::fold::fold`]'s observer), crease modes, and the
+//! stiffness analysis of a step (homogenize + analyze + centrosymmetry). Each job sends its
+//! results over a channel; the UI polls the channels once per frame and never blocks.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use crate::analysis::centrosymmetry::{CentrosymmetrySettings, check_mesh};
+use crate::analysis::symmetry::SymmetryClass;
+use crate::analysis::{AnalysisSettings, Profiles, analyze_stiffness};
+use crate::fold::{CreaseMode, FoldError, FoldSettings, FoldStep, StopReason, crease_modes, fold};
+use crate::homogenize::{HomogenizeSettings, homogenize};
+use crate::material::Material;
+use crate::mesh::PeriodicMesh;
+use crate::shell::config::CellConfig;
+use crate::shell::dofs::Gauge;
+use crate::shell::energy::{CreaseModel, ShellEnergy, ShellSystem};
+
+/// Shared controls of a running fold: cancel, pause, and a budget of single steps.
+#[derive(Debug, Default)]
+pub struct FoldControl {
+    /// Set to stop the fold (the observer returns false).
+    pub cancel: AtomicBool,
+    /// While set, the worker waits after each step.
+    pub paused: AtomicBool,
+    /// Steps the worker may take while paused.
+    pub step_budget: AtomicUsize,
+}
+
+impl FoldControl {
+    /// Called by the observer after each step: waits while paused (unless a single step is
+    /// allowed); returns false when the fold is to stop.
+    fn proceed(&self) -> bool {
+        loop {
+            if self.cancel.load(Ordering::SeqCst) {
+                return false;
+            }
+            if !self.paused.load(Ordering::SeqCst) {
+                return true;
+            }
+            if self
+                .step_budget
+                .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |b| b.checked_sub(1))
+                .is_ok()
+            {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+}
+
+/// How a fold ended.
+#[derive(Clone, Debug)]
+pub struct FoldFinished {
+    /// Why it stopped (`Err`: the message of a failure; the steps before it were sent).
+    pub stop: Result<StopReason, String>,
+    /// The ranked crease modes of the fold.
+    pub modes: Vec<CreaseMode>,
+    /// Total wall time [s].
+    pub time_s: f64,
+}
+
+/// Messages of a fold job.
+#[derive(Clone, Debug)]
+pub enum FoldEvent {
+    /// An accepted step and its state (step 0, the flat state, first).
+    Step(Box<(FoldStep, CellConfig)>),
+    /// The fold ended.
+    Finished(FoldFinished),
+}
+
+/// A fold on a worker thread.
+pub struct FoldJob {
+    /// Controls shared with the worker.
+    pub control: Arc<FoldControl>,
+    /// Events from the worker.
+    pub events: Receiver<FoldEvent>,
+    /// Mesh generation the fold belongs to.
+    pub generation: u64,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl FoldJob {
+    /// Starts folding `mesh`; `paused` with `step_budget` steps lets it take only that many.
+    pub fn start(
+        mesh: Arc<PeriodicMesh>,
+        material: Material,
+        settings: FoldSettings,
+        generation: u64,
+        paused: bool,
+        step_budget: usize,
+    ) -> Self {
+        let control = Arc::new(FoldControl::default());
+        control.paused.store(paused, Ordering::SeqCst);
+        control.step_budget.store(step_budget, Ordering::SeqCst);
+        let (tx, rx) = channel();
+        let c = control.clone();
+        let handle = std::thread::Builder::new()
+            .name("foldmat-fold".into())
+            .spawn(move || run_fold(&mesh, &material, &settings, &c, &tx))
+            .expect("spawning the fold worker");
+        Self {
+            control,
+            events: rx,
+            generation,
+            handle: Some(handle),
+        }
+    }
+
+    /// Asks the worker to stop after the step it is computing.
+    pub fn cancel(&self) {
+        self.control.cancel.store(true, Ordering::SeqCst);
+    }
+
+    /// Pauses or resumes.
+    pub fn set_paused(&self, paused: bool) {
+        self.control.paused.store(paused, Ordering::SeqCst);
+    }
+
+    /// Lets a paused worker take one more step.
+    pub fn single_step(&self) {
+        self.control.step_budget.fetch_add(1, Ordering::SeqCst);
+    }
+
+    /// Whether the worker thread has ended.
+    pub fn is_finished(&self) -> bool {
+        self.handle.as_ref().is_none_or(|h| h.is_finished())
+    }
+
+    /// Cancels and waits for the worker to end.
+    pub fn cancel_and_join(mut self) {
+        self.cancel();
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for FoldJob {
+    fn drop(&mut self) {
+        // A dropped job must not keep folding in the background.
+        self.cancel();
+    }
+}
+
+fn run_fold(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    settings: &FoldSettings,
+    control: &FoldControl,
+    tx: &Sender<FoldEvent>,
+) {
+    let t = Instant::now();
+    let result = fold(mesh, material, settings, &mut |step, config| {
+        // A closed receiver means nobody listens any more: stop.
+        if tx
+            .send(FoldEvent::Step(Box::new((*step, config.clone()))))
+            .is_err()
+        {
+            return false;
+        }
+        control.proceed()
+    });
+    let finished = match result {
+        Ok(o) => FoldFinished {
+            stop: Ok(o.stop),
+            modes: o.modes,
+            time_s: o.time_s,
+        },
+        Err(FoldError::StepFailed {
+            step,
+            halvings,
+            message,
+            outcome,
+        }) => FoldFinished {
+            stop: Err(format!(
+                "folding step {step} failed after {halvings} step halvings: {message}"
+            )),
+            modes: outcome.modes,
+            time_s: t.elapsed().as_secs_f64(),
+        },
+        Err(e) => FoldFinished {
+            stop: Err(e.to_string()),
+            modes: Vec::new(),
+            time_s: t.elapsed().as_secs_f64(),
+        },
+    };
+    let _ = tx.send(FoldEvent::Finished(finished));
+}
+
+/// The crease modes of a mesh at its flat state, computed on a worker thread.
+pub struct ModesJob {
+    /// The result.
+    pub result: Receiver<Result<Vec<CreaseMode>, String>>,
+    /// Mesh generation.
+    pub generation: u64,
+}
+
+impl ModesJob {
+    /// Starts computing `count` modes (free creases, as the fold does).
+    pub fn start(
+        mesh: Arc<PeriodicMesh>,
+        material: Material,
+        count: usize,
+        generation: u64,
+    ) -> Self {
+        let (tx, rx) = channel();
+        std::thread::Builder::new()
+            .name("foldmat-modes".into())
+            .spawn(move || {
+                let r = (|| {
+                    let free = ShellEnergy::new(
+                        &mesh,
+                        material,
+                        CreaseModel::Hinge { stiffness: 0.0 },
+                        None,
+                    )
+                    .map_err(|e| e.to_string())?;
+                    let mut system = ShellSystem::new(free, &mesh, Gauge::Folding);
+                    crease_modes(&mesh, &mut system, &CellConfig::flat(&mesh), count)
+                        .map_err(|e| e.to_string())
+                })();
+                let _ = tx.send(r);
+            })
+            .expect("spawning the modes worker");
+        Self {
+            result: rx,
+            generation,
+        }
+    }
+}
+
+/// Which step of which mesh an analysis is of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AnalysisKey {
+    /// Mesh generation.
+    pub generation: u64,
+    /// Step index.
+    pub step: usize,
+}
+
+/// A request for the analysis worker.
+#[derive(Clone)]
+pub struct AnalysisRequest {
+    /// What it is of.
+    pub key: AnalysisKey,
+    /// The mesh.
+    pub mesh: Arc<PeriodicMesh>,
+    /// The material.
+    pub material: Material,
+    /// The state to homogenize.
+    pub config: CellConfig,
+    /// Folding magnitude of the state [deg] (for the caption).
+    pub magnitude_deg: f64,
+}
+
+/// What the plots show for one step.
+#[derive(Clone, Debug)]
+pub struct AnalysisResult {
+    /// What it is of.
+    pub key: AnalysisKey,
+    /// Folding magnitude [deg].
+    pub magnitude_deg: f64,
+    /// Polar profiles.
+    pub profiles: Profiles,
+    /// Symmetry class of A, with the principal angle when it has one.
+    pub membrane_symmetry: (SymmetryClass, Option<f64>),
+    /// Symmetry class of D.
+    pub bending_symmetry: (SymmetryClass, Option<f64>),
+    /// |B| / sqrt(|A| |D|).
+    pub coupling_ratio: f64,
+    /// Centrosymmetry: d_avg / L and the verdict, or why it failed.
+    pub centrosymmetry: Result<(f64, bool), String>,
+    /// Wall time of the analysis [s].
+    pub time_s: f64,
+}
+
+/// Runs one analysis (homogenize, analyze the stiffness, check centrosymmetry).
+pub fn analyze(req: &AnalysisRequest) -> Result<AnalysisResult, String> {
+    let t = Instant::now();
+    let h = homogenize(
+        &req.mesh,
+        &req.material,
+        &req.config,
+        &HomogenizeSettings::default(),
+    )
+    .map_err(|e| format!("homogenization failed: {e}"))?;
+    let a = analyze_stiffness(&h.stiffness, &AnalysisSettings::default())
+        .map_err(|e| format!("analysis failed: {e}"))?;
+    let centro = check_mesh(
+        &req.mesh,
+        &req.config.positions,
+        req.config.ta,
+        req.config.tb,
+        &CentrosymmetrySettings::default(),
+    )
+    .map(|r| (r.d_avg_over_l, r.centrosymmetric))
+    .map_err(|e| e.to_string());
+    Ok(AnalysisResult {
+        key: req.key,
+        magnitude_deg: req.magnitude_deg,
+        profiles: a.profiles,
+        membrane_symmetry: (
+            a.membrane_symmetry.class,
+            a.membrane_symmetry.principal_angle_deg,
+        ),
+        bending_symmetry: (
+            a.bending_symmetry.class,
+            a.bending_symmetry.principal_angle_deg,
+        ),
+        coupling_ratio: a.coupling.ratio,
+        centrosymmetry: centro,
+        time_s: t.elapsed().as_secs_f64(),
+    })
+}
+
+struct Slot {
+    request: Option<AnalysisRequest>,
+    quit: bool,
+}
+
+/// A long-lived analysis thread that works on the newest request only: requests made while it
+/// is busy replace each other, so it never falls behind a running fold.
+pub struct AnalysisWorker {
+    slot: Arc<(Mutex<Slot>, Condvar)>,
+    /// Results, with the key they are of.
+    pub results: Receiver<(AnalysisKey, Result<AnalysisResult, String>)>,
+    /// Set while an analysis runs.
+    pub busy: Arc<AtomicBool>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl Default for AnalysisWorker {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl AnalysisWorker {
+    /// Starts the thread.
+    pub fn new() -> Self {
+        let slot = Arc::new((
+            Mutex::new(Slot {
+                request: None,
+                quit: false,
+            }),
+            Condvar::new(),
+        ));
+        let busy = Arc::new(AtomicBool::new(false));
+        let (tx, rx) = channel();
+        let (s, b) = (slot.clone(), busy.clone());
+        let handle = std::thread::Builder::new()
+            .name("foldmat-analysis".into())
+            .spawn(move || {
+                loop {
+                    let req = {
+                        let (m, cv) = &*s;
+                        let mut g = m.lock().expect("analysis slot");
+                        while g.request.is_none() && !g.quit {
+                            g = cv.wait(g).expect("analysis slot");
+                        }
+                        if g.quit {
+                            return;
+                        }
+                        b.store(true, Ordering::SeqCst);
+                        g.request.take().expect("a request")
+                    };
+                    let r = analyze(&req);
+                    b.store(false, Ordering::SeqCst);
+                    if tx.send((req.key, r)).is_err() {
+                        return;
+                    }
+                }
+            })
+            .expect("spawning the analysis worker");
+        Self {
+            slot,
+            results: rx,
+            busy,
+            handle: Some(handle),
+        }
+    }
+
+    /// Replaces the pending request.
+    pub fn request(&self, req: AnalysisRequest) {
+        let (m, cv) = &*self.slot;
+        m.lock().expect("analysis slot").request = Some(req);
+        cv.notify_one();
+    }
+
+    /// Whether a request waits or runs.
+    pub fn is_working(&self) -> bool {
+        self.busy.load(Ordering::SeqCst)
+            || self
+                .slot
+                .0
+                .lock()
+                .map(|g| g.request.is_some())
+                .unwrap_or(false)
+    }
+}
+
+impl Drop for AnalysisWorker {
+    fn drop(&mut self) {
+        let (m, cv) = &*self.slot;
+        if let Ok(mut g) = m.lock() {
+            g.quit = true;
+            g.request = None;
+        }
+        cv.notify_one();
+        // Do not join: an analysis in progress may take a while; the thread ends after it.
+        drop(self.handle.take());
+    }
+}

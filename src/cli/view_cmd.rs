@@ -1,0 +1,58 @@
+//! `foldmat view`: the desktop app (cargo feature `app`).
+
+use std::path::PathBuf;
+
+/// Options of `foldmat view`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ViewArgs {
+    /// Pattern file (TOML) to open; none opens an empty cell.
+    pub pattern: Option<PathBuf>,
+    /// Override the pattern's target edge length [m].
+    #[arg(long, value_name = "METRES")]
+    pub edge_length: Option<f64>,
+    /// Fold this many steps at start-up (for scripted runs).
+    #[arg(long, value_name = "N")]
+    pub fold_steps: Option<usize>,
+    /// Save a screenshot (PNG) once the fold and its analysis are shown.
+    #[arg(long, value_name = "FILE.png")]
+    pub screenshot: Option<PathBuf>,
+    /// Exit after the screenshot.
+    #[arg(long)]
+    pub exit: bool,
+    /// Log frame times to stderr once a second.
+    #[arg(long)]
+    pub frame_log: bool,
+    /// Window size in points, e.g. 1600x1000.
+    #[arg(long, value_name = "WxH", default_value = "1600x1000")]
+    pub size: String,
+}
+
+#[cfg(feature = "app")]
+pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
+    let size = parse_size(&args.size)?;
+    foldmat::app::gui::run(foldmat::app::gui::ViewOptions {
+        pattern: args.pattern.clone(),
+        edge_length: args.edge_length,
+        fold_steps: args.fold_steps,
+        screenshot: args.screenshot.clone(),
+        exit: args.exit,
+        frame_log: args.frame_log || args.screenshot.is_some(),
+        size,
+    })
+    .map_err(anyhow::Error::msg)
+}
+
+#[cfg(not(feature = "app"))]
+pub fn run(_args: &ViewArgs) -> anyhow::Result<()> {
+    anyhow::bail!(
+        "the desktop app was not built in: rebuild with the `app` cargo feature (on by default)"
+    )
+}
+
+#[cfg(feature = "app")]
+fn parse_size(s: &str) -> anyhow::Result<[f32; 2]> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| anyhow::anyhow!("--size must look like 1600x1000, got {s:?}"))?;
+    Ok([w.trim().parse()?, h.trim().parse()?])
+}
