@@ -18,7 +18,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 pattern="${1:-patterns/miura.toml}"
 out="${2:-out/screenshot.png}"
-steps="${3:-8}"
+steps="${3:-25}"
 edge="${4:-}"
 display_num="${DISPLAY_NUM:-99}"
 

@@ -88,6 +88,6 @@ impl OrbitCamera {
     pub fn frame_cell(&mut self, lattice: &Lattice, n: [usize; 2]) {
         let size = (lattice.a * n[0] as f64).length() + (lattice.b * n[1] as f64).length();
         self.target = Vec3::ZERO;
-        self.distance = (size as f32 * 0.9 / (0.5 * self.fov_y).tan()).max(1e-4);
+        self.distance = (size as f32 * 0.62 / (0.5 * self.fov_y).tan()).max(1e-4);
     }
 }

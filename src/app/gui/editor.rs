@@ -40,7 +40,7 @@ impl Xf {
         }
     }
 
-    fn to_screen(&self, p: DVec2) -> Pos2 {
+    fn to_screen(self, p: DVec2) -> Pos2 {
         let q = p - self.min;
         Pos2::new(
             self.origin.x + q.x as f32 * self.scale,
@@ -48,14 +48,14 @@ impl Xf {
         )
     }
 
-    fn to_pattern(&self, s: Pos2) -> DVec2 {
+    fn to_pattern(self, s: Pos2) -> DVec2 {
         DVec2::new(
             ((s.x - self.origin.x) / self.scale) as f64,
             ((self.origin.y - s.y) / self.scale) as f64,
         ) + self.min
     }
 
-    fn metres(&self, px: f32) -> f64 {
+    fn metres(self, px: f32) -> f64 {
         (px / self.scale) as f64
     }
 }
@@ -298,7 +298,7 @@ impl EditorPanel {
         });
         match &st.validation {
             Some(v) => {
-                ui.colored_label(Color32::from_rgb(170, 30, 30), v);
+                ui.colored_label(Color32::from_rgb(240, 90, 80), v);
             }
             None => {
                 if let Some(q) = st.mesh_quality {

@@ -127,6 +127,11 @@ pub fn run(opts: ViewOptions) -> Result<(), String> {
                 .wgpu_render_state
                 .as_ref()
                 .ok_or("the wgpu renderer is not available")?;
+            let info = rs.adapter.get_info();
+            eprintln!(
+                "wgpu adapter: {} ({:?}, {:?}), target format {:?}",
+                info.name, info.backend, info.device_type, rs.target_format
+            );
             view3d::init(rs);
             Ok(Box::new(FoldmatApp::new(session, opts)))
         }),
@@ -266,8 +271,8 @@ impl FoldmatApp {
         });
         if let Some(m) = &self.session.state.message {
             let c = match m.level {
-                super::state::Level::Info => Color32::from_gray(60),
-                super::state::Level::Error => Color32::from_rgb(170, 30, 30),
+                super::state::Level::Info => ui.visuals().text_color(),
+                super::state::Level::Error => Color32::from_rgb(240, 90, 80),
             };
             ui.colored_label(c, &m.text);
         }
@@ -491,6 +496,8 @@ impl eframe::App for FoldmatApp {
             .default_size(470.0)
             .resizable(true)
             .show(ui, |ui| {
+                // Keep the width when the content is narrow (e.g. before the first analysis).
+                ui.set_min_width(400.0);
                 ui.strong("Crease editor");
                 self.editor.ui(ui, &self.session.state, &mut cmds);
                 self.family_panel(ui, &mut cmds);
@@ -499,7 +506,11 @@ impl eframe::App for FoldmatApp {
             .default_size(520.0)
             .resizable(true)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| plots::ui(ui, &self.session));
+                ui.set_min_width(480.0);
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    ui.set_min_width(470.0);
+                    plots::ui(ui, &self.session)
+                });
             });
         egui::CentralPanel::default().show(ui, |ui| {
             self.view_settings(ui, &mut cmds);

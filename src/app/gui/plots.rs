@@ -92,7 +92,7 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) {
         }
     });
     if let Some(e) = &session.analysis_error {
-        ui.colored_label(Color32::from_rgb(170, 30, 30), e);
+        ui.colored_label(Color32::from_rgb(240, 90, 80), e);
     }
     let Some(a) = cur else {
         ui.label("computing ...");
