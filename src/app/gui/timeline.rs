@@ -25,7 +25,7 @@ pub fn ui(ui: &mut egui::Ui, session: &Session, frame: FrameStats, cmds: &mut Ve
         let can_fold = st.mesh.is_some();
         match st.fold_status {
             FoldStatus::Running => {
-                if ui.button("\u{23f8} pause").clicked() {
+                if ui.button("pause").clicked() {
                     cmds.push(Command::PauseFold);
                 }
             }
@@ -44,7 +44,7 @@ pub fn ui(ui: &mut egui::Ui, session: &Session, frame: FrameStats, cmds: &mut Ve
             }
         }
         if ui
-            .add_enabled(can_fold, egui::Button::new("\u{23ed} step"))
+            .add_enabled(can_fold, egui::Button::new("step \u{25b8}"))
             .clicked()
         {
             cmds.push(Command::StepFold);
