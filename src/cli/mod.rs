@@ -11,6 +11,7 @@ mod pattern_cmd;
 mod report;
 mod run_cmd;
 mod sweep_cmd;
+mod view_cmd;
 
 use std::path::PathBuf;
 
@@ -148,6 +149,8 @@ enum Command {
         #[arg(long)]
         list: bool,
     },
+    /// Open the desktop app: edit creases, watch the fold, live polar plots.
+    View(view_cmd::ViewArgs),
 }
 
 /// Runs a parsed command line.
@@ -203,5 +206,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             output,
             list,
         } => pattern_cmd::run(name.as_deref(), &params, output.as_deref(), list),
+        Command::View(args) => view_cmd::run(&args),
     }
 }
