@@ -13,6 +13,7 @@ pub mod analysis;
 pub mod fold;
 pub mod homogenize;
 pub mod lattice;
+pub mod log;
 pub mod material;
 pub mod mesh;
 pub mod pattern;

@@ -3,7 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use foldmat::fold::metrics::membrane_rest;
 use foldmat::fold::{FoldMethod, FoldOutcome, FoldSettings, fold, trajectory};
+use foldmat::log::{LogError, RunLogger};
 use foldmat::mesh::obj::write_tiled_obj;
 use foldmat::state::CellState;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -34,6 +36,56 @@ pub struct FoldArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    #[command(flatten)]
+    pub rerun: RerunArgs,
+}
+
+/// Logging to rerun (`--rerun FILE.rrd`, `--rerun-connect[=ADDR]`); needs a build with
+/// `--features rerun`, and never fails a run (problems are warnings).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct RerunArgs {
+    /// Log the run to a rerun file (open it with the rerun viewer); needs `--features rerun`.
+    #[arg(long, value_name = "FILE.rrd", conflicts_with = "rerun_connect")]
+    pub rerun: Option<PathBuf>,
+    /// Stream the run to a running rerun viewer: this machine's default port, or
+    /// `--rerun-connect=HOST:PORT` (or a rerun+http:// URL); needs `--features rerun`.
+    #[arg(
+        long,
+        value_name = "ADDR",
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = ""
+    )]
+    pub rerun_connect: Option<String>,
+}
+
+impl RerunArgs {
+    /// Opens the logger the options ask for, named `name`; a logger that cannot be opened
+    /// is a warning and a disabled logger.
+    pub fn open(&self, name: &str) -> RunLogger {
+        let opened = if let Some(path) = &self.rerun {
+            RunLogger::to_file(path)
+        } else if let Some(addr) = &self.rerun_connect {
+            RunLogger::connect(Some(addr))
+        } else {
+            return RunLogger::disabled();
+        };
+        match opened {
+            Ok(mut logger) => {
+                logger.set_recording_name(name);
+                logger
+            }
+            Err(e) => {
+                let hint = if matches!(e, LogError::NotBuilt) {
+                    " (rebuild with `cargo build --release --features rerun`)"
+                } else {
+                    ""
+                };
+                eprintln!("warning: not logging to rerun: {e}{hint}");
+                RunLogger::disabled()
+            }
+        }
+    }
 }
 
 impl FoldArgs {
@@ -49,10 +101,27 @@ impl FoldArgs {
     }
 }
 
-/// Meshes and folds a pattern with a progress bar.
+/// The name a run's recording gets: the pattern file's stem.
+pub fn run_name(path: &Path) -> &str {
+    path.file_stem().and_then(|s| s.to_str()).unwrap_or("foldmat")
+}
+
+/// Meshes and folds a pattern with a progress bar, logging to rerun as `args.rerun` asks.
 pub fn fold_pattern(
     path: &Path,
     args: &FoldArgs,
+) -> anyhow::Result<(Loaded, FoldOutcome, FoldSettings)> {
+    let mut log = args.rerun.open(run_name(path));
+    let result = fold_pattern_logged(path, args, &mut log);
+    log.finish();
+    result
+}
+
+/// [`fold_pattern`] with a logger of the caller's: the pattern and every step go to `log`.
+pub fn fold_pattern_logged(
+    path: &Path,
+    args: &FoldArgs,
+    log: &mut RunLogger,
 ) -> anyhow::Result<(Loaded, FoldOutcome, FoldSettings)> {
     let (_, loaded) = load_pattern(path, args.edge_length)?;
     let settings = args.settings();
@@ -67,7 +136,18 @@ pub fn fold_pattern(
             .progress_chars("=> "),
     );
     let s = &loaded.state;
-    let result = fold(&s.mesh, &s.material, &settings, &mut |step, _| {
+    // Rest data for the strain colours; only built when logging (a degenerate mesh fails
+    // the fold itself with a proper error).
+    let rest = if log.is_enabled() {
+        if let Some(p) = &s.pattern {
+            log.log_pattern(p);
+        }
+        membrane_rest(&s.mesh).unwrap_or_default()
+    } else {
+        Vec::new()
+    };
+    let result = fold(&s.mesh, &s.material, &settings, &mut |step, config| {
+        log.log_step(step, &s.mesh, config, &rest);
         bar.set_position((step.fold_magnitude_deg * 10.0) as u64);
         bar.set_message(format!(
             "step {} | {:.1} deg | max strain {:.1e} | {} Newton its",

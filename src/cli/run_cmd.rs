@@ -10,7 +10,8 @@ use serde_json::json;
 use foldmat::state::CellState;
 
 use super::analysis_report::{analyze, json_fields, plot, text};
-use super::fold_cmd::{FoldArgs, fold_pattern, print_summary, write_outputs};
+use super::fold_cmd::{FoldArgs, fold_pattern_logged, print_summary, run_name, write_outputs};
+use foldmat::log::RunLogger;
 use super::report::{stiffness_json, stiffness_text};
 
 pub fn run(
@@ -20,7 +21,21 @@ pub fn run(
     out: Option<&PathBuf>,
     plot_path: Option<&Path>,
 ) -> anyhow::Result<()> {
-    let (loaded, outcome, settings) = fold_pattern(path, args)?;
+    let mut log = args.rerun.open(run_name(path));
+    let result = run_logged(path, args, as_json, out, plot_path, &mut log);
+    log.finish();
+    result
+}
+
+fn run_logged(
+    path: &Path,
+    args: &FoldArgs,
+    as_json: bool,
+    out: Option<&PathBuf>,
+    plot_path: Option<&Path>,
+    log: &mut RunLogger,
+) -> anyhow::Result<()> {
+    let (loaded, outcome, settings) = fold_pattern_logged(path, args, log)?;
     let s = &loaded.state;
     let last = outcome.last_state();
     let h = homogenize(&s.mesh, &s.material, last, &HomogenizeSettings::default())
@@ -43,6 +58,7 @@ pub fn run(
         ..s.clone()
     };
     let report = analyze(&h.stiffness, Some(&folded))?;
+    log.log_analysis(step.step, &report.analysis.profiles, &h.stiffness);
     if let Some(p) = plot_path {
         let title = format!(
             "{} folded to {:.0} deg",

@@ -58,6 +58,36 @@ pub fn membrane_strain(
     }
 }
 
+/// Membrane rest data of every triangle of `mesh`, in triangle order (what [`membrane_strain`]
+/// and [`triangle_strains`] take). Fails on a degenerate rest triangle.
+pub fn membrane_rest(mesh: &PeriodicMesh) -> Result<Vec<MembraneRest>, crate::shell::ShellError> {
+    mesh.triangles
+        .iter()
+        .map(|tri| MembraneRest::new(tri.map(|c| mesh.rest_corner(c))))
+        .collect()
+}
+
+/// Per-triangle largest principal Green strain magnitude [-], in triangle order.
+pub fn triangle_strains(rest: &[MembraneRest], mesh: &PeriodicMesh, config: &CellConfig) -> Vec<f64> {
+    rest.iter()
+        .zip(&mesh.triangles)
+        .map(|(r, tri)| principal_magnitude(membrane::green_strain(r, &config.corners(tri))))
+        .collect()
+}
+
+/// Per-master-vertex strain: the largest of [`triangle_strains`] over the triangles that touch
+/// the vertex (0 for a vertex no triangle touches) [-].
+pub fn vertex_max_strain(mesh: &PeriodicMesh, triangle_strains: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0f64; mesh.vertex_count()];
+    for (tri, &e) in mesh.triangles.iter().zip(triangle_strains) {
+        for c in tri {
+            let v = &mut out[c.vertex as usize];
+            *v = v.max(e);
+        }
+    }
+    out
+}
+
 /// Facets: groups of triangles connected across non-crease edges.
 pub fn facets(mesh: &PeriodicMesh) -> Vec<Vec<u32>> {
     let n = mesh.triangles.len();

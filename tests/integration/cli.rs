@@ -150,3 +150,29 @@ fn analyze_reads_states_and_stiffness_json_and_plots() {
     }
     assert!(v["centrosymmetry"].is_null());
 }
+
+/// Without the `rerun` feature, `--rerun` is a warning that says how to get it, not an error.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn rerun_flag_without_the_feature_warns_and_runs() {
+    let dir = std::env::temp_dir().join(format!("foldmat-norerun-{}", std::process::id()));
+    let out = foldmat(&[
+        "fold",
+        "patterns/pleat.toml",
+        "--steps",
+        "1",
+        "--quiet",
+        "-o",
+        dir.to_str().unwrap(),
+        "--rerun",
+        "unused.rrd",
+    ]);
+    std::fs::remove_dir_all(&dir).ok();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("foldmat was built without the rerun feature"),
+        "{stderr}"
+    );
+    assert!(!std::path::Path::new("unused.rrd").exists());
+}

@@ -3,4 +3,6 @@
 mod cli;
 mod flat_sheet;
 mod fold;
+#[cfg(feature = "rerun")]
+mod log;
 mod robustness;
