@@ -164,7 +164,7 @@ impl RunLogger {
     }
 
     /// Logs into memory; the storage gives the messages back (for tests and embedding).
-    pub fn memory() -> Result<(Self, rerun::MemorySinkStorage), LogError> {
+    pub fn memory() -> Result<(Self, rerun::sink::MemorySinkStorage), LogError> {
         let (rec, storage) = builder()
             .memory()
             .map_err(|e| LogError::Rerun(e.to_string()))?;
@@ -338,7 +338,10 @@ impl RunLogger {
         let index = self.sweep_index.entry(name.clone()).or_insert(0);
         let i = *index;
         *index += 1;
-        let timeline = sweep_timeline(param);
+        let timeline = match rerun::TimelineName::try_new(sweep_timeline(param)) {
+            Ok(t) => t,
+            Err(e) => return self.fail("sweep timeline", &e.to_string()),
+        };
         let extrema = scene::profile_extrema(profiles);
         self.guard("sweep point", |rec| {
             rec.reset_time();
