@@ -103,7 +103,9 @@ impl FoldArgs {
 
 /// The name a run's recording gets: the pattern file's stem.
 pub fn run_name(path: &Path) -> &str {
-    path.file_stem().and_then(|s| s.to_str()).unwrap_or("foldmat")
+    path.file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("foldmat")
 }
 
 /// Meshes and folds a pattern with a progress bar, logging to rerun as `args.rerun` asks.

@@ -11,8 +11,8 @@ use foldmat::state::CellState;
 
 use super::analysis_report::{analyze, json_fields, plot, text};
 use super::fold_cmd::{FoldArgs, fold_pattern_logged, print_summary, run_name, write_outputs};
-use foldmat::log::RunLogger;
 use super::report::{stiffness_json, stiffness_text};
+use foldmat::log::RunLogger;
 
 pub fn run(
     path: &Path,

@@ -68,7 +68,11 @@ pub fn membrane_rest(mesh: &PeriodicMesh) -> Result<Vec<MembraneRest>, crate::sh
 }
 
 /// Per-triangle largest principal Green strain magnitude [-], in triangle order.
-pub fn triangle_strains(rest: &[MembraneRest], mesh: &PeriodicMesh, config: &CellConfig) -> Vec<f64> {
+pub fn triangle_strains(
+    rest: &[MembraneRest],
+    mesh: &PeriodicMesh,
+    config: &CellConfig,
+) -> Vec<f64> {
     rest.iter()
         .zip(&mesh.triangles)
         .map(|(r, tri)| principal_magnitude(membrane::green_strain(r, &config.corners(tri))))

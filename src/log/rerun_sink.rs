@@ -10,7 +10,7 @@ use rerun::blueprint::{
 };
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
-use super::scene::{self, SHEET_TILES, ViewMesh};
+use super::scene::{self, MeshFrame, SHEET_TILES, TiledTopology};
 use super::{
     APPLICATION_ID, FOLD_TIMELINE, LogError, STEP_TIMELINE, connect_url, fold_timeline_value,
     paths, sanitize_name, sweep_timeline,
@@ -40,6 +40,8 @@ pub struct RunLogger {
     last_step: Option<(usize, i64)>,
     /// The next point index of each swept parameter.
     sweep_index: HashMap<String, i64>,
+    /// The tiled cell and sheet of the mesh last logged, with its [`scene::topology_key`].
+    topology: Option<(u64, TiledTopology, TiledTopology)>,
 }
 
 impl std::fmt::Debug for RunLogger {
@@ -97,15 +99,17 @@ fn blueprint() -> Blueprint {
     ]))
 }
 
-fn mesh3d(v: &ViewMesh) -> rerun::Mesh3D {
-    rerun::Mesh3D::new(v.positions.iter().copied())
-        .with_vertex_normals(v.normals.iter().copied())
-        .with_vertex_colors(
-            v.colors
-                .iter()
-                .map(|c| rerun::Color::from_rgb(c[0], c[1], c[2])),
-        )
-        .with_triangle_indices(v.triangles.iter().copied())
+/// The per-step part of a Mesh3D, plus the triangles when `triangles` is given (only when the
+/// mesh is new: the viewer keeps the latest triangles for later steps).
+fn mesh3d(f: &MeshFrame, triangles: Option<&[[u32; 3]]>) -> rerun::Mesh3D {
+    let m = rerun::Mesh3D::update_fields()
+        .with_vertex_positions(f.positions.iter().copied())
+        .with_vertex_normals(f.normals.iter().copied())
+        .with_vertex_colors(f.colors.iter().map(|&c| rgb(c)));
+    match triangles {
+        Some(t) => m.with_triangle_indices(t.iter().copied()),
+        None => m,
+    }
 }
 
 fn rgb(c: [u8; 3]) -> rerun::Color {
@@ -120,6 +124,7 @@ impl RunLogger {
             error: None,
             last_step: None,
             sweep_index: HashMap::new(),
+            topology: None,
         };
         logger.guard("view coordinates", |rec| {
             for root in ["cell", "sheet"] {
@@ -138,6 +143,7 @@ impl RunLogger {
             error: None,
             last_step: None,
             sweep_index: HashMap::new(),
+            topology: None,
         }
     }
 
@@ -258,8 +264,24 @@ impl RunLogger {
             return;
         }
         let strains = vertex_max_strain(mesh, &triangle_strains(membrane_rest, mesh, config));
-        let cell = scene::tiled_view(mesh, config, &strains, 1);
-        let sheet = scene::tiled_view(mesh, config, &strains, SHEET_TILES);
+        let key = scene::topology_key(mesh);
+        let new_mesh = self.topology.as_ref().is_none_or(|(k, _, _)| *k != key);
+        if new_mesh {
+            self.topology = Some((
+                key,
+                TiledTopology::new(mesh, 1),
+                TiledTopology::new(mesh, SHEET_TILES),
+            ));
+        }
+        let (_, cell_topo, sheet_topo) = self.topology.as_ref().expect("set above");
+        let cell = mesh3d(
+            &cell_topo.frame(config, &strains),
+            new_mesh.then_some(&cell_topo.triangles[..]),
+        );
+        let sheet = mesh3d(
+            &sheet_topo.frame(config, &strains),
+            new_mesh.then_some(&sheet_topo.triangles[..]),
+        );
         let fold_time = fold_timeline_value(step.fold_magnitude_deg);
         self.last_step = Some((step.step, fold_time));
         let stats = [
@@ -275,8 +297,8 @@ impl RunLogger {
             rec.reset_time();
             rec.set_time_sequence(STEP_TIMELINE, step.step as i64);
             rec.set_time_sequence(FOLD_TIMELINE, fold_time);
-            rec.log(paths::CELL_MESH, &mesh3d(&cell))?;
-            rec.log(paths::SHEET_MESH, &mesh3d(&sheet))?;
+            rec.log(paths::CELL_MESH, &cell)?;
+            rec.log(paths::SHEET_MESH, &sheet)?;
             for (path, value) in paths::STATS.iter().zip(stats) {
                 rec.log(*path, &rerun::Scalars::single(value))?;
             }
@@ -285,7 +307,12 @@ impl RunLogger {
         });
     }
 
-    fn log_profiles(rec: &RecordingStream, profiles: &Profiles, k: &PlateStiffness, title: &str) -> Result<(), rerun::RecordingStreamError> {
+    fn log_profiles(
+        rec: &RecordingStream,
+        profiles: &Profiles,
+        k: &PlateStiffness,
+        title: &str,
+    ) -> Result<(), rerun::RecordingStreamError> {
         for (name, values, _) in scene::profile_columns(profiles) {
             let strip = scene::polar_strip(&profiles.alpha_deg, values);
             rec.log(
@@ -305,9 +332,7 @@ impl RunLogger {
         if self.rec.is_none() {
             return;
         }
-        let fold_time = self
-            .last_step
-            .and_then(|(s, t)| (s == step).then_some(t));
+        let fold_time = self.last_step.and_then(|(s, t)| (s == step).then_some(t));
         self.guard("analysis", |rec| {
             rec.reset_time();
             rec.set_time_sequence(STEP_TIMELINE, step as i64);

@@ -110,49 +110,81 @@ pub fn strain_rgb(strain: f64) -> [u8; 3] {
     viridis((e.log10() - lo) / (hi - lo))
 }
 
-/// A plain triangle mesh in `f32`, ready for rerun's Mesh3D.
+/// The topology of the cell tiled `n x n` times (`n = 1`: the cell alone, with copies of
+/// boundary vertices), built once per mesh; [`TiledTopology::frame`] places it for a state.
 #[derive(Clone, Debug, PartialEq)]
-pub struct ViewMesh {
+pub struct TiledTopology {
+    /// Triangles (vertex indices).
+    pub triangles: Vec<[u32; 3]>,
+    /// Per tiled vertex: its master vertex and lattice cell.
+    pub source: Vec<(u32, [i32; 2])>,
+}
+
+/// A tiled mesh's per-vertex data for one state, in `f32`, ready for rerun's Mesh3D.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshFrame {
     /// Vertex positions [m].
     pub positions: Vec<[f32; 3]>,
     /// Area-weighted vertex normals (unit length, or zero where undefined).
     pub normals: Vec<[f32; 3]>,
     /// Vertex colours (from the strain of the master vertex each copy came from).
     pub colors: Vec<[u8; 3]>,
-    /// Triangles (vertex indices).
-    pub triangles: Vec<[u32; 3]>,
 }
 
-/// The cell tiled `n x n` times (`n = 1`: the cell alone, with copies of boundary vertices),
-/// coloured by `vertex_strain` (one value per master vertex).
-pub fn tiled_view(
-    mesh: &PeriodicMesh,
-    config: &CellConfig,
-    vertex_strain: &[f64],
-    n: usize,
-) -> ViewMesh {
-    let t = tile(mesh, &config.positions, config.ta, config.tb, [n, n]);
-    let mut normals = vec![DVec3::ZERO; t.positions.len()];
-    for tri in &t.triangles {
-        let [p0, p1, p2] = tri.map(|v| t.positions[v as usize]);
-        let n = (p1 - p0).cross(p2 - p0);
-        for &v in tri {
-            normals[v as usize] += n;
+impl TiledTopology {
+    /// Tiles `mesh` `n x n` times (see [`crate::mesh::obj::tile`]).
+    pub fn new(mesh: &PeriodicMesh, n: usize) -> Self {
+        let (x, ta, tb) = crate::mesh::obj::rest_state(mesh);
+        let t = tile(mesh, &x, ta, tb, [n, n]);
+        Self {
+            triangles: t.triangles,
+            source: t.source,
         }
     }
-    ViewMesh {
-        positions: t.positions.iter().map(|p| p.as_vec3().to_array()).collect(),
-        normals: normals
-            .iter()
-            .map(|n| n.normalize_or_zero().as_vec3().to_array())
-            .collect(),
-        colors: t
+
+    /// Positions, normals and strain colours at `config`, with `vertex_strain` one value per
+    /// master vertex.
+    pub fn frame(&self, config: &CellConfig, vertex_strain: &[f64]) -> MeshFrame {
+        let x = &config.positions;
+        let pos: Vec<DVec3> = self
             .source
             .iter()
-            .map(|&(v, _)| strain_rgb(vertex_strain.get(v as usize).copied().unwrap_or(0.0)))
-            .collect(),
-        triangles: t.triangles,
+            .map(|&(v, c)| x[v as usize] + c[0] as f64 * config.ta + c[1] as f64 * config.tb)
+            .collect();
+        let mut normals = vec![DVec3::ZERO; pos.len()];
+        for tri in &self.triangles {
+            let [p0, p1, p2] = tri.map(|v| pos[v as usize]);
+            let n = (p1 - p0).cross(p2 - p0);
+            for &v in tri {
+                normals[v as usize] += n;
+            }
+        }
+        MeshFrame {
+            positions: pos.iter().map(|p| p.as_vec3().to_array()).collect(),
+            normals: normals
+                .iter()
+                .map(|n| n.normalize_or_zero().as_vec3().to_array())
+                .collect(),
+            colors: self
+                .source
+                .iter()
+                .map(|&(v, _)| strain_rgb(vertex_strain.get(v as usize).copied().unwrap_or(0.0)))
+                .collect(),
+        }
     }
+}
+
+/// A cheap fingerprint of a mesh's topology (counts and corners), to notice a new mesh.
+pub fn topology_key(mesh: &PeriodicMesh) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    mesh.vertex_count().hash(&mut h);
+    for tri in &mesh.triangles {
+        for c in tri {
+            (c.vertex, c.offset).hash(&mut h);
+        }
+    }
+    h.finish()
 }
 
 /// A polar profile as a closed strip: x = r cos(alpha), y = r sin(alpha) with r the value
@@ -192,7 +224,9 @@ pub fn stiffness_markdown(k: &PlateStiffness, title: &str) -> String {
          s = (eps_xx, eps_yy, gamma_xy, k_xx, k_yy, k_xy), engineering shear and twist.\n\n",
     );
     for (name, unit, m) in [("A", "N/m", k.a()), ("B", "N", k.b()), ("D", "N m", k.d())] {
-        s.push_str(&format!("**{name}** [{unit}]\n\n| | 1 | 2 | 3 |\n|---|---|---|---|\n"));
+        s.push_str(&format!(
+            "**{name}** [{unit}]\n\n| | 1 | 2 | 3 |\n|---|---|---|---|\n"
+        ));
         for (i, row) in m.iter().enumerate() {
             s.push_str(&format!(
                 "| {} | {:.4e} | {:.4e} | {:.4e} |\n",
@@ -260,6 +294,37 @@ mod tests {
         assert_eq!(s.len(), 5);
         assert_eq!(s[0], s[4]);
         assert_eq!(s[2], [1.5, -1.0]);
+    }
+
+    #[test]
+    fn tiled_frame_matches_tile() {
+        use crate::lattice::Lattice;
+        let lattice = Lattice {
+            a: DVec2::new(1.0, 0.0),
+            b: DVec2::new(0.3, 1.0),
+        };
+        let mesh = PeriodicMesh::regular(lattice, 3, 2).unwrap();
+        let mut config = CellConfig::flat(&mesh);
+        for (k, p) in config.positions.iter_mut().enumerate() {
+            p.z = 0.01 * k as f64;
+        }
+        config.ta.x = 1.1;
+        let topo = TiledTopology::new(&mesh, 2);
+        let strain = vec![1e-3; mesh.vertex_count()];
+        let f = topo.frame(&config, &strain);
+        let t = tile(&mesh, &config.positions, config.ta, config.tb, [2, 2]);
+        assert_eq!(topo.triangles, t.triangles);
+        assert_eq!(f.positions.len(), t.positions.len());
+        for (a, b) in f.positions.iter().zip(&t.positions) {
+            assert!((glam::Vec3::from_array(*a) - b.as_vec3()).length() < 1e-6);
+        }
+        assert!(f.colors.iter().all(|&c| c == strain_rgb(1e-3)));
+        assert!(
+            f.normals
+                .iter()
+                .all(|n| (glam::Vec3::from_array(*n).length() - 1.0).abs() < 1e-5)
+        );
+        assert_eq!(topology_key(&mesh), topology_key(&mesh.clone()));
     }
 
     #[test]

@@ -40,7 +40,8 @@ impl ReadBack {
                 continue; // the default blueprint travels in its own store
             }
             let db = db.get_or_insert_with(|| EntityDb::new(msg.store_id().clone()));
-            db.add_log_msg(msg).expect("the viewer's store takes the message");
+            db.add_log_msg(msg)
+                .expect("the viewer's store takes the message");
             if let LogMsg::ArrowMsg(_, arrow) = msg {
                 let chunk = Chunk::from_arrow_msg(arrow).expect("a valid chunk");
                 let path = chunk.entity_path().to_string();
@@ -180,7 +181,12 @@ fn log_short_fold_into_memory_and_read_back_entities_and_steps() {
     assert!(back.times(paths::PATTERN_CREASES, STEP_TIMELINE).is_empty());
     // The meshes carry strain colours and normals.
     let comps = &back.components[paths::CELL_MESH];
-    for c in ["vertex_positions", "triangle_indices", "vertex_colors", "vertex_normals"] {
+    for c in [
+        "vertex_positions",
+        "triangle_indices",
+        "vertex_colors",
+        "vertex_normals",
+    ] {
         assert!(
             comps.iter().any(|x| x.ends_with(c)),
             "{c} missing in {comps:?}"
@@ -263,4 +269,62 @@ fn log_failure_is_one_warning_not_an_error() {
     assert!(out.status.success(), "{stderr}");
     assert_eq!(stderr.matches("warning").count(), 1, "{stderr}");
     assert!(stderr.contains("x.rrd"), "{stderr}");
+}
+
+/// The cost of logging a fold: the Miura-ori folded to 60 degrees with and without logging
+/// every step to an `.rrd` file, alternated three times. Run with
+/// `cargo test --release --features rerun log_overhead -- --ignored --nocapture`.
+#[test]
+#[ignore = "timing; run by hand"]
+fn log_overhead_on_the_miura_fold() {
+    use std::time::Instant;
+    let pattern = Pattern::load(format!(
+        "{}/patterns/miura.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let (mesh, _) = mesh_pattern(&pattern).unwrap();
+    let rest = membrane_rest(&mesh).unwrap();
+    let settings = FoldSettings::default();
+    let rrd = std::env::temp_dir().join(format!("foldmat-overhead-{}.rrd", std::process::id()));
+    println!("| run | fold [s] | in log_step [s] | steps | finish [s] |");
+    let (mut plain, mut logged) = (Vec::new(), Vec::new());
+    for round in 0..3 {
+        let t = Instant::now();
+        let out = fold(&mesh, &pattern.material, &settings, &mut |_, _| true).unwrap();
+        let a = t.elapsed().as_secs_f64();
+        println!("| {round} off | {a:.3} | - | {} | - |", out.steps.len());
+        plain.push(a);
+
+        let mut log = RunLogger::to_file(&rrd).unwrap();
+        log.log_pattern(&pattern);
+        let mut in_log = 0.0;
+        let t = Instant::now();
+        let out = fold(&mesh, &pattern.material, &settings, &mut |step, config| {
+            let t = Instant::now();
+            log.log_step(step, &mesh, config, &rest);
+            in_log += t.elapsed().as_secs_f64();
+            true
+        })
+        .unwrap();
+        let b = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        log.finish();
+        let f = t.elapsed().as_secs_f64();
+        println!(
+            "| {round} on | {b:.3} | {in_log:.4} | {} | {f:.3} |",
+            out.steps.len()
+        );
+        logged.push(b + f);
+    }
+    let size = std::fs::metadata(&rrd).map(|m| m.len()).unwrap_or(0);
+    std::fs::remove_file(&rrd).ok();
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    println!(
+        "best of 3: {:.3} s plain, {:.3} s logged (incl. finish), ratio {:.3}; file {} kB",
+        min(&plain),
+        min(&logged),
+        min(&logged) / min(&plain),
+        size / 1000
+    );
 }
