@@ -15,6 +15,7 @@ pub mod fold;
 pub mod homogenize;
 pub mod lattice;
 pub mod library;
+pub mod log;
 pub mod material;
 pub mod mesh;
 pub mod pattern;

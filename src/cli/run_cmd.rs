@@ -10,8 +10,9 @@ use serde_json::json;
 use foldmat::state::CellState;
 
 use super::analysis_report::{analyze, json_fields, plot, text};
-use super::fold_cmd::{FoldArgs, fold_pattern, print_summary, write_outputs};
+use super::fold_cmd::{FoldArgs, fold_pattern_logged, print_summary, run_name, write_outputs};
 use super::report::{stiffness_json, stiffness_text};
+use foldmat::log::RunLogger;
 
 pub fn run(
     path: &Path,
@@ -20,7 +21,21 @@ pub fn run(
     out: Option<&PathBuf>,
     plot_path: Option<&Path>,
 ) -> anyhow::Result<()> {
-    let (loaded, outcome, settings) = fold_pattern(path, args)?;
+    let mut log = args.rerun.open(run_name(path));
+    let result = run_logged(path, args, as_json, out, plot_path, &mut log);
+    log.finish();
+    result
+}
+
+fn run_logged(
+    path: &Path,
+    args: &FoldArgs,
+    as_json: bool,
+    out: Option<&PathBuf>,
+    plot_path: Option<&Path>,
+    log: &mut RunLogger,
+) -> anyhow::Result<()> {
+    let (loaded, outcome, settings) = fold_pattern_logged(path, args, log)?;
     let s = &loaded.state;
     let last = outcome.last_state();
     let h = homogenize(
@@ -61,6 +76,9 @@ pub fn run(
             )
         }
     });
+    if let Ok(report) = &analysis {
+        log.log_analysis(step.step, &report.analysis.profiles, &h.stiffness);
+    }
     if let (Some(p), Ok(report)) = (plot_path, &analysis) {
         let title = format!(
             "{} folded to {:.0} deg",

@@ -65,6 +65,7 @@ pub fn run(
         edge_length: None,
         quiet,
         full_reset: false,
+        rerun: Default::default(),
     };
     let swept = swept.context(
         "nothing to sweep: give --param NAME=START:STOP:COUNT or --magnitude START:STOP:COUNT",

@@ -4,5 +4,7 @@ mod cli;
 mod flat_sheet;
 mod fold;
 mod library;
+#[cfg(feature = "rerun")]
+mod log;
 mod robustness;
 mod symmetry_laws;
