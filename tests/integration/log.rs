@@ -273,7 +273,8 @@ fn log_failure_is_one_warning_not_an_error() {
 
 /// The cost of logging a fold: the Miura-ori folded to 60 degrees with and without logging
 /// every step to an `.rrd` file, alternated three times. Run with
-/// `cargo test --release --features rerun log_overhead -- --ignored --nocapture`.
+/// `cargo test --features rerun log_overhead -- --ignored --nocapture` (the test profile is
+/// optimized).
 #[test]
 #[ignore = "timing; run by hand"]
 fn log_overhead_on_the_miura_fold() {
