@@ -32,6 +32,17 @@ pub enum Command {
     SetLattice(Lattice),
     /// Replaces the whole pattern (e.g. regenerated from family parameters).
     ReplacePattern(Pattern),
+    /// Replaces the pattern with the default pattern of a library family (one undo step) and
+    /// shows the family's parameter sliders.
+    ChooseFamily(String),
+    /// Sets parameter `index` of the shown family and regenerates the pattern (one undo step);
+    /// a value outside the parameter's range is refused.
+    SetFamilyParam {
+        /// The parameter (order of the family's list).
+        index: usize,
+        /// Its new value.
+        value: f64,
+    },
     /// Starts dragging a point or a lattice handle (the drag is one undo step).
     BeginDrag(DragTarget),
     /// Moves the dragged thing to a position [m].
@@ -127,6 +138,8 @@ impl Command {
                 | Command::MovePoint { .. }
                 | Command::SetLattice(_)
                 | Command::ReplacePattern(_)
+                | Command::ChooseFamily(_)
+                | Command::SetFamilyParam { .. }
         )
     }
 }

@@ -81,3 +81,63 @@ impl FamilyParams {
         (self.regenerate)(&values)
     }
 }
+
+impl FamilyParams {
+    /// The panel of a library family: a slider per parameter at its default, over its valid
+    /// range, regenerating through [`crate::library::Family::generate`].
+    pub fn library(family: &'static crate::library::Family) -> Self {
+        let params = family
+            .params
+            .iter()
+            .map(|s| {
+                let name = if s.unit.is_empty() || s.unit == "-" {
+                    s.name.to_string()
+                } else {
+                    format!("{} [{}]", s.name, s.unit)
+                };
+                Param::new(name, s.default, s.min, s.max)
+            })
+            .collect();
+        let regenerate: Regenerate = Box::new(move |values: &[f64]| {
+            let named: Vec<(&str, f64)> = family
+                .params
+                .iter()
+                .zip(values)
+                .map(|(s, &v)| (s.name, v))
+                .collect();
+            let p = family.params(&named).map_err(|e| e.to_string())?;
+            family.generate(&p).map_err(|e| e.to_string())
+        });
+        Self::new(family.name, params, regenerate)
+    }
+
+    /// The current values, in the order of the list.
+    pub fn values(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.value).collect()
+    }
+
+    /// Sets the values (each clamped into its range); extra values are ignored.
+    pub fn set_values(&mut self, values: &[f64]) {
+        for (p, &v) in self.params.iter_mut().zip(values) {
+            p.value = v.clamp(p.min, p.max);
+        }
+    }
+
+    /// The pattern with parameter `i` at `value`, without changing the current values; a
+    /// value that is not finite or lies outside the parameter's range is an error that says so.
+    pub fn try_value(&self, i: usize, value: f64) -> Result<Pattern, String> {
+        let p = self
+            .params
+            .get(i)
+            .ok_or_else(|| format!("{}: no parameter {i}", self.family))?;
+        if !(value >= p.min && value <= p.max) {
+            return Err(format!(
+                "{}: {} = {value} is out of range [{}, {}]",
+                self.family, p.name, p.min, p.max
+            ));
+        }
+        let mut values = self.values();
+        values[i] = value;
+        (self.regenerate)(&values)
+    }
+}

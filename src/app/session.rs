@@ -19,6 +19,7 @@ use super::worker::{
     AnalysisKey, AnalysisRequest, AnalysisResult, AnalysisWorker, FoldEvent, FoldJob, ModesJob,
 };
 use crate::analysis::plot::{PlotCrease, PlotInput, write_plot};
+use crate::library;
 use crate::fold::{CreaseMode, FoldOutcome, FoldSettings, StopReason, trajectory};
 use crate::pattern::Pattern;
 use crate::state::CellState;
@@ -55,7 +56,14 @@ pub struct Session {
     pub pending_screenshot: Option<PathBuf>,
     /// Parameters of the pattern family, when the pattern came from one.
     pub family: Option<FamilyParams>,
+    /// The family and its values before each edit, beside `state.history.undo`.
+    family_undo: Vec<FamilySnapshot>,
+    /// The family and its values of each undone edit, beside `state.history.redo`.
+    family_redo: Vec<FamilySnapshot>,
 }
+
+/// Which family (by name) the sliders showed, with their values; `None`: no family.
+type FamilySnapshot = Option<(String, Vec<f64>)>;
 
 impl Session {
     /// A session on `state`; meshes the pattern and starts the modes and the flat analysis.
@@ -79,12 +87,23 @@ impl Session {
             last_autosave_path: None,
             pending_screenshot: None,
             family: None,
+            family_undo: Vec::new(),
+            family_redo: Vec::new(),
         };
         s.pattern_changed();
         if let Some(p) = s.state.pattern_path.clone() {
             s.state.pending_restore = autosave::newer_autosave(&p, &s.state.pattern);
         }
         s
+    }
+
+    /// A session on the default pattern of library family `name`, its sliders shown.
+    pub fn from_family(name: &str) -> Result<Self, String> {
+        let fam = FamilyParams::library(library::family(name).map_err(|e| e.to_string())?);
+        let pattern = fam.generate()?;
+        let mut s = Self::new(State::new(pattern, None));
+        s.family = Some(fam);
+        Ok(s)
     }
 
     /// Opens a pattern file in a new session.
@@ -133,6 +152,8 @@ impl Session {
                 self.edit(new, "lattice changed")
             }
             Command::ReplacePattern(p) => self.edit(p, "pattern regenerated"),
+            Command::ChooseFamily(name) => self.choose_family(&name),
+            Command::SetFamilyParam { index, value } => self.set_family_param(index, value),
             Command::BeginDrag(t) => {
                 self.drag_start = Some(self.state.pattern.clone());
                 self.state.drag = Some(t);
@@ -314,11 +335,85 @@ impl Session {
             return false;
         }
         let old = std::mem::replace(&mut self.state.pattern, new);
-        self.state.history.push(old);
+        self.push_history(old);
         self.state.dirty = true;
         self.pattern_changed();
         self.state.info(what);
         self.autosave();
+        true
+    }
+
+    /// Records `before` (and the family shown) as one undo step.
+    fn push_history(&mut self, before: Pattern) {
+        self.state.history.push(before);
+        // Keep one snapshot per undo step, aligned with the newest steps (steps from before
+        // this session, e.g. of a loaded app state, show no family).
+        let older = self.state.history.undo.len() - 1;
+        if self.family_undo.len() > older {
+            let excess = self.family_undo.len() - older;
+            self.family_undo.drain(..excess);
+        } else {
+            let missing = older - self.family_undo.len();
+            self.family_undo.splice(0..0, std::iter::repeat_n(None, missing));
+        }
+        self.family_undo.push(self.family_snapshot());
+        self.family_redo.clear();
+    }
+
+    fn family_snapshot(&self) -> FamilySnapshot {
+        self.family.as_ref().map(|f| (f.family.clone(), f.values()))
+    }
+
+    /// Shows the family of a snapshot again (rebuilt from the library when another one is
+    /// shown now).
+    fn restore_family(&mut self, snapshot: FamilySnapshot) {
+        let Some((name, values)) = snapshot else {
+            self.family = None;
+            return;
+        };
+        if let Some(f) = &mut self.family
+            && f.family == name
+        {
+            f.set_values(&values);
+            return;
+        }
+        self.family = library::family(&name).ok().map(|f| {
+            let mut p = FamilyParams::library(f);
+            p.set_values(&values);
+            p
+        });
+    }
+
+    fn choose_family(&mut self, name: &str) -> bool {
+        let fam = match library::family(name) {
+            Ok(f) => FamilyParams::library(f),
+            Err(e) => return self.refuse(e.to_string()),
+        };
+        let pattern = match fam.generate() {
+            Ok(p) => p,
+            Err(e) => return self.refuse(e),
+        };
+        if pattern != self.state.pattern && !self.edit(pattern, &format!("family {name}")) {
+            return false;
+        }
+        self.family = Some(fam);
+        true
+    }
+
+    fn set_family_param(&mut self, index: usize, value: f64) -> bool {
+        let Some(fam) = &self.family else {
+            return self.refuse("no pattern family is shown");
+        };
+        let pattern = match fam.try_value(index, value) {
+            Ok(p) => p,
+            Err(e) => return self.refuse(e),
+        };
+        if pattern != self.state.pattern && !self.edit(pattern, "pattern regenerated") {
+            return false;
+        }
+        if let Some(f) = &mut self.family {
+            f.params[index].value = value;
+        }
         true
     }
 
@@ -362,7 +457,7 @@ impl Session {
         if start == self.state.pattern {
             return false;
         }
-        self.state.history.push(start);
+        self.push_history(start);
         self.state.dirty = true;
         self.pattern_changed();
         self.autosave();
@@ -375,6 +470,15 @@ impl Session {
         };
         let cur = std::mem::replace(&mut self.state.pattern, prev);
         self.state.history.redo.push(cur);
+        let snapshot = if self.family_undo.len() > self.state.history.undo.len() {
+            self.family_undo.pop()
+        } else {
+            None
+        };
+        self.family_redo.push(self.family_snapshot());
+        if let Some(f) = snapshot {
+            self.restore_family(f);
+        }
         self.after_history_move();
         true
     }
@@ -385,6 +489,15 @@ impl Session {
         };
         let cur = std::mem::replace(&mut self.state.pattern, next);
         self.state.history.undo.push(cur);
+        let snapshot = if self.family_redo.len() > self.state.history.redo.len() {
+            self.family_redo.pop()
+        } else {
+            None
+        };
+        self.family_undo.push(self.family_snapshot());
+        if let Some(f) = snapshot {
+            self.restore_family(f);
+        }
         self.after_history_move();
         true
     }
@@ -444,6 +557,8 @@ impl Session {
                 st.editor = self.state.editor;
                 self.state = st;
                 self.family = None;
+                self.family_undo.clear();
+                self.family_redo.clear();
                 self.analysis_current = None;
                 self.pattern_changed();
                 self.analysis_previous = None;

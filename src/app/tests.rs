@@ -617,3 +617,114 @@ fn family_parameters_regenerate_the_pattern() {
     assert!((s.state.pattern.creases[1].curve.start().x - 0.013).abs() < 1e-15);
     assert!(fam.set(3, 1.0).is_err());
 }
+
+fn miura() -> &'static crate::library::Family {
+    crate::library::family("miura-ori").unwrap()
+}
+
+#[test]
+fn choosing_a_family_replaces_the_pattern_and_shows_its_sliders() {
+    let mut s = session(pleat());
+    let before = s.state.pattern.clone();
+    assert!(s.apply(Command::ChooseFamily("miura-ori".into())));
+    let f = miura();
+    assert_eq!(s.state.pattern, f.generate(&f.defaults()).unwrap());
+    assert!(s.state.mesh.is_some(), "the generated pattern is meshed");
+    assert_eq!(s.state.history.undo, vec![before.clone()], "one undo step");
+    let fam = s.family.as_ref().expect("sliders shown");
+    assert_eq!(fam.family, "miura-ori");
+    assert_eq!(fam.params.len(), f.params.len());
+    for (p, spec) in fam.params.iter().zip(f.params) {
+        assert!(p.name.starts_with(spec.name), "{} for {}", p.name, spec.name);
+        assert_eq!((p.value, p.min, p.max), (spec.default, spec.min, spec.max));
+    }
+    assert_eq!(fam.params[2].name, "gamma [deg]");
+    // Undo restores the previous pattern and hides the sliders; redo brings both back.
+    assert!(s.apply(Command::Undo));
+    assert_eq!(s.state.pattern, before);
+    assert!(s.family.is_none());
+    assert!(s.apply(Command::Redo));
+    assert_eq!(s.state.pattern.name, "miura-ori");
+    assert_eq!(s.family.as_ref().unwrap().family, "miura-ori");
+}
+
+#[test]
+fn every_library_family_can_be_chosen() {
+    let mut s = session(pleat());
+    for f in crate::library::families() {
+        assert!(s.apply(Command::ChooseFamily(f.name.into())), "{}", f.name);
+        assert_eq!(s.family.as_ref().unwrap().family, f.name);
+        assert!(s.state.pattern.validate("test").is_ok(), "{}", f.name);
+    }
+}
+
+#[test]
+fn an_unknown_family_is_refused_with_the_known_names() {
+    let mut s = session(pleat());
+    let before = s.state.pattern.clone();
+    assert!(!s.apply(Command::ChooseFamily("no-such-family".into())));
+    assert_eq!(s.state.pattern, before);
+    assert!(s.family.is_none());
+    let msg = &s.state.message.as_ref().unwrap().text;
+    assert!(msg.contains("no-such-family") && msg.contains("miura-ori"), "{msg}");
+}
+
+#[test]
+fn moving_a_family_parameter_regenerates_a_valid_pattern() {
+    let mut s = session(pleat());
+    assert!(s.apply(Command::ChooseFamily("miura-ori".into())));
+    let chosen = s.state.pattern.clone();
+    assert!(s.apply(Command::SetFamilyParam {
+        index: 2,
+        value: 70.0
+    }));
+    let f = miura();
+    let want = f.generate(&f.params(&[("gamma", 70.0)]).unwrap()).unwrap();
+    assert_eq!(s.state.pattern, want);
+    assert!(s.state.pattern.validate("test").is_ok());
+    assert!(s.state.mesh.is_some());
+    assert_eq!(s.family.as_ref().unwrap().params[2].value, 70.0);
+    assert_eq!(s.state.history.undo.len(), 2, "one undo step per change");
+    // Undo restores the pattern and the slider value.
+    assert!(s.apply(Command::Undo));
+    assert_eq!(s.state.pattern, chosen);
+    assert_eq!(s.family.as_ref().unwrap().params[2].value, 60.0);
+    assert!(s.apply(Command::Redo));
+    assert_eq!(s.state.pattern, want);
+    assert_eq!(s.family.as_ref().unwrap().params[2].value, 70.0);
+}
+
+#[test]
+fn an_out_of_range_family_parameter_is_refused_and_changes_nothing() {
+    let mut s = session(pleat());
+    assert!(s.apply(Command::ChooseFamily("miura-ori".into())));
+    let (pattern, undo) = (s.state.pattern.clone(), s.state.history.undo.len());
+    for value in [90.0, 10.0, f64::NAN] {
+        assert!(!s.apply(Command::SetFamilyParam { index: 2, value }));
+        let msg = &s.state.message.as_ref().unwrap().text;
+        assert!(msg.contains("out of range") && msg.contains("gamma"), "{msg}");
+        assert_eq!(s.state.pattern, pattern);
+        assert_eq!(s.state.history.undo.len(), undo);
+        assert_eq!(s.family.as_ref().unwrap().params[2].value, 60.0);
+    }
+    assert!(!s.apply(Command::SetFamilyParam {
+        index: 9,
+        value: 1.0
+    }));
+    assert_eq!(s.state.pattern, pattern);
+    // Without a family there is nothing to set.
+    let mut s = session(pleat());
+    assert!(!s.apply(Command::SetFamilyParam {
+        index: 0,
+        value: 1.0
+    }));
+}
+
+#[test]
+fn a_session_opens_on_a_family() {
+    let s = Session::from_family("miura-ori").unwrap();
+    assert_eq!(s.state.pattern.name, "miura-ori");
+    assert!(s.state.history.undo.is_empty());
+    assert_eq!(s.family.as_ref().unwrap().params.len(), miura().params.len());
+    assert!(Session::from_family("nope").is_err());
+}

@@ -6,7 +6,12 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug, Clone)]
 pub struct ViewArgs {
     /// Pattern file (TOML) to open; none opens an empty cell.
+    #[arg(conflicts_with = "family")]
     pub pattern: Option<PathBuf>,
+    /// Open on the default pattern of this library family (see `foldmat pattern --list`), with
+    /// a slider per parameter.
+    #[arg(long, value_name = "NAME")]
+    pub family: Option<String>,
     /// Override the pattern's target edge length [m].
     #[arg(long, value_name = "METRES")]
     pub edge_length: Option<f64>,
@@ -38,6 +43,7 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
         exit: args.exit,
         frame_log: args.frame_log || args.screenshot.is_some(),
         size,
+        family: args.family.clone(),
     })
     .map_err(anyhow::Error::msg)
 }

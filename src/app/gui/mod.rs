@@ -38,6 +38,8 @@ pub struct ViewOptions {
     pub frame_log: bool,
     /// Window size [points].
     pub size: [f32; 2],
+    /// Open on the default pattern of this library family, its sliders shown.
+    pub family: Option<String>,
 }
 
 /// Color32 of an f32 RGB colour, scaled.
@@ -92,15 +94,22 @@ fn install_fonts(ctx: &egui::Context, bytes: Vec<u8>) {
 /// Opens the window and runs until it is closed.
 pub fn run(opts: ViewOptions) -> Result<(), String> {
     let font = font_bytes()?;
-    let mut session = match &opts.pattern {
-        Some(p) => {
+    let mut session = match (&opts.family, &opts.pattern) {
+        (Some(name), _) => {
+            let mut s = Session::from_family(name)?;
+            if let Some(l) = opts.edge_length {
+                s.apply(Command::SetEdgeLength(Some(l)));
+            }
+            s
+        }
+        (None, Some(p)) => {
             let mut pat = crate::pattern::Pattern::load(p).map_err(|e| e.to_string())?;
             if let Some(l) = opts.edge_length {
                 pat.mesh.target_edge_length = l;
             }
             Session::new(super::State::new(pat, Some(p.clone())))
         }
-        None => Session::new(super::State::new(empty_pattern(), None)),
+        (None, None) => Session::new(super::State::new(empty_pattern(), None)),
     };
     if opts.screenshot.is_some() && opts.exit {
         // A scripted run must not leave autosaves behind.
@@ -314,25 +323,35 @@ impl FoldmatApp {
     }
 
     fn family_panel(&mut self, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
-        let Some(fam) = &mut self.session.family else {
+        ui.separator();
+        let current = self.session.family.as_ref().map(|f| f.family.clone());
+        ui.horizontal(|ui| {
+            ui.label("library");
+            egui::ComboBox::from_id_salt("library-family")
+                .selected_text(current.as_deref().unwrap_or("(none)"))
+                .show_ui(ui, |ui| {
+                    for f in crate::library::families() {
+                        let on = current.as_deref() == Some(f.name);
+                        if ui
+                            .selectable_label(on, f.name)
+                            .on_hover_text(f.description)
+                            .clicked()
+                        {
+                            cmds.push(Command::ChooseFamily(f.name.to_string()));
+                        }
+                    }
+                });
+        });
+        let Some(fam) = &self.session.family else {
             return;
         };
-        ui.separator();
         ui.strong(format!("family: {}", fam.family));
-        let mut changed = None;
         for (i, p) in fam.params.iter().enumerate() {
             let mut v = p.value;
-            if ui
-                .add(egui::Slider::new(&mut v, p.min..=p.max).text(&p.name))
-                .drag_stopped()
-            {
-                changed = Some((i, v));
-            }
-        }
-        if let Some((i, v)) = changed {
-            match fam.set(i, v) {
-                Ok(p) => cmds.push(Command::ReplacePattern(p)),
-                Err(e) => self.session.state.error(e),
+            let r = ui.add(egui::Slider::new(&mut v, p.min..=p.max).text(&p.name));
+            // Regenerate once the slider is released (or after a typed value), one undo step.
+            if (r.drag_stopped() || (r.changed() && !r.dragged())) && v != p.value {
+                cmds.push(Command::SetFamilyParam { index: i, value: v });
             }
         }
     }
