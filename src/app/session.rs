@@ -19,8 +19,8 @@ use super::worker::{
     AnalysisKey, AnalysisRequest, AnalysisResult, AnalysisWorker, FoldEvent, FoldJob, ModesJob,
 };
 use crate::analysis::plot::{PlotCrease, PlotInput, write_plot};
-use crate::library;
 use crate::fold::{CreaseMode, FoldOutcome, FoldSettings, StopReason, trajectory};
+use crate::library;
 use crate::pattern::Pattern;
 use crate::state::CellState;
 
@@ -354,7 +354,8 @@ impl Session {
             self.family_undo.drain(..excess);
         } else {
             let missing = older - self.family_undo.len();
-            self.family_undo.splice(0..0, std::iter::repeat_n(None, missing));
+            self.family_undo
+                .splice(0..0, std::iter::repeat_n(None, missing));
         }
         self.family_undo.push(self.family_snapshot());
         self.family_redo.clear();

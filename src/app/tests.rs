@@ -635,7 +635,12 @@ fn choosing_a_family_replaces_the_pattern_and_shows_its_sliders() {
     assert_eq!(fam.family, "miura-ori");
     assert_eq!(fam.params.len(), f.params.len());
     for (p, spec) in fam.params.iter().zip(f.params) {
-        assert!(p.name.starts_with(spec.name), "{} for {}", p.name, spec.name);
+        assert!(
+            p.name.starts_with(spec.name),
+            "{} for {}",
+            p.name,
+            spec.name
+        );
         assert_eq!((p.value, p.min, p.max), (spec.default, spec.min, spec.max));
     }
     assert_eq!(fam.params[2].name, "gamma [deg]");
@@ -666,7 +671,10 @@ fn an_unknown_family_is_refused_with_the_known_names() {
     assert_eq!(s.state.pattern, before);
     assert!(s.family.is_none());
     let msg = &s.state.message.as_ref().unwrap().text;
-    assert!(msg.contains("no-such-family") && msg.contains("miura-ori"), "{msg}");
+    assert!(
+        msg.contains("no-such-family") && msg.contains("miura-ori"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -702,7 +710,10 @@ fn an_out_of_range_family_parameter_is_refused_and_changes_nothing() {
     for value in [90.0, 10.0, f64::NAN] {
         assert!(!s.apply(Command::SetFamilyParam { index: 2, value }));
         let msg = &s.state.message.as_ref().unwrap().text;
-        assert!(msg.contains("out of range") && msg.contains("gamma"), "{msg}");
+        assert!(
+            msg.contains("out of range") && msg.contains("gamma"),
+            "{msg}"
+        );
         assert_eq!(s.state.pattern, pattern);
         assert_eq!(s.state.history.undo.len(), undo);
         assert_eq!(s.family.as_ref().unwrap().params[2].value, 60.0);
@@ -725,6 +736,9 @@ fn a_session_opens_on_a_family() {
     let s = Session::from_family("miura-ori").unwrap();
     assert_eq!(s.state.pattern.name, "miura-ori");
     assert!(s.state.history.undo.is_empty());
-    assert_eq!(s.family.as_ref().unwrap().params.len(), miura().params.len());
+    assert_eq!(
+        s.family.as_ref().unwrap().params.len(),
+        miura().params.len()
+    );
     assert!(Session::from_family("nope").is_err());
 }
