@@ -45,7 +45,7 @@ pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
                 let png = out.join(format!("{stem}.png"));
                 let report = Report {
                     analysis: r.analysis.clone(),
-                    centrosymmetry: Some(r.centrosymmetry.clone()),
+                    centrosymmetry: Some(r.centrosymmetry),
                 };
                 let title = format!(
                     "{stem}: folded to {:.0} deg, A {}, D {}",
