@@ -278,6 +278,9 @@ pub fn fold(
             (mesh.rest_corner(ed.ends[1]) - mesh.rest_corner(ed.ends[0])).length()
         })
         .collect();
+    // Mesh edge -> position in the crease-edge list (baselines set hinge targets by edge).
+    let index: std::collections::HashMap<u32, usize> =
+        edges.iter().enumerate().map(|(i, &e)| (e, i)).collect();
     let signs: Vec<f64> = edges
         .iter()
         .map(|&e| mesh.edges[e as usize].crease.unwrap().assignment.sign())
@@ -336,8 +339,6 @@ pub fn fold(
                 FoldMethod::TargetAngles | FoldMethod::ModalTargets => {
                     let t = target_t + scale * 1e-3;
                     let method = s.method;
-                    let index: std::collections::HashMap<u32, usize> =
-                        edges.iter().enumerate().map(|(i, &e)| (e, i)).collect();
                     system.energy_mut().set_hinge_rest_angles(|e| {
                         let i = index[&e];
                         match method {

@@ -262,15 +262,17 @@ pub fn homogenize(
         .energy()
         .for_each_hessian(&relaxed, |corners, h, n| {
             for k in 0..6 {
-                let u: Vec<f64> = corners
-                    .iter()
-                    .flat_map(|&c| ubar(c, k).to_array())
-                    .collect();
+                // At most 6 corners: fixed buffers, no allocation per element.
+                let mut u = [0.0f64; 18];
+                for (l, &c) in corners.iter().enumerate() {
+                    u[3 * l..3 * l + 3].copy_from_slice(&ubar(c, k).to_array());
+                }
+                let u = &u[..n];
                 for (l, c) in corners.iter().enumerate() {
                     if let Some(base) = dofs.vertex_dof(c.vertex) {
                         for axis in 0..3 {
                             let row = &h[(3 * l + axis) * n..(3 * l + axis + 1) * n];
-                            let f: f64 = row.iter().zip(&u).map(|(a, b)| a * b).sum();
+                            let f: f64 = row.iter().zip(u).map(|(a, b)| a * b).sum();
                             rhs[(base as usize + axis, k)] -= f;
                         }
                     }
@@ -294,31 +296,27 @@ pub fn homogenize(
     system
         .energy()
         .for_each_hessian(&relaxed, |corners, h, n| {
-            let u: Vec<Vec<f64>> = (0..6)
-                .map(|k| {
-                    corners
+            let mut u = [[0.0f64; 18]; 6];
+            let mut hu = [[0.0f64; 18]; 6];
+            for k in 0..6 {
+                for (l, &c) in corners.iter().enumerate() {
+                    u[k][3 * l..3 * l + 3].copy_from_slice(&(ubar(c, k) + fluct(c, k)).to_array());
+                }
+                for r in 0..n {
+                    hu[k][r] = h[r * n..(r + 1) * n]
                         .iter()
-                        .flat_map(|&c| (ubar(c, k) + fluct(c, k)).to_array())
-                        .collect()
-                })
-                .collect();
-            let hu: Vec<Vec<f64>> = u
-                .iter()
-                .map(|uk| {
-                    (0..n)
-                        .map(|r| {
-                            h[r * n..(r + 1) * n]
-                                .iter()
-                                .zip(uk)
-                                .map(|(a, b)| a * b)
-                                .sum()
-                        })
-                        .collect()
-                })
-                .collect();
+                        .zip(&u[k][..n])
+                        .map(|(a, b)| a * b)
+                        .sum();
+                }
+            }
             for i in 0..6 {
                 for j in i..6 {
-                    kmat[i][j] += u[i].iter().zip(&hu[j]).map(|(a, b)| a * b).sum::<f64>();
+                    kmat[i][j] += u[i][..n]
+                        .iter()
+                        .zip(&hu[j][..n])
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>();
                 }
             }
         })?;
