@@ -84,9 +84,9 @@ impl RerunArgs {
             }
             Err(e) => {
                 let hint = if matches!(e, LogError::NotBuilt) {
-                    " (rebuild with `cargo build --release --features rerun`)"
+                    format!(" ({})", foldmat::log::BUILD_HINT)
                 } else {
-                    ""
+                    String::new()
                 };
                 eprintln!("warning: not logging to rerun: {e}{hint}");
                 RunLogger::disabled()

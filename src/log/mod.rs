@@ -22,6 +22,7 @@
 //! | `polar/{k_mem,k_bend,nu_mem,nu_bend,eta}` | polar profiles, x = r cos(alpha), y = r sin(alpha) | `step` (analysis) or `sweep_<param>` |
 //! | `polar/K` | K = [[A, B], [B^T, D]] as Markdown | as above |
 //! | `sweep/<param>/value`, `sweep/<param>/<profile>_{min,max}` | per sweep point | `sweep_<param>` |
+//! | `sweep/<param>/error` | why a sweep point failed (text log, warning level) | `sweep_<param>` |
 //!
 //! 2D content is drawn with y negated, because rerun's 2D views put +y down. The strain colour
 //! scale is logarithmic and fixed ([`scene::STRAIN_COLOR_MIN`]..[`scene::STRAIN_COLOR_MAX`]).
@@ -37,6 +38,11 @@ pub use rerun_sink::RunLogger;
 mod stub;
 #[cfg(not(feature = "rerun"))]
 pub use stub::RunLogger;
+
+/// Whether this build logs to rerun (the `rerun` feature); without it every logger is a no-op.
+pub const AVAILABLE: bool = cfg!(feature = "rerun");
+/// What to do to get logging in a build without the feature (for messages and tooltips).
+pub const BUILD_HINT: &str = "rebuild with `cargo build --release --features rerun`";
 
 /// The application id of foldmat's recordings.
 pub const APPLICATION_ID: &str = "foldmat";
@@ -113,7 +119,9 @@ pub fn sanitize_name(name: &str) -> String {
     if s.is_empty() { "param".to_owned() } else { s }
 }
 
-/// The timeline of a swept parameter (sequence: the sweep point's index).
+/// The timeline of a swept parameter (sequence: the sweep point's index, 0 for the first value
+/// of `START:STOP:COUNT`, counting failed points too; the value itself is the scalar
+/// `sweep/<param>/value`).
 pub fn sweep_timeline(param: &str) -> String {
     format!("sweep_{}", sanitize_name(param))
 }
@@ -164,7 +172,10 @@ mod tests {
         assert!(!l.is_enabled());
         let k = crate::stiffness::PlateStiffness { k: [[0.0; 6]; 6] };
         l.log_sweep_point("x", 1.0, &Default::default(), &k);
+        l.log_sweep_failure("x", 2.0, "meshing: degenerate");
         l.log_analysis(0, &Default::default(), &k);
-        l.finish();
+        assert_eq!(l.finish_status(), Ok(()));
+        assert!(!AVAILABLE);
+        assert!(BUILD_HINT.contains("--features rerun"));
     }
 }

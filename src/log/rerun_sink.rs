@@ -346,6 +346,24 @@ impl RunLogger {
         });
     }
 
+    /// The next point of a sweep over `param`: its entity path base `sweep/<param>`, its
+    /// timeline and index (counted per parameter, from 0). `None` when disabled or when the
+    /// timeline name is refused (which turns logging off).
+    fn next_sweep_point(&mut self, param: &str) -> Option<(String, rerun::TimelineName, i64)> {
+        self.rec.as_ref()?;
+        let name = sanitize_name(param);
+        let index = self.sweep_index.entry(name.clone()).or_insert(0);
+        let i = *index;
+        *index += 1;
+        match rerun::TimelineName::try_new(sweep_timeline(param)) {
+            Ok(t) => Some((format!("{}/{name}", paths::SWEEP), t, i)),
+            Err(e) => {
+                self.fail("sweep timeline", &e.to_string());
+                None
+            }
+        }
+    }
+
     /// One point of a sweep over `param`: on the timeline `sweep_<param>` (sequence: the
     /// point's index, counted per parameter), `sweep/<param>/value` = `value`, the profiles'
     /// extrema as `sweep/<param>/<profile>_{min,max}`, and `polar/*` with `polar/K`.
@@ -356,22 +374,13 @@ impl RunLogger {
         profiles: &Profiles,
         k: &PlateStiffness,
     ) {
-        if self.rec.is_none() {
+        let Some((base, timeline, i)) = self.next_sweep_point(param) else {
             return;
-        }
-        let name = sanitize_name(param);
-        let index = self.sweep_index.entry(name.clone()).or_insert(0);
-        let i = *index;
-        *index += 1;
-        let timeline = match rerun::TimelineName::try_new(sweep_timeline(param)) {
-            Ok(t) => t,
-            Err(e) => return self.fail("sweep timeline", &e.to_string()),
         };
         let extrema = scene::profile_extrema(profiles);
         self.guard("sweep point", |rec| {
             rec.reset_time();
             rec.set_time_sequence(timeline, i);
-            let base = format!("{}/{name}", paths::SWEEP);
             rec.log(format!("{base}/value"), &rerun::Scalars::single(value))?;
             for (what, v) in extrema {
                 rec.log(format!("{base}/{what}"), &rerun::Scalars::single(v))?;
@@ -382,13 +391,45 @@ impl RunLogger {
         });
     }
 
+    /// A sweep point that failed: it takes its index on `sweep_<param>` like
+    /// [`Self::log_sweep_point`] (so indices stay the positions in the sweep), with
+    /// `sweep/<param>/value` and the reason as a warning on `sweep/<param>/error`.
+    pub fn log_sweep_failure(&mut self, param: &str, value: f64, error: &str) {
+        let Some((base, timeline, i)) = self.next_sweep_point(param) else {
+            return;
+        };
+        self.guard("sweep point", |rec| {
+            rec.reset_time();
+            rec.set_time_sequence(timeline, i);
+            rec.log(format!("{base}/value"), &rerun::Scalars::single(value))?;
+            rec.log(
+                format!("{base}/error"),
+                &rerun::TextLog::new(format!("{param} = {value}: {error}"))
+                    .with_level(rerun::TextLogLevel::WARN),
+            )?;
+            rec.reset_time();
+            Ok(())
+        });
+    }
+
     /// Flushes everything to the sink (waiting up to 10 s) and closes it; a sink that did not
     /// take everything (a file that could not be written, no viewer listening) warns.
-    pub fn finish(mut self) {
-        let Some(rec) = self.rec.take() else { return };
-        if let Err(e) = rec.flush_with_timeout(FINISH_TIMEOUT) {
+    pub fn finish(self) {
+        let _ = self.finish_status();
+    }
+
+    /// [`Self::finish`], returning the error that turned logging off during the run or while
+    /// finishing (already printed as the warning), if any.
+    pub fn finish_status(mut self) -> Result<(), String> {
+        if let Some(rec) = self.rec.take()
+            && let Err(e) = rec.flush_with_timeout(FINISH_TIMEOUT)
+        {
             self.rec = Some(rec);
             self.fail("finishing", &e.to_string());
+        }
+        match self.error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
         }
     }
 }

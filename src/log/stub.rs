@@ -74,5 +74,13 @@ impl RunLogger {
     }
 
     /// Does nothing.
+    pub fn log_sweep_failure(&mut self, _param: &str, _value: f64, _error: &str) {}
+
+    /// Does nothing.
     pub fn finish(self) {}
+
+    /// Does nothing; `Ok`.
+    pub fn finish_status(self) -> Result<(), String> {
+        Ok(())
+    }
 }
