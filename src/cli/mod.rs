@@ -108,6 +108,9 @@ enum Command {
         /// Output folder.
         #[arg(short = 'o', long = "out", default_value = "out")]
         out: PathBuf,
+        /// Log every variant's result on the timeline `sweep_<param>`.
+        #[command(flatten)]
+        rerun: fold_cmd::RerunArgs,
     },
     /// Run every pattern of a folder (default: patterns/) and write an overview image, an index
     /// page, a summary CSV and one Fig. 9-style row per pattern.
@@ -172,7 +175,19 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             method,
             quiet,
             out,
-        } => sweep_cmd::run(&input, &params, &magnitude, mode, method, quiet, &out),
+            rerun,
+        } => sweep_cmd::run(
+            &input,
+            &params,
+            &magnitude,
+            sweep_cmd::SweepOptions {
+                mode,
+                method,
+                quiet,
+            },
+            &out,
+            &rerun,
+        ),
         Command::Gallery {
             patterns,
             fold,

@@ -1,17 +1,22 @@
 //! `foldmat sweep`: fold and homogenize a family of variants (paper Figs. 4 and 5) in parallel;
 //! write a CSV and a plot of principal membrane and bending stiffness against the swept value.
 
+use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::mpsc::channel;
 
 use anyhow::Context;
+use foldmat::analysis::Profiles;
 use foldmat::analysis::sweep_plot::{SweepSeries, write_sweep_plot};
 use foldmat::library;
+use foldmat::log::RunLogger;
 use foldmat::pattern::{Pattern, write_atomic};
 use foldmat::pipeline::{SummaryRow, parse_range, run_pattern, summary_csv};
+use foldmat::stiffness::PlateStiffness;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 
-use super::fold_cmd::FoldArgs;
+use super::fold_cmd::{FoldArgs, RerunArgs};
 
 /// What is swept.
 enum Swept {
@@ -19,15 +24,70 @@ enum Swept {
     Magnitude(Vec<f64>),
 }
 
+/// How each variant is folded.
+pub struct SweepOptions {
+    /// Crease mode to follow, by rank.
+    pub mode: usize,
+    /// Driving method.
+    pub method: foldmat::fold::FoldMethod,
+    /// Hide the progress bar.
+    pub quiet: bool,
+}
+
+/// One variant's result: its table row and, when it succeeded, what the logger takes.
+struct Variant {
+    row: SummaryRow,
+    analysis: Option<(Profiles, PlateStiffness)>,
+}
+
+/// Hands out items that arrive in any order by index, in index order: an item is released
+/// once every item before it has been.
+struct InOrder<T> {
+    next: usize,
+    pending: BTreeMap<usize, T>,
+}
+
+impl<T> InOrder<T> {
+    fn new() -> Self {
+        Self {
+            next: 0,
+            pending: BTreeMap::new(),
+        }
+    }
+
+    /// Takes item `index`; returns the items now due, in order.
+    fn push(&mut self, index: usize, item: T) -> Vec<T> {
+        self.pending.insert(index, item);
+        let mut due = Vec::new();
+        while let Some(item) = self.pending.remove(&self.next) {
+            due.push(item);
+            self.next += 1;
+        }
+        due
+    }
+}
+
+/// Logs one sweep point (a failed variant keeps its index, with the reason).
+fn log_point(log: &mut RunLogger, param: &str, v: &Variant) {
+    match &v.analysis {
+        Some((profiles, k)) => log.log_sweep_point(param, v.row.value, profiles, k),
+        None => log.log_sweep_failure(param, v.row.value, &v.row.error),
+    }
+}
+
 pub fn run(
     input: &str,
     params: &[String],
     magnitude: &str,
-    mode: usize,
-    method: foldmat::fold::FoldMethod,
-    quiet: bool,
+    opts: SweepOptions,
     out: &Path,
+    rerun: &RerunArgs,
 ) -> anyhow::Result<()> {
+    let SweepOptions {
+        mode,
+        method,
+        quiet,
+    } = opts;
     // Fixed parameters (k=v) and at most one range (k=a:b:n).
     let mut fixed: Vec<(String, f64)> = vec![];
     let mut swept: Option<Swept> = None;
@@ -127,20 +187,49 @@ pub fn run(
         ProgressBar::new(variants.len() as u64)
     };
     bar.set_message(format!("sweeping {name} of {stem}"));
-    let rows: Vec<SummaryRow> = variants
-        .par_iter()
-        .zip(values.par_iter())
-        .map(|((pattern, magnitude), &value)| {
-            let mut settings = fold.settings();
-            settings.target_magnitude_deg = *magnitude;
-            let row = match run_pattern(pattern, &settings, fold.full_reset) {
-                Ok(r) => SummaryRow::of(&pattern.name, value, &r),
-                Err(e) => SummaryRow::failed(&pattern.name, value, e),
-            };
-            bar.inc(1);
-            row
-        })
-        .collect();
+    let mut log = rerun.open(&format!("{stem}-sweep-{name}"));
+    if let (Some(p), true) = (&base_file, log.is_enabled()) {
+        log.log_pattern(p); // a magnitude sweep folds one pattern
+    }
+    let logging = log.is_enabled();
+    // The variants run in parallel on rayon's threads; this thread collects their results
+    // and logs them in sweep order as soon as every point before them is in.
+    let (tx, rx) = channel::<(usize, Variant)>();
+    let mut rows: Vec<SummaryRow> = Vec::with_capacity(variants.len());
+    std::thread::scope(|scope| {
+        let (variants, values, bar) = (&variants, &values, &bar);
+        scope.spawn(move || {
+            variants
+                .par_iter()
+                .zip(values.par_iter())
+                .enumerate()
+                .for_each_with(tx, |tx, (i, ((pattern, magnitude), &value))| {
+                    let mut settings = fold.settings();
+                    settings.target_magnitude_deg = *magnitude;
+                    let v = match run_pattern(pattern, &settings, fold.full_reset) {
+                        Ok(r) => Variant {
+                            row: SummaryRow::of(&pattern.name, value, &r),
+                            analysis: logging
+                                .then_some((r.analysis.profiles, r.homogenized.stiffness)),
+                        },
+                        Err(e) => Variant {
+                            row: SummaryRow::failed(&pattern.name, value, e),
+                            analysis: None,
+                        },
+                    };
+                    bar.inc(1);
+                    let _ = tx.send((i, v));
+                });
+        });
+        let mut order = InOrder::new();
+        for (i, v) in rx {
+            for v in order.push(i, v) {
+                log_point(&mut log, &name, &v);
+                rows.push(v.row);
+            }
+        }
+    });
+    log.finish();
     bar.finish_and_clear();
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let csv = out.join(format!("{stem}-sweep-{name}.csv"));
@@ -199,4 +288,20 @@ pub fn run(
     }
     anyhow::ensure!(!ok.is_empty(), "every variant failed");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::InOrder;
+
+    #[test]
+    fn results_are_released_in_sweep_order() {
+        let mut o = InOrder::new();
+        assert!(o.push(2, 'c').is_empty());
+        assert!(o.push(1, 'b').is_empty());
+        assert_eq!(o.push(0, 'a'), vec!['a', 'b', 'c']);
+        assert_eq!(o.push(3, 'd'), vec!['d']);
+        assert!(o.push(5, 'f').is_empty());
+        assert_eq!(o.push(4, 'e'), vec!['e', 'f']);
+    }
 }

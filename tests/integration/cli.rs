@@ -176,3 +176,28 @@ fn rerun_flag_without_the_feature_warns_and_runs() {
     );
     assert!(!std::path::Path::new("unused.rrd").exists());
 }
+
+/// `sweep --rerun` without the feature: one warning, and the sweep's CSV is written.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn sweep_rerun_flag_without_the_feature_warns_and_sweeps() {
+    let dir = std::env::temp_dir().join(format!("foldmat-norerun-sweep-{}", std::process::id()));
+    let out = foldmat(&[
+        "sweep",
+        "patterns/pleat.toml",
+        "--magnitude",
+        "2:4:2",
+        "--quiet",
+        "-o",
+        dir.to_str().unwrap(),
+        "--rerun-connect",
+    ]);
+    let csv = dir.join("pleat-sweep-fold_magnitude_deg.csv");
+    let wrote = csv.exists();
+    std::fs::remove_dir_all(&dir).ok();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(stderr.matches("warning").count(), 1, "{stderr}");
+    assert!(stderr.contains("--features rerun"), "{stderr}");
+    assert!(wrote, "no CSV");
+}

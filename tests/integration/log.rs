@@ -271,6 +271,69 @@ fn log_failure_is_one_warning_not_an_error() {
     assert!(stderr.contains("x.rrd"), "{stderr}");
 }
 
+#[test]
+fn log_sweep_points_in_sweep_order_on_the_sweep_timeline() {
+    let dir = std::env::temp_dir().join(format!("foldmat-logsweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("sweep.rrd");
+    let out = foldmat(&[
+        "sweep",
+        "patterns/pleat.toml",
+        "--magnitude",
+        "4:12:3",
+        "--quiet",
+        "-o",
+        dir.to_str().unwrap(),
+        "--rerun",
+        rrd.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("warning"), "{stderr}");
+    let msgs = decode_rrd(&rrd);
+    std::fs::remove_dir_all(&dir).ok();
+    let back = ReadBack::of(&msgs);
+    let timeline = "sweep_fold_magnitude_deg";
+    assert!(back.timelines.contains(timeline), "{:?}", back.timelines);
+    back.assert_has(&[
+        "sweep/fold_magnitude_deg/value",
+        "sweep/fold_magnitude_deg/k_mem_max",
+        "sweep/fold_magnitude_deg/k_bend_min",
+    ]);
+    back.assert_has(&PROFILE_ENTITIES);
+    // A magnitude sweep folds one pattern: logged once, static.
+    back.assert_has(&[paths::PATTERN_CREASES]);
+    let points = BTreeSet::from([0, 1, 2]);
+    assert_eq!(
+        back.times("sweep/fold_magnitude_deg/value", timeline),
+        points
+    );
+    assert_eq!(back.times("polar/K", timeline), points);
+    // Nothing of a sweep is on the fold timelines.
+    assert!(back.times("polar/K", STEP_TIMELINE).is_empty());
+}
+
+#[test]
+fn log_sweep_to_an_unwritable_file_is_one_warning() {
+    let dir = std::env::temp_dir().join(format!("foldmat-logsweepfail-{}", std::process::id()));
+    let out = foldmat(&[
+        "sweep",
+        "patterns/pleat.toml",
+        "--magnitude",
+        "2:4:2",
+        "--quiet",
+        "-o",
+        dir.to_str().unwrap(),
+        "--rerun",
+        "/nonexistent-folder/sweep.rrd",
+    ]);
+    std::fs::remove_dir_all(&dir).ok();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(stderr.matches("warning").count(), 1, "{stderr}");
+    assert!(stderr.contains("sweep.rrd"), "{stderr}");
+}
+
 /// The cost of logging a fold: the Miura-ori folded to 60 degrees with and without logging
 /// every step to an `.rrd` file, alternated three times. Run with
 /// `cargo test --features rerun log_overhead -- --ignored --nocapture` (the test profile is
