@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use glam::{DVec2, Vec2};
 
-use super::state::{ColorMode, DragTarget, Tool};
+use super::state::{ColorMode, DragTarget, RerunSink, Tool};
 use crate::lattice::Lattice;
 use crate::pattern::{Crease, Pattern};
 
@@ -95,6 +95,15 @@ pub enum Command {
     SetTargetMagnitude(f64),
     /// Most fold steps.
     SetMaxSteps(usize),
+    /// Turns the "log to rerun" toggle on or off (for the folds started from then on); refused
+    /// with a message in a build without the `rerun` feature.
+    SetRerunLogging(bool),
+    /// Logs to a file or to a running viewer.
+    SetRerunSink(RerunSink),
+    /// The `.rrd` file (`None`: `NAME.rrd` next to the pattern).
+    SetRerunPath(Option<PathBuf>),
+    /// The viewer's address (`""`: this machine, rerun's default port).
+    SetRerunAddress(String),
 
     // --- 3D view ---
     /// Tiles shown along a and b.

@@ -13,14 +13,17 @@ use super::edit;
 use super::fields::FieldRest;
 use super::params::FamilyParams;
 use super::state::{
-    DragTarget, EDITOR_SOURCE, FoldStatus, ModeSummary, State, Trajectory, is_draft_error,
+    DragTarget, EDITOR_SOURCE, FoldStatus, ModeSummary, RerunSink, State, Trajectory,
+    is_draft_error,
 };
 use super::worker::{
-    AnalysisKey, AnalysisRequest, AnalysisResult, AnalysisWorker, FoldEvent, FoldJob, ModesJob,
+    AnalysisKey, AnalysisRequest, AnalysisResult, AnalysisWorker, FoldEvent, FoldJob, FoldLogging,
+    ModesJob,
 };
 use crate::analysis::plot::{PlotCrease, PlotInput, write_plot};
 use crate::fold::{CreaseMode, FoldOutcome, FoldSettings, StopReason, trajectory};
 use crate::library;
+use crate::log::RunLogger;
 use crate::pattern::Pattern;
 use crate::state::CellState;
 
@@ -262,6 +265,19 @@ impl Session {
             }
             Command::SetMaxSteps(n) => {
                 self.state.fold.max_steps = n.max(1);
+                true
+            }
+            Command::SetRerunLogging(on) => self.set_rerun_logging(on),
+            Command::SetRerunSink(k) => {
+                self.state.rerun.sink = k;
+                true
+            }
+            Command::SetRerunPath(p) => {
+                self.state.rerun.path = p.filter(|p| !p.as_os_str().is_empty());
+                true
+            }
+            Command::SetRerunAddress(a) => {
+                self.state.rerun.address = a.trim().to_owned();
                 true
             }
             Command::SetTiles(t) => {
@@ -556,6 +572,7 @@ impl Session {
                 st.view.color_mode = self.state.view.color_mode;
                 st.fold = self.state.fold;
                 st.editor = self.state.editor;
+                st.rerun = self.state.rerun.clone();
                 self.state = st;
                 self.family = None;
                 self.family_undo.clear();
@@ -641,20 +658,85 @@ impl Session {
         self.state.trajectory = Trajectory::default();
         self.state.selected_step = 0;
         self.state.follow_latest = true;
+        let (logging, log_message) = self.open_fold_log();
         self.fold_job = Some(FoldJob::start(
             mesh,
             self.state.pattern.material,
             settings,
             self.state.mesh_generation,
-            single,
-            usize::from(single),
+            (single, usize::from(single)),
+            logging,
         ));
         self.state.fold_status = if single {
             FoldStatus::Paused
         } else {
             FoldStatus::Running
         };
-        self.state.info("folding");
+        match log_message {
+            None => self.state.info("folding"),
+            Some(Ok(to)) => self.state.info(format!("folding, logging to {to}")),
+            Some(Err(e)) => self
+                .state
+                .error(format!("folding, but not logging to rerun: {e}")),
+        }
+        true
+    }
+
+    /// Opens the rerun logger of a fold about to start when the toggle is on: the logging to
+    /// hand the worker, and what to tell the user (`Ok`: where it logs).
+    fn open_fold_log(&self) -> (Option<FoldLogging>, Option<Result<String, String>>) {
+        let r = &self.state.rerun;
+        if !r.enabled {
+            return (None, None);
+        }
+        let (path, name) = (self.state.pattern_path.as_deref(), &self.state.pattern.name);
+        let opened = match r.sink {
+            RerunSink::File => {
+                let file = r.file_path(path, name);
+                if let Some(d) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    let _ = std::fs::create_dir_all(d);
+                }
+                RunLogger::to_file(&file)
+            }
+            RerunSink::Viewer => RunLogger::connect(Some(&r.address)),
+        };
+        match opened {
+            Ok(mut logger) => {
+                logger.set_recording_name(name);
+                let logging = FoldLogging {
+                    logger,
+                    pattern: self.state.pattern.clone(),
+                };
+                (Some(logging), Some(Ok(r.describe(path, name))))
+            }
+            Err(e) => (None, Some(Err(e.to_string()))),
+        }
+    }
+
+    /// The "log to rerun" toggle; refused with a message saying how to get it in a build
+    /// without the `rerun` feature.
+    fn set_rerun_logging(&mut self, on: bool) -> bool {
+        if on && !crate::log::AVAILABLE {
+            return self.refuse(format!(
+                "foldmat was built without the rerun feature: {} to log folds to rerun",
+                crate::log::BUILD_HINT
+            ));
+        }
+        self.state.rerun.enabled = on;
+        if on {
+            let to = self
+                .state
+                .rerun
+                .describe(self.state.pattern_path.as_deref(), &self.state.pattern.name);
+            let when = if self.fold_job.is_some() {
+                "the next fold"
+            } else {
+                "folds"
+            };
+            self.state.info(format!("{when} will be logged to {to}"));
+        } else {
+            self.state.info("not logging to rerun");
+        }
         true
     }
 
@@ -710,16 +792,26 @@ impl Session {
                 .last()
                 .copied()
                 .unwrap_or_default();
+            let logged = match &f.log {
+                None => String::new(),
+                Some(Ok(())) => "; logged to rerun".to_owned(),
+                Some(Err(e)) => format!("; rerun logging stopped: {e}"),
+            };
             match f.stop {
                 Ok(stop) => {
                     self.fold_stop = Some(stop);
-                    self.state.info(format!(
-                        "fold stopped ({stop:?}) at {:.2} deg after {} steps in {:.1} s",
+                    let text = format!(
+                        "fold stopped ({stop:?}) at {:.2} deg after {} steps in {:.1} s{logged}",
                         last.fold_magnitude_deg, last.step, f.time_s
-                    ));
+                    );
+                    if matches!(f.log, Some(Err(_))) {
+                        self.state.error(text);
+                    } else {
+                        self.state.info(text);
+                    }
                 }
                 Err(e) => {
-                    self.state.error(e);
+                    self.state.error(format!("{e}{logged}"));
                 }
             }
         }

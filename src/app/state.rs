@@ -2,7 +2,7 @@
 //! without a window. Derived data (the mesh, the analysis results) is rebuilt or recomputed by
 //! the [`super::Session`]; the state holds what the user chose and what the fold computed.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
@@ -152,6 +152,67 @@ impl Default for ViewSettings {
             wireframe: false,
             show_creases: true,
             camera: OrbitCamera::default(),
+        }
+    }
+}
+
+/// Where the "log to rerun" toggle sends a fold.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RerunSink {
+    /// An `.rrd` file ([`RerunLog::path`], or `NAME.rrd` next to the pattern).
+    #[default]
+    File,
+    /// A running rerun viewer ([`RerunLog::address`]).
+    Viewer,
+}
+
+/// The "log to rerun" toggle: when on, each fold started logs the pattern, every step and the
+/// analysis of the last step, as `foldmat run --rerun` does (needs the `rerun` feature).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RerunLog {
+    /// Log the folds started from now on.
+    pub enabled: bool,
+    /// File or viewer.
+    pub sink: RerunSink,
+    /// The `.rrd` file; `None`: `NAME.rrd` next to the pattern (see [`RerunLog::file_path`]).
+    pub path: Option<PathBuf>,
+    /// The viewer: `""` for this machine's default port, `host:port` or a `rerun+http://` URL.
+    pub address: String,
+}
+
+impl RerunLog {
+    /// The file a fold is logged to: [`RerunLog::path`], or `NAME.rrd` beside the pattern
+    /// file, or `NAME.rrd` in the autosave folder for a pattern without a file
+    /// (`NAME` the pattern's name).
+    pub fn file_path(&self, pattern_path: Option<&Path>, pattern_name: &str) -> PathBuf {
+        if let Some(p) = &self.path {
+            return p.clone();
+        }
+        match pattern_path {
+            Some(p) => {
+                let stem = p
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "pattern".into());
+                p.with_file_name(format!("{stem}.rrd"))
+            }
+            None => super::autosave::data_dir()
+                .join(format!("{}.rrd", crate::log::sanitize_name(pattern_name))),
+        }
+    }
+
+    /// Where a fold goes, in words ("rerun file x.rrd", "the rerun viewer at ...").
+    pub fn describe(&self, pattern_path: Option<&Path>, pattern_name: &str) -> String {
+        match self.sink {
+            RerunSink::File => format!(
+                "rerun file {}",
+                self.file_path(pattern_path, pattern_name).display()
+            ),
+            RerunSink::Viewer => format!(
+                "the rerun viewer at {}",
+                crate::log::connect_url(Some(&self.address))
+            ),
         }
     }
 }
@@ -318,6 +379,9 @@ pub struct State {
     pub message: Option<Message>,
     /// A newer autosave of the opened pattern, offered for restoring.
     pub pending_restore: Option<PathBuf>,
+    /// The "log to rerun" toggle and where it logs.
+    #[serde(default)]
+    pub rerun: RerunLog,
 }
 
 mod arc_mesh {
@@ -376,6 +440,7 @@ impl State {
             history: History::default(),
             message: None,
             pending_restore: None,
+            rerun: RerunLog::default(),
         };
         s.view.camera.frame_cell(&s.pattern.lattice, s.view.tiles);
         s

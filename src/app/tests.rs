@@ -742,3 +742,123 @@ fn a_session_opens_on_a_family() {
     );
     assert!(Session::from_family("nope").is_err());
 }
+
+#[test]
+fn rerun_log_file_defaults_to_the_pattern_name_beside_it() {
+    let r = super::state::RerunLog::default();
+    assert!(!r.enabled);
+    let p = std::path::Path::new("/some/where/miura.toml");
+    assert_eq!(
+        r.file_path(Some(p), "ignored"),
+        PathBuf::from("/some/where/miura.rrd")
+    );
+    let untitled = r.file_path(None, "my pattern");
+    assert_eq!(untitled.file_name().unwrap(), "my_pattern.rrd");
+    let chosen = super::state::RerunLog {
+        path: Some(PathBuf::from("x/run.rrd")),
+        ..Default::default()
+    };
+    assert_eq!(chosen.file_path(Some(p), "n"), PathBuf::from("x/run.rrd"));
+}
+
+#[test]
+fn rerun_settings_are_commands_and_survive_the_app_state_json() {
+    use super::state::RerunSink;
+    let mut s = session(pleat());
+    assert!(s.apply(Command::SetRerunSink(RerunSink::Viewer)));
+    assert!(s.apply(Command::SetRerunAddress(" 10.0.0.2:9000 ".into())));
+    assert!(s.apply(Command::SetRerunPath(Some(PathBuf::new()))));
+    assert_eq!(s.state.rerun.path, None, "an empty path is the default");
+    assert!(s.apply(Command::SetRerunPath(Some("a.rrd".into()))));
+    assert_eq!(s.state.rerun.address, "10.0.0.2:9000");
+    let back = State::from_json(&s.state.to_json()).unwrap();
+    assert_eq!(back.rerun, s.state.rerun);
+    // App states written before the toggle existed still load (logging off).
+    let mut v: serde_json::Value = serde_json::from_str(&s.state.to_json()).unwrap();
+    v.as_object_mut().unwrap().remove("rerun");
+    let old = State::from_json(&v.to_string()).unwrap();
+    assert!(!old.rerun.enabled);
+}
+
+/// Without the `rerun` feature the toggle is refused with a message saying how to build it,
+/// and folding goes on as before.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn rerun_toggle_without_the_feature_says_how_to_get_it() {
+    let mut s = session(pleat());
+    assert!(!s.apply(Command::SetRerunLogging(true)));
+    assert!(!s.state.rerun.enabled);
+    let m = s.state.message.clone().unwrap();
+    assert_eq!(m.level, Level::Error);
+    assert!(m.text.contains("--features rerun"), "{}", m.text);
+    // Turning it off is fine; a state that says "on" (e.g. saved by a rerun build) folds
+    // with a message instead of logging.
+    assert!(s.apply(Command::SetRerunLogging(false)));
+    s.state.rerun.enabled = true;
+    assert!(s.apply(Command::SetMaxSteps(1)));
+    assert!(s.apply(Command::StartFold));
+    let m = s.state.message.clone().unwrap();
+    assert!(m.text.contains("not logging to rerun"), "{}", m.text);
+    assert!(s.wait_until(Duration::from_secs(60), |s| s.fold_job.is_none()));
+    assert_eq!(s.fold_stop, Some(StopReason::StepLimit));
+    assert_eq!(s.state.trajectory.len(), 2);
+}
+
+/// With the `rerun` feature: the toggle on, a short fold on the worker writes an `.rrd` that
+/// decodes into the pattern, the steps and the analysis of the last step.
+#[cfg(feature = "rerun")]
+#[test]
+fn rerun_toggle_logs_a_fold_on_the_worker_to_an_rrd_file() {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::log::{Chunk, LogMsg};
+
+    let d = tmp_dir("rerun");
+    let pattern_file = d.join("pleat.toml");
+    let mut s = session(pleat());
+    assert!(s.apply(Command::SaveAs(pattern_file.clone())));
+    assert!(s.apply(Command::SetRerunLogging(true)));
+    let rrd = d.join("pleat.rrd");
+    assert!(
+        s.state.message.as_ref().unwrap().text.contains("pleat.rrd"),
+        "{:?}",
+        s.state.message
+    );
+    assert!(s.apply(Command::SetMaxSteps(3)));
+    assert!(s.apply(Command::StartFold));
+    assert!(
+        s.wait_until(Duration::from_secs(120), |s| s.fold_job.is_none()),
+        "the fold did not end"
+    );
+    assert_eq!(s.fold_stop, Some(StopReason::StepLimit));
+    let m = s.state.message.clone().unwrap();
+    assert!(m.text.contains("logged to rerun"), "{}", m.text);
+    // The worker finished the logger before it reported: the file is complete.
+    let file = std::fs::File::open(&rrd).expect("the default NAME.rrd next to the pattern");
+    assert!(file.metadata().unwrap().len() > 0);
+    let msgs: Vec<LogMsg> = DecoderApp::decode_eager(std::io::BufReader::new(file))
+        .expect("an .rrd stream")
+        .map(|m| m.expect("a decodable message"))
+        .collect();
+    let mut entities = std::collections::BTreeSet::new();
+    for m in &msgs {
+        if let LogMsg::ArrowMsg(_, arrow) = m {
+            let chunk = Chunk::from_arrow_msg(arrow).unwrap();
+            entities.insert(chunk.entity_path().to_string());
+        }
+    }
+    for e in [
+        "/pattern/creases",
+        "/cell/mesh",
+        "/stats/strain/max",
+        "/polar/K",
+    ] {
+        assert!(entities.contains(e), "{e} missing in {entities:?}");
+    }
+    // Off again: the next fold logs nothing.
+    assert!(s.apply(Command::SetRerunLogging(false)));
+    std::fs::remove_file(&rrd).unwrap();
+    assert!(s.apply(Command::StartFold));
+    assert!(s.wait_until(Duration::from_secs(120), |s| s.fold_job.is_none()));
+    assert!(!rrd.exists());
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -11,10 +11,15 @@ use std::time::{Duration, Instant};
 use crate::analysis::centrosymmetry::{CentrosymmetrySettings, check_mesh};
 use crate::analysis::symmetry::SymmetryClass;
 use crate::analysis::{AnalysisSettings, Profiles, analyze_stiffness};
-use crate::fold::{CreaseMode, FoldError, FoldSettings, FoldStep, StopReason, crease_modes, fold};
+use crate::fold::metrics::membrane_rest;
+use crate::fold::{
+    CreaseMode, FoldError, FoldOutcome, FoldSettings, FoldStep, StopReason, crease_modes, fold,
+};
 use crate::homogenize::{HomogenizeSettings, homogenize};
+use crate::log::RunLogger;
 use crate::material::Material;
 use crate::mesh::PeriodicMesh;
+use crate::pattern::Pattern;
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::Gauge;
 use crate::shell::energy::{CreaseModel, ShellEnergy, ShellSystem};
@@ -62,6 +67,20 @@ pub struct FoldFinished {
     pub modes: Vec<CreaseMode>,
     /// Total wall time [s].
     pub time_s: f64,
+    /// How logging to rerun went, when the fold was logged: `Ok` once everything reached the
+    /// sink (the logger is finished before this event is sent), `Err` with the reason logging
+    /// stopped (the fold itself is unaffected).
+    pub log: Option<Result<(), String>>,
+}
+
+/// Logging a fold to rerun from the worker: the pattern first, every step as it is accepted,
+/// and at the end the analysis (homogenize + polar profiles) of the last step, as
+/// `foldmat run --rerun` logs them.
+pub struct FoldLogging {
+    /// An open logger (see [`crate::log::RunLogger`]).
+    pub logger: RunLogger,
+    /// The pattern that was meshed.
+    pub pattern: Pattern,
 }
 
 /// Messages of a fold job.
@@ -85,14 +104,15 @@ pub struct FoldJob {
 }
 
 impl FoldJob {
-    /// Starts folding `mesh`; `paused` with `step_budget` steps lets it take only that many.
+    /// Starts folding `mesh`; `paused` with `step_budget` steps lets it take only that many;
+    /// `logging` logs the fold to rerun on the worker thread.
     pub fn start(
         mesh: Arc<PeriodicMesh>,
         material: Material,
         settings: FoldSettings,
         generation: u64,
-        paused: bool,
-        step_budget: usize,
+        (paused, step_budget): (bool, usize),
+        logging: Option<FoldLogging>,
     ) -> Self {
         let control = Arc::new(FoldControl::default());
         control.paused.store(paused, Ordering::SeqCst);
@@ -101,7 +121,7 @@ impl FoldJob {
         let c = control.clone();
         let handle = std::thread::Builder::new()
             .name("foldmat-fold".into())
-            .spawn(move || run_fold(&mesh, &material, &settings, &c, &tx))
+            .spawn(move || run_fold(&mesh, &material, &settings, &c, &tx, logging))
             .expect("spawning the fold worker");
         Self {
             control,
@@ -153,23 +173,45 @@ fn run_fold(
     settings: &FoldSettings,
     control: &FoldControl,
     tx: &Sender<FoldEvent>,
+    mut logging: Option<FoldLogging>,
 ) {
     let t = Instant::now();
+    // Rest data for the strain colours, only when logging (a degenerate mesh fails the fold
+    // itself with a proper error).
+    let rest = match &mut logging {
+        Some(l) => {
+            l.logger.log_pattern(&l.pattern);
+            membrane_rest(mesh).unwrap_or_default()
+        }
+        None => Vec::new(),
+    };
+    let mut listening = true;
     let result = fold(mesh, material, settings, &mut |step, config| {
+        if let Some(l) = &mut logging {
+            l.logger.log_step(step, mesh, config, &rest);
+        }
         // A closed receiver means nobody listens any more: stop.
         if tx
             .send(FoldEvent::Step(Box::new((*step, config.clone()))))
             .is_err()
         {
+            listening = false;
             return false;
         }
         control.proceed()
+    });
+    let log = logging.map(|mut l| {
+        if listening && let Ok(o) = &result {
+            log_last_analysis(&mut l.logger, mesh, material, o);
+        }
+        l.logger.finish_status()
     });
     let finished = match result {
         Ok(o) => FoldFinished {
             stop: Ok(o.stop),
             modes: o.modes,
             time_s: o.time_s,
+            log,
         },
         Err(FoldError::StepFailed {
             step,
@@ -182,14 +224,40 @@ fn run_fold(
             )),
             modes: outcome.modes,
             time_s: t.elapsed().as_secs_f64(),
+            log,
         },
         Err(e) => FoldFinished {
             stop: Err(e.to_string()),
             modes: Vec::new(),
             time_s: t.elapsed().as_secs_f64(),
+            log,
         },
     };
     let _ = tx.send(FoldEvent::Finished(finished));
+}
+
+/// Logs the analysis of the fold's last step (homogenized with the creases-only reset, as
+/// `foldmat run` does); a state that cannot be homogenized or analysed is logged as nothing.
+fn log_last_analysis(
+    logger: &mut RunLogger,
+    mesh: &PeriodicMesh,
+    material: &Material,
+    outcome: &FoldOutcome,
+) {
+    if !logger.is_enabled() {
+        return;
+    }
+    let Ok(h) = homogenize(
+        mesh,
+        material,
+        outcome.last_state(),
+        &HomogenizeSettings::default(),
+    ) else {
+        return;
+    };
+    if let Ok(a) = analyze_stiffness(&h.stiffness, &AnalysisSettings::default()) {
+        logger.log_analysis(outcome.last_step().step, &a.profiles, &h.stiffness);
+    }
 }
 
 /// The crease modes of a mesh at its flat state, computed on a worker thread.

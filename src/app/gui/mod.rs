@@ -2,10 +2,12 @@
 //! push [`Command`]s while drawing; the commands are applied after the frame.
 //!
 //! Layout: file and export bar on top; the crease editor on the left; the 3D view in the
-//! centre; the live polar plots on the right; the folding timeline at the bottom.
+//! centre; the live polar plots on the right; the folding timeline at the bottom, with the
+//! "log to rerun" row under it.
 
 mod editor;
 mod plots;
+mod rerun_panel;
 mod timeline;
 mod view3d;
 
@@ -185,6 +187,7 @@ struct FoldmatApp {
     opts: ViewOptions,
     editor: editor::EditorPanel,
     view: view3d::View3d,
+    rerun: rerun_panel::RerunPanel,
     path_text: String,
     export_dir: String,
     script: Script,
@@ -206,6 +209,7 @@ impl FoldmatApp {
             session,
             editor: Default::default(),
             view: Default::default(),
+            rerun: Default::default(),
             path_text,
             export_dir: "foldmat-out".into(),
             script: if scripted {
@@ -509,6 +513,7 @@ impl eframe::App for FoldmatApp {
             .show(ui, |ui| {
                 ui.add_space(3.0);
                 timeline::ui(ui, &self.session, stats, &mut cmds);
+                self.rerun.ui(ui, &self.session.state, &mut cmds);
                 ui.add_space(3.0);
             });
         egui::Panel::left("editor")
