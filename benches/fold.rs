@@ -2,6 +2,12 @@
 //! of a Newton iteration to its floor (one numeric factorization + one solve of the same
 //! Hessian). `cargo bench --bench fold` (prints a table; asserts nothing).
 //! `FOLDMAT_BENCH_QUICK=1` skips the ~20k-vertex cases.
+//!
+//! With `--features rerun` it then measures the cost of logging: one fold trajectory of
+//! `patterns/miura.toml` (its own mesh, default settings) without logging and with every step
+//! logged to an `.rrd` file, alternated three times in the same run; it prints both times, the
+//! time spent in `log_step`, the final flush and the ratio (best of 3). `FOLDMAT_BENCH_LOG=1`
+//! runs only this part.
 
 use std::time::Instant;
 
@@ -16,6 +22,16 @@ use foldmat::solve::SparseLdlt;
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     let quick = std::env::var_os("FOLDMAT_BENCH_QUICK").is_some();
+    if std::env::var_os("FOLDMAT_BENCH_LOG").is_none() {
+        speed_table(quick);
+    }
+    #[cfg(feature = "rerun")]
+    logging_overhead();
+    #[cfg(not(feature = "rerun"))]
+    println!("\nlogging overhead: not measured (build with `--features rerun`)");
+}
+
+fn speed_table(quick: bool) {
     println!(
         "| pattern | vertices | steps | mean step s | Newton its/step | factor+solve s (floor) | iteration / floor | trajectory s |"
     );
@@ -80,4 +96,69 @@ fn main() {
             out.time_s
         );
     }
+}
+
+/// One Miura-ori trajectory without and with logging every step to an `.rrd` file.
+#[cfg(feature = "rerun")]
+fn logging_overhead() {
+    use foldmat::fold::metrics::membrane_rest;
+    use foldmat::log::RunLogger;
+
+    let p = Pattern::load(format!(
+        "{}/patterns/miura.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let (mesh, q) = mesh_pattern(&p).unwrap();
+    let settings = FoldSettings::default();
+    let rrd = std::env::temp_dir().join(format!("foldmat-bench-log-{}.rrd", std::process::id()));
+    println!(
+        "\nlogging overhead: miura.toml, {} vertices, one trajectory to {} deg",
+        q.vertices, settings.target_magnitude_deg
+    );
+    println!("| round | logging | steps | fold s | in log_step s | finish s | total s |");
+    println!("|---|---|---|---|---|---|---|");
+    let (mut plain, mut logged) = (f64::INFINITY, f64::INFINITY);
+    for round in 0..3 {
+        let t = Instant::now();
+        let out = fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
+        let a = t.elapsed().as_secs_f64();
+        println!(
+            "| {round} | off | {} | {a:.3} | - | - | {a:.3} |",
+            out.steps.len() - 1
+        );
+        plain = plain.min(a);
+
+        // Opening the file, the rest data and the pattern count towards the logged run.
+        let t = Instant::now();
+        let mut log = RunLogger::to_file(&rrd).unwrap();
+        log.log_pattern(&p);
+        let rest = membrane_rest(&mesh).unwrap();
+        let mut in_log = 0.0;
+        let out = fold(&mesh, &p.material, &settings, &mut |step, config| {
+            let t = Instant::now();
+            log.log_step(step, &mesh, config, &rest);
+            in_log += t.elapsed().as_secs_f64();
+            true
+        })
+        .unwrap();
+        let b = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let status = log.finish_status();
+        let f = t.elapsed().as_secs_f64();
+        assert_eq!(status, Ok(()), "logging failed");
+        println!(
+            "| {round} | .rrd file | {} | {b:.3} | {in_log:.3} | {f:.3} | {:.3} |",
+            out.steps.len() - 1,
+            b + f
+        );
+        logged = logged.min(b + f);
+    }
+    let size = std::fs::metadata(&rrd).map_or(0, |m| m.len());
+    std::fs::remove_file(&rrd).ok();
+    println!(
+        "best of 3: {plain:.3} s without logging, {logged:.3} s logging to a file (flush included); ratio {:.3}; .rrd {:.1} MB",
+        logged / plain,
+        size as f64 / 1e6
+    );
 }
