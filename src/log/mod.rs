@@ -175,7 +175,7 @@ mod tests {
         l.log_sweep_failure("x", 2.0, "meshing: degenerate");
         l.log_analysis(0, &Default::default(), &k);
         assert_eq!(l.finish_status(), Ok(()));
-        assert!(!AVAILABLE);
+        const { assert!(!AVAILABLE) };
         assert!(BUILD_HINT.contains("--features rerun"));
     }
 }
