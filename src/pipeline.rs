@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::analysis::centrosymmetry::{CentrosymmetryReport, CentrosymmetrySettings, check_mesh};
 use crate::analysis::{AnalysisSettings, StiffnessAnalysis, analyze_stiffness};
 use crate::fold::{FoldOutcome, FoldSettings, fold};
-use crate::homogenize::{HomogenizeSettings, Homogenized, homogenize};
+use crate::homogenize::{HomogenizeSettings, Homogenized, PlasticReset, homogenize};
 use crate::mesh::{MeshQuality, PeriodicMesh, mesh_pattern};
 use crate::pattern::Pattern;
 
@@ -31,11 +31,11 @@ pub struct PatternResult {
 }
 
 /// Runs mesh -> fold -> homogenize -> analyse; the error names the stage that failed.
-/// `full_reset` homogenizes after the stress-free reset instead of the creases-only one.
+/// `reset` picks the plastic reset before homogenizing (see [`PlasticReset`]).
 pub fn run_pattern(
     pattern: &Pattern,
     settings: &FoldSettings,
-    full_reset: bool,
+    reset: PlasticReset,
 ) -> Result<PatternResult, String> {
     let t = Instant::now();
     let (mesh, quality) = mesh_pattern(pattern).map_err(|e| format!("meshing: {e}"))?;
@@ -46,7 +46,7 @@ pub fn run_pattern(
         &pattern.material,
         fold.last_state(),
         &HomogenizeSettings {
-            full_reset,
+            reset,
             ..HomogenizeSettings::default()
         },
     )
@@ -106,6 +106,8 @@ pub struct SummaryRow {
     pub nu_bend_max: f64,
     /// |B| / sqrt(|A| |D|) [-].
     pub coupling_ratio: f64,
+    /// Plastic reset applied before homogenizing (`creases-only` or `full`).
+    pub reset: String,
     /// Symmetry classes of A and D.
     pub a_class: String,
     pub d_class: String,
@@ -147,6 +149,7 @@ impl SummaryRow {
             nu_bend_min: s.bending_poisson_min.value,
             nu_bend_max: s.bending_poisson_max.value,
             coupling_ratio: s.coupling_ratio,
+            reset: r.homogenized.reset.name().into(),
             a_class: class(r.analysis.membrane_symmetry.class),
             d_class: class(r.analysis.bending_symmetry.class),
             centro_d_avg_over_l: r.centrosymmetry.d_avg_over_l,
@@ -187,11 +190,11 @@ impl SummaryRow {
 /// CSV text of summary rows (header line first; failed rows carry their error).
 pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
     let mut out = format!(
-        "pattern,{value_name},vertices,fold_magnitude_deg,max_membrane_strain,fold_time_s,k_mem_max_N_per_m,k_mem_max_deg,k_mem_min_N_per_m,k_mem_min_deg,k_bend_max_Nm,k_bend_max_deg,k_bend_min_Nm,k_bend_min_deg,nu_mem_min,nu_mem_max,nu_bend_min,nu_bend_max,coupling_ratio,A_class,D_class,centro_d_avg_over_L,centrosymmetric,error\n"
+        "pattern,{value_name},vertices,fold_magnitude_deg,max_membrane_strain,fold_time_s,k_mem_max_N_per_m,k_mem_max_deg,k_mem_min_N_per_m,k_mem_min_deg,k_bend_max_Nm,k_bend_max_deg,k_bend_min_Nm,k_bend_min_deg,nu_mem_min,nu_mem_max,nu_bend_min,nu_bend_max,coupling_ratio,reset,A_class,D_class,centro_d_avg_over_L,centrosymmetric,error\n"
     );
     for r in rows {
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
             r.pattern,
             r.value,
             r.vertices,
@@ -211,6 +214,7 @@ pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
             r.nu_bend_min,
             r.nu_bend_max,
             r.coupling_ratio,
+            r.reset,
             r.a_class,
             r.d_class,
             r.centro_d_avg_over_l,

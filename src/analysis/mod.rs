@@ -220,6 +220,12 @@ pub fn analyze_stiffness(
     })
 }
 
+/// Whether K is positive definite by the test [`analyze_stiffness`] applies with default
+/// settings (unit-diagonal scaled Cholesky pivots above `singular_tolerance`).
+pub fn check_positive_definite(k: &PlateStiffness) -> Result<(), AnalysisError> {
+    Compliance::new(k, AnalysisSettings::default().singular_tolerance).map(|_| ())
+}
+
 /// Which quantity of a [`DirectionalResponse`] an extremum is sought for.
 #[derive(Clone, Copy)]
 enum Quantity {

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use foldmat::fold::metrics::membrane_rest;
 use foldmat::fold::{FoldMethod, FoldOutcome, FoldSettings, fold, trajectory};
+use foldmat::homogenize::PlasticReset;
 use foldmat::log::{LogError, RunLogger};
 use foldmat::mesh::obj::write_tiled_obj;
 use foldmat::state::CellState;
@@ -39,9 +40,13 @@ pub struct FoldArgs {
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Homogenize after a full plastic reset (the folded state becomes stress free) instead of
-    /// the creases-only reset: use it when residual stress makes K indefinite.
-    #[arg(long)]
+    /// Plastic reset before homogenizing: `auto` takes the paper's creases-only reset unless
+    /// its residual stress leaves K indefinite, then the full reset (the report says so);
+    /// `creases-only`; `full` (the folded state becomes stress free).
+    #[arg(long, value_enum, default_value_t = PlasticReset::Auto)]
+    pub reset: PlasticReset,
+    /// Same as `--reset full`.
+    #[arg(long, conflicts_with = "reset")]
     pub full_reset: bool,
     #[command(flatten)]
     pub rerun: RerunArgs,
@@ -96,6 +101,15 @@ impl RerunArgs {
 }
 
 impl FoldArgs {
+    /// The plastic reset asked for (`--full-reset` is `--reset full`).
+    pub fn plastic_reset(&self) -> PlasticReset {
+        if self.full_reset {
+            PlasticReset::Full
+        } else {
+            self.reset
+        }
+    }
+
     pub fn settings(&self) -> FoldSettings {
         FoldSettings {
             method: self.method,

@@ -40,7 +40,7 @@ pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
                 if p.creases.is_empty() {
                     return Err("no creases to fold".into());
                 }
-                let r = run_pattern(&p, &settings, fold.full_reset)?;
+                let r = run_pattern(&p, &settings, fold.plastic_reset())?;
                 let row = SummaryRow::of(&stem, f64::NAN, &r);
                 let png = out.join(format!("{stem}.png"));
                 let report = Report {

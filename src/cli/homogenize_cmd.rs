@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use anyhow::Context;
-use foldmat::homogenize::{HomogenizeSettings, homogenize};
+use foldmat::homogenize::{HomogenizeSettings, PlasticReset, homogenize};
 
 use super::input::load_cell;
 use super::report::{stiffness_json, stiffness_text};
@@ -11,7 +11,7 @@ use super::report::{stiffness_json, stiffness_text};
 pub fn run(
     input: &Path,
     edge_length: Option<f64>,
-    full_reset: bool,
+    reset: PlasticReset,
     as_json: bool,
 ) -> anyhow::Result<()> {
     let loaded = load_cell(input, edge_length)?;
@@ -21,7 +21,7 @@ pub fn run(
         &s.material,
         &s.config,
         &HomogenizeSettings {
-            full_reset,
+            reset,
             ..HomogenizeSettings::default()
         },
     )

@@ -128,8 +128,12 @@ enum Command {
         /// Override the pattern's target edge length [m] (patterns only).
         #[arg(long, value_name = "METRES")]
         edge_length: Option<f64>,
-        /// Full plastic reset: the state becomes stress free (default: creases only).
-        #[arg(long)]
+        /// Plastic reset: `auto` (creases only unless that leaves K indefinite, then full),
+        /// `creases-only`, or `full` (the state becomes stress free).
+        #[arg(long, value_enum, default_value_t = foldmat::homogenize::PlasticReset::Auto)]
+        reset: foldmat::homogenize::PlasticReset,
+        /// Same as `--reset full`.
+        #[arg(long, conflicts_with = "reset")]
         full_reset: bool,
         /// Print one JSON object instead of text.
         #[arg(long)]
@@ -197,9 +201,17 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Homogenize {
             input,
             edge_length,
+            reset,
             full_reset,
             json,
-        } => homogenize_cmd::run(&input, edge_length, full_reset, json),
+        } => {
+            let reset = if full_reset {
+                foldmat::homogenize::PlasticReset::Full
+            } else {
+                reset
+            };
+            homogenize_cmd::run(&input, edge_length, reset, json)
+        }
         Command::Pattern {
             name,
             params,

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use foldmat::fold::metrics::max_facet_nonplanarity;
-use foldmat::homogenize::{HomogenizeSettings, homogenize};
+use foldmat::homogenize::{HomogenizeSettings, PlasticReset, homogenize};
 use serde_json::json;
 
 use foldmat::state::CellState;
@@ -43,7 +43,7 @@ fn run_logged(
         &s.material,
         last,
         &HomogenizeSettings {
-            full_reset: args.full_reset,
+            reset: args.plastic_reset(),
             ..HomogenizeSettings::default()
         },
     )
@@ -68,12 +68,12 @@ fn run_logged(
     // K is printed even when it cannot be analysed (e.g. not positive definite); the command
     // then ends with the analysis error.
     let analysis = analyze(&h.stiffness, Some(&folded)).map_err(|e| {
-        if args.full_reset {
-            e
-        } else {
+        if args.plastic_reset() == PlasticReset::CreasesOnly {
             e.context(
-                "residual stress of the creases-only reset can make K indefinite; try --full-reset",
+                "residual stress of the creases-only reset can make K indefinite; try --reset auto or full",
             )
+        } else {
+            e
         }
     });
     if let Ok(report) = &analysis {

@@ -64,6 +64,7 @@ pub fn run(
         step_scale: 30.0,
         edge_length: None,
         quiet,
+        reset: foldmat::homogenize::PlasticReset::Auto,
         full_reset: false,
         rerun: Default::default(),
     };
@@ -133,7 +134,7 @@ pub fn run(
         .map(|((pattern, magnitude), &value)| {
             let mut settings = fold.settings();
             settings.target_magnitude_deg = *magnitude;
-            let row = match run_pattern(pattern, &settings, fold.full_reset) {
+            let row = match run_pattern(pattern, &settings, fold.plastic_reset()) {
                 Ok(r) => SummaryRow::of(&pattern.name, value, &r),
                 Err(e) => SummaryRow::failed(&pattern.name, value, e),
             };

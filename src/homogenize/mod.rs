@@ -32,9 +32,40 @@ pub struct HomogenizeSettings {
     pub relax: NewtonSettings,
     /// Skip the relaxation (only for states known to be in equilibrium, e.g. in tests).
     pub skip_relaxation: bool,
-    /// Full plastic reset: the folded state becomes stress free (facets keep their folded
-    /// shape) instead of the creases-only reset of DESIGN §6.1. Off by default.
-    pub full_reset: bool,
+    /// Which plastic reset is applied before relaxing (DESIGN §6.1); [`PlasticReset::Auto`] by
+    /// default.
+    pub reset: PlasticReset,
+}
+
+/// The plastic reset applied to the folded state before homogenizing.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlasticReset {
+    /// The paper's reset (Sec. 5): crease rest angles := current angles; the facets keep their
+    /// flat rest metric and zero rest curvature, so facets bent or stretched during folding keep
+    /// their stress (relaxed, but not removed).
+    CreasesOnly,
+    /// The whole folded state becomes stress free: crease rest angles, facet rest metric and
+    /// rest curvature all := current (a sheet formed or annealed in its folded shape).
+    Full,
+    /// The paper's creases-only reset, unless it leaves a cell whose K is not positive
+    /// definite (residual facet stress whose geometric stiffness, acting on the quadratic
+    /// bending and twist fields, outweighs D); then the full reset, and the report says why.
+    #[default]
+    Auto,
+}
+
+impl PlasticReset {
+    /// Name as written on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlasticReset::CreasesOnly => "creases-only",
+            PlasticReset::Full => "full",
+            PlasticReset::Auto => "auto",
+        }
+    }
 }
 
 impl Default for HomogenizeSettings {
@@ -46,7 +77,7 @@ impl Default for HomogenizeSettings {
                 ..NewtonSettings::default()
             },
             skip_relaxation: false,
-            full_reset: false,
+            reset: PlasticReset::Auto,
         }
     }
 }
@@ -96,6 +127,10 @@ pub struct Homogenized {
     pub factor_nnz: usize,
     /// Timings.
     pub timings: HomogenizeTimings,
+    /// The reset that was applied ([`PlasticReset::CreasesOnly`] or [`PlasticReset::Full`]).
+    pub reset: PlasticReset,
+    /// Why [`PlasticReset::Auto`] fell back to the full reset, if it did.
+    pub reset_fallback: Option<String>,
 }
 
 /// Why a homogenization failed.
@@ -173,12 +208,45 @@ pub fn canonicalize(mesh: &PeriodicMesh, config: &CellConfig) -> CellConfig {
 }
 
 /// Homogenizes a folded cell state into its plate stiffness (DESIGN §6).
+///
+/// With [`PlasticReset::Auto`] the creases-only reset is tried first; when its fluctuation
+/// Hessian is indefinite or its K is not positive definite (checked as the analysis checks it),
+/// the state is homogenized again after the full reset and `reset_fallback` says why.
 pub fn homogenize(
     mesh: &PeriodicMesh,
     material: &Material,
     state: &CellConfig,
     settings: &HomogenizeSettings,
 ) -> Result<Homogenized, HomogenizeError> {
+    let once = |reset| homogenize_with_reset(mesh, material, state, settings, reset);
+    match settings.reset {
+        PlasticReset::CreasesOnly => once(PlasticReset::CreasesOnly),
+        PlasticReset::Full => once(PlasticReset::Full),
+        PlasticReset::Auto => {
+            let reason = match once(PlasticReset::CreasesOnly) {
+                Ok(h) => match crate::analysis::check_positive_definite(&h.stiffness) {
+                    Ok(()) => return Ok(h),
+                    Err(e) => e.to_string(),
+                },
+                Err(e @ HomogenizeError::Indefinite { .. }) => e.to_string(),
+                Err(e) => return Err(e),
+            };
+            let mut h = once(PlasticReset::Full)?;
+            h.reset_fallback = Some(reason);
+            Ok(h)
+        }
+    }
+}
+
+/// [`homogenize`] with one definite reset (`Auto` is treated as `CreasesOnly`).
+fn homogenize_with_reset(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    state: &CellConfig,
+    settings: &HomogenizeSettings,
+    reset: PlasticReset,
+) -> Result<Homogenized, HomogenizeError> {
+    let full_reset = reset == PlasticReset::Full;
     let t_total = Instant::now();
     let mut timings = HomogenizeTimings::default();
     if state.positions.len() != mesh.vertex_count() {
@@ -201,7 +269,7 @@ pub fn homogenize(
     let config = canonicalize(mesh, state);
     let angles = edge_angles(mesh, &config)?;
     let mut energy = ShellEnergy::new(mesh, *material, settings.crease_model, Some(&angles))?;
-    if settings.full_reset {
+    if full_reset {
         energy.make_stress_free_at(&config)?;
     }
     timings.reset = t.elapsed().as_secs_f64();
@@ -347,6 +415,12 @@ pub fn homogenize(
         fluctuation_unknowns: ndofs,
         factor_nnz: ldlt.factor_nnz(),
         timings,
+        reset: if full_reset {
+            PlasticReset::Full
+        } else {
+            PlasticReset::CreasesOnly
+        },
+        reset_fallback: None,
     })
 }
 

@@ -176,3 +176,42 @@ fn rerun_flag_without_the_feature_warns_and_runs() {
     );
     assert!(!std::path::Path::new("unused.rrd").exists());
 }
+
+/// The leafy (straight) design keeps facet stress after the creases-only reset, enough to make
+/// K indefinite even on a coarse mesh at 20 deg: `--reset auto` (the default) must fall back to
+/// the full reset, say why, and analyse a positive definite K; `--reset creases-only` must stop
+/// with the analysis error and the hint.
+#[test]
+fn auto_reset_falls_back_to_the_full_reset_when_k_is_indefinite() {
+    let common = [
+        "run",
+        "patterns/leafy-straight.toml",
+        "--edge-length",
+        "0.0016",
+        "--magnitude",
+        "20",
+        "--quiet",
+    ];
+    let out = foldmat(&[&common[..], &["--json"]].concat());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["stiffness"]["plastic_reset"]["applied"], "full");
+    let why = v["stiffness"]["plastic_reset"]["fallback_reason"]
+        .as_str()
+        .unwrap();
+    assert!(why.contains("not positive definite"), "{why}");
+    assert!(v.get("analysis_error").is_none(), "{v}");
+    assert!(v["summary"].is_object(), "{v}");
+
+    let strict = foldmat(&[&common[..], &["--reset", "creases-only"]].concat());
+    assert!(!strict.status.success());
+    let err = String::from_utf8_lossy(&strict.stderr);
+    assert!(err.contains("not positive definite"), "{err}");
+    assert!(err.contains("--reset auto"), "{err}");
+    let text = String::from_utf8_lossy(&strict.stdout);
+    assert!(text.contains("plastic reset: creases-only"), "{text}");
+}

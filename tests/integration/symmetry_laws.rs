@@ -3,6 +3,7 @@
 
 use foldmat::analysis::symmetry::SymmetryClass;
 use foldmat::fold::FoldSettings;
+use foldmat::homogenize::PlasticReset;
 use foldmat::pattern::Pattern;
 use foldmat::pipeline::{PatternResult, run_pattern};
 
@@ -17,7 +18,7 @@ fn folded(name: &str) -> PatternResult {
         target_magnitude_deg: 30.0,
         ..FoldSettings::default()
     };
-    run_pattern(&p, &s, false).unwrap_or_else(|e| panic!("{name}: {e}"))
+    run_pattern(&p, &s, PlasticReset::Auto).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// Distance of an angle from the nearest multiple of 90 degrees.
