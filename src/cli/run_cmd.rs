@@ -98,7 +98,7 @@ fn run_logged(
                 "steps": outcome.steps.len() - 1,
                 "stop": outcome.stop,
                 "energy": { "membrane": energy.membrane, "bending": energy.bending, "crease": energy.crease, "total": energy.total() },
-                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture})),
+                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture, "source": m.source})),
                 "time_s": outcome.time_s,
                 "linear_solve_s": outcome.linear_solve_s,
                 "factorizations": outcome.factorizations,

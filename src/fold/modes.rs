@@ -9,7 +9,7 @@ use crate::shell::Order;
 use crate::shell::config::CellConfig;
 use crate::shell::dihedral;
 use crate::shell::energy::ShellSystem;
-use crate::solve::{EigenError, EigenSettings, smallest_eigenpairs};
+use crate::solve::{EigenError, EigenSettings, SparseLdlt, smallest_eigenpairs};
 
 /// Lumped (diagonal) mass in the reduced unknowns of a system: each vertex carries a third of
 /// the area of its triangles divided by the cell area (so the sheet has unit mass), each of the
@@ -48,15 +48,36 @@ pub struct CreaseMode {
     /// Agreement with the M/V assignment: the length-weighted cosine between c and the sign
     /// vector s (s_e = +1 valley, -1 mountain), in [0, 1] after orientation; 1 means every crease
     /// moves as assigned, by the same amount.
-    /// The eigenpairs this mode combines (one, or a cluster of equal eigenvalues).
-    pub combined_from: Vec<usize>,
     pub agreement: f64,
+    /// The eigenpairs this mode combines (one, or a cluster of equal eigenvalues); empty for
+    /// the assignment response.
+    pub combined_from: Vec<usize>,
+    /// Where the mode comes from.
+    pub source: ModeSource,
     /// Crease angle rates c = J v per crease edge (in `ShellSystem::crease_edges` order),
     /// oriented to agree with the assignment and scaled to an RMS of 1 mrad.
     pub c: Vec<f64>,
     /// A one-line picture: per pattern crease, its assignment letter when it moves as assigned
     /// (upper case), lower case when it moves against it, '.' when it barely moves.
     pub picture: String,
+}
+
+/// Where a crease mode comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModeSource {
+    /// One eigenpair.
+    Eigenmode,
+    /// The combination within a cluster of (near-)equal eigenvalues that best matches the
+    /// assignment.
+    Cluster,
+    /// The linear response `v = (H - sigma M)^{-1} J^T L s` to folding moments that follow the
+    /// assignment (`L` the crease edge lengths, `s` the signs, `sigma` the eigensolver's small
+    /// negative shift): every mode enters weighted by its overlap with the assignment over its
+    /// stiffness, so a symmetric pattern gets a symmetric direction even when its softest
+    /// modes come in degenerate pairs that break the symmetry one by one; for a mechanism (a
+    /// zero eigenvalue) it is that mechanism's best-matching direction.
+    AssignmentResponse,
 }
 
 /// RMS the crease modes are scaled to [rad]: with the paper's s = 30, a folding step then
@@ -86,6 +107,58 @@ pub fn crease_rates(
             Ok(rate)
         })
         .collect()
+}
+
+/// J^T w: the generalized forces of crease moments `w` (one per crease edge, in
+/// `ShellSystem::crease_edges` order), the transpose of [`crease_rates`].
+pub fn crease_moment_forces(
+    system: &ShellSystem,
+    config: &CellConfig,
+    w: &[f64],
+) -> Result<Vec<f64>, crate::shell::ShellError> {
+    let dofs = system.dofs();
+    let mut f = vec![0.0; dofs.len()];
+    for (i, &wi) in w.iter().enumerate() {
+        let cs = system.crease_stencil(i);
+        let (_, g) = dihedral::angle_gradient(&config.corners(cs))?;
+        for (k, c) in cs.iter().enumerate() {
+            for axis in 0..3 {
+                let (terms, n) = dofs.corner_terms(*c, axis);
+                for t in &terms[..n] {
+                    f[t.dof as usize] += wi * g[3 * k + axis] * t.coef;
+                }
+            }
+        }
+    }
+    Ok(f)
+}
+
+/// The response `(H - sigma M)^{-1} f` and its Rayleigh quotient `v^T H v / v^T M v`; `None`
+/// when the shifted matrix does not factor as positive definite.
+fn shifted_response(
+    system: &ShellSystem,
+    hess: &[f64],
+    mass: &[f64],
+    sigma: f64,
+    f: &[f64],
+) -> Option<(Vec<f64>, f64)> {
+    let pattern = system.pattern();
+    let mut shifted = hess.to_vec();
+    for (i, m) in mass.iter().enumerate() {
+        shifted[pattern.slot(i, i)?] -= sigma * m;
+    }
+    let mut ldlt = SparseLdlt::new(pattern.clone()).ok()?;
+    if !ldlt.factorize(&shifted).ok()?.is_positive_definite() {
+        return None;
+    }
+    let mut v = f.to_vec();
+    ldlt.solve_vec(&mut v).ok()?;
+    let mut hv = vec![0.0; v.len()];
+    pattern.mul_vec(hess, &v, &mut hv);
+    let vhv: f64 = v.iter().zip(&hv).map(|(a, b)| a * b).sum();
+    let vmv: f64 = v.iter().zip(mass).map(|(a, m)| a * a * m).sum();
+    let q = vhv / vmv;
+    q.is_finite().then_some((v, q))
 }
 
 /// Why the crease modes could not be computed.
@@ -161,10 +234,18 @@ pub fn crease_modes(
     // combination in its span that best matches the assignment (its eigenbasis is arbitrary:
     // the flat Miura-ori has a two-dimensional null space, of which only one direction folds
     // every crease as assigned).
-    let mut candidates: Vec<(usize, f64, Vec<f64>, Vec<usize>)> = raw
+    let mut candidates: Vec<(usize, f64, Vec<f64>, Vec<usize>, ModeSource)> = raw
         .iter()
         .enumerate()
-        .map(|(i, c)| (i, pairs.values[i], c.clone(), vec![i]))
+        .map(|(i, c)| {
+            (
+                i,
+                pairs.values[i],
+                c.clone(),
+                vec![i],
+                ModeSource::Eigenmode,
+            )
+        })
         .collect();
     for cluster in degenerate_clusters(&pairs.values) {
         if cluster.len() < 2 {
@@ -191,11 +272,17 @@ pub fn crease_modes(
                 .iter()
                 .map(|&i| pairs.values[i])
                 .fold(f64::NEG_INFINITY, f64::max);
-            candidates.push((cluster[0], lambda, c, cluster.clone()));
+            candidates.push((cluster[0], lambda, c, cluster.clone(), ModeSource::Cluster));
         }
     }
+    let moments: Vec<f64> = lengths.iter().zip(&signs).map(|(l, s)| l * s).collect();
+    let forces = crease_moment_forces(system, config, &moments)?;
+    if let Some((v, quotient)) = shifted_response(system, &hess, &mass, pairs.shift, &forces) {
+        let c = crease_rates(system, config, &v)?;
+        candidates.push((0, quotient, c, vec![], ModeSource::AssignmentResponse));
+    }
     let mut modes = Vec::new();
-    for (eigen_index, eigenvalue, mut c, combined_from) in candidates {
+    for (eigen_index, eigenvalue, mut c, combined_from, source) in candidates {
         let norm2 = weighted_dot(&c, &c);
         let rms = norm2.sqrt();
         if !(rms > 0.0) || !rms.is_finite() {
@@ -217,6 +304,7 @@ pub fn crease_modes(
             c,
             picture,
             combined_from,
+            source,
         });
     }
     if modes.is_empty() {

@@ -75,3 +75,42 @@ fn shell_modes_match_a_dense_generalized_eigensolver() {
         }
     }
 }
+
+/// `crease_moment_forces` is the transpose of `crease_rates`: w . (J v) = (J^T w) . v for
+/// arbitrary v and w on a folded-looking (perturbed) state, to round-off.
+#[test]
+fn crease_moment_forces_are_the_transpose_of_crease_rates() {
+    use super::modes::{crease_moment_forces, crease_rates};
+    let p = coarse("curved-pleat");
+    let (mesh, _) = mesh_pattern(&p).unwrap();
+    let energy = ShellEnergy::new(
+        &mesh,
+        p.material,
+        CreaseModel::Hinge { stiffness: 0.0 },
+        None,
+    )
+    .unwrap();
+    let system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+    let mut config = CellConfig::flat(&mesh);
+    // Deterministic pseudo-random numbers in [-1, 1).
+    let mut seed = 0x2545_f491_u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    let l = mesh.lattice.signed_area().abs().sqrt();
+    for x in config.positions.iter_mut() {
+        x.z += 0.05 * l * next();
+    }
+    let v: Vec<f64> = (0..system.dofs().len()).map(|_| next()).collect();
+    let w: Vec<f64> = (0..system.crease_edges().len()).map(|_| next()).collect();
+    let jv = crease_rates(&system, &config, &v).unwrap();
+    let jtw = crease_moment_forces(&system, &config, &w).unwrap();
+    let lhs: f64 = w.iter().zip(&jv).map(|(a, b)| a * b).sum();
+    let rhs: f64 = jtw.iter().zip(&v).map(|(a, b)| a * b).sum();
+    let scale: f64 = w.iter().zip(&jv).map(|(a, b)| (a * b).abs()).sum();
+    assert!(scale > 0.0);
+    assert!((lhs - rhs).abs() <= 1e-12 * scale, "{lhs} vs {rhs}");
+}
