@@ -24,7 +24,7 @@ pub fn stiffness_json(
         "cell_area": h.cell_area,
         "mesh": quality,
         "material": material,
-        "plastic_reset": { "applied": h.reset, "fallback_reason": h.reset_fallback },
+        "plastic_reset": { "applied": h.reset, "fallback_reason": h.reset_fallback, "residual_energy_J": h.residual_energy },
         "relaxation": {
             "iterations": h.relaxation.iterations,
             "max_displacement_m": h.relaxation_max_displacement,
@@ -85,7 +85,11 @@ pub fn stiffness_text(
         "cell: projected area {:.5e} m^2; reference plane z = {:.5e} m (area-weighted centroid; B and D are about this plane)\n",
         h.cell_area, h.reference_plane_z
     );
-    s += &format!("plastic reset: {}", h.reset.name());
+    s += &format!(
+        "plastic reset: {}, residual energy {:.3e} J",
+        h.reset.name(),
+        h.residual_energy
+    );
     s += &match &h.reset_fallback {
         Some(why) => format!(" (auto fell back from the creases-only reset: {why})\n"),
         None => "\n".into(),

@@ -50,9 +50,13 @@ pub enum PlasticReset {
     /// The whole folded state becomes stress free: crease rest angles, facet rest metric and
     /// rest curvature all := current (a sheet formed or annealed in its folded shape).
     Full,
-    /// The paper's creases-only reset, unless it leaves a cell whose K is not positive
-    /// definite (residual facet stress whose geometric stiffness, acting on the quadratic
-    /// bending and twist fields, outweighs D); then the full reset, and the report says why.
+    /// The paper's creases-only reset when it leaves the relaxed cell stress free (residual
+    /// energy below [`STRESS_FREE_ENERGY`] `E h |cell|`: an isometric fold, where both resets
+    /// agree) and K positive definite; otherwise the full reset, and the report says why.
+    /// Residual facet stress makes the creases-only K ill-posed: its geometric stiffness acts
+    /// on the quadratic bending and twist fields (growing like N L^2), so D depends on the
+    /// choice of cell (a three-fold tri-wing's D comes out 5 % anisotropic at every mesh
+    /// size, 0.7 % after the full reset) and can turn indefinite.
     #[default]
     Auto,
 }
@@ -131,7 +135,14 @@ pub struct Homogenized {
     pub reset: PlasticReset,
     /// Why [`PlasticReset::Auto`] fell back to the full reset, if it did.
     pub reset_fallback: Option<String>,
+    /// Elastic energy left in the relaxed, reset cell [J]: zero for a stress-free cell (after a
+    /// full reset, or an isometric fold), the facets' residual stress otherwise.
+    pub residual_energy: f64,
 }
+
+/// Residual energy per `E h |cell|` below which a reset cell counts as stress free (an RMS
+/// strain of about 1e-6): [`PlasticReset::Auto`] keeps the creases-only reset there.
+pub const STRESS_FREE_ENERGY: f64 = 1e-12;
 
 /// Why a homogenization failed.
 #[derive(Debug, thiserror::Error)]
@@ -209,9 +220,10 @@ pub fn canonicalize(mesh: &PeriodicMesh, config: &CellConfig) -> CellConfig {
 
 /// Homogenizes a folded cell state into its plate stiffness (DESIGN §6).
 ///
-/// With [`PlasticReset::Auto`] the creases-only reset is tried first; when its fluctuation
-/// Hessian is indefinite or its K is not positive definite (checked as the analysis checks it),
-/// the state is homogenized again after the full reset and `reset_fallback` says why.
+/// With [`PlasticReset::Auto`] the creases-only reset is tried first; when it leaves residual
+/// facet stress, an indefinite fluctuation Hessian or a K that is not positive definite
+/// (checked as the analysis checks it), the state is homogenized again after the full reset
+/// and `reset_fallback` says why.
 pub fn homogenize(
     mesh: &PeriodicMesh,
     material: &Material,
@@ -223,7 +235,14 @@ pub fn homogenize(
         PlasticReset::CreasesOnly => once(PlasticReset::CreasesOnly),
         PlasticReset::Full => once(PlasticReset::Full),
         PlasticReset::Auto => {
+            let scale =
+                material.youngs_modulus * material.thickness * mesh.lattice.signed_area().abs();
             let reason = match once(PlasticReset::CreasesOnly) {
+                Ok(h) if h.residual_energy > STRESS_FREE_ENERGY * scale => format!(
+                    "the facets keep stress (residual elastic energy {:.3e} J = {:.1e} E h |cell|), which makes the creases-only K depend on the cell",
+                    h.residual_energy,
+                    h.residual_energy / scale
+                ),
                 Ok(h) => match crate::analysis::check_positive_definite(&h.stiffness) {
                     Ok(()) => return Ok(h),
                     Err(e) => e.to_string(),
@@ -298,7 +317,9 @@ fn homogenize_with_reset(
     let t = Instant::now();
     let mut grad = vec![0.0; ndofs];
     let mut hess = vec![0.0; system.pattern().nnz()];
-    system.evaluate(&relaxed, Order::Hessian, &mut grad, Some(&mut hess))?;
+    let residual_energy = system
+        .evaluate(&relaxed, Order::Hessian, &mut grad, Some(&mut hess))?
+        .total();
     timings.assemble = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let inertia = match ldlt.factorize(&hess) {
@@ -421,6 +442,7 @@ fn homogenize_with_reset(
             PlasticReset::CreasesOnly
         },
         reset_fallback: None,
+        residual_energy,
     })
 }
 
