@@ -91,3 +91,58 @@ fn centrosymmetric_folded_states_have_no_stretch_bend_coupling() {
         r.analysis.coupling.ratio
     );
 }
+
+/// Paper Sec. 6.1: three-fold rotational symmetry makes A and D isotropic. The tri-wing's crease
+/// modes come in symmetry-breaking degenerate pairs; the assignment response is the symmetric
+/// direction, and the auto reset removes the residual facet stress (with it, D is 5-8 % off
+/// isotropic at any mesh size). Measured here: A 0.5 %, D 0.5 % from isotropic (tolerance 2 %,
+/// the analysis default; a flat sheet's own discretization anisotropy is 0.7 %).
+#[test]
+fn three_fold_tri_wing_is_isotropic_in_stretching_and_bending() {
+    let r = folded("mitani-tri-wing");
+    for (block, sym) in [
+        ("A", &r.analysis.membrane_symmetry),
+        ("D", &r.analysis.bending_symmetry),
+    ] {
+        assert_eq!(sym.class, SymmetryClass::Isotropic, "{block}: {sym:?}");
+    }
+    // Not trivially so: the in-plane Poisson ratio is the same negative value everywhere.
+    let s = &r.analysis.summary;
+    assert!(s.membrane_poisson_max.value < -0.2, "{s:?}");
+    assert!(s.membrane_poisson_max.value - s.membrane_poisson_min.value < 0.05);
+}
+
+/// Four-fold rotational symmetry makes A and D tetragonal (and not isotropic). Curved squares,
+/// measured here: tetragonal deviation A 1.6 %, D 2.1 %, isotropic deviation 34 % and 21 %.
+/// Tolerance 3 %: the unstructured mesh is not four-fold symmetric, and the fold of this
+/// non-isometric design (peak strain 1.4 %) carries that into K at a few percent.
+#[test]
+fn four_fold_curved_squares_are_tetragonal_not_isotropic() {
+    let r = folded("curved-squares");
+    for (block, sym) in [
+        ("A", &r.analysis.membrane_symmetry),
+        ("D", &r.analysis.bending_symmetry),
+    ] {
+        assert!(sym.deviation.tetragonal < 0.03, "{block}: {sym:?}");
+        assert!(sym.deviation.isotropic > 0.1, "{block}: {sym:?}");
+    }
+}
+
+/// A Lukasheva-style spiral (three-fold, chiral) is not centrosymmetric and couples stretching
+/// to bending: |B| / sqrt(|A| |D|) = 0.17 here, against 5e-3 of mesh noise on the
+/// centrosymmetric Miura-ori.
+#[test]
+fn spiral_couples_stretching_and_bending() {
+    let r = folded("spiral-3");
+    assert!(
+        !r.centrosymmetry.centrosymmetric,
+        "d_avg/L = {}",
+        r.centrosymmetry.d_avg_over_l
+    );
+    assert!(!r.analysis.coupling.vanishes);
+    assert!(
+        r.analysis.coupling.ratio > 0.05,
+        "|B| ratio {}",
+        r.analysis.coupling.ratio
+    );
+}
