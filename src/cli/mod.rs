@@ -152,6 +152,10 @@ enum Command {
         /// List the families with their parameters and symmetry.
         #[arg(long)]
         list: bool,
+        /// eggbox-grid only: also write the pressed egg-box (the flat mesh lifted onto the
+        /// egg-box surface, depth 0.3 x side) as a cell state to homogenize.
+        #[arg(long, value_name = "FILE.json")]
+        pressed_state: Option<PathBuf>,
     },
     /// Open the desktop app: edit creases, watch the fold, live polar plots.
     View(view_cmd::ViewArgs),
@@ -217,7 +221,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             params,
             output,
             list,
-        } => pattern_cmd::run(name.as_deref(), &params, output.as_deref(), list),
+            pressed_state,
+        } => pattern_cmd::run(
+            name.as_deref(),
+            &params,
+            output.as_deref(),
+            list,
+            pressed_state.as_deref(),
+        ),
         Command::View(args) => view_cmd::run(&args),
     }
 }

@@ -5,6 +5,10 @@ use std::path::Path;
 use anyhow::Context;
 use foldmat::library::{self, Family};
 use foldmat::mesh::mesh_pattern;
+use foldmat::state::CellState;
+
+/// Depth of the pressed egg-box per crease spacing (peaks at +depth, pits at -depth).
+const PRESS_DEPTH: f64 = 0.3;
 
 /// Parses "k=v" parameter overrides.
 fn parse_params(raw: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
@@ -44,10 +48,11 @@ pub fn run(
     params: &[String],
     output: Option<&Path>,
     list_families: bool,
+    pressed: Option<&Path>,
 ) -> anyhow::Result<()> {
     if list_families {
         anyhow::ensure!(
-            name.is_none() && params.is_empty() && output.is_none(),
+            name.is_none() && params.is_empty() && output.is_none() && pressed.is_none(),
             "--list takes no family, --param or -o"
         );
         list();
@@ -65,8 +70,30 @@ pub fn run(
     let refs: Vec<(&str, f64)> = overrides.iter().map(|(k, v)| (k.as_str(), *v)).collect();
     let p = family.params(&refs)?;
     let (pattern, symmetry) = family.generate_with_symmetry(&p)?;
-    let (_, quality) = mesh_pattern(&pattern)
+    let (mesh, quality) = mesh_pattern(&pattern)
         .with_context(|| format!("{name}: the generated pattern does not mesh"))?;
+    if let Some(path) = pressed {
+        anyhow::ensure!(
+            name == library::eggbox_grid::FAMILY.name,
+            "--pressed-state is defined for {} only (a pressed, non-developable shape); fold other families with `foldmat run`",
+            library::eggbox_grid::FAMILY.name
+        );
+        let side = p.get("side");
+        let state = CellState {
+            pattern: Some(pattern.clone()),
+            pattern_path: output.map(|o| o.display().to_string()),
+            material: pattern.material,
+            config: library::eggbox_grid::pressed_state(&mesh, side, PRESS_DEPTH * side),
+            mesh,
+        };
+        state.save(path)?;
+        println!(
+            "wrote {} (pressed egg-box, depth {:.3e} m = {PRESS_DEPTH} side, {} vertices); homogenize it with `foldmat analyze` or `foldmat homogenize` (the auto reset makes the formed shape stress free)",
+            path.display(),
+            PRESS_DEPTH * side,
+            quality.vertices
+        );
+    }
     match output {
         Some(path) => {
             pattern.save(path)?;

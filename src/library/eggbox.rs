@@ -6,11 +6,12 @@
 //! segments differ (Maekawa 3-1; the odd crease bounds the two gamma sectors, so
 //! Big-Little-Big holds). Adjacent zigzags are opposite, so each row of facets corrugates.
 //!
-//! Why this one: the classic egg-box surface (Schenk and Guest) has a positive in-plane Poisson
-//! ratio but is not developable; a square grid with diagonals (waterbomb-like) needs degree-6
-//! vertices. This assignment folds from the flat Miura geometry along the second rigid-folding
-//! branch of its vertices and, per Pratapa et al., gives a positive in-plane Poisson ratio
-//! where the Miura mode gives a negative one. Still to be confirmed by the fold simulation.
+//! What the fold simulation shows: from the flat sheet this branch starts tangent to folding
+//! the straight row lines alone (at a vertex whose row creases are collinear and fold alike,
+//! the zigzag creases stay at zero to first order), so the crease-mode fold gives a pleat
+//! (nu_mem from -9.4 across the rows to +0.30 along them), not the egg-box; the classic,
+//! non-developable egg-box with its positive in-plane Poisson ratio is [`super::eggbox_grid`],
+//! pressed into shape.
 //!
 //! Symmetry: a glide reflection along the row line y = b sin(gamma)/2 (glide a); no rotation
 //! keeps M/V. Orthotropic.
@@ -24,7 +25,7 @@ use crate::pattern::Assignment::{Mountain as M, Valley as V};
 
 pub const FAMILY: Family = Family {
     name: "eggbox",
-    description: "Eggbox: Miura crease lines in the eggbox mode (rows all-M / all-V, zigzags alternating per segment); positive in-plane Poisson ratio expected.",
+    description: "Eggbox mode of the Miura geometry: rows all-M / all-V, zigzags alternating per segment; from flat it folds as a pleat along its rows (the true egg-box is eggbox-grid).",
     follows: "the eggbox mode of the Morph pattern (Pratapa, Liu, Paulino 2019); Maekawa and Big-Little-Big hold.",
     params: PARAMS,
     build,

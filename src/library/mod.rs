@@ -20,6 +20,7 @@ pub mod symmetry;
 mod curved_miura;
 mod curved_squares;
 mod eggbox;
+pub mod eggbox_grid;
 mod huffman_lens;
 mod huffman_parabolas;
 mod huffman_parabolas_straight;
@@ -315,6 +316,7 @@ static FAMILIES: &[Family] = &[
     curved_miura::FAMILY,
     sheared_curved_miura::FAMILY,
     eggbox::FAMILY,
+    eggbox_grid::FAMILY,
     pleats_straight::FAMILY,
     pleats_curved::FAMILY,
     sine_waves::FAMILY,

@@ -170,6 +170,7 @@ fn recorded_symmetry_classes() {
         ("curved-miura", 1, vec![0.0]),
         ("sheared-curved-miura", 1, vec![]),
         ("eggbox", 1, vec![0.0]),
+        ("eggbox-grid", 4, vec![90.0, 0.0]),
         ("pleats-straight", 2, vec![0.0, 90.0]),
         ("pleats-curved", 2, vec![0.0, 90.0]),
         ("sine-waves", 2, vec![90.0, 0.0]),

@@ -123,3 +123,63 @@ fn shipped_library_files_load_and_mesh() {
         assert!((900..=3200).contains(&n), "{stem}: {n} vertices");
     }
 }
+
+/// The classic egg-box is not developable; pressed into shape (the flat grid lifted onto the
+/// egg-box surface, the formed shape stress free by the full reset) it is the positive-Poisson
+/// classic: its in-plane Poisson ratio is positive in every direction, its bending Poisson
+/// ratio negative (synclastic), and the creases are folded as assigned.
+#[test]
+fn pressed_eggbox_has_a_positive_in_plane_poisson_ratio() {
+    use foldmat::analysis::{AnalysisSettings, analyze_stiffness};
+    use foldmat::homogenize::{HomogenizeSettings, PlasticReset, homogenize};
+    use foldmat::library::eggbox_grid::pressed_state;
+    use foldmat::mesh::mesh_pattern;
+    use foldmat::shell::energy::edge_angles;
+
+    let family = foldmat::library::family("eggbox-grid").unwrap();
+    let mut pattern = family.generate(&family.defaults()).unwrap();
+    pattern.mesh.target_edge_length = 1e-3;
+    let side = 0.01;
+    let (mesh, _) = mesh_pattern(&pattern).unwrap();
+    let state = pressed_state(&mesh, side, 0.3 * side);
+    let angles = edge_angles(&mesh, &state).unwrap();
+    for (e, edge) in mesh.edges.iter().enumerate() {
+        if let Some(c) = edge.crease {
+            assert!(
+                angles[e] * c.assignment.sign() > 0.1,
+                "crease edge {e}: angle {} vs {:?}",
+                angles[e],
+                c.assignment
+            );
+        }
+    }
+    let h = homogenize(
+        &mesh,
+        &pattern.material,
+        &state,
+        &HomogenizeSettings {
+            reset: PlasticReset::Full,
+            ..HomogenizeSettings::default()
+        },
+    )
+    .unwrap();
+    let a = analyze_stiffness(&h.stiffness, &AnalysisSettings::default()).unwrap();
+    // Measured: nu_mem = +0.95 along the crease lines (A12 / A22 of a near-mechanism; the rigid
+    // egg-box has +1), -0.56 along the diagonals; nu_bend = -0.95 along the lines (synclastic),
+    // the opposite signs of the Miura-ori (nu_mem < 0 everywhere, nu_bend > 0).
+    let s = &a.summary;
+    let along_lines = |deg: f64| {
+        let r = deg.rem_euclid(90.0);
+        r.min(90.0 - r) < 1.0
+    };
+    assert!(s.membrane_poisson_max.value > 0.5, "{s:?}");
+    assert!(along_lines(s.membrane_poisson_max.alpha_deg), "{s:?}");
+    assert!(s.bending_poisson_min.value < -0.5, "{s:?}");
+    assert!(along_lines(s.bending_poisson_min.alpha_deg), "{s:?}");
+    assert_eq!(
+        a.membrane_symmetry.class,
+        foldmat::analysis::symmetry::SymmetryClass::Tetragonal,
+        "{:?}",
+        a.membrane_symmetry
+    );
+}
