@@ -161,6 +161,15 @@ fn shifted_response(
     q.is_finite().then_some((v, q))
 }
 
+/// A crease-angle direction before orientation, scaling and ranking.
+struct Candidate {
+    eigen_index: usize,
+    eigenvalue: f64,
+    c: Vec<f64>,
+    combined_from: Vec<usize>,
+    source: ModeSource,
+}
+
 /// Why the crease modes could not be computed.
 #[derive(Debug, thiserror::Error)]
 pub enum ModeError {
@@ -234,17 +243,15 @@ pub fn crease_modes(
     // combination in its span that best matches the assignment (its eigenbasis is arbitrary:
     // the flat Miura-ori has a two-dimensional null space, of which only one direction folds
     // every crease as assigned).
-    let mut candidates: Vec<(usize, f64, Vec<f64>, Vec<usize>, ModeSource)> = raw
+    let mut candidates: Vec<Candidate> = raw
         .iter()
         .enumerate()
-        .map(|(i, c)| {
-            (
-                i,
-                pairs.values[i],
-                c.clone(),
-                vec![i],
-                ModeSource::Eigenmode,
-            )
+        .map(|(i, c)| Candidate {
+            eigen_index: i,
+            eigenvalue: pairs.values[i],
+            c: c.clone(),
+            combined_from: vec![i],
+            source: ModeSource::Eigenmode,
         })
         .collect();
     for cluster in degenerate_clusters(&pairs.values) {
@@ -272,17 +279,36 @@ pub fn crease_modes(
                 .iter()
                 .map(|&i| pairs.values[i])
                 .fold(f64::NEG_INFINITY, f64::max);
-            candidates.push((cluster[0], lambda, c, cluster.clone(), ModeSource::Cluster));
+            candidates.push(Candidate {
+                eigen_index: cluster[0],
+                eigenvalue: lambda,
+                c,
+                combined_from: cluster.clone(),
+                source: ModeSource::Cluster,
+            });
         }
     }
     let moments: Vec<f64> = lengths.iter().zip(&signs).map(|(l, s)| l * s).collect();
     let forces = crease_moment_forces(system, config, &moments)?;
     if let Some((v, quotient)) = shifted_response(system, &hess, &mass, pairs.shift, &forces) {
         let c = crease_rates(system, config, &v)?;
-        candidates.push((0, quotient, c, vec![], ModeSource::AssignmentResponse));
+        candidates.push(Candidate {
+            eigen_index: 0,
+            eigenvalue: quotient,
+            c,
+            combined_from: vec![],
+            source: ModeSource::AssignmentResponse,
+        });
     }
     let mut modes = Vec::new();
-    for (eigen_index, eigenvalue, mut c, combined_from, source) in candidates {
+    for Candidate {
+        eigen_index,
+        eigenvalue,
+        mut c,
+        combined_from,
+        source,
+    } in candidates
+    {
         let norm2 = weighted_dot(&c, &c);
         let rms = norm2.sqrt();
         if !(rms > 0.0) || !rms.is_finite() {
