@@ -32,6 +32,9 @@ fn homogenize_json_has_the_documented_fields() {
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
+    // A flat sheet is stress free: the auto reset keeps the paper's creases-only reset.
+    assert_eq!(v["plastic_reset"]["applied"], "creases-only", "{v}");
+    assert!(v["plastic_reset"]["fallback_reason"].is_null());
     let a = v["A"].as_array().unwrap();
     assert_eq!(a.len(), 3);
     let k = v["K"].as_array().unwrap();
@@ -178,11 +181,11 @@ fn rerun_flag_without_the_feature_warns_and_runs() {
 }
 
 /// The leafy (straight) design keeps facet stress after the creases-only reset, enough to make
-/// K indefinite even on a coarse mesh at 20 deg: `--reset auto` (the default) must fall back to
-/// the full reset, say why, and analyse a positive definite K; `--reset creases-only` must stop
+/// K indefinite even on a coarse mesh at 20 deg: `--reset auto` (the default) must take the
+/// full reset, say why, and analyse a positive definite K; `--reset creases-only` must stop
 /// with the analysis error and the hint.
 #[test]
-fn auto_reset_falls_back_to_the_full_reset_when_k_is_indefinite() {
+fn auto_reset_takes_the_full_reset_for_a_stressed_cell() {
     let common = [
         "run",
         "patterns/leafy-straight.toml",
@@ -203,7 +206,15 @@ fn auto_reset_falls_back_to_the_full_reset_when_k_is_indefinite() {
     let why = v["stiffness"]["plastic_reset"]["fallback_reason"]
         .as_str()
         .unwrap();
-    assert!(why.contains("not positive definite"), "{why}");
+    assert!(why.contains("facets keep stress"), "{why}");
+    assert!(
+        v["stiffness"]["plastic_reset"]["residual_energy_J"]
+            .as_f64()
+            .unwrap()
+            .abs()
+            < 1e-12,
+        "the full reset leaves the cell stress free: {v}"
+    );
     assert!(v.get("analysis_error").is_none(), "{v}");
     assert!(v["summary"].is_object(), "{v}");
 
