@@ -146,3 +146,27 @@ fn spiral_couples_stretching_and_bending() {
         r.analysis.coupling.ratio
     );
 }
+
+/// In-plane Poisson ratios (paper Sec. 6.3). Folding the Miura-ori shortens the projected sheet
+/// in every direction, and stretching it unfolds: nu_mem < 0 in every direction. Straight pleats
+/// are the closed-form exception: along the creases the projected length does not change with
+/// folding, and stretching along them contracts each facet across by the sheet's own Poisson
+/// ratio, which projects unchanged onto the cross direction: nu_mem(along) = nu = 0.3 exactly
+/// (measured 0.3 to 1e-12; asserted to 1e-6, the scale of the analysis' angle sampling), while
+/// across the pleats nu_mem is large and negative.
+#[test]
+fn poisson_ratios_of_miura_and_straight_pleats() {
+    let miura = folded("miura-ori");
+    let s = &miura.analysis.summary;
+    assert!(s.membrane_poisson_max.value < 0.0, "{s:?}");
+
+    let pleats = folded("pleats-straight");
+    let s = &pleats.analysis.summary;
+    assert!(
+        (s.membrane_poisson_max.value - 0.3).abs() < 1e-6,
+        "{:?}",
+        s.membrane_poisson_max
+    );
+    assert!(off_axis(s.membrane_poisson_max.alpha_deg) < 1.0);
+    assert!(s.membrane_poisson_min.value < -1.0, "{s:?}");
+}
