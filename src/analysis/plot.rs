@@ -1,5 +1,5 @@
 //! Headless figure of one analysed pattern, laid out like a row of paper Fig. 9:
-//! crease pattern, then polar plots of membrane stiffness, membrane Poisson ratio, bending
+//! the folded geometry (when given, [`folded`]), the crease pattern, then polar plots of membrane stiffness, membrane Poisson ratio, bending
 //! stiffness, bending Poisson ratio and stretch-bend coupling.
 //!
 //! - Polar plots use the pattern frame: alpha counter-clockwise from the x axis (to the right),
@@ -25,6 +25,9 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::polar::Profiles;
 use crate::lattice::Lattice;
+use crate::mesh::obj::TiledMesh;
+
+mod folded;
 use crate::mesh::Assignment;
 
 /// One crease of the pattern panel: a polyline in pattern coordinates \[m\] (it may leave the
@@ -50,6 +53,9 @@ pub struct PlotInput<'a> {
     pub profiles: &'a Profiles,
     /// Optional profiles drawn faded for comparison (e.g. the previous run).
     pub previous: Option<&'a Profiles>,
+    /// A tiled patch of the folded sheet for the first panel, and what it shows (e.g. "2 x 2
+    /// cells"); without it the panel is left out.
+    pub folded: Option<(&'a TiledMesh, &'a str)>,
 }
 
 /// Problems writing a plot.
@@ -108,7 +114,7 @@ const TITLE_H: f64 = 34.0;
 
 /// Size of the figure at scale 1 for the given input.
 fn figure_size(input: &PlotInput) -> (f64, f64) {
-    let panels = 5 + usize::from(input.lattice.is_some());
+    let panels = 5 + usize::from(input.lattice.is_some()) + usize::from(input.folded.is_some());
     let title = if input.title.is_some() { TITLE_H } else { 0.0 };
     (panels as f64 * PANEL_W, PANEL_H + title)
 }
@@ -321,6 +327,10 @@ fn draw_figure<DB: DrawingBackend>(
         y0 = TITLE_H;
     }
     let mut x0 = 0.0;
+    if let Some((mesh, subtitle)) = input.folded {
+        folded::draw_folded(&p, (x0, y0), mesh, subtitle)?;
+        x0 += PANEL_W;
+    }
     if let Some(lattice) = input.lattice {
         draw_pattern(&p, (x0, y0), &lattice, input.creases)?;
         x0 += PANEL_W;
@@ -883,6 +893,51 @@ mod tests {
         (lattice, creases, cur, prev)
     }
 
+    /// The folded-geometry panel adds one panel to the row and draws the shaded sheet: the
+    /// SVG holds one filled polygon per triangle of the patch (none is degenerate here).
+    #[test]
+    fn folded_panel_draws_every_triangle() {
+        use glam::DVec3;
+        let (lattice, creases, cur, _) = sample_input_parts();
+        let mesh = crate::mesh::PeriodicMesh::regular(lattice, 4, 4).unwrap();
+        let x: Vec<DVec3> = mesh
+            .rest_positions
+            .iter()
+            .map(|p| DVec3::new(p.x, p.y, 2e-3 * (std::f64::consts::TAU * p.x / 0.02).sin()))
+            .collect();
+        let patch = crate::mesh::obj::tile(
+            &mesh,
+            &x,
+            lattice.a.extend(0.0),
+            lattice.b.extend(0.0),
+            [2, 2],
+        );
+        let with = PlotInput {
+            title: None,
+            lattice: Some(lattice),
+            creases: &creases,
+            profiles: &cur,
+            previous: None,
+            folded: Some((&patch, "2 x 2 cells")),
+        };
+        let without = PlotInput {
+            folded: None,
+            ..with
+        };
+        assert_eq!(figure_size(&with).0, figure_size(&without).0 + PANEL_W);
+        let dir = std::env::temp_dir().join(format!("foldmat-plot-folded-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let count_polygons = |input: &PlotInput| {
+            let svg = dir.join("row.svg");
+            write_plot(&svg, input).unwrap();
+            let text = std::fs::read_to_string(&svg).unwrap();
+            text.matches("<polygon").count()
+        };
+        let extra = count_polygons(&with) - count_polygons(&without);
+        assert_eq!(extra, patch.triangles.len());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
     #[test]
     fn writes_png_and_svg() {
         let (lattice, creases, cur, prev) = sample_input_parts();
@@ -893,6 +948,7 @@ mod tests {
             creases: &creases,
             profiles: &cur,
             previous: Some(&prev),
+            folded: None,
         };
         let dir = std::env::temp_dir().join(format!("foldmat-plot-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

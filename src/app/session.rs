@@ -875,6 +875,7 @@ impl Session {
             creases: &creases,
             profiles: &a.profiles,
             previous: self.analysis_previous.as_ref().map(|p| &p.profiles),
+            folded: None,
         };
         match write_plot(path, &input) {
             Ok(()) => {

@@ -1,6 +1,9 @@
 //! The analysis summary shared by `analyze` and `run`: profiles, symmetry classes, coupling,
 //! centrosymmetry, and the Fig. 9-style plot.
 
+use foldmat::mesh::PeriodicMesh;
+use foldmat::mesh::obj::tile;
+use foldmat::shell::config::CellConfig;
 use std::path::Path;
 
 use anyhow::Context;
@@ -130,7 +133,16 @@ pub fn text(r: &Report) -> String {
 }
 
 /// Writes the Fig. 9-style row: crease pattern (when known) and the five polar plots.
-pub fn plot(path: &Path, r: &Report, pattern: Option<&Pattern>, title: &str) -> anyhow::Result<()> {
+/// Writes the Fig. 9-style row; with `folded` (the periodic mesh and a folded configuration)
+/// the row starts with a 2 x 2 patch of the folded sheet.
+pub fn plot(
+    path: &Path,
+    r: &Report,
+    pattern: Option<&Pattern>,
+    title: &str,
+    folded: Option<(&PeriodicMesh, &CellConfig)>,
+) -> anyhow::Result<()> {
+    let patch = folded.map(|(mesh, x)| tile(mesh, &x.positions, x.ta, x.tb, [2, 2]));
     let creases: Vec<PlotCrease> = pattern
         .map(|p| {
             p.creases
@@ -148,6 +160,7 @@ pub fn plot(path: &Path, r: &Report, pattern: Option<&Pattern>, title: &str) -> 
         creases: &creases,
         profiles: &r.analysis.profiles,
         previous: None,
+        folded: patch.as_ref().map(|m| (m, "2 x 2 cells")),
     };
     write_plot(path, &input).with_context(|| format!("writing {}", path.display()))
 }

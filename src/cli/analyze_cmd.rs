@@ -65,6 +65,7 @@ pub fn run(input: &Path, as_json: bool, plot_path: Option<&Path>) -> anyhow::Res
             &report,
             state.as_ref().and_then(|s| s.pattern.as_ref()),
             title,
+            state.as_ref().map(|s| (&s.mesh, &s.config)),
         )?;
     }
     if as_json {

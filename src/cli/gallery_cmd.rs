@@ -51,7 +51,14 @@ pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
                     "{stem}: folded to {:.0} deg, A {}, D {}",
                     row.fold_magnitude_deg, row.a_class, row.d_class
                 );
-                plot(&png, &report, Some(&p), &title).map_err(|e| e.to_string())?;
+                plot(
+                    &png,
+                    &report,
+                    Some(&p),
+                    &title,
+                    Some((&r.mesh, &r.homogenized.relaxed)),
+                )
+                .map_err(|e| e.to_string())?;
                 Ok((row, png))
             })();
             bar.inc(1);

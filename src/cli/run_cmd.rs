@@ -85,7 +85,13 @@ fn run_logged(
             s.pattern.as_ref().map_or("pattern", |p| p.name.as_str()),
             step.fold_magnitude_deg
         );
-        plot(p, report, s.pattern.as_ref(), &title)?;
+        plot(
+            p,
+            report,
+            s.pattern.as_ref(),
+            &title,
+            Some((&s.mesh, &h.relaxed)),
+        )?;
     }
     if as_json {
         let v = json!({
