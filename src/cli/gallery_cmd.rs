@@ -40,7 +40,7 @@ pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
                 if p.creases.is_empty() {
                     return Err("no creases to fold".into());
                 }
-                let r = run_pattern(&p, &settings, fold.full_reset)?;
+                let r = run_pattern(&p, &settings, fold.plastic_reset())?;
                 let row = SummaryRow::of(&stem, f64::NAN, &r);
                 let png = out.join(format!("{stem}.png"));
                 let report = Report {
@@ -51,7 +51,14 @@ pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
                     "{stem}: folded to {:.0} deg, A {}, D {}",
                     row.fold_magnitude_deg, row.a_class, row.d_class
                 );
-                plot(&png, &report, Some(&p), &title).map_err(|e| e.to_string())?;
+                plot(
+                    &png,
+                    &report,
+                    Some(&p),
+                    &title,
+                    Some((&r.mesh, &r.homogenized.relaxed)),
+                )
+                .map_err(|e| e.to_string())?;
                 Ok((row, png))
             })();
             bar.inc(1);

@@ -131,8 +131,12 @@ enum Command {
         /// Override the pattern's target edge length [m] (patterns only).
         #[arg(long, value_name = "METRES")]
         edge_length: Option<f64>,
-        /// Full plastic reset: the state becomes stress free (default: creases only).
-        #[arg(long)]
+        /// Plastic reset: `auto` (creases only unless that leaves K indefinite, then full),
+        /// `creases-only`, or `full` (the state becomes stress free).
+        #[arg(long, value_enum, default_value_t = foldmat::homogenize::PlasticReset::Auto)]
+        reset: foldmat::homogenize::PlasticReset,
+        /// Same as `--reset full`.
+        #[arg(long, conflicts_with = "reset")]
         full_reset: bool,
         /// Print one JSON object instead of text.
         #[arg(long)]
@@ -151,6 +155,10 @@ enum Command {
         /// List the families with their parameters and symmetry.
         #[arg(long)]
         list: bool,
+        /// eggbox-grid only: also write the pressed egg-box (the flat mesh lifted onto the
+        /// egg-box surface, depth 0.3 x side) as a cell state to homogenize.
+        #[arg(long, value_name = "FILE.json")]
+        pressed_state: Option<PathBuf>,
     },
     /// Open the desktop app: edit creases, watch the fold, live polar plots.
     View(view_cmd::ViewArgs),
@@ -212,15 +220,30 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Homogenize {
             input,
             edge_length,
+            reset,
             full_reset,
             json,
-        } => homogenize_cmd::run(&input, edge_length, full_reset, json),
+        } => {
+            let reset = if full_reset {
+                foldmat::homogenize::PlasticReset::Full
+            } else {
+                reset
+            };
+            homogenize_cmd::run(&input, edge_length, reset, json)
+        }
         Command::Pattern {
             name,
             params,
             output,
             list,
-        } => pattern_cmd::run(name.as_deref(), &params, output.as_deref(), list),
+            pressed_state,
+        } => pattern_cmd::run(
+            name.as_deref(),
+            &params,
+            output.as_deref(),
+            list,
+            pressed_state.as_deref(),
+        ),
         Command::View(args) => view_cmd::run(&args),
     }
 }

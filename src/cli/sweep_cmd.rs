@@ -124,6 +124,7 @@ pub fn run(
         step_scale: 30.0,
         edge_length: None,
         quiet,
+        reset: foldmat::homogenize::PlasticReset::Auto,
         full_reset: false,
         rerun: Default::default(),
     };
@@ -206,7 +207,7 @@ pub fn run(
                 .for_each_with(tx, |tx, (i, ((pattern, magnitude), &value))| {
                     let mut settings = fold.settings();
                     settings.target_magnitude_deg = *magnitude;
-                    let v = match run_pattern(pattern, &settings, fold.full_reset) {
+                    let v = match run_pattern(pattern, &settings, fold.plastic_reset()) {
                         Ok(r) => Variant {
                             row: SummaryRow::of(&pattern.name, value, &r),
                             analysis: logging

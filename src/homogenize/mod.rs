@@ -32,9 +32,44 @@ pub struct HomogenizeSettings {
     pub relax: NewtonSettings,
     /// Skip the relaxation (only for states known to be in equilibrium, e.g. in tests).
     pub skip_relaxation: bool,
-    /// Full plastic reset: the folded state becomes stress free (facets keep their folded
-    /// shape) instead of the creases-only reset of DESIGN §6.1. Off by default.
-    pub full_reset: bool,
+    /// Which plastic reset is applied before relaxing (DESIGN §6.1); [`PlasticReset::Auto`] by
+    /// default.
+    pub reset: PlasticReset,
+}
+
+/// The plastic reset applied to the folded state before homogenizing.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlasticReset {
+    /// The paper's reset (Sec. 5): crease rest angles := current angles; the facets keep their
+    /// flat rest metric and zero rest curvature, so facets bent or stretched during folding keep
+    /// their stress (relaxed, but not removed).
+    CreasesOnly,
+    /// The whole folded state becomes stress free: crease rest angles, facet rest metric and
+    /// rest curvature all := current (a sheet formed or annealed in its folded shape).
+    Full,
+    /// The paper's creases-only reset when it leaves the relaxed cell stress free (residual
+    /// energy below [`STRESS_FREE_ENERGY`] `E h |cell|`: an isometric fold, where both resets
+    /// agree) and K positive definite; otherwise the full reset, and the report says why.
+    /// Residual facet stress makes the creases-only K ill-posed: its geometric stiffness acts
+    /// on the quadratic bending and twist fields (growing like N L^2), so D depends on the
+    /// choice of cell (a three-fold tri-wing's D comes out 5 % anisotropic at every mesh
+    /// size, 0.7 % after the full reset) and can turn indefinite.
+    #[default]
+    Auto,
+}
+
+impl PlasticReset {
+    /// Name as written on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlasticReset::CreasesOnly => "creases-only",
+            PlasticReset::Full => "full",
+            PlasticReset::Auto => "auto",
+        }
+    }
 }
 
 impl Default for HomogenizeSettings {
@@ -46,7 +81,7 @@ impl Default for HomogenizeSettings {
                 ..NewtonSettings::default()
             },
             skip_relaxation: false,
-            full_reset: false,
+            reset: PlasticReset::Auto,
         }
     }
 }
@@ -96,7 +131,18 @@ pub struct Homogenized {
     pub factor_nnz: usize,
     /// Timings.
     pub timings: HomogenizeTimings,
+    /// The reset that was applied ([`PlasticReset::CreasesOnly`] or [`PlasticReset::Full`]).
+    pub reset: PlasticReset,
+    /// Why [`PlasticReset::Auto`] fell back to the full reset, if it did.
+    pub reset_fallback: Option<String>,
+    /// Elastic energy left in the relaxed, reset cell [J]: zero for a stress-free cell (after a
+    /// full reset, or an isometric fold), the facets' residual stress otherwise.
+    pub residual_energy: f64,
 }
+
+/// Residual energy per `E h |cell|` below which a reset cell counts as stress free (an RMS
+/// strain of about 1e-6): [`PlasticReset::Auto`] keeps the creases-only reset there.
+pub const STRESS_FREE_ENERGY: f64 = 1e-12;
 
 /// Why a homogenization failed.
 #[derive(Debug, thiserror::Error)]
@@ -173,12 +219,53 @@ pub fn canonicalize(mesh: &PeriodicMesh, config: &CellConfig) -> CellConfig {
 }
 
 /// Homogenizes a folded cell state into its plate stiffness (DESIGN §6).
+///
+/// With [`PlasticReset::Auto`] the creases-only reset is tried first; when it leaves residual
+/// facet stress, an indefinite fluctuation Hessian or a K that is not positive definite
+/// (checked as the analysis checks it), the state is homogenized again after the full reset
+/// and `reset_fallback` says why.
 pub fn homogenize(
     mesh: &PeriodicMesh,
     material: &Material,
     state: &CellConfig,
     settings: &HomogenizeSettings,
 ) -> Result<Homogenized, HomogenizeError> {
+    let once = |reset| homogenize_with_reset(mesh, material, state, settings, reset);
+    match settings.reset {
+        PlasticReset::CreasesOnly => once(PlasticReset::CreasesOnly),
+        PlasticReset::Full => once(PlasticReset::Full),
+        PlasticReset::Auto => {
+            let scale =
+                material.youngs_modulus * material.thickness * mesh.lattice.signed_area().abs();
+            let reason = match once(PlasticReset::CreasesOnly) {
+                Ok(h) if h.residual_energy > STRESS_FREE_ENERGY * scale => format!(
+                    "the facets keep stress (residual elastic energy {:.3e} J = {:.1e} E h |cell|), which makes the creases-only K depend on the cell",
+                    h.residual_energy,
+                    h.residual_energy / scale
+                ),
+                Ok(h) => match crate::analysis::check_positive_definite(&h.stiffness) {
+                    Ok(()) => return Ok(h),
+                    Err(e) => e.to_string(),
+                },
+                Err(e @ HomogenizeError::Indefinite { .. }) => e.to_string(),
+                Err(e) => return Err(e),
+            };
+            let mut h = once(PlasticReset::Full)?;
+            h.reset_fallback = Some(reason);
+            Ok(h)
+        }
+    }
+}
+
+/// [`homogenize`] with one definite reset (`Auto` is treated as `CreasesOnly`).
+fn homogenize_with_reset(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    state: &CellConfig,
+    settings: &HomogenizeSettings,
+    reset: PlasticReset,
+) -> Result<Homogenized, HomogenizeError> {
+    let full_reset = reset == PlasticReset::Full;
     let t_total = Instant::now();
     let mut timings = HomogenizeTimings::default();
     if state.positions.len() != mesh.vertex_count() {
@@ -201,7 +288,7 @@ pub fn homogenize(
     let config = canonicalize(mesh, state);
     let angles = edge_angles(mesh, &config)?;
     let mut energy = ShellEnergy::new(mesh, *material, settings.crease_model, Some(&angles))?;
-    if settings.full_reset {
+    if full_reset {
         energy.make_stress_free_at(&config)?;
     }
     timings.reset = t.elapsed().as_secs_f64();
@@ -230,7 +317,9 @@ pub fn homogenize(
     let t = Instant::now();
     let mut grad = vec![0.0; ndofs];
     let mut hess = vec![0.0; system.pattern().nnz()];
-    system.evaluate(&relaxed, Order::Hessian, &mut grad, Some(&mut hess))?;
+    let residual_energy = system
+        .evaluate(&relaxed, Order::Hessian, &mut grad, Some(&mut hess))?
+        .total();
     timings.assemble = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let inertia = match ldlt.factorize(&hess) {
@@ -347,6 +436,13 @@ pub fn homogenize(
         fluctuation_unknowns: ndofs,
         factor_nnz: ldlt.factor_nnz(),
         timings,
+        reset: if full_reset {
+            PlasticReset::Full
+        } else {
+            PlasticReset::CreasesOnly
+        },
+        reset_fallback: None,
+        residual_energy,
     })
 }
 

@@ -3,6 +3,7 @@
 
 use foldmat::analysis::symmetry::SymmetryClass;
 use foldmat::fold::FoldSettings;
+use foldmat::homogenize::PlasticReset;
 use foldmat::pattern::Pattern;
 use foldmat::pipeline::{PatternResult, run_pattern};
 
@@ -17,7 +18,7 @@ fn folded(name: &str) -> PatternResult {
         target_magnitude_deg: 30.0,
         ..FoldSettings::default()
     };
-    run_pattern(&p, &s, false).unwrap_or_else(|e| panic!("{name}: {e}"))
+    run_pattern(&p, &s, PlasticReset::Auto).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// Distance of an angle from the nearest multiple of 90 degrees.
@@ -89,4 +90,83 @@ fn centrosymmetric_folded_states_have_no_stretch_bend_coupling() {
         "curved Miura |B| ratio {}",
         r.analysis.coupling.ratio
     );
+}
+
+/// Paper Sec. 6.1: three-fold rotational symmetry makes A and D isotropic. The tri-wing's crease
+/// modes come in symmetry-breaking degenerate pairs; the assignment response is the symmetric
+/// direction, and the auto reset removes the residual facet stress (with it, D is 5-8 % off
+/// isotropic at any mesh size). Measured here: A 0.5 %, D 0.5 % from isotropic (tolerance 2 %,
+/// the analysis default; a flat sheet's own discretization anisotropy is 0.7 %).
+#[test]
+fn three_fold_tri_wing_is_isotropic_in_stretching_and_bending() {
+    let r = folded("mitani-tri-wing");
+    for (block, sym) in [
+        ("A", &r.analysis.membrane_symmetry),
+        ("D", &r.analysis.bending_symmetry),
+    ] {
+        assert_eq!(sym.class, SymmetryClass::Isotropic, "{block}: {sym:?}");
+    }
+    // Not trivially so: the in-plane Poisson ratio is the same negative value everywhere.
+    let s = &r.analysis.summary;
+    assert!(s.membrane_poisson_max.value < -0.2, "{s:?}");
+    assert!(s.membrane_poisson_max.value - s.membrane_poisson_min.value < 0.05);
+}
+
+/// Four-fold rotational symmetry makes A and D tetragonal (and not isotropic). Curved squares,
+/// measured here: tetragonal deviation A 1.6 %, D 2.1 %, isotropic deviation 34 % and 21 %.
+/// Tolerance 3 %: the unstructured mesh is not four-fold symmetric, and the fold of this
+/// non-isometric design (peak strain 1.4 %) carries that into K at a few percent.
+#[test]
+fn four_fold_curved_squares_are_tetragonal_not_isotropic() {
+    let r = folded("curved-squares");
+    for (block, sym) in [
+        ("A", &r.analysis.membrane_symmetry),
+        ("D", &r.analysis.bending_symmetry),
+    ] {
+        assert!(sym.deviation.tetragonal < 0.03, "{block}: {sym:?}");
+        assert!(sym.deviation.isotropic > 0.1, "{block}: {sym:?}");
+    }
+}
+
+/// A Lukasheva-style spiral (three-fold, chiral) is not centrosymmetric and couples stretching
+/// to bending: |B| / sqrt(|A| |D|) = 0.17 here, against 5e-3 of mesh noise on the
+/// centrosymmetric Miura-ori.
+#[test]
+fn spiral_couples_stretching_and_bending() {
+    let r = folded("spiral-3");
+    assert!(
+        !r.centrosymmetry.centrosymmetric,
+        "d_avg/L = {}",
+        r.centrosymmetry.d_avg_over_l
+    );
+    assert!(!r.analysis.coupling.vanishes);
+    assert!(
+        r.analysis.coupling.ratio > 0.05,
+        "|B| ratio {}",
+        r.analysis.coupling.ratio
+    );
+}
+
+/// In-plane Poisson ratios (paper Sec. 6.3). Folding the Miura-ori shortens the projected sheet
+/// in every direction, and stretching it unfolds: nu_mem < 0 in every direction. Straight pleats
+/// are the closed-form exception: along the creases the projected length does not change with
+/// folding, and stretching along them contracts each facet across by the sheet's own Poisson
+/// ratio, which projects unchanged onto the cross direction: nu_mem(along) = nu = 0.3 exactly
+/// (measured 0.3 to 1e-12; asserted to 1e-6, the scale of the analysis' angle sampling), while
+/// across the pleats nu_mem is large and negative.
+#[test]
+fn poisson_ratios_of_miura_and_straight_pleats() {
+    let miura = folded("miura-ori");
+    let s = &miura.analysis.summary;
+    assert!(s.membrane_poisson_max.value < 0.0, "{s:?}");
+
+    let pleats = folded("pleats-straight");
+    let s = &pleats.analysis.summary;
+    assert!(
+        (s.membrane_poisson_max.value - 0.3).abs() < 1e-6,
+        "{:?}",
+        s.membrane_poisson_max
+    );
+    assert!(off_axis(s.membrane_poisson_max.alpha_deg) < 1.0);
+    assert!(s.membrane_poisson_min.value < -1.0, "{s:?}");
 }
