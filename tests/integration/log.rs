@@ -194,6 +194,30 @@ fn log_short_fold_into_memory_and_read_back_entities_and_steps() {
     }
 }
 
+#[test]
+fn log_failed_sweep_point_keeps_its_index() {
+    let k = isotropic_sheet();
+    let analysis = analyze_stiffness(&k, &AnalysisSettings::default()).unwrap();
+    let (mut log, storage) = RunLogger::memory().unwrap();
+    log.log_sweep_point("gamma", 50.0, &analysis.profiles, &k);
+    log.log_sweep_failure("gamma", 60.0, "folding: step 3 failed");
+    log.log_sweep_point("gamma", 70.0, &analysis.profiles, &k);
+    assert_eq!(log.finish_status(), Ok(()));
+    let back = ReadBack::of(&storage.take());
+    assert_eq!(
+        back.times("sweep/gamma/value", "sweep_gamma"),
+        BTreeSet::from([0, 1, 2])
+    );
+    assert_eq!(
+        back.times("sweep/gamma/error", "sweep_gamma"),
+        BTreeSet::from([1])
+    );
+    assert_eq!(
+        back.times("sweep/gamma/k_mem_max", "sweep_gamma"),
+        BTreeSet::from([0, 2])
+    );
+}
+
 fn decode_rrd(path: &Path) -> Vec<LogMsg> {
     let file = std::fs::File::open(path).unwrap();
     DecoderApp::decode_eager(BufReader::new(file))
