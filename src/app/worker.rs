@@ -15,7 +15,7 @@ use crate::fold::metrics::membrane_rest;
 use crate::fold::{
     CreaseMode, FoldError, FoldOutcome, FoldSettings, FoldStep, StopReason, crease_modes, fold,
 };
-use crate::homogenize::{HomogenizeSettings, homogenize};
+use crate::homogenize::{HomogenizeSettings, PlasticReset, homogenize};
 use crate::log::RunLogger;
 use crate::material::Material;
 use crate::mesh::PeriodicMesh;
@@ -343,6 +343,9 @@ pub struct AnalysisResult {
     pub coupling_ratio: f64,
     /// Centrosymmetry: d_avg / L and the verdict, or why it failed.
     pub centrosymmetry: Result<(f64, bool), String>,
+    /// The plastic reset the auto policy applied, and whether it had to leave the paper's
+    /// creases-only reset.
+    pub reset: (PlasticReset, bool),
     /// Wall time of the analysis [s].
     pub time_s: f64,
 }
@@ -382,6 +385,7 @@ pub fn analyze(req: &AnalysisRequest) -> Result<AnalysisResult, String> {
         ),
         coupling_ratio: a.coupling.ratio,
         centrosymmetry: centro,
+        reset: (h.reset, h.reset_fallback.is_some()),
         time_s: t.elapsed().as_secs_f64(),
     })
 }

@@ -129,6 +129,13 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) {
         "coupling |B| / sqrt(|A||D|) = {:.2e}",
         a.coupling_ratio
     ));
+    ui.label(match a.reset {
+        (reset, false) => format!("plastic reset: {}", reset.name()),
+        (reset, true) => format!(
+            "plastic reset: {} (the facets keep stress after the creases-only reset)",
+            reset.name()
+        ),
+    });
     match &a.centrosymmetry {
         Ok((d, yes)) => ui.label(format!(
             "centrosymmetry: d_avg / L = {d:.2e}: {}",
