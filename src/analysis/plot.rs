@@ -289,6 +289,27 @@ impl<DB: DrawingBackend> Painter<'_, DB> {
         }
     }
 
+    /// A panel's title and, below it, its subtitle (unit or what is shown), centred.
+    fn panel_header(&self, origin: Pt, title: &str, subtitle: &str) -> Result<(), PlotError> {
+        let cx = origin.0 + PANEL_W / 2.0;
+        self.text(
+            title,
+            (cx, origin.1 + 16.0),
+            14.5,
+            TEXT,
+            HPos::Center,
+            VPos::Center,
+        )?;
+        self.text(
+            subtitle,
+            (cx, origin.1 + 35.0),
+            12.0,
+            SUBTLE,
+            HPos::Center,
+            VPos::Center,
+        )
+    }
+
     fn text(
         &self,
         s: &str,
@@ -435,29 +456,13 @@ fn draw_polar<DB: DrawingBackend>(
     let (step, rings) = nice_rings(max);
     let r_max = step * rings as f64;
 
-    // Titles.
-    p.text(
-        title,
-        (cx, oy + 16.0),
-        14.5,
-        TEXT,
-        HPos::Center,
-        VPos::Center,
-    )?;
     let sub = match (exp, unit) {
         (0, "-") => "[-]".to_string(),
         (0, u) => format!("[{u}]"),
         (e, "-") => format!("[\u{d7}10{}]", superscript(e)),
         (e, u) => format!("[\u{d7}10{} {u}]", superscript(e)),
     };
-    p.text(
-        &sub,
-        (cx, oy + 35.0),
-        12.0,
-        SUBTLE,
-        HPos::Center,
-        VPos::Center,
-    )?;
+    p.panel_header(origin, title, &sub)?;
 
     // Grid: spokes every 30 degrees, rings.
     for k in 0..12 {
@@ -715,23 +720,12 @@ fn draw_pattern<DB: DrawingBackend>(
     creases: &[PlotCrease],
 ) -> Result<(), PlotError> {
     let (ox, oy) = origin;
-    p.text(
-        "Crease pattern",
-        (ox + PANEL_W / 2.0, oy + 16.0),
-        14.5,
-        TEXT,
-        HPos::Center,
-        VPos::Center,
-    )?;
     let la = lattice.a.length();
     let lb = lattice.b.length();
-    p.text(
+    p.panel_header(
+        origin,
+        "Crease pattern",
         &format!("cell |a| = {} mm, |b| = {} mm", fmt_mm(la), fmt_mm(lb)),
-        (ox + PANEL_W / 2.0, oy + 35.0),
-        12.0,
-        SUBTLE,
-        HPos::Center,
-        VPos::Center,
     )?;
     let corners = [DVec2::ZERO, lattice.a, lattice.a + lattice.b, lattice.b];
     let (mut lo, mut hi) = (corners[0], corners[0]);

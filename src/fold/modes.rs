@@ -84,29 +84,39 @@ pub enum ModeSource {
 /// advances the crease angles by about 30 c, i.e. an RMS of 30 mrad (1.7 degrees).
 pub const MODE_RMS: f64 = 1e-3;
 
+/// Calls `f(i, dof, d theta_i / d dof)` for every crease edge `i` (in
+/// `ShellSystem::crease_edges` order) and every reduced unknown its dihedral angle depends on:
+/// the entries of the crease Jacobian J at `config`.
+fn for_each_jacobian_entry(
+    system: &ShellSystem,
+    config: &CellConfig,
+    mut f: impl FnMut(usize, usize, f64),
+) -> Result<(), crate::shell::ShellError> {
+    let dofs = system.dofs();
+    for i in 0..system.crease_edges().len() {
+        let cs = system.crease_stencil(i);
+        let (_, g) = dihedral::angle_gradient(&config.corners(cs))?;
+        for (k, c) in cs.iter().enumerate() {
+            for axis in 0..3 {
+                let (terms, n) = dofs.corner_terms(*c, axis);
+                for t in &terms[..n] {
+                    f(i, t.dof as usize, g[3 * k + axis] * t.coef);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// J v: the first-order crease-angle change of a reduced displacement v.
 pub fn crease_rates(
     system: &ShellSystem,
     config: &CellConfig,
     v: &[f64],
 ) -> Result<Vec<f64>, crate::shell::ShellError> {
-    let dofs = system.dofs();
-    (0..system.crease_edges().len())
-        .map(|i| {
-            let cs = system.crease_stencil(i);
-            let (_, g) = dihedral::angle_gradient(&config.corners(cs))?;
-            let mut rate = 0.0;
-            for (k, c) in cs.iter().enumerate() {
-                for axis in 0..3 {
-                    let (terms, n) = dofs.corner_terms(*c, axis);
-                    for t in &terms[..n] {
-                        rate += g[3 * k + axis] * t.coef * v[t.dof as usize];
-                    }
-                }
-            }
-            Ok(rate)
-        })
-        .collect()
+    let mut rates = vec![0.0; system.crease_edges().len()];
+    for_each_jacobian_entry(system, config, |i, dof, j| rates[i] += j * v[dof])?;
+    Ok(rates)
 }
 
 /// J^T w: the generalized forces of crease moments `w` (one per crease edge, in
@@ -116,21 +126,9 @@ pub fn crease_moment_forces(
     config: &CellConfig,
     w: &[f64],
 ) -> Result<Vec<f64>, crate::shell::ShellError> {
-    let dofs = system.dofs();
-    let mut f = vec![0.0; dofs.len()];
-    for (i, &wi) in w.iter().enumerate() {
-        let cs = system.crease_stencil(i);
-        let (_, g) = dihedral::angle_gradient(&config.corners(cs))?;
-        for (k, c) in cs.iter().enumerate() {
-            for axis in 0..3 {
-                let (terms, n) = dofs.corner_terms(*c, axis);
-                for t in &terms[..n] {
-                    f[t.dof as usize] += wi * g[3 * k + axis] * t.coef;
-                }
-            }
-        }
-    }
-    Ok(f)
+    let mut forces = vec![0.0; system.dofs().len()];
+    for_each_jacobian_entry(system, config, |i, dof, j| forces[dof] += j * w[i])?;
+    Ok(forces)
 }
 
 /// The response `(H - sigma M)^{-1} f` and its Rayleigh quotient `v^T H v / v^T M v`; `None`

@@ -11,9 +11,8 @@
 
 use glam::DVec3;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, VPos};
 
-use super::{PANEL_H, PANEL_W, Painter, PlotError, Pt, SUBTLE, TEXT};
+use super::{PANEL_H, PANEL_W, Painter, PlotError, Pt};
 use crate::mesh::obj::TiledMesh;
 
 const AZIMUTH_DEG: f64 = -60.0;
@@ -45,22 +44,7 @@ pub(super) fn draw_folded<DB: DrawingBackend>(
     subtitle: &str,
 ) -> Result<(), PlotError> {
     let (ox, oy) = origin;
-    p.text(
-        "Folded geometry",
-        (ox + PANEL_W / 2.0, oy + 16.0),
-        14.5,
-        TEXT,
-        HPos::Center,
-        VPos::Center,
-    )?;
-    p.text(
-        subtitle,
-        (ox + PANEL_W / 2.0, oy + 35.0),
-        12.0,
-        SUBTLE,
-        HPos::Center,
-        VPos::Center,
-    )?;
+    p.panel_header(origin, "Folded geometry", subtitle)?;
     let (right, up, toward) = view_frame();
     let light = (toward + 0.6 * up - 0.5 * right).normalize();
     let screen: Vec<(f64, f64)> = mesh
