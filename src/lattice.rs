@@ -1,4 +1,4 @@
-//! The periodic lattice of a unit cell: two vectors `a`, `b` in pattern coordinates [m].
+//! The periodic lattice of a unit cell: two vectors `a`, `b` in pattern coordinates \[m\].
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -7,14 +7,14 @@ use serde::{Deserialize, Serialize};
 /// `u, v` in [0, 1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Lattice {
-    /// First lattice vector [m].
+    /// First lattice vector \[m\].
     pub a: DVec2,
-    /// Second lattice vector [m].
+    /// Second lattice vector \[m\].
     pub b: DVec2,
 }
 
 impl Lattice {
-    /// Signed cell area a x b [m^2]; positive for a right-handed lattice.
+    /// Signed cell area a x b \[m^2\]; positive for a right-handed lattice.
     pub fn signed_area(&self) -> f64 {
         self.a.perp_dot(self.b)
     }
@@ -35,7 +35,7 @@ impl Lattice {
         ij[0] as f64 * self.a + ij[1] as f64 * self.b
     }
 
-    /// Perimeter 2 (|a| + |b|) of the cell [m] (the paper's "boundary length" L, Sec. 6.2).
+    /// Perimeter 2 (|a| + |b|) of the cell \[m\] (the paper's "boundary length" L, Sec. 6.2).
     pub fn perimeter(&self) -> f64 {
         2.0 * (self.a.length() + self.b.length())
     }

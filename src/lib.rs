@@ -1,5 +1,5 @@
 //! foldmat: fold a periodic origami crease pattern with a discrete-shell simulation and
-//! homogenize the folded cell into a Kirchhoff-plate stiffness K = [[A, B], [B^T, D]].
+//! homogenize the folded cell into a Kirchhoff-plate stiffness K = [\[A, B\], \[B^T, D\]].
 //!
 //! See `DESIGN.md` (shared) and the README for the conventions; the method is that of the
 //! origami-homogenization paper, whose equation numbers the rustdoc cites.

@@ -2,18 +2,18 @@
 
 use serde::{Deserialize, Serialize};
 
-/// An isotropic sheet: Young's modulus `E` [Pa], Poisson ratio `nu` [-], thickness `h` [m].
+/// An isotropic sheet: Young's modulus `E` \[Pa\], Poisson ratio `nu` \[-\], thickness `h` \[m\].
 ///
 /// Defaults model the paper's prototypes (polymer paper, DESIGN §2): E = 3 GPa, nu = 0.3,
 /// h = 0.15 mm.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
-    /// Young's modulus E [Pa].
+    /// Young's modulus E \[Pa\].
     pub youngs_modulus: f64,
-    /// Poisson ratio nu [-], in (-1, 0.5).
+    /// Poisson ratio nu \[-\], in (-1, 0.5).
     pub poisson_ratio: f64,
-    /// Sheet thickness h [m].
+    /// Sheet thickness h \[m\].
     pub thickness: f64,
 }
 
@@ -28,24 +28,24 @@ impl Default for Material {
 }
 
 impl Material {
-    /// Shear modulus mu = E / (2 (1 + nu)) [Pa].
+    /// Shear modulus mu = E / (2 (1 + nu)) \[Pa\].
     pub fn mu(&self) -> f64 {
         self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
     }
 
-    /// Plane-stress Lamé parameter lambda = E nu / (1 - nu^2) [Pa].
+    /// Plane-stress Lamé parameter lambda = E nu / (1 - nu^2) \[Pa\].
     pub fn lambda_plane_stress(&self) -> f64 {
         let nu = self.poisson_ratio;
         self.youngs_modulus * nu / (1.0 - nu * nu)
     }
 
-    /// Plate bending modulus D = E h^3 / (12 (1 - nu^2)) [N m].
+    /// Plate bending modulus D = E h^3 / (12 (1 - nu^2)) \[N m\].
     pub fn bending_modulus(&self) -> f64 {
         let nu = self.poisson_ratio;
         self.youngs_modulus * self.thickness.powi(3) / (12.0 * (1.0 - nu * nu))
     }
 
-    /// Plane-stress stiffness Q = E/(1-nu^2) [[1,nu,0],[nu,1,0],[0,0,(1-nu)/2]] [Pa], engineering shear.
+    /// Plane-stress stiffness Q = E/(1-nu^2) [\[1,nu,0\],\[nu,1,0\],\[0,0,(1-nu)/2\]] \[Pa\], engineering shear.
     pub fn plane_stress_matrix(&self) -> [[f64; 3]; 3] {
         let nu = self.poisson_ratio;
         let c = self.youngs_modulus / (1.0 - nu * nu);

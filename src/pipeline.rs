@@ -26,7 +26,7 @@ pub struct PatternResult {
     pub analysis: StiffnessAnalysis,
     /// Centrosymmetry of the relaxed folded cell.
     pub centrosymmetry: CentrosymmetryReport,
-    /// Wall time of the whole pipeline [s].
+    /// Wall time of the whole pipeline \[s\].
     pub time_s: f64,
 }
 
@@ -82,29 +82,29 @@ pub struct SummaryRow {
     pub value: f64,
     /// Mesh vertices.
     pub vertices: usize,
-    /// Folding magnitude reached [deg].
+    /// Folding magnitude reached \[deg\].
     pub fold_magnitude_deg: f64,
-    /// Largest membrane strain of the folded state [-].
+    /// Largest membrane strain of the folded state \[-\].
     pub max_membrane_strain: f64,
-    /// Fold time [s].
+    /// Fold time \[s\].
     pub fold_time_s: f64,
-    /// Largest / smallest directional membrane stiffness [N/m] and their directions [deg].
+    /// Largest / smallest directional membrane stiffness \[N/m\] and their directions \[deg\].
     pub k_mem_max: f64,
     pub k_mem_max_deg: f64,
     pub k_mem_min: f64,
     pub k_mem_min_deg: f64,
-    /// Largest / smallest directional bending stiffness [N m] and their directions [deg].
+    /// Largest / smallest directional bending stiffness \[N m\] and their directions \[deg\].
     pub k_bend_max: f64,
     pub k_bend_max_deg: f64,
     pub k_bend_min: f64,
     pub k_bend_min_deg: f64,
-    /// Membrane Poisson ratio extremes [-].
+    /// Membrane Poisson ratio extremes \[-\].
     pub nu_mem_min: f64,
     pub nu_mem_max: f64,
-    /// Bending Poisson ratio extremes [-].
+    /// Bending Poisson ratio extremes \[-\].
     pub nu_bend_min: f64,
     pub nu_bend_max: f64,
-    /// |B| / sqrt(|A| |D|) [-].
+    /// |B| / sqrt(|A| |D|) \[-\].
     pub coupling_ratio: f64,
     /// Plastic reset applied before homogenizing (`creases-only` or `full`).
     pub reset: String,

@@ -41,9 +41,9 @@ pub struct CreaseEdgeRecord {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshRecord {
-    /// Lattice vectors [m].
+    /// Lattice vectors \[m\].
     pub lattice: crate::lattice::Lattice,
-    /// Rest positions of master vertices [m].
+    /// Rest positions of master vertices \[m\].
     pub rest_positions: Vec<glam::DVec2>,
     /// Triangles as corners.
     pub triangles: Vec<[Corner; 3]>,

@@ -1,10 +1,10 @@
-//! The homogenized plate stiffness K = [[A, B], [B^T, D]] (paper eq. 16).
+//! The homogenized plate stiffness K = [\[A, B\], \[B^T, D\]] (paper eq. 16).
 
 use serde::{Deserialize, Serialize};
 
 /// Plate stiffness per unit projected area in the strain convention of DESIGN §2,
 /// s = (eps_xx, eps_yy, gamma_xy, k_xx, k_yy, k_xy) with engineering shear and twist:
-/// A [N/m], B [N], D [N m], about the reference plane `z = reference_plane_z`.
+/// A \[N/m\], B \[N\], D \[N m\], about the reference plane `z = reference_plane_z`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlateStiffness {
     /// The full 6x6 matrix, row major.
@@ -36,17 +36,17 @@ impl PlateStiffness {
         m
     }
 
-    /// Membrane stiffness A [N/m] (paper eq. 21).
+    /// Membrane stiffness A \[N/m\] (paper eq. 21).
     pub fn a(&self) -> [[f64; 3]; 3] {
         self.block(0, 0)
     }
 
-    /// Stretch-bend coupling B [N]: B_ij = K_i(j+3) (paper eq. 21).
+    /// Stretch-bend coupling B \[N\]: B_ij = K_i(j+3) (paper eq. 21).
     pub fn b(&self) -> [[f64; 3]; 3] {
         self.block(0, 3)
     }
 
-    /// Bending stiffness D [N m] (paper eq. 21).
+    /// Bending stiffness D \[N m\] (paper eq. 21).
     pub fn d(&self) -> [[f64; 3]; 3] {
         self.block(3, 3)
     }

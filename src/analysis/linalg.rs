@@ -232,7 +232,7 @@ pub(crate) fn sym_eigen3(a: &M3) -> ([f64; 3], M3) {
     (vals, vecs)
 }
 
-/// Minimizes a continuous function on `[lo, hi]` by golden-section search to absolute
+/// Minimizes a continuous function on `\[lo, hi\]` by golden-section search to absolute
 /// tolerance `tol`; returns `(x, f(x))`.
 pub(crate) fn golden_min(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64, tol: f64) -> (f64, f64) {
     let g = 0.5 * (5f64.sqrt() - 1.0);

@@ -1,6 +1,7 @@
 //! Headless figure of one analysed pattern, laid out like a row of paper Fig. 9:
-//! the folded geometry (when given, [`folded`]), the crease pattern, then polar plots of membrane stiffness, membrane Poisson ratio, bending
-//! stiffness, bending Poisson ratio and stretch-bend coupling.
+//! the folded geometry (when given; module `folded`), the crease pattern, then polar plots of
+//! membrane stiffness, membrane Poisson ratio, bending stiffness, bending Poisson ratio and
+//! stretch-bend coupling.
 //!
 //! - Polar plots use the pattern frame: alpha counter-clockwise from the x axis (to the right),
 //!   90 degrees up. The radius is the value; rings are labelled in the panel's unit (a power of

@@ -123,7 +123,7 @@ impl Compliance {
     ///   `eps(alpha) = 1` by construction; likewise for curvature.
     /// - Coupling (eq. 29): `eta = sqrt(k_xx^2 + k_yy^2 + 2 k_t^2)` of the curvature part of
     ///   `s*_mem` (unit stretch), where `k_t = k_xy / 2` is the *tensor* twist component.
-    ///   That is the Frobenius norm of the curvature tensor `[[k_xx, k_t], [k_t, k_yy]]`,
+    ///   That is the Frobenius norm of the curvature tensor `[\[k_xx, k_t\], \[k_t, k_yy\]]`,
     ///   which is what the paper calls "the magnitude of the curvature tensor" (Fig. 7) and is
     ///   invariant under rotations of the frame. Read with the engineering twist `k_xy` of
     ///   eq. 15 literally, eq. 29 would weigh twist four times too much and would not be

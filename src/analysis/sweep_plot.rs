@@ -12,9 +12,9 @@ use super::plot::{FONT, PlotError, register_font};
 pub struct SweepSeries {
     /// Swept values (x).
     pub x: Vec<f64>,
-    /// Largest and smallest directional membrane stiffness [N/m].
+    /// Largest and smallest directional membrane stiffness \[N/m\].
     pub membrane: (Vec<f64>, Vec<f64>),
-    /// Largest and smallest directional bending stiffness [N m].
+    /// Largest and smallest directional bending stiffness \[N m\].
     pub bending: (Vec<f64>, Vec<f64>),
 }
 

@@ -13,7 +13,7 @@
 //! - **isotropic** (eq. 30): distance from `M` to the span of the two isotropic projectors
 //!   (`J = (1,1,0)(1,1,0)^T / 2` and `I - J`); no search needed.
 //! - **tetragonal** (eq. 31): `min_theta` of the distance from `M(theta)` to matrices of the
-//!   form `[[a, b, 0], [b, a, 0], [0, 0, c]]`, i.e.
+//!   form `[\[a, b, 0\], \[b, a, 0\], \[0, 0, c\]]`, i.e.
 //!   `sqrt((M11 - M22)^2 / 2 + 2 M13^2 + 2 M23^2)`.
 //! - **orthotropic** (eq. 32): `min_theta sqrt(2 M13^2 + 2 M23^2)`.
 //! - **anisotropic** (eq. 33): anything else.

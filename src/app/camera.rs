@@ -14,11 +14,11 @@ pub struct OrbitCamera {
     pub target: Vec3,
     /// Distance from the target.
     pub distance: f32,
-    /// Rotation about +z [rad].
+    /// Rotation about +z \[rad\].
     pub yaw: f32,
-    /// Elevation above the sheet plane [rad], in (-pi/2, pi/2).
+    /// Elevation above the sheet plane \[rad\], in (-pi/2, pi/2).
     pub pitch: f32,
-    /// Vertical field of view [rad].
+    /// Vertical field of view \[rad\].
     pub fov_y: f32,
 }
 
@@ -49,7 +49,7 @@ impl OrbitCamera {
         glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Z)
     }
 
-    /// Projection matrix for wgpu (depth in [0, 1]).
+    /// Projection matrix for wgpu (depth in \[0, 1\]).
     pub fn projection(&self, aspect: f32) -> Mat4 {
         let near = (self.distance * 0.01).max(1e-6);
         let far = self.distance * 100.0;
@@ -84,7 +84,7 @@ impl OrbitCamera {
     }
 
     /// Aims at the origin (the 3D scene is centred there, see [`super::scene`]) from a distance
-    /// that shows an `n[0] x n[1]` patch of the cell whole.
+    /// that shows an `n\[0\] x n\[1\]` patch of the cell whole.
     pub fn frame_cell(&mut self, lattice: &Lattice, n: [usize; 2]) {
         let size = (lattice.a * n[0] as f64).length() + (lattice.b * n[1] as f64).length();
         self.target = Vec3::ZERO;

@@ -25,7 +25,7 @@ pub enum Command {
     MovePoint {
         /// The point.
         point: super::state::PointRef,
-        /// Where to [m].
+        /// Where to \[m\].
         to: DVec2,
     },
     /// Sets both lattice vectors (creases follow affinely).
@@ -45,7 +45,7 @@ pub enum Command {
     },
     /// Starts dragging a point or a lattice handle (the drag is one undo step).
     BeginDrag(DragTarget),
-    /// Moves the dragged thing to a position [m].
+    /// Moves the dragged thing to a position \[m\].
     DragTo(DVec2),
     /// Ends the drag: the pattern is meshed again.
     EndDrag,
@@ -61,7 +61,7 @@ pub enum Command {
     Undo,
     /// Redoes the last undone edit.
     Redo,
-    /// Overrides the mesher's target edge length [m] (`None`: the pattern's).
+    /// Overrides the mesher's target edge length \[m\] (`None`: the pattern's).
     SetEdgeLength(Option<f64>),
 
     // --- files ---
@@ -91,7 +91,7 @@ pub enum Command {
     SetFollowLatest(bool),
     /// Picks the crease mode (rank) the next fold follows.
     SelectMode(usize),
-    /// Target folding magnitude [deg].
+    /// Target folding magnitude \[deg\].
     SetTargetMagnitude(f64),
     /// Most fold steps.
     SetMaxSteps(usize),
@@ -114,9 +114,9 @@ pub enum Command {
     SetWireframe(bool),
     /// Crease lines on or off.
     SetShowCreases(bool),
-    /// Orbits the camera by a pointer drag [px].
+    /// Orbits the camera by a pointer drag \[px\].
     Orbit(Vec2),
-    /// Pans by a drag [px] in a view of the given height [px].
+    /// Pans by a drag \[px\] in a view of the given height \[px\].
     Pan(Vec2, f32),
     /// Zooms by a factor (> 1 closer).
     Zoom(f32),

@@ -1,4 +1,4 @@
-//! Pure pattern edits, hit testing and snapping of the crease editor (pattern coordinates [m]).
+//! Pure pattern edits, hit testing and snapping of the crease editor (pattern coordinates \[m\]).
 //!
 //! Edits return a new pattern; whether it is accepted is decided by [`super::Session`] with the
 //! loader's validation ([`crate::pattern::Pattern::validate`]).
@@ -44,7 +44,7 @@ fn set_control_point(c: &mut CreaseCurve, i: usize, p: DVec2) {
     }
 }
 
-/// The curve as a polyline for drawing and hit testing [m].
+/// The curve as a polyline for drawing and hit testing \[m\].
 pub fn polyline(c: &CreaseCurve, cell_scale: f64) -> Vec<DVec2> {
     sample_curve(c, cell_scale / 64.0, 24).0
 }
@@ -216,7 +216,7 @@ pub fn new_crease(from: DVec2, to: DVec2, curved: bool, assignment: Assignment) 
     }
 }
 
-/// The crease nearest `at` (periodic copies included) if within `radius` [m].
+/// The crease nearest `at` (periodic copies included) if within `radius` \[m\].
 pub fn hit_crease(p: &Pattern, at: DVec2, radius: f64) -> Option<usize> {
     let mut best: Option<(f64, usize)> = None;
     for (i, c) in p.creases.iter().enumerate() {
@@ -234,7 +234,7 @@ pub fn hit_crease(p: &Pattern, at: DVec2, radius: f64) -> Option<usize> {
     best.map(|(_, i)| i)
 }
 
-/// The control point nearest `at` within `radius` [m]: any point of the `selected` crease, or
+/// The control point nearest `at` within `radius` \[m\]: any point of the `selected` crease, or
 /// an end point of any crease (the original, not a periodic copy).
 pub fn hit_point(p: &Pattern, at: DVec2, radius: f64, selected: Option<usize>) -> Option<PointRef> {
     let mut best: Option<(f64, PointRef)> = None;
@@ -271,7 +271,7 @@ pub enum SnapKind {
     /// A point on the cell boundary; `matching` is the lattice-translated point on the opposite
     /// side, where a crease must continue.
     Boundary {
-        /// The matching point on the opposite side [m].
+        /// The matching point on the opposite side \[m\].
         matching: DVec2,
     },
     /// A corner of the cell.
@@ -280,7 +280,7 @@ pub enum SnapKind {
 
 /// Snaps `at` to (in order of preference) a crease end point or its periodic copy, a corner of
 /// the cell, a point where the boundary crosses a crease copy, a point of a straight crease, or
-/// the boundary, within `radius` [m]. `exclude` is left out of the vertex candidates (the point
+/// the boundary, within `radius` \[m\]. `exclude` is left out of the vertex candidates (the point
 /// being dragged).
 pub fn snap(p: &Pattern, at: DVec2, radius: f64, exclude: Option<PointRef>) -> (DVec2, SnapKind) {
     let l = p.lattice;

@@ -37,7 +37,7 @@ impl FieldRest {
         })
     }
 
-    /// Largest principal Green strain per triangle [-].
+    /// Largest principal Green strain per triangle \[-\].
     pub fn membrane_strain(&self, config: &CellConfig) -> Vec<f64> {
         self.energy
             .membrane_rest()
@@ -47,7 +47,7 @@ impl FieldRest {
             .collect()
     }
 
-    /// Bending energy per unit rest area per triangle [J/m^2] (0 where a kernel fails).
+    /// Bending energy per unit rest area per triangle \[J/m^2\] (0 where a kernel fails).
     pub fn bending_density(&self, config: &CellConfig, triangles: usize) -> Vec<f64> {
         let mut out = vec![0.0; triangles];
         let (rests, corners): (&[BendingRest], _) = self.energy.bending_elements();

@@ -22,7 +22,7 @@ pub struct Param {
 }
 
 impl Param {
-    /// A parameter; `value` is clamped into [min, max].
+    /// A parameter; `value` is clamped into \[min, max\].
     pub fn new(name: impl Into<String>, value: f64, min: f64, max: f64) -> Self {
         let (min, max) = (min.min(max), min.max(max));
         Self {

@@ -41,7 +41,7 @@ pub struct Scene {
     pub field_range: Option<(f64, f64)>,
 }
 
-/// A colour-blind-safe sequential map (viridis, 5 stops) of t in [0, 1].
+/// A colour-blind-safe sequential map (viridis, 5 stops) of t in \[0, 1\].
 pub fn colormap(t: f64) -> [f32; 3] {
     const STOPS: [[f32; 3]; 5] = [
         [0.267, 0.005, 0.329],

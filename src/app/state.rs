@@ -26,7 +26,7 @@ pub struct ModeSummary {
     pub rank: usize,
     /// Generalized eigenvalue.
     pub eigenvalue: f64,
-    /// Agreement with the assignment, in [0, 1].
+    /// Agreement with the assignment, in \[0, 1\].
     pub agreement: f64,
     /// One letter per pattern crease (see [`crate::fold::CreaseMode::picture`]).
     pub picture: String,
@@ -80,7 +80,7 @@ pub enum FoldStatus {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct FoldControls {
-    /// Target folding magnitude (RMS crease angle) [deg].
+    /// Target folding magnitude (RMS crease angle) \[deg\].
     pub target_magnitude_deg: f64,
     /// Most steps.
     pub max_steps: usize,
@@ -106,7 +106,7 @@ pub enum ColorMode {
     MountainValley,
     /// Largest principal membrane (Green) strain per triangle.
     MembraneStrain,
-    /// Bending energy per unit area per triangle [J/m^2].
+    /// Bending energy per unit area per triangle \[J/m^2\].
     BendingEnergy,
 }
 
@@ -349,7 +349,7 @@ pub struct State {
     pub mesh_quality: Option<MeshQuality>,
     /// Counts mesh rebuilds; worker results for an older mesh are ignored.
     pub mesh_generation: u64,
-    /// Overrides the pattern's target edge length when meshing [m].
+    /// Overrides the pattern's target edge length when meshing \[m\].
     pub edge_length_override: Option<f64>,
     /// The computed fold.
     pub trajectory: Trajectory,

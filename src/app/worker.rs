@@ -65,7 +65,7 @@ pub struct FoldFinished {
     pub stop: Result<StopReason, String>,
     /// The ranked crease modes of the fold.
     pub modes: Vec<CreaseMode>,
-    /// Total wall time [s].
+    /// Total wall time \[s\].
     pub time_s: f64,
     /// How logging to rerun went, when the fold was logged: `Ok` once everything reached the
     /// sink (the logger is finished before this event is sent), `Err` with the reason logging
@@ -322,7 +322,7 @@ pub struct AnalysisRequest {
     pub material: Material,
     /// The state to homogenize.
     pub config: CellConfig,
-    /// Folding magnitude of the state [deg] (for the caption).
+    /// Folding magnitude of the state \[deg\] (for the caption).
     pub magnitude_deg: f64,
 }
 
@@ -331,7 +331,7 @@ pub struct AnalysisRequest {
 pub struct AnalysisResult {
     /// What it is of.
     pub key: AnalysisKey,
-    /// Folding magnitude [deg].
+    /// Folding magnitude \[deg\].
     pub magnitude_deg: f64,
     /// Polar profiles.
     pub profiles: Profiles,
@@ -346,7 +346,7 @@ pub struct AnalysisResult {
     /// The plastic reset the auto policy applied, and whether it had to leave the paper's
     /// creases-only reset.
     pub reset: (PlasticReset, bool),
-    /// Wall time of the analysis [s].
+    /// Wall time of the analysis \[s\].
     pub time_s: f64,
 }
 

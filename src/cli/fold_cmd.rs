@@ -16,7 +16,7 @@ use super::input::{Loaded, load_pattern};
 /// Folding options shared by `fold` and `run`.
 #[derive(clap::Args, Debug, Clone)]
 pub struct FoldArgs {
-    /// Target folding magnitude: RMS crease angle [deg].
+    /// Target folding magnitude: RMS crease angle \[deg\].
     #[arg(long, default_value_t = 60.0, value_name = "DEG")]
     pub magnitude: f64,
     /// Most folding steps.
@@ -34,7 +34,7 @@ pub struct FoldArgs {
     /// Step size s of d_beta = s |c|^2 (about s mrad of crease angle per step).
     #[arg(long, default_value_t = 30.0)]
     pub step_scale: f64,
-    /// Override the pattern's target edge length [m].
+    /// Override the pattern's target edge length \[m\].
     #[arg(long, value_name = "METRES")]
     pub edge_length: Option<f64>,
     /// Hide the progress bar.
@@ -52,7 +52,7 @@ pub struct FoldArgs {
     pub rerun: RerunArgs,
 }
 
-/// Logging to rerun (`--rerun FILE.rrd`, `--rerun-connect[=ADDR]`); needs a build with
+/// Logging to rerun (`--rerun FILE.rrd`, `--rerun-connect\[=ADDR\]`); needs a build with
 /// `--features rerun`, and never fails a run (problems are warnings).
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct RerunArgs {

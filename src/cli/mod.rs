@@ -40,7 +40,7 @@ enum Command {
         /// Tiles per side of the tiled patch.
         #[arg(long, default_value_t = 3)]
         tiles: usize,
-        /// Override the pattern's target edge length [m].
+        /// Override the pattern's target edge length \[m\].
         #[arg(long, value_name = "METRES")]
         edge_length: Option<f64>,
         /// Print one JSON object instead of text.
@@ -93,7 +93,7 @@ enum Command {
         /// NAME=START:STOP:COUNT to sweep, or NAME=VALUE to fix (families only).
         #[arg(long = "param", value_name = "NAME=RANGE")]
         params: Vec<String>,
-        /// Folding magnitude [deg]: one value, or START:STOP:COUNT to sweep it.
+        /// Folding magnitude \[deg\]: one value, or START:STOP:COUNT to sweep it.
         #[arg(long, default_value = "60", value_name = "DEG_OR_RANGE")]
         magnitude: String,
         /// Crease mode to follow, by rank (0 = best agreement).
@@ -124,11 +124,11 @@ enum Command {
         #[arg(short = 'o', long = "out", default_value = "out/gallery")]
         out: PathBuf,
     },
-    /// Homogenize a flat pattern or a cell state into its plate stiffness K = [[A, B], [B^T, D]].
+    /// Homogenize a flat pattern or a cell state into its plate stiffness K = [\[A, B\], \[B^T, D\]].
     Homogenize {
         /// Pattern file (.toml, homogenized flat) or cell state (.json).
         input: PathBuf,
-        /// Override the pattern's target edge length [m] (patterns only).
+        /// Override the pattern's target edge length \[m\] (patterns only).
         #[arg(long, value_name = "METRES")]
         edge_length: Option<f64>,
         /// Plastic reset: `auto` (creases only unless that leaves K indefinite, then full),

@@ -12,7 +12,7 @@ pub struct ViewArgs {
     /// a slider per parameter.
     #[arg(long, value_name = "NAME")]
     pub family: Option<String>,
-    /// Override the pattern's target edge length [m].
+    /// Override the pattern's target edge length \[m\].
     #[arg(long, value_name = "METRES")]
     pub edge_length: Option<f64>,
     /// Fold this many steps at start-up (for scripted runs).

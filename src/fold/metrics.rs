@@ -8,7 +8,7 @@ use crate::shell::config::CellConfig;
 use crate::shell::membrane::{self, MembraneRest};
 
 /// Folding magnitude: the RMS crease angle over crease edges, weighted by rest edge length
-/// [deg]: sqrt(sum_e l_e theta_e^2 / sum_e l_e).
+/// \[deg\]: sqrt(sum_e l_e theta_e^2 / sum_e l_e).
 pub fn folding_magnitude_deg(lengths: &[f64], angles: &[f64]) -> f64 {
     let (num, den) = lengths
         .iter()
@@ -24,9 +24,9 @@ pub fn folding_magnitude_deg(lengths: &[f64], angles: &[f64]) -> f64 {
 /// Membrane strain statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct StrainStats {
-    /// Largest principal Green strain magnitude over all triangles [-].
+    /// Largest principal Green strain magnitude over all triangles \[-\].
     pub max: f64,
-    /// Area-weighted RMS of the per-triangle largest principal strain magnitude [-].
+    /// Area-weighted RMS of the per-triangle largest principal strain magnitude \[-\].
     pub rms: f64,
 }
 
@@ -67,7 +67,7 @@ pub fn membrane_rest(mesh: &PeriodicMesh) -> Result<Vec<MembraneRest>, crate::sh
         .collect()
 }
 
-/// Per-triangle largest principal Green strain magnitude [-], in triangle order.
+/// Per-triangle largest principal Green strain magnitude \[-\], in triangle order.
 pub fn triangle_strains(
     rest: &[MembraneRest],
     mesh: &PeriodicMesh,
@@ -80,7 +80,7 @@ pub fn triangle_strains(
 }
 
 /// Per-master-vertex strain: the largest of [`triangle_strains`] over the triangles that touch
-/// the vertex (0 for a vertex no triangle touches) [-].
+/// the vertex (0 for a vertex no triangle touches) \[-\].
 pub fn vertex_max_strain(mesh: &PeriodicMesh, triangle_strains: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0f64; mesh.vertex_count()];
     for (tri, &e) in mesh.triangles.iter().zip(triangle_strains) {
@@ -128,7 +128,7 @@ pub fn facets(mesh: &PeriodicMesh) -> Vec<Vec<u32>> {
 }
 
 /// Largest facet non-planarity: over all facets, the largest distance of a corner from the
-/// facet's least-squares plane, divided by the facet's size (bounding-box diagonal) [-]. Facets are unwrapped
+/// facet's least-squares plane, divided by the facet's size (bounding-box diagonal) \[-\]. Facets are unwrapped
 /// across the periodic boundary by walking their triangles, so a facet that crosses the cell
 /// boundary is measured in one piece.
 pub fn max_facet_nonplanarity(mesh: &PeriodicMesh, config: &CellConfig) -> f64 {

@@ -43,7 +43,7 @@ pub enum FoldMethod {
 pub struct FoldSettings {
     /// Driving method.
     pub method: FoldMethod,
-    /// Stop when the folding magnitude (RMS crease angle) reaches this [deg].
+    /// Stop when the folding magnitude (RMS crease angle) reaches this \[deg\].
     pub target_magnitude_deg: f64,
     /// Most folding steps.
     pub max_steps: usize,
@@ -57,9 +57,9 @@ pub struct FoldSettings {
     /// Penalty coefficient k_p (paper: 1), in units of the reference stiffness
     /// 1e-4 E h L^2 / |c|^4, so that a shortfall of one unit of s costs 1e-4 E h L^2 / 2.
     pub penalty: f64,
-    /// Crease rotational stiffness during folding [N m/(m rad)] (0: free creases).
+    /// Crease rotational stiffness during folding \[N m/(m rad)\] (0: free creases).
     pub crease_stiffness: f64,
-    /// Baseline target springs, in units of D / L [N m/(m rad)] (D the plate modulus, L the
+    /// Baseline target springs, in units of D / L \[N m/(m rad)\] (D the plate modulus, L the
     /// cell size).
     pub baseline_stiffness: f64,
     /// Element Hessian projection for the Newton steps.
@@ -102,13 +102,13 @@ impl Default for FoldSettings {
 pub struct FoldStep {
     /// Step number (0 = the flat start).
     pub step: usize,
-    /// Folding magnitude: RMS crease angle [deg].
+    /// Folding magnitude: RMS crease angle \[deg\].
     pub fold_magnitude_deg: f64,
-    /// Progress beta = c^T theta of the crease mode [rad^2 scale of c].
+    /// Progress beta = c^T theta of the crease mode \[rad^2 scale of c\].
     pub beta: f64,
-    /// Elastic energy split [J] (the crease part is the crease springs', zero for free creases).
+    /// Elastic energy split \[J\] (the crease part is the crease springs', zero for free creases).
     pub energy: EnergySplit,
-    /// Energy of the driving penalty [J] (not elastic).
+    /// Energy of the driving penalty \[J\] (not elastic).
     pub penalty_energy: f64,
     /// Membrane strain statistics.
     pub strain: StrainStats,
@@ -116,7 +116,7 @@ pub struct FoldStep {
     pub newton_iterations: usize,
     /// Step size scale used (s after any halvings and landing refinement).
     pub step_scale: f64,
-    /// Wall time of the step [s].
+    /// Wall time of the step \[s\].
     pub time_s: f64,
 }
 
@@ -145,7 +145,7 @@ pub struct FoldOutcome {
     pub states: Vec<CellConfig>,
     /// Why it stopped.
     pub stop: StopReason,
-    /// Total wall time [s].
+    /// Total wall time \[s\].
     pub time_s: f64,
     /// Seconds in numeric factorizations and solves (the floor of the Newton iterations).
     pub linear_solve_s: f64,

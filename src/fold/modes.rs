@@ -46,7 +46,7 @@ pub struct CreaseMode {
     /// Generalized eigenvalue lambda (M is unit-mass, so lambda is in J per m^2 of mode).
     pub eigenvalue: f64,
     /// Agreement with the M/V assignment: the length-weighted cosine between c and the sign
-    /// vector s (s_e = +1 valley, -1 mountain), in [0, 1] after orientation; 1 means every crease
+    /// vector s (s_e = +1 valley, -1 mountain), in \[0, 1\] after orientation; 1 means every crease
     /// moves as assigned, by the same amount.
     pub agreement: f64,
     /// The eigenpairs this mode combines (one, or a cluster of equal eigenvalues); empty for
@@ -80,7 +80,7 @@ pub enum ModeSource {
     AssignmentResponse,
 }
 
-/// RMS the crease modes are scaled to [rad]: with the paper's s = 30, a folding step then
+/// RMS the crease modes are scaled to \[rad\]: with the paper's s = 30, a folding step then
 /// advances the crease angles by about 30 c, i.e. an RMS of 30 mrad (1.7 degrees).
 pub const MODE_RMS: f64 = 1e-3;
 

@@ -30,7 +30,7 @@ pub struct StepObjective<'a> {
     pub system: &'a mut ShellSystem,
     /// The crease mode c (per crease edge).
     pub c: &'a [f64],
-    /// Penalty weight w [J per (rad^2)] on (Phi - target).
+    /// Penalty weight w \[J per (rad^2)\] on (Phi - target).
     pub weight: f64,
     /// Target value of Phi: Phi(x_n) + d_beta.
     pub target: f64,

@@ -112,14 +112,14 @@ pub struct HomogenizeTimings {
 pub struct Homogenized {
     /// K per unit projected area about `reference_plane_z`.
     pub stiffness: PlateStiffness,
-    /// z of the reference plane (area-weighted centroid of the relaxed cell) [m].
+    /// z of the reference plane (area-weighted centroid of the relaxed cell) \[m\].
     pub reference_plane_z: f64,
-    /// Projected cell area |t_a x t_b| of the relaxed cell [m^2].
+    /// Projected cell area |t_a x t_b| of the relaxed cell \[m^2\].
     pub cell_area: f64,
     /// The relaxed equilibrium K is taken at.
     #[serde(skip)]
     pub relaxed: CellConfig,
-    /// How far the relaxation moved the vertices (largest displacement) [m].
+    /// How far the relaxation moved the vertices (largest displacement) \[m\].
     pub relaxation_max_displacement: f64,
     /// The relaxation's Newton report.
     pub relaxation: NewtonReport,
@@ -135,7 +135,7 @@ pub struct Homogenized {
     pub reset: PlasticReset,
     /// Why [`PlasticReset::Auto`] fell back to the full reset, if it did.
     pub reset_fallback: Option<String>,
-    /// Elastic energy left in the relaxed, reset cell [J]: zero for a stress-free cell (after a
+    /// Elastic energy left in the relaxed, reset cell \[J\]: zero for a stress-free cell (after a
     /// full reset, or an isometric fold), the facets' residual stress otherwise.
     pub residual_energy: f64,
 }

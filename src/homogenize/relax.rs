@@ -49,7 +49,7 @@ impl Objective for ShellObjective<'_> {
     }
 }
 
-/// Force scale E h L [N] of a cell: the gradient tolerance of a relaxation is relative to it.
+/// Force scale E h L \[N\] of a cell: the gradient tolerance of a relaxation is relative to it.
 pub fn force_scale(mesh: &PeriodicMesh, energy: &ShellEnergy) -> f64 {
     let l = mesh.lattice.signed_area().abs().sqrt();
     energy.material.youngs_modulus * energy.material.thickness * l

@@ -67,7 +67,7 @@ pub const FAMILY: Family = Family {
 /// Geometry shared with the straight variant.
 pub(crate) struct Parabolas {
     pub lattice: Lattice,
-    /// Column axis x [m] (the joins are half a column to the right).
+    /// Column axis x \[m\] (the joins are half a column to the right).
     pub xc: f64,
     pub half: f64,
     /// (row name, assignment, vertex y, depth) of the M and the V row.

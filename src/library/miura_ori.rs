@@ -60,7 +60,7 @@ pub(crate) struct MiuraGeometry {
     pub lattice: Lattice,
     /// Zigzag k's three vertices: lower row line, upper row line, lower line one period up.
     pub zigzag: [[DVec2; 3]; 2],
-    /// b sin(gamma), b cos(gamma) [m].
+    /// b sin(gamma), b cos(gamma) \[m\].
     pub bs: f64,
     pub a: f64,
 }

@@ -49,7 +49,7 @@ use crate::pattern::{Crease, MeshSettings, Pattern, PatternError};
 /// Master vertices a generated cell aims for (the mesh lands at roughly 1k to 3k).
 pub const TARGET_VERTICES: f64 = 1500.0;
 
-/// Minimum triangle angle of generated mesh settings [deg].
+/// Minimum triangle angle of generated mesh settings \[deg\].
 pub const MIN_ANGLE_DEG: f64 = 25.0;
 
 /// One named parameter of a family.
@@ -285,7 +285,7 @@ impl Family {
         Ok((pattern, b.symmetry))
     }
 
-    /// The parameter as listed: "name = default unit in [min, max]: description".
+    /// The parameter as listed: "name = default unit in \[min, max\]: description".
     pub fn describe_param(s: &ParamSpec) -> String {
         format!(
             "{} = {} {} in [{}, {}]: {}",

@@ -12,7 +12,7 @@ use crate::pattern::{Assignment, Crease, CreaseCurve};
 pub struct Affine {
     /// Linear part.
     pub m: DMat2,
-    /// Translation [m].
+    /// Translation \[m\].
     pub t: DVec2,
 }
 
@@ -23,7 +23,7 @@ impl Affine {
         t: DVec2::ZERO,
     };
 
-    /// Rotation by `angle` [rad] (counter-clockwise) about `center`.
+    /// Rotation by `angle` \[rad\] (counter-clockwise) about `center`.
     pub fn rotation(center: DVec2, angle: f64) -> Self {
         let m = DMat2::from_angle(angle);
         Affine {
@@ -33,7 +33,7 @@ impl Affine {
     }
 
     /// Reflection in the line through `point` at `angle_deg` to the x axis, followed by a
-    /// translation of `glide` [m] along that line (a glide reflection when non-zero).
+    /// translation of `glide` \[m\] along that line (a glide reflection when non-zero).
     pub fn mirror(point: DVec2, angle_deg: f64, glide: f64) -> Self {
         let th = angle_deg.to_radians();
         let (s, c) = (2.0 * th).sin_cos();
@@ -166,7 +166,7 @@ pub fn hermite(p: DVec2, dp: DVec2, q: DVec2, dq: DVec2) -> CreaseCurve {
     }
 }
 
-/// The circular arc from `p` to `q` whose midpoint lies `sagitta` [m] to the left of the
+/// The circular arc from `p` to `q` whose midpoint lies `sagitta` \[m\] to the left of the
 /// chord p -> q (negative: to the right), as a cubic Bezier (standard tangent-handle
 /// approximation, within 3e-4 of the chord length of the circle for half-angles up to 60 deg).
 /// A zero sagitta gives a straight segment.

@@ -14,24 +14,24 @@ use super::ops::Affine;
 use crate::pattern::geometry::{self, WrappedPiece};
 use crate::pattern::{Assignment, Pattern};
 
-/// One symmetry operation of a pattern, in pattern coordinates [m].
+/// One symmetry operation of a pattern, in pattern coordinates \[m\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SymmetryOp {
     /// Rotation by 360/order degrees about `center`.
     Rotation {
-        /// A rotation centre [m].
+        /// A rotation centre \[m\].
         center: DVec2,
         /// Rotation order n (2, 3, 4 or 6).
         order: u32,
     },
     /// Reflection in the line through `point` at `angle_deg` to the x axis, followed by a
-    /// translation `glide` [m] along the line (zero for a plain mirror).
+    /// translation `glide` \[m\] along the line (zero for a plain mirror).
     Mirror {
-        /// A point of the mirror line [m].
+        /// A point of the mirror line \[m\].
         point: DVec2,
-        /// Direction of the line [deg], in [0, 180).
+        /// Direction of the line \[deg\], in [0, 180).
         angle_deg: f64,
-        /// Glide along the line [m].
+        /// Glide along the line \[m\].
         glide: f64,
     },
 }
@@ -94,7 +94,7 @@ impl Symmetry {
             .unwrap_or(1)
     }
 
-    /// Directions of the mirror (and glide) lines [deg].
+    /// Directions of the mirror (and glide) lines \[deg\].
     pub fn mirror_axes_deg(&self) -> Vec<f64> {
         self.ops
             .iter()
@@ -137,7 +137,7 @@ impl fmt::Display for Symmetry {
 /// with their assignment, for point-on-crease queries modulo the lattice.
 struct WrappedCreases {
     pieces: Vec<(DVec2, DVec2, Assignment)>,
-    /// Largest chord deviation of the sampled curves [m].
+    /// Largest chord deviation of the sampled curves \[m\].
     dev: f64,
 }
 

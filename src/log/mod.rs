@@ -18,9 +18,9 @@
 //! | `pattern/lattice` | the lattice parallelogram | static |
 //! | `cell/mesh` | the folded cell, Mesh3D coloured by per-vertex max membrane strain | `step`, `fold_magnitude_mdeg` |
 //! | `sheet/mesh` | a 3x3 tiled patch of it, same colours | `step`, `fold_magnitude_mdeg` |
-//! | `stats/energy/{membrane,bending,crease}` [J], `stats/strain/{max,rms}`, `stats/newton_iterations`, `stats/step_time_s` | scalars per step | `step`, `fold_magnitude_mdeg` |
+//! | `stats/energy/{membrane,bending,crease}` \[J\], `stats/strain/{max,rms}`, `stats/newton_iterations`, `stats/step_time_s` | scalars per step | `step`, `fold_magnitude_mdeg` |
 //! | `polar/{k_mem,k_bend,nu_mem,nu_bend,eta}` | polar profiles, x = r cos(alpha), y = r sin(alpha) | `step` (analysis) or `sweep_<param>` |
-//! | `polar/K` | K = [[A, B], [B^T, D]] as Markdown | as above |
+//! | `polar/K` | K = [\[A, B\], \[B^T, D\]] as Markdown | as above |
 //! | `sweep/<param>/value`, `sweep/<param>/<profile>_{min,max}` | per sweep point | `sweep_<param>` |
 //! | `sweep/<param>/error` | why a sweep point failed (text log, warning level) | `sweep_<param>` |
 //!

@@ -45,7 +45,7 @@ pub fn assignment_rgb(a: Assignment) -> [u8; 3] {
 /// One crease of the pattern as a 2D strip.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CreaseStrip {
-    /// Points in view coordinates ([`view_2d`]) [m].
+    /// Points in view coordinates ([`view_2d`]) \[m\].
     pub points: Vec<[f32; 2]>,
     /// Its M/V colour.
     pub rgb: [u8; 3],
@@ -84,7 +84,7 @@ pub fn lattice_strip(a: DVec2, b: DVec2) -> Vec<[f32; 2]> {
         .collect()
 }
 
-/// A viridis-like ramp: `t` in [0, 1] (clamped; NaN gives the darkest colour).
+/// A viridis-like ramp: `t` in \[0, 1\] (clamped; NaN gives the darkest colour).
 pub fn viridis(t: f64) -> [u8; 3] {
     const STOPS: [[f64; 3]; 5] = [
         [68.0, 1.0, 84.0],
@@ -123,7 +123,7 @@ pub struct TiledTopology {
 /// A tiled mesh's per-vertex data for one state, in `f32`, ready for rerun's Mesh3D.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeshFrame {
-    /// Vertex positions [m].
+    /// Vertex positions \[m\].
     pub positions: Vec<[f32; 3]>,
     /// Area-weighted vertex normals (unit length, or zero where undefined).
     pub normals: Vec<[f32; 3]>,

@@ -44,9 +44,9 @@ pub struct MeshQuality {
     pub triangles: usize,
     /// Number of mesh edges tagged as crease edges.
     pub crease_edges: usize,
-    /// Smallest triangle angle [deg].
+    /// Smallest triangle angle \[deg\].
     pub min_angle_deg: f64,
-    /// Longest edge [m].
+    /// Longest edge \[m\].
     pub max_edge_length: f64,
 }
 
@@ -111,7 +111,7 @@ struct Seg {
     a: usize,
     b: usize,
     crease: u32,
-    /// Distance within which a point counts as lying on this piece [m].
+    /// Distance within which a point counts as lying on this piece \[m\].
     tol: f64,
 }
 
@@ -538,7 +538,7 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
     }
 }
 
-/// Parameters in [0, 1] (0 and 1 included) subdividing a straight piece of length `len` at
+/// Parameters in \[0, 1\] (0 and 1 included) subdividing a straight piece of length `len` at
 /// spacing about `h`, graded (factor 1.6 per piece) from `la` / `lb` at the ends when given.
 fn graded(len: f64, h: f64, la: Option<f64>, lb: Option<f64>) -> Vec<f64> {
     let n = (len / h).ceil().max(1.0);
@@ -577,14 +577,14 @@ fn graded(len: f64, h: f64, la: Option<f64>, lb: Option<f64>) -> Vec<f64> {
     t
 }
 
-/// Slack [deg] below the requested minimum angle that is accepted without splitting
+/// Slack \[deg\] below the requested minimum angle that is accepted without splitting
 /// constraint edges further.
 const SPLIT_SLACK_DEG: f64 = 1.0;
 /// At most this many rounds of constraint splitting (each re-triangulates the cell).
 const MAX_SPLIT_ROUNDS: usize = 6;
 
-/// A crease piece between two nodes, subdivided: lattice coordinates from node `ends[0]` to
-/// node `ends[1]`.
+/// A crease piece between two nodes, subdivided: lattice coordinates from node `ends\[0\]` to
+/// node `ends\[1\]`.
 struct Chain {
     ends: [usize; 2],
     uv: Vec<DVec2>,

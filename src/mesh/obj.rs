@@ -15,7 +15,7 @@ use super::{CreaseTag, PeriodicMesh};
 /// A plain (non-periodic) triangle mesh made of tiles of a periodic cell.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TiledMesh {
-    /// Vertex positions [m].
+    /// Vertex positions \[m\].
     pub positions: Vec<DVec3>,
     /// Triangles (vertex indices), in the orientation of the cell's triangles.
     pub triangles: Vec<[u32; 3]>,
@@ -33,7 +33,7 @@ pub fn rest_state(mesh: &PeriodicMesh) -> (Vec<DVec3>, DVec3, DVec3) {
     (x, mesh.lattice.a.extend(0.0), mesh.lattice.b.extend(0.0))
 }
 
-/// Tiles the cell `n[0] x n[1]` times with master positions `x` and tiling vectors `t_a`,
+/// Tiles the cell `n\[0\] x n\[1\]` times with master positions `x` and tiling vectors `t_a`,
 /// `t_b`, welding the vertices that tiles share.
 ///
 /// # Panics

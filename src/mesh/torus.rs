@@ -80,10 +80,10 @@ pub struct EdgeSide {
 /// An undirected edge of the torus mesh with its two triangles.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct MeshEdge {
-    /// End corners, in the lattice frame of `sides[0]`'s triangle, ordered counter-clockwise
+    /// End corners, in the lattice frame of `sides\[0\]`'s triangle, ordered counter-clockwise
     /// in that triangle.
     pub ends: [Corner; 2],
-    /// The two triangles that share the edge; in `sides[1]` the edge runs the other way.
+    /// The two triangles that share the edge; in `sides\[1\]` the edge runs the other way.
     pub sides: [EdgeSide; 2],
     /// Crease tag, if the edge lies on a crease.
     pub crease: Option<CreaseTag>,
@@ -105,8 +105,8 @@ pub struct BendingStencil {
 
 /// Four corners of a hinge (dihedral) stencil in the frame of the edge's first triangle.
 ///
-/// Local order: edge end 0, edge end 1, the opposite vertex of `sides[0]` (so 0, 1, 2 is
-/// counter-clockwise at rest), the opposite vertex of `sides[1]`.
+/// Local order: edge end 0, edge end 1, the opposite vertex of `sides\[0\]` (so 0, 1, 2 is
+/// counter-clockwise at rest), the opposite vertex of `sides\[1\]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HingeStencil {
     /// Mesh edge index.
@@ -120,7 +120,7 @@ pub struct HingeStencil {
 pub struct PeriodicMesh {
     /// The lattice of the cell.
     pub lattice: Lattice,
-    /// Rest (flat pattern) positions of the master vertices [m].
+    /// Rest (flat pattern) positions of the master vertices \[m\].
     pub rest_positions: Vec<DVec2>,
     /// Triangles as three corners, counter-clockwise at rest.
     pub triangles: Vec<[Corner; 3]>,

@@ -3,11 +3,11 @@
 use std::fmt;
 use std::path::PathBuf;
 
-/// Which crease an error is about: its position in the file's `[[crease]]` list (0-based) and
+/// Which crease an error is about: its position in the file's `[\[crease\]]` list (0-based) and
 /// its optional `id`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CreaseRef {
-    /// Index in the pattern's crease list (0-based, the order of the `[[crease]]` tables).
+    /// Index in the pattern's crease list (0-based, the order of the `[\[crease\]]` tables).
     pub index: usize,
     /// The crease's `id`, when it has one.
     pub id: Option<String>,
@@ -83,10 +83,10 @@ pub enum PatternError {
         /// Extra advice ("; swap a and b" for a left-handed lattice).
         hint: String,
     },
-    /// The `[material]` table is out of range.
+    /// The `\[material\]` table is out of range.
     #[error("{file}: [material]: {message}")]
     Material { file: String, message: String },
-    /// The `[mesh]` table is out of range.
+    /// The `\[mesh\]` table is out of range.
     #[error("{file}: [mesh]: {message}")]
     MeshSettings { file: String, message: String },
     /// A crease has none or several of `segment`, `bezier`, `polyline`.
@@ -128,7 +128,7 @@ pub enum PatternError {
         file: String,
         crease: CreaseRef,
         end: CreaseEnd,
-        /// Where the end lies, in pattern coordinates [m] (as written in the file).
+        /// Where the end lies, in pattern coordinates \[m\] (as written in the file).
         x: f64,
         y: f64,
         /// What is wrong there, e.g. which boundary point had no matching crease.

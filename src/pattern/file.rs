@@ -32,7 +32,7 @@ use crate::lattice::Lattice;
 use crate::material::Material;
 use crate::mesh::Assignment;
 
-/// `[lattice]`: the two lattice vectors [m].
+/// `\[lattice\]`: the two lattice vectors \[m\].
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct LatticeFile {
@@ -40,7 +40,7 @@ pub(crate) struct LatticeFile {
     pub b: [f64; 2],
 }
 
-/// One `[[crease]]` table: exactly one of `segment`, `bezier`, `polyline`.
+/// One `[\[crease\]]` table: exactly one of `segment`, `bezier`, `polyline`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct CreaseFile {

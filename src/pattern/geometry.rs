@@ -45,7 +45,7 @@ pub fn cubic(points: &[DVec2; 4]) -> CubicBez {
     CubicBez::new(pt(points[0]), pt(points[1]), pt(points[2]), pt(points[3]))
 }
 
-/// Arc length of a crease curve [m].
+/// Arc length of a crease curve \[m\].
 pub fn curve_length(curve: &CreaseCurve) -> f64 {
     match curve {
         CreaseCurve::Segment { from, to } => (*to - *from).length(),
@@ -61,7 +61,7 @@ fn scale_of(points: &[DVec2]) -> f64 {
         .max(f64::MIN_POSITIVE)
 }
 
-/// The crease as a polyline in pattern coordinates [m], with the largest distance between the
+/// The crease as a polyline in pattern coordinates \[m\], with the largest distance between the
 /// curve and the polyline (0 for straight pieces, which are kept exact). A Bezier is sampled at
 /// equal arc length with pieces no longer than `spacing` (and at least `min_pieces` of them);
 /// the deviation is measured at the arc-length midpoints of the pieces.
@@ -95,7 +95,7 @@ pub fn sample_curve(curve: &CreaseCurve, spacing: f64, min_pieces: usize) -> (Ve
 }
 
 /// Like [`sample_curve`], with more pieces where needed so that the polyline stays within
-/// `max_dev` [m] of a curved crease (at most 64 times as many pieces as `spacing` asks for).
+/// `max_dev` \[m\] of a curved crease (at most 64 times as many pieces as `spacing` asks for).
 pub fn sample_curve_within(curve: &CreaseCurve, spacing: f64, max_dev: f64) -> (Vec<DVec2>, f64) {
     let (mut pts, mut dev) = sample_curve(curve, spacing, 1);
     let base = pts.len() - 1;
@@ -109,7 +109,7 @@ pub fn sample_curve_within(curve: &CreaseCurve, spacing: f64, max_dev: f64) -> (
 }
 
 /// A straight piece of a crease after wrapping into the cell: lattice coordinates of its ends,
-/// both in [0, 1]^2.
+/// both in \[0, 1\]^2.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WrappedPiece {
     /// Start, lattice coordinates (u, v).

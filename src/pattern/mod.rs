@@ -1,8 +1,8 @@
 //! Crease patterns: lattice, material, creases with M/V, mesh settings, and the TOML file format.
 //!
 //! A [`Pattern`] is a unit cell (the parallelogram spanned by the lattice vectors `a`, `b`,
-//! DESIGN §2) with creases drawn in pattern coordinates [m]. Creases may leave the cell; the
-//! mesher wraps them in. The file format is described in [`file`]; [`Pattern::validate`] lists
+//! DESIGN §2) with creases drawn in pattern coordinates \[m\]. Creases may leave the cell; the
+//! mesher wraps them in. The file format is described in [`mod@file`]; [`Pattern::validate`] lists
 //! what a valid pattern satisfies.
 
 mod error;
@@ -24,30 +24,30 @@ use crate::lattice::Lattice;
 use crate::material::Material;
 pub use crate::mesh::Assignment;
 
-/// The geometry of one crease, in pattern coordinates [m].
+/// The geometry of one crease, in pattern coordinates \[m\].
 #[derive(Clone, Debug, PartialEq)]
 pub enum CreaseCurve {
     /// A straight segment.
     Segment {
-        /// Start point [m].
+        /// Start point \[m\].
         from: DVec2,
-        /// End point [m].
+        /// End point \[m\].
         to: DVec2,
     },
     /// A cubic Bezier curve with control points p0..p3 (it runs from p0 to p3).
     CubicBezier {
-        /// Control points [m].
+        /// Control points \[m\].
         points: [DVec2; 4],
     },
     /// A polyline through two or more points.
     Polyline {
-        /// Vertices [m], in order.
+        /// Vertices \[m\], in order.
         points: Vec<DVec2>,
     },
 }
 
 impl CreaseCurve {
-    /// First point of the curve [m].
+    /// First point of the curve \[m\].
     pub fn start(&self) -> DVec2 {
         match self {
             CreaseCurve::Segment { from, .. } => *from,
@@ -56,7 +56,7 @@ impl CreaseCurve {
         }
     }
 
-    /// Last point of the curve [m].
+    /// Last point of the curve \[m\].
     pub fn end(&self) -> DVec2 {
         match self {
             CreaseCurve::Segment { to, .. } => *to,
@@ -65,7 +65,7 @@ impl CreaseCurve {
         }
     }
 
-    /// Arc length [m].
+    /// Arc length \[m\].
     pub fn length(&self) -> f64 {
         geometry::curve_length(self)
     }
@@ -78,7 +78,7 @@ pub struct Crease {
     pub id: Option<String>,
     /// Mountain or valley.
     pub assignment: Assignment,
-    /// The curve, in pattern coordinates [m].
+    /// The curve, in pattern coordinates \[m\].
     pub curve: CreaseCurve,
 }
 
@@ -86,10 +86,10 @@ pub struct Crease {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshSettings {
-    /// Target edge length [m]: boundary and creases are sampled at this spacing and triangles
+    /// Target edge length \[m\]: boundary and creases are sampled at this spacing and triangles
     /// refined to about this size.
     pub target_edge_length: f64,
-    /// Minimum triangle angle [deg] the refinement aims for (at most about 33).
+    /// Minimum triangle angle \[deg\] the refinement aims for (at most about 33).
     pub min_angle_deg: f64,
 }
 
@@ -104,7 +104,7 @@ impl Default for MeshSettings {
 
 /// A periodic crease pattern.
 ///
-/// Serde goes through the file structs of [`file`] (the TOML schema); deserializing with serde
+/// Serde goes through the file structs of [`mod@file`] (the TOML schema); deserializing with serde
 /// does not validate: call [`Pattern::validate`], or use [`Pattern::from_toml_str`] /
 /// [`Pattern::load`], which do.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -114,11 +114,11 @@ pub struct Pattern {
     pub name: String,
     /// Free text.
     pub description: String,
-    /// Lattice vectors of the unit cell [m].
+    /// Lattice vectors of the unit cell \[m\].
     pub lattice: Lattice,
     /// Sheet material.
     pub material: Material,
-    /// Creases, in pattern coordinates [m].
+    /// Creases, in pattern coordinates \[m\].
     pub creases: Vec<Crease>,
     /// Mesher settings.
     pub mesh: MeshSettings,
@@ -202,7 +202,7 @@ impl Pattern {
             .map_err(|e| PatternError::io(path, "writing", e))
     }
 
-    /// Total arc length of all creases [m].
+    /// Total arc length of all creases \[m\].
     pub fn total_crease_length(&self) -> f64 {
         self.creases.iter().map(|c| c.curve.length()).sum()
     }

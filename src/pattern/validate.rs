@@ -59,7 +59,7 @@ pub(crate) fn collinear_overlap(
 }
 
 impl Pattern {
-    /// A length scale of the cell [m] (the longer lattice vector).
+    /// A length scale of the cell \[m\] (the longer lattice vector).
     pub fn cell_scale(&self) -> f64 {
         self.lattice.a.length().max(self.lattice.b.length())
     }

@@ -20,10 +20,10 @@ const MAX_ELEMENT_DOFS: usize = 24;
 /// The scatter plan of one element kind with `C` corners.
 pub struct ScatterPlan<const C: usize> {
     corners: Vec<[Corner; C]>,
-    /// Unique reduced DOFs of element e: `dofs[dof_start[e]..dof_start[e + 1]]`.
+    /// Unique reduced DOFs of element e: `dofs[dof_start\[e\]..dof_start\[e + 1\]]`.
     dof_start: Vec<usize>,
     dofs: Vec<u32>,
-    /// Terms of local DOF l of element e: `terms[e * 3C + l]`, as (unique index, coef).
+    /// Terms of local DOF l of element e: `terms\[e * 3C + l\]`, as (unique index, coef).
     terms: Vec<([(u8, f64); 3], u8)>,
     /// First triplet of element e (its lower-triangle block, row-major over unique DOFs).
     trip_start: Vec<usize>,

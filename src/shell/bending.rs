@@ -5,7 +5,7 @@
 //!
 //! All quantities but `theta_i` are rest quantities of the centre triangle: area `A`, edge
 //! lengths `l_i`, outward edge normals `d_i` in its (2D) rest plane with `|d_i| = l_i`. With
-//! `c_i = d_i d_i^T / (2 A l_i)` [1/m] (2x2):
+//! `c_i = d_i d_i^T / (2 A l_i)` \[1/m\] (2x2):
 //!
 //! ```text
 //! Lambda = sum_i theta_i c_i                          (eq. 2, shape operator) [1/m]
@@ -57,23 +57,23 @@ const fn hinge_points(i: usize) -> [usize; 4] {
 /// Per-triangle rest data of the shape-operator bending energy.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BendingRest {
-    /// Rest area A [m^2].
+    /// Rest area A \[m^2\].
     area: f64,
     /// Which edges enter the shape operator.
     active: [bool; 3],
-    /// Rest angles theta0_i [rad] (0 on inactive edges).
+    /// Rest angles theta0_i \[rad\] (0 on inactive edges).
     rest_angles: [f64; 3],
-    /// `c_i = d_i d_i^T / (2 A l_i)` as (xx, xy, yy) [1/m]; zero on inactive edges.
+    /// `c_i = d_i d_i^T / (2 A l_i)` as (xx, xy, yy) \[1/m\]; zero on inactive edges.
     c: [[f64; 3]; 3],
-    /// `tr(c_i c_j)` [1/m^2].
+    /// `tr(c_i c_j)` \[1/m^2\].
     tr_cc: [[f64; 3]; 3],
-    /// `tr(c_i)` [1/m].
+    /// `tr(c_i)` \[1/m\].
     tr_c: [f64; 3],
 }
 
 impl BendingRest {
     /// Precomputes the shape-operator weights from the centre triangle's rest corners (2D,
-    /// counter-clockwise) [m], which edges are active, and the rest angles theta0_i [rad].
+    /// counter-clockwise) \[m\], which edges are active, and the rest angles theta0_i \[rad\].
     ///
     /// Fails with [`ShellError::DegenerateRest`] (area not positive or at round-off level of
     /// the edges), [`ShellError::DegenerateEdge`], or [`ShellError::BadRestAngle`] (an active
@@ -128,7 +128,7 @@ impl BendingRest {
         })
     }
 
-    /// Rest area A [m^2].
+    /// Rest area A \[m^2\].
     pub fn area(&self) -> f64 {
         self.area
     }
@@ -138,12 +138,12 @@ impl BendingRest {
         self.active
     }
 
-    /// Rest angles theta0_i [rad] (0 on inactive edges).
+    /// Rest angles theta0_i \[rad\] (0 on inactive edges).
     pub fn rest_angles(&self) -> [f64; 3] {
         self.rest_angles
     }
 
-    /// Rest shape operator `Lambda0 = sum_i theta0_i c_i` [1/m] (2x2, rest frame).
+    /// Rest shape operator `Lambda0 = sum_i theta0_i c_i` \[1/m\] (2x2, rest frame).
     pub fn rest_shape_operator(&self) -> [[f64; 2]; 2] {
         self.combine(&self.rest_angles)
     }
@@ -167,7 +167,7 @@ impl BendingRest {
         (0.5 * (0..3).map(|i| phi[i] * kphi[i]).sum::<f64>(), kphi)
     }
 
-    /// The constant quadratic form `K` of the energy in the angle changes [J/rad^2].
+    /// The constant quadratic form `K` of the energy in the angle changes \[J/rad^2\].
     fn stiffness(&self, material: &Material) -> [[f64; 3]; 3] {
         let h = material.thickness;
         let s = self.area * h * h * h / 12.0;
@@ -186,7 +186,7 @@ fn hinge_of(x: &[DVec3; 6], i: usize) -> [DVec3; 4] {
     hinge_points(i).map(|k| x[k])
 }
 
-/// Current shape operator `Lambda = sum_i theta_i c_i` [1/m] (paper eq. 2) as a 2x2 matrix in the
+/// Current shape operator `Lambda = sum_i theta_i c_i` \[1/m\] (paper eq. 2) as a 2x2 matrix in the
 /// centre triangle's rest frame, inactive edges counting as flat. For strain reports.
 pub fn shape_operator(rest: &BendingRest, x: &[DVec3; 6]) -> Result<[[f64; 2]; 2], ShellError> {
     let mut theta = [0.0; 3];
@@ -198,7 +198,7 @@ pub fn shape_operator(rest: &BendingRest, x: &[DVec3; 6]) -> Result<[[f64; 2]; 2
     Ok(rest.combine(&theta))
 }
 
-/// Bending energy W [J] alone: the cheap path (angles only, no derivatives, no 18 x 18 output).
+/// Bending energy W \[J\] alone: the cheap path (angles only, no derivatives, no 18 x 18 output).
 ///
 /// Fails like [`evaluate`].
 pub fn energy(rest: &BendingRest, material: &Material, x: &[DVec3; 6]) -> Result<f64, ShellError> {
@@ -216,7 +216,7 @@ pub fn energy(rest: &BendingRest, material: &Material, x: &[DVec3; 6]) -> Result
     }
 }
 
-/// Bending energy [J] and, per `order`, gradient [N] and Hessian [N/m] of one stencil (formula
+/// Bending energy \[J\] and, per `order`, gradient \[N\] and Hessian \[N/m\] of one stencil (formula
 /// and 18-DOF order in the module docs). `projection` is applied to the Hessian only.
 ///
 /// Fails with [`ShellError::DegenerateHinge`] when an active hinge is collapsed and with

@@ -5,8 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::mesh::{Corner, PeriodicMesh};
 
-/// Deformed positions `x_v` [m] of the master vertices and the deformed tiling vectors
-/// `t_a`, `t_b` [m]; a corner `(v, (i, j))` sits at `x_v + i t_a + j t_b`.
+/// Deformed positions `x_v` \[m\] of the master vertices and the deformed tiling vectors
+/// `t_a`, `t_b` \[m\]; a corner `(v, (i, j))` sits at `x_v + i t_a + j t_b`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CellConfig {
     /// Master vertex positions.
@@ -45,7 +45,7 @@ impl CellConfig {
         cs.map(|c| self.corner(c))
     }
 
-    /// Projected cell area |t_a x t_b| [m^2] (the area K is measured per).
+    /// Projected cell area |t_a x t_b| \[m^2\] (the area K is measured per).
     pub fn projected_area(&self) -> f64 {
         self.ta.cross(self.tb).length()
     }

@@ -43,7 +43,7 @@
 //! d m / d x_k   = n (d|e|/dx_k)^T / |n|^2 + |e| / |n|^2 (I - 2 n^ n^T) [E_k]x
 //! ```
 //!
-//! where `[E_k]x` is the cross-product matrix of the edge of the triangle opposite its vertex
+//! where `\[E_k\]x` is the cross-product matrix of the edge of the triangle opposite its vertex
 //! `k`, taken counter-clockwise (`dn = E_k x dx_k`): for A, `E_0 = x2 - x1`, `E_1 = x0 - x2`,
 //! `E_2 = x1 - x0`; for B, `E_1 = x3 - x0`, `E_0 = x1 - x3`, `E_3 = x0 - x1`;
 //! `d|e|/dx_1 = -d|e|/dx_0 = e/|e|`; and
@@ -116,7 +116,7 @@ fn angle_of(f: &Frame) -> f64 {
     }
 }
 
-/// Signed dihedral angle theta [rad] in (-pi, pi] of the hinge `x` (order in the module docs):
+/// Signed dihedral angle theta \[rad\] in (-pi, pi] of the hinge `x` (order in the module docs):
 /// 0 flat, positive valley, negative mountain.
 pub fn angle(x: &[DVec3; 4]) -> Result<f64, ShellError> {
     let f = frame(x)?;
@@ -167,7 +167,7 @@ fn flatten(g: &[DVec3; 4]) -> [f64; 12] {
     out
 }
 
-/// Dihedral angle [rad] and its gradient d theta / d x [rad/m] (12 entries, module order).
+/// Dihedral angle \[rad\] and its gradient d theta / d x \[rad/m\] (12 entries, module order).
 ///
 /// This is the row of the crease Jacobian J = d theta / d q (paper eq. 5) for one crease edge.
 pub fn angle_gradient(x: &[DVec3; 4]) -> Result<(f64, [f64; 12]), ShellError> {
@@ -181,7 +181,7 @@ pub fn angle_gradient(x: &[DVec3; 4]) -> Result<(f64, [f64; 12]), ShellError> {
     Ok((t, g))
 }
 
-/// Cross-product matrix `[a]x` with `[a]x v = a x v`.
+/// Cross-product matrix `\[a\]x` with `\[a\]x v = a x v`.
 #[inline]
 fn cross_matrix(a: DVec3) -> DMat3 {
     DMat3::from_cols(
@@ -197,10 +197,10 @@ fn outer(a: DVec3, b: DVec3) -> DMat3 {
     DMat3::from_cols(a * b.x, a * b.y, a * b.z)
 }
 
-/// Angle [rad], gradient [rad/m] and Hessian [rad/m^2] of a hinge, in the module's order.
+/// Angle \[rad\], gradient \[rad/m\] and Hessian \[rad/m^2\] of a hinge, in the module's order.
 pub type AngleDerivatives = (f64, [f64; 12], [[f64; 12]; 12]);
 
-/// Dihedral angle [rad], gradient [rad/m] and Hessian [rad/m^2] (12 x 12, module order).
+/// Dihedral angle \[rad\], gradient \[rad/m\] and Hessian \[rad/m^2\] (12 x 12, module order).
 pub fn angle_gradient_hessian(x: &[DVec3; 4]) -> Result<AngleDerivatives, ShellError> {
     let f = frame(x)?;
     let p = grad_parts(&f, x);
@@ -289,7 +289,7 @@ fn hessian_of(f: &Frame, p: &GradParts, x: &[DVec3; 4]) -> [[f64; 12]; 12] {
     h
 }
 
-/// The dihedral angle as a 12-DOF "kernel": `energy` is theta [rad], with gradient and Hessian
+/// The dihedral angle as a 12-DOF "kernel": `energy` is theta \[rad\], with gradient and Hessian
 /// as requested. Used to run the angle through the shared finite-difference checker.
 pub fn evaluate(x: &[DVec3; 4], order: Order) -> Result<LocalEval<12>, ShellError> {
     let mut out = LocalEval::zero();

@@ -24,7 +24,7 @@ pub enum Gauge {
     },
 }
 
-/// One contribution to a corner coordinate: `x_corner[axis] += coef * q[dof]`.
+/// One contribution to a corner coordinate: `x_corner\[axis\] += coef * q\[dof\]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DofTerm {
     /// Reduced DOF index.

@@ -19,10 +19,10 @@ use crate::mesh::{Corner, PeriodicMesh};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum CreaseModel {
     /// Crease edges are left out of the shape operator and carry a rotational spring
-    /// W = (kappa/2) l (theta - theta0)^2 with `stiffness` = kappa [N m/(m rad)]; zero makes
+    /// W = (kappa/2) l (theta - theta0)^2 with `stiffness` = kappa \[N m/(m rad)\]; zero makes
     /// them free hinges (perforated creases, the folding default).
     Hinge {
-        /// Rotational stiffness per unit length kappa [N m / (m rad)].
+        /// Rotational stiffness per unit length kappa \[N m / (m rad)\].
         stiffness: f64,
     },
     /// Crease edges rejoin the shape operator with their rest angle: bending across them costs
@@ -30,7 +30,7 @@ pub enum CreaseModel {
     MaterialDefault,
 }
 
-/// Energy split by element kind [J].
+/// Energy split by element kind \[J\].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EnergySplit {
     /// Membrane (stretching) energy.
@@ -90,7 +90,7 @@ pub struct ShellEnergy {
     hinge_edges: Vec<u32>,
 }
 
-/// Signed dihedral angle of every mesh edge at a configuration [rad] (FOLD sign: valley > 0).
+/// Signed dihedral angle of every mesh edge at a configuration \[rad\] (FOLD sign: valley > 0).
 pub fn edge_angles(mesh: &PeriodicMesh, config: &CellConfig) -> Result<Vec<f64>, ElementError> {
     mesh.hinge_stencils(|_| true)
         .iter()

@@ -14,19 +14,19 @@ pub enum ShellError {
         "degenerate rest triangle: area {area:e} m^2 (must be positive and well above round-off)"
     )]
     DegenerateRest {
-        /// Signed rest area [m^2].
+        /// Signed rest area \[m^2\].
         area: f64,
     },
     /// A rest edge has zero or non-finite length.
     #[error("degenerate rest edge: length {length:e} m")]
     DegenerateEdge {
-        /// Rest edge length [m].
+        /// Rest edge length \[m\].
         length: f64,
     },
     /// A rest dihedral angle is not finite or lies outside (-pi, pi].
     #[error("rest angle {angle} rad is not a finite angle in (-pi, pi]")]
     BadRestAngle {
-        /// The offending angle [rad].
+        /// The offending angle \[rad\].
         angle: f64,
     },
     /// A stiffness parameter is negative or not finite.
@@ -41,11 +41,11 @@ pub enum ShellError {
         "degenerate deformed hinge: edge length {edge_length:e} m, triangle areas {area_a:e} and {area_b:e} m^2"
     )]
     DegenerateHinge {
-        /// Current length of the shared edge [m].
+        /// Current length of the shared edge \[m\].
         edge_length: f64,
-        /// Current area of triangle A = (x0, x1, x2) [m^2].
+        /// Current area of triangle A = (x0, x1, x2) \[m^2\].
         area_a: f64,
-        /// Current area of triangle B = (x1, x0, x3) [m^2].
+        /// Current area of triangle B = (x1, x0, x3) \[m^2\].
         area_b: f64,
     },
     /// The evaluation produced a non-finite value (non-finite input or overflow).

@@ -2,7 +2,7 @@
 //!
 //! # What it checks
 //!
-//! For a kernel `eval(q, order) -> LocalEval<N>` at a state `q` (N flat coordinates [m]):
+//! For a kernel `eval(q, order) -> LocalEval<N>` at a state `q` (N flat coordinates \[m\]):
 //!
 //! 1. the gradient against differences of the energy,
 //! 2. the Hessian against differences of the *analytic gradient* (column by column),
@@ -16,7 +16,7 @@
 //!
 //! Fourth-order central differences,
 //! `f'(q) ~ (f(q - 2s) - 8 f(q - s) + 8 f(q + s) - f(q + 2s)) / (12 s)`,
-//! with one step `s = relative_step * length_scale` for all coordinates. `length_scale` [m] is
+//! with one step `s = relative_step * length_scale` for all coordinates. `length_scale` \[m\] is
 //! the configuration's smallest relevant feature (e.g. the smallest triangle height, see
 //! [`min_triangle_height`]), so the step scales with the geometry: the same relative accuracy at
 //! 1e-6 m and at 1 m, and slivers are resolved. The truncation error is
@@ -49,13 +49,13 @@ use super::{LocalEval, Order};
 /// Settings of a finite-difference check.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FdSettings {
-    /// Characteristic (smallest relevant) length of the configuration [m].
+    /// Characteristic (smallest relevant) length of the configuration \[m\].
     pub length_scale: f64,
-    /// Difference step relative to `length_scale` [-].
+    /// Difference step relative to `length_scale` \[-\].
     pub relative_step: f64,
-    /// Tolerance relative to the magnitude of the derivative [-].
+    /// Tolerance relative to the magnitude of the derivative \[-\].
     pub rtol: f64,
-    /// Multiple of the round-off noise floor allowed as absolute error [-].
+    /// Multiple of the round-off noise floor allowed as absolute error \[-\].
     pub noise_factor: f64,
     /// The gradient is expected to be zero (skips the trivial-derivative guard for it).
     pub expect_zero_gradient: bool,
@@ -65,7 +65,7 @@ pub struct FdSettings {
 
 impl FdSettings {
     /// Defaults (`relative_step = 1e-4`, `rtol = 1e-6`, `noise_factor = 100`, non-zero
-    /// derivatives expected) for a configuration of characteristic length `length_scale` [m].
+    /// derivatives expected) for a configuration of characteristic length `length_scale` \[m\].
     pub fn new(length_scale: f64) -> Self {
         Self {
             length_scale,
@@ -87,7 +87,7 @@ impl FdSettings {
 pub struct FdReport {
     /// Largest `|analytic - fd|` over all entries (units of the derivative).
     pub max_abs_error: f64,
-    /// `max_abs_error / reference_norm` [-].
+    /// `max_abs_error / reference_norm` \[-\].
     pub max_rel_error: f64,
     /// Entry with the largest error: `(i, 0)` for a gradient, `(row, column)` for a Hessian.
     pub worst: (usize, usize),
@@ -108,7 +108,7 @@ pub struct KernelFdReport {
     pub gradient: FdReport,
     /// Hessian vs differences of the analytic gradient.
     pub hessian: FdReport,
-    /// `max |H - H^T| / max |H|` [-].
+    /// `max |H - H^T| / max |H|` \[-\].
     pub hessian_asymmetry: f64,
 }
 
@@ -149,7 +149,7 @@ pub enum FdError {
     },
 }
 
-/// Smallest height of the triangle (a, b, c) [m]: `2 area / longest edge`. Use the minimum
+/// Smallest height of the triangle (a, b, c) \[m\]: `2 area / longest edge`. Use the minimum
 /// over a stencil's triangles as [`FdSettings::length_scale`].
 pub fn min_triangle_height(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     let twice_area = (b - a).cross(c - a).length();

@@ -8,8 +8,8 @@
 //! d2W/dx2 = kappa l ( dtheta/dx dtheta/dx^T + phi d2theta/dx2 ) [N/m]
 //! ```
 //!
-//! with `kappa` the crease stiffness per unit length [N m / (m rad)], `l` the rest edge length
-//! [m], `theta` the signed dihedral angle of [`super::dihedral`] and
+//! with `kappa` the crease stiffness per unit length \[N m / (m rad)\], `l` the rest edge length
+//! \[m\], `theta` the signed dihedral angle of [`super::dihedral`] and
 //! `phi = wrap(theta - theta0)` wrapped into (-pi, pi], so a crease folded flat (theta0 near
 //! +-pi) does not see a 2 pi jump when theta crosses the branch cut.
 //!
@@ -31,11 +31,11 @@ use super::{LocalEval, Order, Projection};
 /// Rest data of one crease hinge.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HingeRest {
-    /// Rest length l of the crease edge [m].
+    /// Rest length l of the crease edge \[m\].
     pub length: f64,
-    /// Crease stiffness kappa per unit length [N m / (m rad)].
+    /// Crease stiffness kappa per unit length \[N m / (m rad)\].
     pub stiffness: f64,
-    /// Rest angle theta0 [rad] in (-pi, pi] (FOLD sign: valley positive).
+    /// Rest angle theta0 \[rad\] in (-pi, pi] (FOLD sign: valley positive).
     pub rest_angle: f64,
 }
 
@@ -68,7 +68,7 @@ pub(crate) fn check_rest_angle(angle: f64) -> Result<(), ShellError> {
     }
 }
 
-/// Crease energy W [J] alone (the cheap path for line searches).
+/// Crease energy W \[J\] alone (the cheap path for line searches).
 pub fn energy(rest: &HingeRest, x: &[DVec3; 4]) -> Result<f64, ShellError> {
     let phi = wrap_angle(dihedral::angle(x)? - rest.rest_angle);
     let w = 0.5 * rest.stiffness * rest.length * phi * phi;
@@ -79,7 +79,7 @@ pub fn energy(rest: &HingeRest, x: &[DVec3; 4]) -> Result<f64, ShellError> {
     }
 }
 
-/// Crease energy [J] and, per `order`, gradient [N] and Hessian [N/m] (formula and 12-DOF order
+/// Crease energy \[J\] and, per `order`, gradient \[N\] and Hessian \[N/m\] (formula and 12-DOF order
 /// in the module docs).
 ///
 /// Fails with [`ShellError::DegenerateHinge`] on a collapsed edge or triangle and with

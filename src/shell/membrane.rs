@@ -2,7 +2,7 @@
 //!
 //! # Formula
 //!
-//! Rest corners `X0, X1, X2` (2D, counter-clockwise) give `Dm = [X1 - X0, X2 - X0]` (2x2) and the
+//! Rest corners `X0, X1, X2` (2D, counter-clockwise) give `Dm = \[X1 - X0, X2 - X0\]` (2x2) and the
 //! rest area `A = det(Dm) / 2`. With current corners `x0, x1, x2` (3D):
 //!
 //! ```text
@@ -39,14 +39,14 @@ use crate::material::Material;
 /// Per-triangle rest data: the rows of `Dm^-1` as corner weights `b_k` and the rest area.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MembraneRest {
-    /// `b_k` with `F = sum_k x_k b_k^T` [1/m]; `b_0 = -(b_1 + b_2)`.
+    /// `b_k` with `F = sum_k x_k b_k^T` \[1/m\]; `b_0 = -(b_1 + b_2)`.
     weights: [DVec2; 3],
-    /// Rest area A [m^2].
+    /// Rest area A \[m^2\].
     area: f64,
 }
 
 impl MembraneRest {
-    /// Precomputes `Dm^-1` and the area from the rest corners (2D, counter-clockwise) [m].
+    /// Precomputes `Dm^-1` and the area from the rest corners (2D, counter-clockwise) \[m\].
     ///
     /// Fails with [`ShellError::DegenerateRest`] when the area is not positive and finite, or is
     /// at round-off level of the longest edge (`2 A <= 16 eps l_max^2`).
@@ -72,12 +72,12 @@ impl MembraneRest {
         })
     }
 
-    /// Rest area A [m^2].
+    /// Rest area A \[m^2\].
     pub fn area(&self) -> f64 {
         self.area
     }
 
-    /// Deformation gradient columns `F = [f0, f1]` (3x2).
+    /// Deformation gradient columns `F = \[f0, f1\]` (3x2).
     #[inline]
     fn deformation_gradient(&self, x: &[DVec3; 3]) -> [DVec3; 2] {
         let w = &self.weights;
@@ -88,7 +88,7 @@ impl MembraneRest {
     }
 }
 
-/// Green strain `G = (F^T F - I)/2` [-] as `[[G_xx, G_xy], [G_xy, G_yy]]` in the rest frame.
+/// Green strain `G = (F^T F - I)/2` \[-\] as `[\[G_xx, G_xy\], \[G_xy, G_yy\]]` in the rest frame.
 pub fn green_strain(rest: &MembraneRest, x: &[DVec3; 3]) -> [[f64; 2]; 2] {
     let [f0, f1] = rest.deformation_gradient(x);
     let gxy = 0.5 * f0.dot(f1);
@@ -98,7 +98,7 @@ pub fn green_strain(rest: &MembraneRest, x: &[DVec3; 3]) -> [[f64; 2]; 2] {
     ]
 }
 
-/// Membrane energy W [J] alone (the cheap path for line searches).
+/// Membrane energy W \[J\] alone (the cheap path for line searches).
 pub fn energy(rest: &MembraneRest, material: &Material, x: &[DVec3; 3]) -> Result<f64, ShellError> {
     let [f0, f1] = rest.deformation_gradient(x);
     let g00 = 0.5 * (f0.length_squared() - 1.0);
@@ -116,7 +116,7 @@ pub fn energy(rest: &MembraneRest, material: &Material, x: &[DVec3; 3]) -> Resul
     }
 }
 
-/// Membrane energy [J] and, per `order`, gradient [N] and Hessian [N/m] of one triangle
+/// Membrane energy \[J\] and, per `order`, gradient \[N\] and Hessian \[N/m\] of one triangle
 /// (formula and 9-DOF local order in the module docs). `projection` is applied to the Hessian
 /// only (see [`super::projection`]).
 ///

@@ -28,7 +28,7 @@ pub enum Projection {
     Abs,
 }
 
-/// Energy [J], gradient [J/m] and Hessian [J/m^2] of one element in its local DOF order.
+/// Energy \[J\], gradient \[J/m\] and Hessian \[J/m^2\] of one element in its local DOF order.
 /// Entries not asked for (see [`Order`]) are zero.
 #[derive(Clone, Copy, Debug)]
 pub struct LocalEval<const N: usize> {

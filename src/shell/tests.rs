@@ -269,7 +269,7 @@ fn rest_stencil(rng: &mut StdRng, sliver: bool) -> ([DVec2; 3], [DVec2; 3]) {
     (c, flaps)
 }
 
-/// Deformed stencil: flap i rotated about edge i so that theta_i = folds[i].
+/// Deformed stencil: flap i rotated about edge i so that theta_i = folds\[i\].
 fn fold_stencil(c: &[DVec2; 3], flaps: &[DVec2; 3], folds: [f64; 3]) -> [DVec3; 6] {
     let mut x = [DVec3::ZERO; 6];
     for k in 0..3 {
@@ -641,7 +641,7 @@ fn bending_rigid_motion_invariance() {
     }
 }
 
-/// Kirchhoff density (D/2)((1 - nu) tr L^2 + nu (tr L)^2) [J/m^2].
+/// Kirchhoff density (D/2)((1 - nu) tr L^2 + nu (tr L)^2) \[J/m^2\].
 fn kirchhoff(m: &Material, l: &[[f64; 2]; 2]) -> f64 {
     let nu = m.poisson_ratio;
     let tr = l[0][0] + l[1][1];

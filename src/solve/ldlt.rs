@@ -25,7 +25,7 @@ pub struct SymmetricPattern {
 impl SymmetricPattern {
     /// Builds the pattern from (row, column) entries in any order, with duplicates and either
     /// triangle. Returns the pattern and, for each entry, the index of its value slot, so an
-    /// assembler can add entry `k`'s value into `values[slots[k]]`.
+    /// assembler can add entry `k`'s value into `values[slots\[k\]]`.
     pub fn from_entries(n: usize, entries: &[(u32, u32)]) -> (Self, Vec<u32>) {
         let lower = |&(r, c): &(u32, u32)| if r >= c { (r, c) } else { (c, r) };
         let mut cols: Vec<Vec<u32>> = vec![Vec::new(); n];

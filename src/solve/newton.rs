@@ -33,7 +33,7 @@ pub trait Objective {
 /// Settings of [`newton`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct NewtonSettings {
-    /// Converged when the largest gradient entry is at most this [J/m or J/unit].
+    /// Converged when the largest gradient entry is at most this \[J/m or J/unit\].
     pub gradient_tolerance: f64,
     /// Most Newton iterations.
     pub max_iterations: usize,

@@ -28,7 +28,7 @@ use timeline::FrameStats;
 pub struct ViewOptions {
     /// Pattern file to open (none: an empty flat cell).
     pub pattern: Option<PathBuf>,
-    /// Override of the target edge length [m].
+    /// Override of the target edge length \[m\].
     pub edge_length: Option<f64>,
     /// Fold this many steps at start-up (scripted runs).
     pub fold_steps: Option<usize>,
@@ -38,7 +38,7 @@ pub struct ViewOptions {
     pub exit: bool,
     /// Log frame times to stderr once a second.
     pub frame_log: bool,
-    /// Window size [points].
+    /// Window size \[points\].
     pub size: [f32; 2],
     /// Open on the default pattern of this library family, its sliders shown.
     pub family: Option<String>,

@@ -10,11 +10,11 @@ use crate::app::state::FoldStatus;
 /// Frame timing shown beside the readouts.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FrameStats {
-    /// Mean frame interval over the last second [ms].
+    /// Mean frame interval over the last second \[ms\].
     pub interval_ms: f64,
-    /// Mean CPU time of the app's `ui` over the last second [ms].
+    /// Mean CPU time of the app's `ui` over the last second \[ms\].
     pub ui_ms: f64,
-    /// Largest frame interval over the last second [ms].
+    /// Largest frame interval over the last second \[ms\].
     pub max_interval_ms: f64,
 }
 
