@@ -183,3 +183,47 @@ fn pressed_eggbox_has_a_positive_in_plane_poisson_ratio() {
         a.membrane_symmetry
     );
 }
+
+/// `foldmat pattern eggbox-grid --pressed-state` writes a state that `foldmat analyze` reads
+/// back as the positive-Poisson egg-box (the auto reset takes the formed shape as stress free);
+/// other families refuse the option and say which family has it.
+#[test]
+fn pressed_state_command_round_trip() {
+    let dir = std::env::temp_dir().join(format!("foldmat-press-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let toml = dir.join("egg.toml");
+    let state = dir.join("egg.state.json");
+    let out = foldmat(&[
+        "pattern",
+        "eggbox-grid",
+        "-o",
+        toml.to_str().unwrap(),
+        "--pressed-state",
+        state.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let analysed = foldmat(&["analyze", state.to_str().unwrap(), "--json"]);
+    assert!(
+        analysed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&analysed.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&analysed.stdout).unwrap();
+    let nu_max = v["summary"]["membrane_poisson_max"]["value"].as_f64().unwrap();
+    assert!(nu_max > 0.5, "{v}");
+
+    let refused = foldmat(&[
+        "pattern",
+        "miura-ori",
+        "--pressed-state",
+        dir.join("m.json").to_str().unwrap(),
+    ]);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(!refused.status.success());
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(err.contains("eggbox-grid"), "{err}");
+}
