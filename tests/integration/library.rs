@@ -213,7 +213,9 @@ fn pressed_state_command_round_trip() {
         String::from_utf8_lossy(&analysed.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&analysed.stdout).unwrap();
-    let nu_max = v["summary"]["membrane_poisson_max"]["value"].as_f64().unwrap();
+    let nu_max = v["summary"]["membrane_poisson_max"]["value"]
+        .as_f64()
+        .unwrap();
     assert!(nu_max > 0.5, "{v}");
 
     let refused = foldmat(&[
