@@ -32,7 +32,7 @@ pub fn to_json_lines(
         "settings": settings,
         "modes": outcome.modes.iter().map(|m| json!({
             "rank": m.rank, "eigen_index": m.eigen_index, "eigenvalue": m.eigenvalue,
-            "agreement": m.agreement, "picture": m.picture,
+            "agreement": m.agreement, "picture": m.picture, "source": m.source,
         })).collect::<Vec<_>>(),
         "chosen_mode": outcome.chosen_mode,
         "stop": outcome.stop,
