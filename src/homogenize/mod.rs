@@ -95,7 +95,7 @@ pub struct HomogenizeTimings {
     pub relax: f64,
     /// Symbolic analysis of the fluctuation Hessian.
     pub symbolic: f64,
-    /// Assembly of the fluctuation Hessian.
+    /// Sparsity pattern and assembly of the fluctuation Hessian.
     pub assemble: f64,
     /// Numeric LDL^T of the fluctuation Hessian.
     pub factorize: f64,
@@ -230,41 +230,60 @@ pub fn homogenize(
     state: &CellConfig,
     settings: &HomogenizeSettings,
 ) -> Result<Homogenized, HomogenizeError> {
-    let once = |reset| homogenize_with_reset(mesh, material, state, settings, reset);
+    let once = |reset, stress_limit| {
+        homogenize_with_reset(mesh, material, state, settings, reset, stress_limit)
+    };
+    let done = |attempt| match attempt {
+        Attempt::Done(h) => Ok(*h),
+        Attempt::Stressed(_) => unreachable!("no stress limit was given"),
+    };
     match settings.reset {
-        PlasticReset::CreasesOnly => once(PlasticReset::CreasesOnly),
-        PlasticReset::Full => once(PlasticReset::Full),
+        PlasticReset::CreasesOnly => done(once(PlasticReset::CreasesOnly, None)?),
+        PlasticReset::Full => done(once(PlasticReset::Full, None)?),
         PlasticReset::Auto => {
             let scale =
                 material.youngs_modulus * material.thickness * mesh.lattice.signed_area().abs();
-            let reason = match once(PlasticReset::CreasesOnly) {
-                Ok(h) if h.residual_energy > STRESS_FREE_ENERGY * scale => format!(
-                    "the facets keep stress (residual elastic energy {:.3e} J = {:.1e} E h |cell|), which makes the creases-only K depend on the cell",
-                    h.residual_energy,
-                    h.residual_energy / scale
+            let reason = match once(PlasticReset::CreasesOnly, Some(STRESS_FREE_ENERGY * scale)) {
+                Ok(Attempt::Stressed(energy)) => format!(
+                    "the facets keep stress (residual elastic energy {energy:.3e} J = {:.1e} E h |cell|), which makes the creases-only K depend on the cell",
+                    energy / scale
                 ),
-                Ok(h) => match crate::analysis::check_positive_definite(&h.stiffness) {
-                    Ok(()) => return Ok(h),
-                    Err(e) => e.to_string(),
-                },
+                Ok(Attempt::Done(h)) => {
+                    match crate::analysis::check_positive_definite(&h.stiffness) {
+                        Ok(()) => return Ok(*h),
+                        Err(e) => e.to_string(),
+                    }
+                }
                 Err(e @ HomogenizeError::Indefinite { .. }) => e.to_string(),
                 Err(e) => return Err(e),
             };
-            let mut h = once(PlasticReset::Full)?;
+            let mut h = done(once(PlasticReset::Full, None)?)?;
             h.reset_fallback = Some(reason);
             Ok(h)
         }
     }
 }
 
-/// [`homogenize`] with one definite reset (`Auto` is treated as `CreasesOnly`).
+/// What one homogenization attempt gave.
+enum Attempt {
+    /// K was computed.
+    Done(Box<Homogenized>),
+    /// The relaxed, reset cell holds this much elastic energy [J], above the limit given: it
+    /// was abandoned before the factorization.
+    Stressed(f64),
+}
+
+/// [`homogenize`] with one definite reset (`Auto` is treated as `CreasesOnly`). With a
+/// `stress_limit` [J], a cell whose relaxed elastic energy exceeds it is abandoned as soon as
+/// the energy is known (after assembly, before any factorization).
 fn homogenize_with_reset(
     mesh: &PeriodicMesh,
     material: &Material,
     state: &CellConfig,
     settings: &HomogenizeSettings,
     reset: PlasticReset,
-) -> Result<Homogenized, HomogenizeError> {
+    stress_limit: Option<f64>,
+) -> Result<Attempt, HomogenizeError> {
     let full_reset = reset == PlasticReset::Full;
     let t_total = Instant::now();
     let mut timings = HomogenizeTimings::default();
@@ -312,15 +331,18 @@ fn homogenize_with_reset(
     let t = Instant::now();
     let mut system = ShellSystem::new(energy, mesh, Gauge::Fluctuation { pinned: 0 });
     let ndofs = system.dofs().len();
-    let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
-    timings.symbolic = t.elapsed().as_secs_f64();
-    let t = Instant::now();
     let mut grad = vec![0.0; ndofs];
     let mut hess = vec![0.0; system.pattern().nnz()];
     let residual_energy = system
         .evaluate(&relaxed, Order::Hessian, &mut grad, Some(&mut hess))?
         .total();
     timings.assemble = t.elapsed().as_secs_f64();
+    if stress_limit.is_some_and(|limit| residual_energy > limit) {
+        return Ok(Attempt::Stressed(residual_energy));
+    }
+    let t = Instant::now();
+    let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
+    timings.symbolic = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let inertia = match ldlt.factorize(&hess) {
         Ok(i) => i,
@@ -425,7 +447,7 @@ fn homogenize_with_reset(
         return Err(HomogenizeError::NonFiniteResult);
     }
     timings.total = t_total.elapsed().as_secs_f64();
-    Ok(Homogenized {
+    Ok(Attempt::Done(Box::new(Homogenized {
         stiffness: PlateStiffness { k: kmat },
         reference_plane_z: centroid.z,
         cell_area,
@@ -443,7 +465,7 @@ fn homogenize_with_reset(
         },
         reset_fallback: None,
         residual_energy,
-    })
+    })))
 }
 
 #[cfg(test)]
