@@ -518,35 +518,27 @@ fn draw_polar<DB: DrawingBackend>(
         (cx + r * a.cos(), cy - r * a.sin())
     };
 
-    // Curves: previous (faded) first, then current.
-    if let Some(q) = prev {
+    // Curves: previous (faded) first, then current. Negative runs of a signed quantity are
+    // dashed; `colors` are (non-negative, negative).
+    let curve = |q: &Profiles, colors: (RGBColor, RGBColor), width: f64, dash: f64| {
         if signed {
             for (run, negative) in signed_runs(&q.alpha_deg, sel(q)) {
                 let pts: Vec<Pt> = run.iter().map(|&(a, v)| to_xy(a, v)).collect();
                 if negative {
-                    p.dashed(&pts, PREVIOUS, 1.3, 4.0)?;
+                    p.dashed(&pts, colors.1, width, dash)?;
                 } else {
-                    p.line(&pts, PREVIOUS, 1.3)?;
+                    p.line(&pts, colors.0, width)?;
                 }
             }
+            Ok(())
         } else {
-            let curve = closed_curve(&q.alpha_deg, sel(q), to_xy);
-            p.line(&curve, PREVIOUS, 1.3)?;
+            p.line(&closed_curve(&q.alpha_deg, sel(q), to_xy), colors.0, width)
         }
+    };
+    if let Some(q) = prev {
+        curve(q, (PREVIOUS, PREVIOUS), 1.3, 4.0)?;
     }
-    if signed {
-        for (run, negative) in signed_runs(&cur.alpha_deg, sel(cur)) {
-            let pts: Vec<Pt> = run.iter().map(|&(a, v)| to_xy(a, v)).collect();
-            if negative {
-                p.dashed(&pts, VERMILLION, 2.0, 5.0)?;
-            } else {
-                p.line(&pts, BLUE_OI, 2.0)?;
-            }
-        }
-    } else {
-        let curve = closed_curve(&cur.alpha_deg, sel(cur), to_xy);
-        p.line(&curve, BLUE_OI, 2.0)?;
-    }
+    curve(cur, (BLUE_OI, VERMILLION), 2.0, 5.0)?;
     if all_zero {
         p.text(
             "\u{3b7} = 0 (no coupling)",
