@@ -1,14 +1,6 @@
 //! The `foldmat` binary: JSON schema of `homogenize --json`, and clear errors on bad input.
 
-use std::process::Command;
-
-fn foldmat(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_foldmat"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
+use crate::common::{foldmat, scratch_dir};
 
 #[test]
 fn homogenize_json_has_the_documented_fields() {
@@ -49,8 +41,7 @@ fn homogenize_json_has_the_documented_fields() {
 
 #[test]
 fn bad_pattern_file_fails_with_a_message_naming_the_file_and_line() {
-    let dir = std::env::temp_dir().join(format!("foldmat-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("cli");
     let bad = dir.join("bad.toml");
     std::fs::write(
         &bad,
@@ -77,8 +68,7 @@ fn unknown_input_kind_is_rejected() {
 
 #[test]
 fn mesh_command_reports_counts_and_writes_obj() {
-    let dir = std::env::temp_dir().join(format!("foldmat-mesh-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("mesh");
     let obj = dir.join("cell.obj");
     let tiled = dir.join("tiled.obj");
     let out = foldmat(&[
@@ -108,8 +98,7 @@ fn mesh_command_reports_counts_and_writes_obj() {
 
 #[test]
 fn analyze_reads_states_and_stiffness_json_and_plots() {
-    let dir = std::env::temp_dir().join(format!("foldmat-analyze-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("analyze");
     // A hand-folded zigzag state: centrosymmetric, B vanishes, A and D orthotropic.
     let state = foldmat::state::examples::pleat_zigzag(0.02, 60.0, 8).unwrap();
     let state_path = dir.join("zigzag.json");

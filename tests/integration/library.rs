@@ -1,16 +1,8 @@
 //! `foldmat pattern`: list, write (and read back), and clear errors on bad input.
 
-use std::process::Command;
-
 use foldmat::pattern::Pattern;
 
-fn foldmat(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_foldmat"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
+use crate::common::{foldmat, scratch_dir};
 
 #[test]
 fn list_shows_every_family_with_parameters_and_symmetry() {
@@ -40,8 +32,7 @@ fn list_shows_every_family_with_parameters_and_symmetry() {
 
 #[test]
 fn writes_a_pattern_that_loads_back_with_the_given_parameter() {
-    let dir = std::env::temp_dir().join(format!("foldmat-lib-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("lib");
     let file = dir.join("s.toml");
     let out = foldmat(&[
         "pattern",
@@ -189,8 +180,7 @@ fn pressed_eggbox_has_a_positive_in_plane_poisson_ratio() {
 /// other families refuse the option and say which family has it.
 #[test]
 fn pressed_state_command_round_trip() {
-    let dir = std::env::temp_dir().join(format!("foldmat-press-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("press");
     let toml = dir.join("egg.toml");
     let state = dir.join("egg.state.json");
     let out = foldmat(&[

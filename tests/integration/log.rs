@@ -5,7 +5,6 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::BufReader;
 use std::path::Path;
-use std::process::Command;
 
 use foldmat::analysis::{AnalysisSettings, analyze_stiffness};
 use foldmat::fold::metrics::membrane_rest;
@@ -17,6 +16,8 @@ use foldmat::stiffness::PlateStiffness;
 use rerun::external::re_entity_db::EntityDb;
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
+
+use crate::common::{foldmat, scratch_dir};
 
 /// What a recording holds, as the viewer's store and the chunks see it.
 #[derive(Debug, Default)]
@@ -226,18 +227,9 @@ fn decode_rrd(path: &Path) -> Vec<LogMsg> {
         .collect()
 }
 
-fn foldmat(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_foldmat"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
-
 #[test]
 fn log_run_miura_writes_an_rrd_the_viewer_store_loads() {
-    let dir = std::env::temp_dir().join(format!("foldmat-log-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("log");
     let rrd = dir.join("miura.rrd");
     let out = foldmat(&[
         "run",
@@ -297,8 +289,7 @@ fn log_failure_is_one_warning_not_an_error() {
 
 #[test]
 fn log_sweep_points_in_sweep_order_on_the_sweep_timeline() {
-    let dir = std::env::temp_dir().join(format!("foldmat-logsweep-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("logsweep");
     let rrd = dir.join("sweep.rrd");
     let out = foldmat(&[
         "sweep",

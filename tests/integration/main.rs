@@ -1,6 +1,7 @@
 //! Integration tests: one binary, a module per topic (STYLE item 11).
 
 mod cli;
+mod common;
 mod flat_sheet;
 mod fold;
 mod library;
