@@ -7,9 +7,6 @@ use foldmat::library::{self, Family};
 use foldmat::mesh::mesh_pattern;
 use foldmat::state::CellState;
 
-/// Depth of the pressed egg-box per crease spacing (peaks at +depth, pits at -depth).
-const PRESS_DEPTH: f64 = 0.3;
-
 /// Parses "k=v" parameter overrides.
 fn parse_params(raw: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
     raw.iter()
@@ -79,18 +76,20 @@ pub fn run(
             library::eggbox_grid::FAMILY.name
         );
         let side = p.get("side");
+        let depth = library::eggbox_grid::PRESS_DEPTH_PER_SIDE * side;
         let state = CellState {
             pattern: Some(pattern.clone()),
             pattern_path: output.map(|o| o.display().to_string()),
             material: pattern.material,
-            config: library::eggbox_grid::pressed_state(&mesh, side, PRESS_DEPTH * side),
+            config: library::eggbox_grid::pressed_state(&mesh, side, depth),
             mesh,
         };
         state.save(path)?;
         println!(
-            "wrote {} (pressed egg-box, depth {:.3e} m = {PRESS_DEPTH} side, {} vertices); homogenize it with `foldmat analyze` or `foldmat homogenize` (the auto reset makes the formed shape stress free)",
+            "wrote {} (pressed egg-box, depth {:.3e} m = {} side, {} vertices); homogenize it with `foldmat analyze` or `foldmat homogenize` (the auto reset makes the formed shape stress free)",
             path.display(),
-            PRESS_DEPTH * side,
+            depth,
+            library::eggbox_grid::PRESS_DEPTH_PER_SIDE,
             quality.vertices
         );
     }

@@ -61,6 +61,10 @@ fn build(p: &Params) -> Result<Built, LibraryError> {
     })
 }
 
+/// Depth of the pressed egg-box per crease spacing used by `foldmat pattern eggbox-grid
+/// --pressed-state` (peaks at +depth, pits at -depth: facet slopes of about 17 degrees).
+pub const PRESS_DEPTH_PER_SIDE: f64 = 0.3;
+
 /// The triangle wave of period `2 side`: +1 at `side / 2` (the M lines), -1 at `3 side / 2`.
 fn triangle_wave(u: f64, side: f64) -> f64 {
     let t = (u - 0.5 * side).rem_euclid(2.0 * side) / side;

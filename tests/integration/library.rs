@@ -132,7 +132,11 @@ fn pressed_eggbox_has_a_positive_in_plane_poisson_ratio() {
     pattern.mesh.target_edge_length = 1e-3;
     let side = 0.01;
     let (mesh, _) = mesh_pattern(&pattern).unwrap();
-    let state = pressed_state(&mesh, side, 0.3 * side);
+    let state = pressed_state(
+        &mesh,
+        side,
+        foldmat::library::eggbox_grid::PRESS_DEPTH_PER_SIDE * side,
+    );
     let angles = edge_angles(&mesh, &state).unwrap();
     for (e, edge) in mesh.edges.iter().enumerate() {
         if let Some(c) = edge.crease {
