@@ -103,7 +103,7 @@ pub struct HomogenizeTimings {
     pub solve: f64,
     /// The K integration pass.
     pub integrate: f64,
-    /// Total.
+    /// Total wall time (with `auto`, including a creases-only attempt it abandoned).
     pub total: f64,
 }
 
@@ -241,6 +241,7 @@ pub fn homogenize(
         PlasticReset::CreasesOnly => done(once(PlasticReset::CreasesOnly, None)?),
         PlasticReset::Full => done(once(PlasticReset::Full, None)?),
         PlasticReset::Auto => {
+            let started = Instant::now();
             let scale =
                 material.youngs_modulus * material.thickness * mesh.lattice.signed_area().abs();
             let reason = match once(PlasticReset::CreasesOnly, Some(STRESS_FREE_ENERGY * scale)) {
@@ -259,6 +260,8 @@ pub fn homogenize(
             };
             let mut h = done(once(PlasticReset::Full, None)?)?;
             h.reset_fallback = Some(reason);
+            // The stages are the full reset's; the total includes the abandoned attempt.
+            h.timings.total = started.elapsed().as_secs_f64();
             Ok(h)
         }
     }
