@@ -21,19 +21,24 @@ fn coarse(name: &str) -> Pattern {
     p
 }
 
+/// The shell with free creases in the folding gauge, as the crease modes see it.
+fn free_crease_system(p: &Pattern, mesh: &crate::mesh::PeriodicMesh) -> ShellSystem {
+    let energy = ShellEnergy::new(
+        mesh,
+        p.material,
+        CreaseModel::Hinge { stiffness: 0.0 },
+        None,
+    )
+    .unwrap();
+    ShellSystem::new(energy, mesh, Gauge::Folding)
+}
+
 #[test]
 fn shell_modes_match_a_dense_generalized_eigensolver() {
     for name in ["curved-pleat", "miura"] {
         let p = coarse(name);
         let (mesh, _) = mesh_pattern(&p).unwrap();
-        let energy = ShellEnergy::new(
-            &mesh,
-            p.material,
-            CreaseModel::Hinge { stiffness: 0.0 },
-            None,
-        )
-        .unwrap();
-        let mut system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+        let mut system = free_crease_system(&p, &mesh);
         let config = CellConfig::flat(&mesh);
         let n = system.dofs().len();
         let mut g = vec![0.0; n];
@@ -83,14 +88,7 @@ fn crease_moment_forces_are_the_transpose_of_crease_rates() {
     use super::modes::{crease_moment_forces, crease_rates};
     let p = coarse("curved-pleat");
     let (mesh, _) = mesh_pattern(&p).unwrap();
-    let energy = ShellEnergy::new(
-        &mesh,
-        p.material,
-        CreaseModel::Hinge { stiffness: 0.0 },
-        None,
-    )
-    .unwrap();
-    let system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+    let system = free_crease_system(&p, &mesh);
     let mut config = CellConfig::flat(&mesh);
     // Deterministic pseudo-random numbers in [-1, 1).
     let mut seed = 0x2545_f491_u64;
