@@ -13,10 +13,8 @@ pub mod analysis;
 pub mod app;
 pub mod fold;
 pub mod homogenize;
-pub mod lattice;
 pub mod library;
 pub mod log;
-pub mod material;
 pub mod mesh;
 pub mod pattern;
 pub mod pipeline;
@@ -25,6 +23,5 @@ pub mod solve;
 pub mod state;
 pub mod stiffness;
 
-pub use lattice::Lattice;
-pub use material::Material;
+pub use pattern::{Lattice, Material};
 pub use stiffness::PlateStiffness;

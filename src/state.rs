@@ -17,85 +17,14 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::material::Material;
-use crate::mesh::{Corner, CreaseTag, MeshError, PeriodicMesh};
+use crate::mesh::record::MeshRecord;
+use crate::mesh::{MeshError, PeriodicMesh};
+use crate::pattern::material::Material;
 use crate::pattern::{Pattern, write_atomic};
 use crate::shell::config::CellConfig;
 
 /// The format tag of a state file.
 pub const STATE_FORMAT: &str = "foldmat-cell-state";
-
-/// A crease edge of a stored mesh.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CreaseEdgeRecord {
-    /// The edge's two corners.
-    pub ends: [Corner; 2],
-    /// Crease index in the pattern.
-    pub crease: u32,
-    /// Mountain or valley.
-    pub assignment: crate::mesh::Assignment,
-}
-
-/// A periodic mesh as stored in a state file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MeshRecord {
-    /// Lattice vectors \[m\].
-    pub lattice: crate::lattice::Lattice,
-    /// Rest positions of master vertices \[m\].
-    pub rest_positions: Vec<glam::DVec2>,
-    /// Triangles as corners.
-    pub triangles: Vec<[Corner; 3]>,
-    /// Crease edges.
-    pub creases: Vec<CreaseEdgeRecord>,
-}
-
-impl MeshRecord {
-    /// Record of a mesh.
-    pub fn from_mesh(mesh: &PeriodicMesh) -> Self {
-        Self {
-            lattice: mesh.lattice,
-            rest_positions: mesh.rest_positions.clone(),
-            triangles: mesh.triangles.clone(),
-            creases: mesh
-                .edges
-                .iter()
-                .filter_map(|e| {
-                    e.crease.map(|t| CreaseEdgeRecord {
-                        ends: e.ends,
-                        crease: t.crease,
-                        assignment: t.assignment,
-                    })
-                })
-                .collect(),
-        }
-    }
-
-    /// Rebuilds and validates the mesh.
-    pub fn to_mesh(&self) -> Result<PeriodicMesh, MeshError> {
-        let creases: Vec<_> = self
-            .creases
-            .iter()
-            .map(|c| {
-                (
-                    c.ends[0],
-                    c.ends[1],
-                    CreaseTag {
-                        crease: c.crease,
-                        assignment: c.assignment,
-                    },
-                )
-            })
-            .collect();
-        PeriodicMesh::new(
-            self.lattice,
-            self.rest_positions.clone(),
-            self.triangles.clone(),
-            &creases,
-        )
-    }
-}
 
 /// The on-disk state.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -259,93 +188,6 @@ impl CellState {
         write_atomic(p, self.to_json().as_bytes()).map_err(|source| StateError::Io {
             path: p.display().to_string(),
             source,
-        })
-    }
-}
-
-/// Hand-made cell states with known geometry, for validation.
-pub mod examples {
-    use glam::{DVec2, DVec3};
-
-    use super::CellState;
-    use crate::lattice::Lattice;
-    use crate::material::Material;
-    use crate::mesh::{Assignment, Corner, CreaseTag, MeshError, PeriodicMesh};
-    use crate::shell::config::CellConfig;
-
-    /// The pleat (square cell of side `length`, a mountain crease at x = L/4 and a valley at
-    /// x = 3L/4, both along y) folded rigidly into a zigzag: flat facets inclined at
-    /// +-fold/2, so both creases have fold angle `fold_angle_deg` (mountain negative). The
-    /// mesh is the regular `n x n` lattice mesh (`n` a multiple of 4), so the creases are
-    /// mesh edges. The tiling vector across the pleats shortens to L cos(fold/2).
-    pub fn pleat_zigzag(
-        length: f64,
-        fold_angle_deg: f64,
-        n: usize,
-    ) -> Result<CellState, MeshError> {
-        assert!(
-            n.is_multiple_of(4) && n >= 4,
-            "n must be a positive multiple of 4"
-        );
-        let lattice = Lattice {
-            a: DVec2::new(length, 0.0),
-            b: DVec2::new(0.0, length),
-        };
-        let base = PeriodicMesh::regular(lattice, n, n)?;
-        let mut creases = vec![];
-        for (i, crease, assignment) in [
-            (n / 4, 0, Assignment::Mountain),
-            (3 * n / 4, 1, Assignment::Valley),
-        ] {
-            for j in 0..n {
-                let v0 = (i + j * n) as u32;
-                let v1 = (i + ((j + 1) % n) * n) as u32;
-                let off = if j + 1 == n { [0, 1] } else { [0, 0] };
-                creases.push((
-                    Corner::new(v0, [0, 0]),
-                    Corner::new(v1, off),
-                    CreaseTag { crease, assignment },
-                ));
-            }
-        }
-        let mesh = PeriodicMesh::new(
-            lattice,
-            base.rest_positions.clone(),
-            base.triangles.clone(),
-            &creases,
-        )?;
-        let phi = 0.5 * fold_angle_deg.to_radians();
-        let (c, s) = (phi.cos(), phi.sin());
-        // Arc length X along the profile -> (x, z): up at slope phi to L/4, down to 3L/4, up to L.
-        let profile = |x: f64| {
-            let q = length / 4.0;
-            if x <= q {
-                (x * c, x * s)
-            } else if x <= 3.0 * q {
-                (x * c, (2.0 * q - x) * s)
-            } else {
-                (x * c, (x - length) * s)
-            }
-        };
-        let positions = mesh
-            .rest_positions
-            .iter()
-            .map(|p| {
-                let (x, z) = profile(p.x);
-                DVec3::new(x, p.y, z)
-            })
-            .collect();
-        let config = CellConfig {
-            positions,
-            ta: DVec3::new(length * c, 0.0, 0.0),
-            tb: DVec3::new(0.0, length, 0.0),
-        };
-        Ok(CellState {
-            pattern: None,
-            pattern_path: None,
-            material: Material::default(),
-            mesh,
-            config,
         })
     }
 }

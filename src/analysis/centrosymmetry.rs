@@ -669,8 +669,8 @@ pub fn check(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::lattice::Lattice;
     use crate::mesh::PeriodicMesh;
+    use crate::pattern::lattice::Lattice;
     use glam::DVec2;
 
     /// Rest cell length across the pleats and along them \[m\].

@@ -52,7 +52,7 @@ impl Default for AnalysisSettings {
             angle_step_deg: 1.0,
             symmetry_tolerance: 2e-2,
             coupling_tolerance: 2e-2,
-            singular_tolerance: 1e-12,
+            singular_tolerance: crate::stiffness::SINGULAR_TOLERANCE,
         }
     }
 }
@@ -218,12 +218,6 @@ pub fn analyze_stiffness(
         units: Units::default(),
         settings: *settings,
     })
-}
-
-/// Whether K is positive definite by the test [`analyze_stiffness`] applies with default
-/// settings (unit-diagonal scaled Cholesky pivots above `singular_tolerance`).
-pub fn check_positive_definite(k: &PlateStiffness) -> Result<(), AnalysisError> {
-    Compliance::new(k, AnalysisSettings::default().singular_tolerance).map(|_| ())
 }
 
 /// Which quantity of a [`DirectionalResponse`] an extremum is sought for.

@@ -25,11 +25,11 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::polar::Profiles;
-use crate::lattice::Lattice;
 use crate::mesh::obj::TiledMesh;
+use crate::pattern::lattice::Lattice;
 
 mod folded;
-use crate::mesh::Assignment;
+use crate::pattern::Assignment;
 
 /// One crease of the pattern panel: a polyline in pattern coordinates \[m\] (it may leave the
 /// cell; it is wrapped and clipped to the cell) and its assignment.

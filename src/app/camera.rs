@@ -4,7 +4,7 @@
 use glam::{Mat4, Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
-use crate::lattice::Lattice;
+use crate::pattern::lattice::Lattice;
 
 /// Orbit / pan / zoom camera, in the scene units (metres, f32).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use glam::{DVec2, Vec2};
 
 use super::state::{ColorMode, DragTarget, RerunSink, Tool};
-use crate::lattice::Lattice;
+use crate::pattern::lattice::Lattice;
 use crate::pattern::{Crease, Pattern};
 
 /// A user action.
@@ -54,15 +54,18 @@ pub enum Command {
     /// Picks the editor tool.
     SetTool(Tool),
     /// Assignment of new creases.
-    SetNewAssignment(crate::mesh::Assignment),
+    SetNewAssignment(crate::pattern::Assignment),
     /// Snapping on or off.
     SetSnap(bool),
     /// Undoes the last edit.
     Undo,
     /// Redoes the last undone edit.
     Redo,
-    /// Overrides the mesher's target edge length \[m\] (`None`: the pattern's).
+    /// Overrides the mesher's target edge length \[m\] (`None`: the pattern's); app state
+    /// only, the pattern keeps its own.
     SetEdgeLength(Option<f64>),
+    /// The plastic reset the stiffness analysis homogenizes with.
+    SetPlasticReset(crate::homogenize::PlasticReset),
 
     // --- files ---
     /// Opens a pattern file.

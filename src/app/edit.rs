@@ -6,9 +6,9 @@
 use glam::DVec2;
 
 use super::state::{LatticeVector, PointRef};
-use crate::lattice::Lattice;
-use crate::mesh::Assignment;
+use crate::pattern::Assignment;
 use crate::pattern::geometry::{point_segment_distance, sample_curve};
+use crate::pattern::lattice::Lattice;
 use crate::pattern::{Crease, CreaseCurve, Pattern};
 
 /// The control points of a curve (segment: 2, Bezier: 4, polyline: its points).

@@ -2,11 +2,11 @@
 //! (no numerics of the app's own): the largest principal membrane strain and the bending energy
 //! per unit rest area.
 
-use crate::material::Material;
 use crate::mesh::PeriodicMesh;
+use crate::pattern::material::Material;
 use crate::shell::bending::{self, BendingRest};
 use crate::shell::config::CellConfig;
-use crate::shell::energy::{CreaseModel, ShellEnergy};
+use crate::shell::energy::ShellEnergy;
 use crate::shell::membrane;
 
 /// Rest data of a mesh for evaluating the fields.
@@ -28,8 +28,7 @@ fn principal_magnitude(g: [[f64; 2]; 2]) -> f64 {
 impl FieldRest {
     /// Builds the rest data (flat rest state, free creases).
     pub fn new(mesh: &PeriodicMesh, material: Material) -> Result<Self, String> {
-        let energy = ShellEnergy::new(mesh, material, CreaseModel::Hinge { stiffness: 0.0 }, None)
-            .map_err(|e| e.to_string())?;
+        let energy = ShellEnergy::free_creases(mesh, material).map_err(|e| e.to_string())?;
         let bending_triangle = mesh.bending_stencils().iter().map(|s| s.triangle).collect();
         Ok(Self {
             energy,

@@ -7,8 +7,9 @@ use std::collections::HashSet;
 use glam::DVec3;
 
 use super::state::{ColorMode, ViewSettings};
+use crate::mesh::PeriodicMesh;
 use crate::mesh::obj::tile;
-use crate::mesh::{Assignment, PeriodicMesh};
+use crate::pattern::Assignment;
 use crate::shell::config::CellConfig;
 
 /// Paper colour of the front (+z, the side the designer draws on).

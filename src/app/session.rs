@@ -263,6 +263,15 @@ impl Session {
                 self.state.fold.target_magnitude_deg = m;
                 true
             }
+            Command::SetPlasticReset(r) => {
+                if self.state.plastic_reset != r {
+                    self.state.plastic_reset = r;
+                    // Same step, new settings: analyse it again.
+                    self.last_request = None;
+                    self.request_analysis();
+                }
+                true
+            }
             Command::SetMaxSteps(n) => {
                 self.state.fold.max_steps = n.max(1);
                 true
@@ -549,7 +558,7 @@ impl Session {
             self.modes_job = Some(ModesJob::start(
                 mesh,
                 self.state.pattern.material,
-                FoldSettings::default().mode_count,
+                self.state.run_settings(),
                 self.state.mesh_generation,
             ));
         } else {
@@ -621,17 +630,6 @@ impl Session {
         }
     }
 
-    fn fold_settings_now(&self) -> FoldSettings {
-        let f = self.state.fold;
-        FoldSettings {
-            target_magnitude_deg: f.target_magnitude_deg,
-            max_steps: f.max_steps,
-            step_scale: f.step_scale,
-            mode: self.state.selected_mode,
-            ..FoldSettings::default()
-        }
-    }
-
     fn start_fold(&mut self, single: bool) -> bool {
         if let Some(j) = &self.fold_job {
             if single {
@@ -652,8 +650,8 @@ impl Session {
                 .unwrap_or_else(|| "the pattern has no mesh".into());
             return self.refuse(format!("cannot fold: {why}"));
         };
-        let settings = self.fold_settings_now();
-        self.fold_settings = settings;
+        let settings = self.state.run_settings();
+        self.fold_settings = settings.fold;
         self.fold_stop = None;
         self.state.trajectory = Trajectory::default();
         self.state.selected_step = 0;
@@ -892,6 +890,7 @@ impl Session {
             mesh,
             material: self.state.pattern.material,
             config,
+            settings: self.state.run_settings(),
             magnitude_deg,
         });
     }

@@ -8,9 +8,11 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use super::camera::OrbitCamera;
-use crate::fold::FoldStep;
+use crate::fold::{FoldSettings, FoldStep};
+use crate::homogenize::PlasticReset;
 use crate::mesh::{MeshQuality, PeriodicMesh};
 use crate::pattern::{Pattern, PatternError};
+use crate::pipeline::RunSettings;
 use crate::shell::config::CellConfig;
 
 /// Source name used in validation messages of the pattern being edited.
@@ -89,11 +91,13 @@ pub struct FoldControls {
 }
 
 impl Default for FoldControls {
+    /// The library's fold defaults ([`FoldSettings::default`]).
     fn default() -> Self {
+        let f = FoldSettings::default();
         Self {
-            target_magnitude_deg: 60.0,
-            max_steps: 200,
-            step_scale: 30.0,
+            target_magnitude_deg: f.target_magnitude_deg,
+            max_steps: f.max_steps,
+            step_scale: f.step_scale,
         }
     }
 }
@@ -244,7 +248,7 @@ pub struct EditorSettings {
     /// Draw the periodic copies of the creases around the cell.
     pub show_copies: bool,
     /// Assignment of new creases.
-    pub new_assignment: crate::mesh::Assignment,
+    pub new_assignment: crate::pattern::Assignment,
 }
 
 impl Default for EditorSettings {
@@ -254,7 +258,7 @@ impl Default for EditorSettings {
             snap: true,
             snap_radius_px: 10.0,
             show_copies: true,
-            new_assignment: crate::mesh::Assignment::Mountain,
+            new_assignment: crate::pattern::Assignment::Mountain,
         }
     }
 }
@@ -349,8 +353,12 @@ pub struct State {
     pub mesh_quality: Option<MeshQuality>,
     /// Counts mesh rebuilds; worker results for an older mesh are ignored.
     pub mesh_generation: u64,
-    /// Overrides the pattern's target edge length when meshing \[m\].
+    /// Overrides the pattern's target edge length when meshing \[m\] (app state only: the
+    /// pattern and its file keep their own).
     pub edge_length_override: Option<f64>,
+    /// The plastic reset the analysis homogenizes with.
+    #[serde(default)]
+    pub plastic_reset: PlasticReset,
     /// The computed fold.
     pub trajectory: Trajectory,
     /// The step shown (in the 3D view and the plots).
@@ -392,7 +400,7 @@ mod arc_mesh {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     use crate::mesh::PeriodicMesh;
-    use crate::state::MeshRecord;
+    use crate::mesh::record::MeshRecord;
 
     pub fn serialize<S: Serializer>(
         m: &Option<Arc<PeriodicMesh>>,
@@ -426,6 +434,7 @@ impl State {
             mesh_quality: None,
             mesh_generation: 0,
             edge_length_override: None,
+            plastic_reset: PlasticReset::default(),
             trajectory: Trajectory::default(),
             selected_step: 0,
             follow_latest: true,
@@ -462,18 +471,14 @@ impl State {
             }
             Ok(()) => {
                 self.validation = None;
-                let mut p = self.pattern.clone();
-                if let Some(l) = self.edge_length_override {
-                    p.mesh.target_edge_length = l;
-                }
-                match crate::mesh::mesh_pattern(&p) {
-                    Ok((mesh, q)) => {
-                        self.mesh = Some(Arc::new(mesh));
-                        self.mesh_quality = Some(q);
+                match crate::pipeline::mesh(&self.pattern, &self.run_settings()) {
+                    Ok(m) => {
+                        self.mesh = Some(Arc::new(m.mesh));
+                        self.mesh_quality = Some(m.quality);
                         true
                     }
                     Err(e) => {
-                        self.validation = Some(format!("meshing failed: {e}"));
+                        self.validation = Some(e.to_string());
                         self.mesh = None;
                         self.mesh_quality = None;
                         false
@@ -481,6 +486,19 @@ impl State {
                 }
             }
         }
+    }
+
+    /// The settings the app's stages run with: the library defaults with the app's controls
+    /// (mesh-size override, fold controls, the selected mode, the plastic reset) written in.
+    pub fn run_settings(&self) -> RunSettings {
+        let mut s = RunSettings::default();
+        s.mesh.edge_length = self.edge_length_override;
+        s.fold.target_magnitude_deg = self.fold.target_magnitude_deg;
+        s.fold.max_steps = self.fold.max_steps;
+        s.fold.step_scale = self.fold.step_scale;
+        s.fold.mode = self.selected_mode;
+        s.homogenize.reset = self.plastic_reset;
+        s
     }
 
     /// The state of the selected step, or the flat state of the mesh when nothing was folded.

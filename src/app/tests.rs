@@ -12,8 +12,8 @@ use super::scene::build_scene;
 use super::session::Session;
 use super::state::{DragTarget, FoldStatus, LatticeVector, Level, PointRef, State};
 use crate::fold::StopReason;
-use crate::lattice::Lattice;
-use crate::mesh::Assignment;
+use crate::pattern::Assignment;
+use crate::pattern::lattice::Lattice;
 use crate::pattern::{Crease, CreaseCurve, Pattern};
 
 fn pleat() -> Pattern {

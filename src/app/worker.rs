@@ -8,21 +8,16 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crate::analysis::centrosymmetry::{CentrosymmetrySettings, check_mesh};
+use crate::analysis::Profiles;
 use crate::analysis::symmetry::SymmetryClass;
-use crate::analysis::{AnalysisSettings, Profiles, analyze_stiffness};
 use crate::fold::metrics::membrane_rest;
-use crate::fold::{
-    CreaseMode, FoldError, FoldOutcome, FoldSettings, FoldStep, StopReason, crease_modes, fold,
-};
-use crate::homogenize::{HomogenizeSettings, PlasticReset, homogenize};
+use crate::fold::{CreaseMode, FoldError, FoldOutcome, FoldStep, StopReason};
+use crate::homogenize::PlasticReset;
 use crate::log::RunLogger;
-use crate::material::Material;
 use crate::mesh::PeriodicMesh;
-use crate::pattern::Pattern;
+use crate::pattern::{Material, Pattern};
+use crate::pipeline::{self, PipelineError, RunSettings};
 use crate::shell::config::CellConfig;
-use crate::shell::dofs::Gauge;
-use crate::shell::energy::{CreaseModel, ShellEnergy, ShellSystem};
 
 /// Shared controls of a running fold: cancel, pause, and a budget of single steps.
 #[derive(Debug, Default)]
@@ -104,12 +99,13 @@ pub struct FoldJob {
 }
 
 impl FoldJob {
-    /// Starts folding `mesh`; `paused` with `step_budget` steps lets it take only that many;
-    /// `logging` logs the fold to rerun on the worker thread.
+    /// Starts folding `mesh` with `settings` (through [`pipeline::fold`]); `paused` with
+    /// `step_budget` steps lets it take only that many; `logging` logs the fold to rerun on
+    /// the worker thread.
     pub fn start(
         mesh: Arc<PeriodicMesh>,
         material: Material,
-        settings: FoldSettings,
+        settings: RunSettings,
         generation: u64,
         (paused, step_budget): (bool, usize),
         logging: Option<FoldLogging>,
@@ -170,7 +166,7 @@ impl Drop for FoldJob {
 fn run_fold(
     mesh: &PeriodicMesh,
     material: &Material,
-    settings: &FoldSettings,
+    settings: &RunSettings,
     control: &FoldControl,
     tx: &Sender<FoldEvent>,
     mut logging: Option<FoldLogging>,
@@ -186,7 +182,7 @@ fn run_fold(
         None => Vec::new(),
     };
     let mut listening = true;
-    let result = fold(mesh, material, settings, &mut |step, config| {
+    let result = pipeline::fold(mesh, material, settings, &mut |step, config| {
         if let Some(l) = &mut logging {
             l.logger.log_step(step, mesh, config, &rest);
         }
@@ -202,7 +198,7 @@ fn run_fold(
     });
     let log = logging.map(|mut l| {
         if listening && let Ok(o) = &result {
-            log_last_analysis(&mut l.logger, mesh, material, o);
+            log_last_analysis(&mut l.logger, mesh, material, settings, o);
         }
         l.logger.finish_status()
     });
@@ -213,12 +209,12 @@ fn run_fold(
             time_s: o.time_s,
             log,
         },
-        Err(FoldError::StepFailed {
+        Err(PipelineError::Fold(FoldError::StepFailed {
             step,
             halvings,
             message,
             outcome,
-        }) => FoldFinished {
+        })) => FoldFinished {
             stop: Err(format!(
                 "folding step {step} failed after {halvings} step halvings: {message}"
             )),
@@ -236,27 +232,28 @@ fn run_fold(
     let _ = tx.send(FoldEvent::Finished(finished));
 }
 
-/// Logs the analysis of the fold's last step (homogenized with the creases-only reset, as
-/// `foldmat run` does); a state that cannot be homogenized or analysed is logged as nothing.
+/// Logs the analysis of the fold's last step (homogenized and analysed through
+/// [`pipeline::material`] with the fold's settings, as `foldmat run` does); a state that cannot
+/// be homogenized or analysed is logged as nothing.
 fn log_last_analysis(
     logger: &mut RunLogger,
     mesh: &PeriodicMesh,
     material: &Material,
+    settings: &RunSettings,
     outcome: &FoldOutcome,
 ) {
     if !logger.is_enabled() {
         return;
     }
-    let Ok(h) = homogenize(
-        mesh,
-        material,
-        outcome.last_state(),
-        &HomogenizeSettings::default(),
-    ) else {
+    let Ok(m) = pipeline::material(mesh, material, outcome.last_state(), settings) else {
         return;
     };
-    if let Ok(a) = analyze_stiffness(&h.stiffness, &AnalysisSettings::default()) {
-        logger.log_analysis(outcome.last_step().step, &a.profiles, &h.stiffness);
+    if let Ok(a) = &m.analysis {
+        logger.log_analysis(
+            outcome.last_step().step,
+            &a.stiffness.profiles,
+            &m.homogenized.stiffness,
+        );
     }
 }
 
@@ -269,29 +266,20 @@ pub struct ModesJob {
 }
 
 impl ModesJob {
-    /// Starts computing `count` modes (free creases, as the fold does).
+    /// Starts computing the crease modes ([`pipeline::crease_modes`]: free creases, as the
+    /// fold does).
     pub fn start(
         mesh: Arc<PeriodicMesh>,
         material: Material,
-        count: usize,
+        settings: RunSettings,
         generation: u64,
     ) -> Self {
         let (tx, rx) = channel();
         std::thread::Builder::new()
             .name("foldmat-modes".into())
             .spawn(move || {
-                let r = (|| {
-                    let free = ShellEnergy::new(
-                        &mesh,
-                        material,
-                        CreaseModel::Hinge { stiffness: 0.0 },
-                        None,
-                    )
-                    .map_err(|e| e.to_string())?;
-                    let mut system = ShellSystem::new(free, &mesh, Gauge::Folding);
-                    crease_modes(&mesh, &mut system, &CellConfig::flat(&mesh), count)
-                        .map_err(|e| e.to_string())
-                })();
+                let r =
+                    pipeline::crease_modes(&mesh, &material, &settings).map_err(|e| e.to_string());
                 let _ = tx.send(r);
             })
             .expect("spawning the modes worker");
@@ -322,6 +310,8 @@ pub struct AnalysisRequest {
     pub material: Material,
     /// The state to homogenize.
     pub config: CellConfig,
+    /// The settings to homogenize and analyse it with.
+    pub settings: RunSettings,
     /// Folding magnitude of the state \[deg\] (for the caption).
     pub magnitude_deg: f64,
 }
@@ -333,6 +323,8 @@ pub struct AnalysisResult {
     pub key: AnalysisKey,
     /// Folding magnitude \[deg\].
     pub magnitude_deg: f64,
+    /// K of the step.
+    pub stiffness: crate::PlateStiffness,
     /// Polar profiles.
     pub profiles: Profiles,
     /// Symmetry class of A, with the principal angle when it has one.
@@ -350,30 +342,23 @@ pub struct AnalysisResult {
     pub time_s: f64,
 }
 
-/// Runs one analysis (homogenize, analyze the stiffness, check centrosymmetry).
+/// Runs one analysis through [`pipeline::material`] (homogenize, analyse the stiffness, check
+/// the centrosymmetry of the relaxed cell).
 pub fn analyze(req: &AnalysisRequest) -> Result<AnalysisResult, String> {
     let t = Instant::now();
-    let h = homogenize(
-        &req.mesh,
-        &req.material,
-        &req.config,
-        &HomogenizeSettings::default(),
-    )
-    .map_err(|e| format!("homogenization failed: {e}"))?;
-    let a = analyze_stiffness(&h.stiffness, &AnalysisSettings::default())
-        .map_err(|e| format!("analysis failed: {e}"))?;
-    let centro = check_mesh(
-        &req.mesh,
-        &req.config.positions,
-        req.config.ta,
-        req.config.tb,
-        &CentrosymmetrySettings::default(),
-    )
-    .map(|r| (r.d_avg_over_l, r.centrosymmetric))
-    .map_err(|e| e.to_string());
+    let m = pipeline::material(&req.mesh, &req.material, &req.config, &req.settings)
+        .map_err(|e| e.to_string())?;
+    let h = m.homogenized;
+    let cell = m.analysis.map_err(|e| e.to_string())?;
+    let a = cell.stiffness;
+    let centro = cell
+        .centrosymmetry
+        .map(|r| (r.d_avg_over_l, r.centrosymmetric))
+        .map_err(|e| e.to_string());
     Ok(AnalysisResult {
         key: req.key,
         magnitude_deg: req.magnitude_deg,
+        stiffness: h.stiffness,
         profiles: a.profiles,
         membrane_symmetry: (
             a.membrane_symmetry.class,

@@ -7,13 +7,12 @@ use foldmat::shell::config::CellConfig;
 use std::path::Path;
 
 use anyhow::Context;
-use foldmat::PlateStiffness;
-use foldmat::analysis::centrosymmetry::{CentrosymmetryReport, CentrosymmetrySettings, check_mesh};
+use foldmat::analysis::StiffnessAnalysis;
+use foldmat::analysis::centrosymmetry::CentrosymmetryReport;
 use foldmat::analysis::plot::{PlotCrease, PlotInput, write_plot};
-use foldmat::analysis::{AnalysisSettings, StiffnessAnalysis, analyze_stiffness};
 use foldmat::pattern::Pattern;
 use foldmat::pattern::geometry::sample_curve;
-use foldmat::state::CellState;
+use foldmat::pipeline::CellAnalysis;
 use serde_json::{Value, json};
 
 /// Analysis of a stiffness and, when the cell is known, its centrosymmetry.
@@ -22,26 +21,22 @@ pub struct Report {
     pub centrosymmetry: Option<CentrosymmetryReport>,
 }
 
-pub fn analyze(k: &PlateStiffness, state: Option<&CellState>) -> anyhow::Result<Report> {
-    let analysis =
-        analyze_stiffness(k, &AnalysisSettings::default()).context("analysing the stiffness")?;
-    let centrosymmetry = match state {
-        Some(s) => Some(
-            check_mesh(
-                &s.mesh,
-                &s.config.positions,
-                s.config.ta,
-                s.config.tb,
-                &CentrosymmetrySettings::default(),
-            )
-            .context("centrosymmetry check")?,
-        ),
-        None => None,
-    };
-    Ok(Report {
-        analysis,
-        centrosymmetry,
-    })
+impl Report {
+    /// The report of a pipeline analysis of a cell (a failed centrosymmetry test fails it).
+    pub fn of_cell(a: CellAnalysis) -> anyhow::Result<Self> {
+        Ok(Self {
+            analysis: a.stiffness,
+            centrosymmetry: Some(a.centrosymmetry.context("centrosymmetry check")?),
+        })
+    }
+
+    /// The report of a stiffness alone (no cell to test for centrosymmetry).
+    pub fn of_stiffness(analysis: StiffnessAnalysis) -> Self {
+        Self {
+            analysis,
+            centrosymmetry: None,
+        }
+    }
 }
 
 /// The JSON fields `profiles`, `symmetry`, `coupling`, `summary`, `centrosymmetry`.

@@ -4,11 +4,11 @@ use std::path::Path;
 
 use anyhow::Context;
 use foldmat::PlateStiffness;
-use foldmat::homogenize::{HomogenizeSettings, homogenize};
+use foldmat::pipeline::{self, RunSettings};
 use foldmat::state::{CellState, STATE_FORMAT};
 use serde_json::{Value, json};
 
-use super::analysis_report::{analyze, json_fields, plot, text};
+use super::analysis_report::{Report, json_fields, plot, text};
 
 /// Reads K from `homogenize --json` (`K`) or `run --json` (`stiffness.K`) output.
 fn stiffness_from_json(v: &Value) -> Option<PlateStiffness> {
@@ -32,29 +32,41 @@ fn stiffness_from_json(v: &Value) -> Option<PlateStiffness> {
     Some(PlateStiffness { k: m })
 }
 
-pub fn run(input: &Path, as_json: bool, plot_path: Option<&Path>) -> anyhow::Result<()> {
+pub fn run(
+    input: &Path,
+    settings: &RunSettings,
+    as_json: bool,
+    plot_path: Option<&Path>,
+) -> anyhow::Result<()> {
     let text_in =
         std::fs::read_to_string(input).with_context(|| format!("reading {}", input.display()))?;
     let v: Value =
         serde_json::from_str(&text_in).with_context(|| format!("{}: not JSON", input.display()))?;
-    let (k, state, extra) = if v.get("format").and_then(|f| f.as_str()) == Some(STATE_FORMAT) {
+    // A state is homogenized and analysed as `run` analyses its folded state (centrosymmetry
+    // of the relaxed cell); a K is analysed alone.
+    let (k, state, relaxed, extra, report) = if v.get("format").and_then(|f| f.as_str())
+        == Some(STATE_FORMAT)
+    {
         let state = CellState::from_json(&text_in, &input.display().to_string())?;
-        let h = homogenize(
-            &state.mesh,
-            &state.material,
-            &state.config,
-            &HomogenizeSettings::default(),
-        )
-        .with_context(|| format!("{}: homogenization failed", input.display()))?;
+        let m = pipeline::material(&state.mesh, &state.material, &state.config, settings)
+            .with_context(|| format!("{}: homogenization failed", input.display()))?;
+        let h = m.homogenized;
+        let report = Report::of_cell(
+            m.analysis
+                .with_context(|| format!("{}: analysing the stiffness", input.display()))?,
+        )?;
         let extra = json!({ "reference_plane_z": h.reference_plane_z, "cell_area": h.cell_area });
-        (h.stiffness, Some(state), extra)
+        (h.stiffness, Some(state), Some(h.relaxed), extra, report)
     } else {
         let k = stiffness_from_json(&v).with_context(|| {
-            format!("{}: expected a cell state or a JSON object with a 6x6 \"K\" (homogenize --json) or \"stiffness\".\"K\" (run --json)", input.display())
-        })?;
-        (k, None, json!({}))
+                format!("{}: expected a cell state or a JSON object with a 6x6 \"K\" (homogenize --json) or \"stiffness\".\"K\" (run --json)", input.display())
+            })?;
+        let report = Report::of_stiffness(
+            pipeline::analyze_k(&k, settings)
+                .with_context(|| format!("{}: analysing the stiffness", input.display()))?,
+        );
+        (k, None, None, json!({}), report)
     };
-    let report = analyze(&k, state.as_ref())?;
     if let Some(p) = plot_path {
         let title = input
             .file_name()
@@ -65,7 +77,10 @@ pub fn run(input: &Path, as_json: bool, plot_path: Option<&Path>) -> anyhow::Res
             &report,
             state.as_ref().and_then(|s| s.pattern.as_ref()),
             title,
-            state.as_ref().map(|s| (&s.mesh, &s.config)),
+            state
+                .as_ref()
+                .zip(relaxed.as_ref())
+                .map(|(s, r)| (&s.mesh, r)),
         )?;
     }
     if as_json {

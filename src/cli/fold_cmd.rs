@@ -4,53 +4,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use foldmat::fold::metrics::membrane_rest;
-use foldmat::fold::{FoldMethod, FoldOutcome, FoldSettings, fold, trajectory};
-use foldmat::homogenize::PlasticReset;
+use foldmat::fold::{FoldOutcome, FoldSettings, trajectory};
 use foldmat::log::{LogError, RunLogger};
 use foldmat::mesh::obj::write_tiled_obj;
+use foldmat::pipeline::{self, RunSettings};
 use foldmat::state::CellState;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::input::{Loaded, load_pattern};
-
-/// Folding options shared by `fold` and `run`.
-#[derive(clap::Args, Debug, Clone)]
-pub struct FoldArgs {
-    /// Target folding magnitude: RMS crease angle \[deg\].
-    #[arg(long, default_value_t = 60.0, value_name = "DEG")]
-    pub magnitude: f64,
-    /// Most folding steps.
-    #[arg(long, default_value_t = 200)]
-    pub steps: usize,
-    /// Crease mode to follow, by rank of agreement with the M/V assignment (0 = best).
-    #[arg(long, default_value_t = 0)]
-    pub mode: usize,
-    /// How many smallest eigenmodes to compute and rank.
-    #[arg(long, default_value_t = 6)]
-    pub modes: usize,
-    /// Driving method: the paper's crease-mode method or one of the two baselines.
-    #[arg(long, value_enum, default_value_t = FoldMethod::CreaseMode)]
-    pub method: FoldMethod,
-    /// Step size s of d_beta = s |c|^2 (about s mrad of crease angle per step).
-    #[arg(long, default_value_t = 30.0)]
-    pub step_scale: f64,
-    /// Override the pattern's target edge length \[m\].
-    #[arg(long, value_name = "METRES")]
-    pub edge_length: Option<f64>,
-    /// Hide the progress bar.
-    #[arg(long)]
-    pub quiet: bool,
-    /// Plastic reset before homogenizing: `auto` takes the paper's creases-only reset unless
-    /// its residual stress leaves K indefinite, then the full reset (the report says so);
-    /// `creases-only`; `full` (the folded state becomes stress free).
-    #[arg(long, value_enum, default_value_t = PlasticReset::Auto)]
-    pub reset: PlasticReset,
-    /// Same as `--reset full`.
-    #[arg(long, conflicts_with = "reset")]
-    pub full_reset: bool,
-    #[command(flatten)]
-    pub rerun: RerunArgs,
-}
 
 /// Logging to rerun (`--rerun FILE.rrd`, `--rerun-connect\[=ADDR\]`); needs a build with
 /// `--features rerun`, and never fails a run (problems are warnings).
@@ -100,29 +61,6 @@ impl RerunArgs {
     }
 }
 
-impl FoldArgs {
-    /// The plastic reset asked for (`--full-reset` is `--reset full`).
-    pub fn plastic_reset(&self) -> PlasticReset {
-        if self.full_reset {
-            PlasticReset::Full
-        } else {
-            self.reset
-        }
-    }
-
-    pub fn settings(&self) -> FoldSettings {
-        FoldSettings {
-            method: self.method,
-            target_magnitude_deg: self.magnitude,
-            max_steps: self.steps,
-            mode: self.mode,
-            mode_count: self.modes,
-            step_scale: self.step_scale,
-            ..FoldSettings::default()
-        }
-    }
-}
-
 /// The name a run's recording gets: the pattern file's stem.
 pub fn run_name(path: &Path) -> &str {
     path.file_stem()
@@ -130,13 +68,16 @@ pub fn run_name(path: &Path) -> &str {
         .unwrap_or("foldmat")
 }
 
-/// Meshes and folds a pattern with a progress bar, logging to rerun as `args.rerun` asks.
+/// Meshes and folds a pattern with a progress bar (hidden with `quiet`), logging to rerun
+/// as `rerun` asks.
 pub fn fold_pattern(
     path: &Path,
-    args: &FoldArgs,
-) -> anyhow::Result<(Loaded, FoldOutcome, FoldSettings)> {
-    let mut log = args.rerun.open(run_name(path));
-    let result = fold_pattern_logged(path, args, &mut log);
+    settings: &RunSettings,
+    quiet: bool,
+    rerun: &RerunArgs,
+) -> anyhow::Result<(Loaded, FoldOutcome)> {
+    let mut log = rerun.open(run_name(path));
+    let result = fold_pattern_logged(path, settings, quiet, &mut log);
     log.finish();
     result
 }
@@ -144,15 +85,15 @@ pub fn fold_pattern(
 /// [`fold_pattern`] with a logger of the caller's: the pattern and every step go to `log`.
 pub fn fold_pattern_logged(
     path: &Path,
-    args: &FoldArgs,
+    settings: &RunSettings,
+    quiet: bool,
     log: &mut RunLogger,
-) -> anyhow::Result<(Loaded, FoldOutcome, FoldSettings)> {
-    let (_, loaded) = load_pattern(path, args.edge_length)?;
-    let settings = args.settings();
-    let bar = if args.quiet {
+) -> anyhow::Result<(Loaded, FoldOutcome)> {
+    let loaded = load_pattern(path, settings)?;
+    let bar = if quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new((settings.target_magnitude_deg * 10.0) as u64)
+        ProgressBar::new((settings.fold.target_magnitude_deg * 10.0) as u64)
     };
     bar.set_style(
         ProgressStyle::with_template("{spinner} folding [{bar:40}] {msg} ({elapsed})")
@@ -170,7 +111,7 @@ pub fn fold_pattern_logged(
     } else {
         Vec::new()
     };
-    let result = fold(&s.mesh, &s.material, &settings, &mut |step, config| {
+    let result = pipeline::fold(&s.mesh, &s.material, settings, &mut |step, config| {
         log.log_step(step, &s.mesh, config, &rest);
         bar.set_position((step.fold_magnitude_deg * 10.0) as u64);
         bar.set_message(format!(
@@ -181,7 +122,7 @@ pub fn fold_pattern_logged(
     });
     bar.finish_and_clear();
     let outcome = result.with_context(|| format!("{}: folding failed", path.display()))?;
-    Ok((loaded, outcome, settings))
+    Ok((loaded, outcome))
 }
 
 /// Writes the trajectory, the last state and a tiled OBJ into `dir`.
@@ -251,11 +192,17 @@ pub fn print_summary(outcome: &FoldOutcome) {
     );
 }
 
-pub fn run(path: &Path, args: &FoldArgs, out: &Path) -> anyhow::Result<()> {
-    let (loaded, outcome, settings) = fold_pattern(path, args)?;
+pub fn run(
+    path: &Path,
+    settings: &RunSettings,
+    quiet: bool,
+    rerun: &RerunArgs,
+    out: &Path,
+) -> anyhow::Result<()> {
+    let (loaded, outcome) = fold_pattern(path, settings, quiet, rerun)?;
     print_summary(&outcome);
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("fold");
-    for p in write_outputs(out, &loaded, &outcome, &settings, name)? {
+    for p in write_outputs(out, &loaded, &outcome, &settings.fold, name)? {
         println!("wrote {}", p.display());
     }
     Ok(())

@@ -5,14 +5,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use foldmat::pattern::{Pattern, write_atomic};
-use foldmat::pipeline::{SummaryRow, run_pattern, summary_csv};
+use foldmat::pipeline::{RunSettings, run_pattern};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 
 use super::analysis_report::{Report, plot};
-use super::fold_cmd::FoldArgs;
+use super::summary::{SummaryRow, summary_csv};
 
-pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
+pub fn run(dir: &Path, out: &Path, settings: &RunSettings, quiet: bool) -> anyhow::Result<()> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("reading {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -21,12 +21,11 @@ pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
     files.sort();
     anyhow::ensure!(!files.is_empty(), "{}: no pattern files", dir.display());
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let bar = if fold.quiet {
+    let bar = if quiet {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(files.len() as u64)
     };
-    let settings = fold.settings();
     let results: Vec<(String, SummaryRow, Option<PathBuf>)> = files
         .par_iter()
         .map(|f| {
@@ -40,7 +39,7 @@ pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
                 if p.creases.is_empty() {
                     return Err("no creases to fold".into());
                 }
-                let r = run_pattern(&p, &settings, fold.plastic_reset())?;
+                let r = run_pattern(&p, settings, &mut |_, _| true).map_err(|e| e.to_string())?;
                 let row = SummaryRow::of(&stem, f64::NAN, &r);
                 let png = out.join(format!("{stem}.png"));
                 let report = Report {
@@ -54,9 +53,9 @@ pub fn run(dir: &Path, out: &Path, fold: &FoldArgs) -> anyhow::Result<()> {
                 plot(
                     &png,
                     &report,
-                    Some(&p),
+                    Some(&r.meshed.pattern),
                     &title,
-                    Some((&r.mesh, &r.homogenized.relaxed)),
+                    Some((&r.meshed.mesh, &r.homogenized.relaxed)),
                 )
                 .map_err(|e| e.to_string())?;
                 Ok((row, png))

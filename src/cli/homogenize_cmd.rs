@@ -3,29 +3,16 @@
 use std::path::Path;
 
 use anyhow::Context;
-use foldmat::homogenize::{HomogenizeSettings, PlasticReset, homogenize};
+use foldmat::pipeline::RunSettings;
 
 use super::input::load_cell;
 use super::report::{stiffness_json, stiffness_text};
 
-pub fn run(
-    input: &Path,
-    edge_length: Option<f64>,
-    reset: PlasticReset,
-    as_json: bool,
-) -> anyhow::Result<()> {
-    let loaded = load_cell(input, edge_length)?;
+pub fn run(input: &Path, settings: &RunSettings, as_json: bool) -> anyhow::Result<()> {
+    let loaded = load_cell(input, settings)?;
     let s = &loaded.state;
-    let h = homogenize(
-        &s.mesh,
-        &s.material,
-        &s.config,
-        &HomogenizeSettings {
-            reset,
-            ..HomogenizeSettings::default()
-        },
-    )
-    .with_context(|| format!("{}: homogenization failed", input.display()))?;
+    let h = foldmat::pipeline::homogenize(&s.mesh, &s.material, &s.config, settings)
+        .with_context(|| format!("{}: homogenization failed", input.display()))?;
     if as_json {
         let mut v = stiffness_json(&h, &s.material, &loaded.quality, loaded.mesh_s);
         v["input"] = input.display().to_string().into();

@@ -5,6 +5,8 @@ use std::path::Path;
 use foldmat::mesh::obj::{write_cell_obj, write_tiled_obj};
 use serde_json::json;
 
+use foldmat::pipeline::RunSettings;
+
 use super::input::load_pattern;
 
 pub fn run(
@@ -12,11 +14,16 @@ pub fn run(
     obj: Option<&Path>,
     tiled_obj: Option<&Path>,
     tiles: usize,
-    edge_length: Option<f64>,
+    settings: &RunSettings,
     as_json: bool,
 ) -> anyhow::Result<()> {
     anyhow::ensure!(tiles >= 1, "--tiles must be at least 1");
-    let (pattern, loaded) = load_pattern(pattern_path, edge_length)?;
+    let loaded = load_pattern(pattern_path, settings)?;
+    let pattern = loaded
+        .state
+        .pattern
+        .as_ref()
+        .expect("a loaded pattern keeps its pattern");
     let mesh = &loaded.state.mesh;
     let c = &loaded.state.config;
     if let Some(p) = obj {

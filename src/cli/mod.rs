@@ -10,12 +10,17 @@ mod mesh_cmd;
 mod pattern_cmd;
 mod report;
 mod run_cmd;
+mod settings_args;
+mod summary;
 mod sweep_cmd;
 mod view_cmd;
 
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
+use fold_cmd::RerunArgs;
+use foldmat::pipeline::RunSettings;
+use settings_args::{FoldArgs, HomogenizeArgs, MeshArgs, default_magnitude};
 
 /// foldmat: fold periodic origami crease patterns and homogenize them into plate stiffness.
 #[derive(Parser, Debug)]
@@ -40,9 +45,8 @@ enum Command {
         /// Tiles per side of the tiled patch.
         #[arg(long, default_value_t = 3)]
         tiles: usize,
-        /// Override the pattern's target edge length \[m\].
-        #[arg(long, value_name = "METRES")]
-        edge_length: Option<f64>,
+        #[command(flatten)]
+        mesh: MeshArgs,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -51,8 +55,15 @@ enum Command {
     Fold {
         /// Pattern file (TOML).
         pattern: PathBuf,
+        /// Target folding magnitude: RMS crease angle \[deg\].
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG")]
+        magnitude: f64,
         #[command(flatten)]
-        fold: fold_cmd::FoldArgs,
+        fold: FoldArgs,
+        #[command(flatten)]
+        mesh: MeshArgs,
+        #[command(flatten)]
+        rerun: RerunArgs,
         /// Output folder.
         #[arg(short = 'o', long = "out", default_value = "out")]
         out: PathBuf,
@@ -61,9 +72,18 @@ enum Command {
     Run {
         /// Pattern file (TOML).
         pattern: PathBuf,
+        /// Target folding magnitude: RMS crease angle \[deg\].
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG")]
+        magnitude: f64,
         #[command(flatten)]
-        fold: fold_cmd::FoldArgs,
-        /// Print one JSON object instead of text.
+        fold: FoldArgs,
+        #[command(flatten)]
+        mesh: MeshArgs,
+        #[command(flatten)]
+        homogenize: HomogenizeArgs,
+        #[command(flatten)]
+        rerun: RerunArgs,
+        /// Print one JSON object instead of text (with the settings used, as `settings`).
         #[arg(long)]
         json: bool,
         /// Also write the trajectory, last state and tiled OBJ into this folder.
@@ -78,6 +98,8 @@ enum Command {
     Analyze {
         /// A cell state (.json) or the output of `homogenize --json` / `run --json`.
         input: PathBuf,
+        #[command(flatten)]
+        homogenize: HomogenizeArgs,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -94,23 +116,20 @@ enum Command {
         #[arg(long = "param", value_name = "NAME=RANGE")]
         params: Vec<String>,
         /// Folding magnitude \[deg\]: one value, or START:STOP:COUNT to sweep it.
-        #[arg(long, default_value = "60", value_name = "DEG_OR_RANGE")]
+        #[arg(long, default_value_t = default_magnitude().to_string(), value_name = "DEG_OR_RANGE")]
         magnitude: String,
-        /// Crease mode to follow, by rank (0 = best agreement).
-        #[arg(long, default_value_t = 0)]
-        mode: usize,
-        /// Driving method.
-        #[arg(long, value_enum, default_value_t = foldmat::fold::FoldMethod::CreaseMode)]
-        method: foldmat::fold::FoldMethod,
-        /// Hide the progress bar.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        fold: FoldArgs,
+        #[command(flatten)]
+        mesh: MeshArgs,
+        #[command(flatten)]
+        homogenize: HomogenizeArgs,
         /// Output folder.
         #[arg(short = 'o', long = "out", default_value = "out")]
         out: PathBuf,
         /// Log every variant's result on the timeline `sweep_<param>`.
         #[command(flatten)]
-        rerun: fold_cmd::RerunArgs,
+        rerun: RerunArgs,
     },
     /// Run every pattern of a folder (default: patterns/) and write an overview image, an index
     /// page, a summary CSV and one Fig. 9-style row per pattern.
@@ -118,8 +137,15 @@ enum Command {
         /// Folder of pattern files.
         #[arg(long, default_value = "patterns")]
         patterns: PathBuf,
+        /// Target folding magnitude: RMS crease angle \[deg\].
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG")]
+        magnitude: f64,
         #[command(flatten)]
-        fold: fold_cmd::FoldArgs,
+        fold: FoldArgs,
+        #[command(flatten)]
+        mesh: MeshArgs,
+        #[command(flatten)]
+        homogenize: HomogenizeArgs,
         /// Output folder.
         #[arg(short = 'o', long = "out", default_value = "out/gallery")]
         out: PathBuf,
@@ -128,16 +154,10 @@ enum Command {
     Homogenize {
         /// Pattern file (.toml, homogenized flat) or cell state (.json).
         input: PathBuf,
-        /// Override the pattern's target edge length \[m\] (patterns only).
-        #[arg(long, value_name = "METRES")]
-        edge_length: Option<f64>,
-        /// Plastic reset: `auto` (creases only unless that leaves K indefinite, then full),
-        /// `creases-only`, or `full` (the state becomes stress free).
-        #[arg(long, value_enum, default_value_t = foldmat::homogenize::PlasticReset::Auto)]
-        reset: foldmat::homogenize::PlasticReset,
-        /// Same as `--reset full`.
-        #[arg(long, conflicts_with = "reset")]
-        full_reset: bool,
+        #[command(flatten)]
+        mesh: MeshArgs,
+        #[command(flatten)]
+        homogenize: HomogenizeArgs,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -164,73 +184,125 @@ enum Command {
     View(view_cmd::ViewArgs),
 }
 
+/// The settings a command's options describe: `RunSettings::default()` with the options
+/// written in (every default lives there).
+fn settings(
+    mesh: Option<&MeshArgs>,
+    fold: Option<(&FoldArgs, f64)>,
+    homogenize: Option<&HomogenizeArgs>,
+) -> RunSettings {
+    let mut s = RunSettings::default();
+    if let Some(m) = mesh {
+        m.fill(&mut s);
+    }
+    if let Some((f, magnitude)) = fold {
+        f.fill(magnitude, &mut s);
+    }
+    if let Some(h) = homogenize {
+        h.fill(&mut s);
+    }
+    s
+}
+
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Fold { pattern, fold, out } => fold_cmd::run(&pattern, &fold, &out),
+        Command::Fold {
+            pattern,
+            magnitude,
+            fold,
+            mesh,
+            rerun,
+            out,
+        } => {
+            let s = settings(Some(&mesh), Some((&fold, magnitude)), None);
+            fold_cmd::run(&pattern, &s, fold.quiet, &rerun, &out)
+        }
         Command::Run {
             pattern,
+            magnitude,
             fold,
+            mesh,
+            homogenize,
+            rerun,
             json,
             out,
             plot,
-        } => run_cmd::run(&pattern, &fold, json, out.as_ref(), plot.as_deref()),
+        } => {
+            let s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            let outputs = run_cmd::RunOutputs {
+                json,
+                out: out.as_deref(),
+                plot: plot.as_deref(),
+                quiet: fold.quiet,
+            };
+            run_cmd::run(&pattern, &s, &outputs, &rerun)
+        }
         Command::Sweep {
             input,
             params,
             magnitude,
-            mode,
-            method,
-            quiet,
+            fold,
+            mesh,
+            homogenize,
             out,
             rerun,
-        } => sweep_cmd::run(
-            &input,
-            &params,
-            &magnitude,
-            sweep_cmd::SweepOptions {
-                mode,
-                method,
-                quiet,
-            },
-            &out,
-            &rerun,
-        ),
+        } => {
+            // The magnitude is each variant's (sweep_cmd parses the range).
+            let s = settings(
+                Some(&mesh),
+                Some((&fold, default_magnitude())),
+                Some(&homogenize),
+            );
+            sweep_cmd::run(&input, &params, &magnitude, &s, fold.quiet, &out, &rerun)
+        }
         Command::Gallery {
             patterns,
+            magnitude,
             fold,
+            mesh,
+            homogenize,
             out,
-        } => gallery_cmd::run(&patterns, &out, &fold),
-        Command::Analyze { input, json, plot } => analyze_cmd::run(&input, json, plot.as_deref()),
+        } => {
+            let s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            gallery_cmd::run(&patterns, &out, &s, fold.quiet)
+        }
+        Command::Analyze {
+            input,
+            homogenize,
+            json,
+            plot,
+        } => analyze_cmd::run(
+            &input,
+            &settings(None, None, Some(&homogenize)),
+            json,
+            plot.as_deref(),
+        ),
         Command::Mesh {
             pattern,
             obj,
             tiled_obj,
             tiles,
-            edge_length,
+            mesh,
             json,
         } => mesh_cmd::run(
             &pattern,
             obj.as_deref(),
             tiled_obj.as_deref(),
             tiles,
-            edge_length,
+            &settings(Some(&mesh), None, None),
             json,
         ),
         Command::Homogenize {
             input,
-            edge_length,
-            reset,
-            full_reset,
+            mesh,
+            homogenize,
             json,
-        } => {
-            let reset = if full_reset {
-                foldmat::homogenize::PlasticReset::Full
-            } else {
-                reset
-            };
-            homogenize_cmd::run(&input, edge_length, reset, json)
-        }
+        } => homogenize_cmd::run(
+            &input,
+            &settings(Some(&mesh), None, Some(&homogenize)),
+            json,
+        ),
         Command::Pattern {
             name,
             params,

@@ -1,53 +1,55 @@
 //! `foldmat run`: fold, homogenize the last state, print K (the main job).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::Context;
 use foldmat::fold::metrics::max_facet_nonplanarity;
-use foldmat::homogenize::{HomogenizeSettings, PlasticReset, homogenize};
+use foldmat::homogenize::PlasticReset;
+use foldmat::pipeline::{self, RunSettings};
 use serde_json::json;
 
-use foldmat::state::CellState;
-
-use super::analysis_report::{analyze, json_fields, plot, text};
-use super::fold_cmd::{FoldArgs, fold_pattern_logged, print_summary, run_name, write_outputs};
+use super::analysis_report::{Report, json_fields, plot, text};
+use super::fold_cmd::{RerunArgs, fold_pattern_logged, print_summary, run_name, write_outputs};
 use super::report::{stiffness_json, stiffness_text};
 use foldmat::log::RunLogger;
 
+/// What `run` writes besides its report.
+pub struct RunOutputs<'a> {
+    /// Print one JSON object instead of text.
+    pub json: bool,
+    /// Folder for the trajectory, last state and tiled OBJ.
+    pub out: Option<&'a Path>,
+    /// The analysis plot.
+    pub plot: Option<&'a Path>,
+    /// Hide the progress bar.
+    pub quiet: bool,
+}
+
 pub fn run(
     path: &Path,
-    args: &FoldArgs,
-    as_json: bool,
-    out: Option<&PathBuf>,
-    plot_path: Option<&Path>,
+    settings: &RunSettings,
+    outputs: &RunOutputs,
+    rerun: &RerunArgs,
 ) -> anyhow::Result<()> {
-    let mut log = args.rerun.open(run_name(path));
-    let result = run_logged(path, args, as_json, out, plot_path, &mut log);
+    let mut log = rerun.open(run_name(path));
+    let result = run_logged(path, settings, outputs, &mut log);
     log.finish();
     result
 }
 
 fn run_logged(
     path: &Path,
-    args: &FoldArgs,
-    as_json: bool,
-    out: Option<&PathBuf>,
-    plot_path: Option<&Path>,
+    settings: &RunSettings,
+    outputs: &RunOutputs,
     log: &mut RunLogger,
 ) -> anyhow::Result<()> {
-    let (loaded, outcome, settings) = fold_pattern_logged(path, args, log)?;
+    let (as_json, out, plot_path) = (outputs.json, outputs.out, outputs.plot);
+    let (loaded, outcome) = fold_pattern_logged(path, settings, outputs.quiet, log)?;
     let s = &loaded.state;
     let last = outcome.last_state();
-    let h = homogenize(
-        &s.mesh,
-        &s.material,
-        last,
-        &HomogenizeSettings {
-            reset: args.plastic_reset(),
-            ..HomogenizeSettings::default()
-        },
-    )
-    .with_context(|| format!("{}: homogenizing the folded state failed", path.display()))?;
+    let m = pipeline::material(&s.mesh, &s.material, last, settings)
+        .with_context(|| format!("{}: homogenizing the folded state failed", path.display()))?;
+    let h = &m.homogenized;
     let step = outcome.last_step();
     let nonplanarity = max_facet_nonplanarity(&s.mesh, last);
     let written = match out {
@@ -55,27 +57,27 @@ fn run_logged(
             dir,
             &loaded,
             &outcome,
-            &settings,
+            &settings.fold,
             path.file_stem().and_then(|x| x.to_str()).unwrap_or("run"),
         )?,
         None => vec![],
     };
     let energy = step.energy;
-    let folded = CellState {
-        config: h.relaxed.clone(),
-        ..s.clone()
-    };
     // K is printed even when it cannot be analysed (e.g. not positive definite); the command
     // then ends with the analysis error.
-    let analysis = analyze(&h.stiffness, Some(&folded)).map_err(|e| {
-        if args.plastic_reset() == PlasticReset::CreasesOnly {
-            e.context(
-                "residual stress of the creases-only reset can make K indefinite; try --reset auto or full",
-            )
-        } else {
-            e
-        }
-    });
+    let analysis = m
+        .analysis
+        .map_err(anyhow::Error::from)
+        .and_then(Report::of_cell)
+        .map_err(|e| {
+            if settings.homogenize.reset == PlasticReset::CreasesOnly {
+                e.context(
+                    "residual stress of the creases-only reset can make K indefinite; try --reset auto or full",
+                )
+            } else {
+                e
+            }
+        });
     if let Ok(report) = &analysis {
         log.log_analysis(step.step, &report.analysis.profiles, &h.stiffness);
     }
@@ -109,7 +111,8 @@ fn run_logged(
                 "linear_solve_s": outcome.linear_solve_s,
                 "factorizations": outcome.factorizations,
             },
-            "stiffness": stiffness_json(&h, &s.material, &loaded.quality, loaded.mesh_s),
+            "settings": settings,
+            "stiffness": stiffness_json(h, &s.material, &loaded.quality, loaded.mesh_s),
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         });
         let mut v = v;
@@ -136,7 +139,7 @@ fn run_logged(
         );
         print!(
             "{}",
-            stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s)
+            stiffness_text(h, &s.material, &loaded.quality, loaded.mesh_s)
         );
         if let Ok(report) = &analysis {
             print!("{}", text(report));

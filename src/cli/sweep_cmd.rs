@@ -11,27 +11,18 @@ use foldmat::analysis::sweep_plot::{SweepSeries, write_sweep_plot};
 use foldmat::library;
 use foldmat::log::RunLogger;
 use foldmat::pattern::{Pattern, write_atomic};
-use foldmat::pipeline::{SummaryRow, parse_range, run_pattern, summary_csv};
+use foldmat::pipeline::{RunSettings, run_pattern};
 use foldmat::stiffness::PlateStiffness;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 
-use super::fold_cmd::{FoldArgs, RerunArgs};
+use super::fold_cmd::RerunArgs;
+use super::summary::{SummaryRow, parse_range, summary_csv};
 
 /// What is swept.
 enum Swept {
     Param(String, Vec<f64>),
     Magnitude(Vec<f64>),
-}
-
-/// How each variant is folded.
-pub struct SweepOptions {
-    /// Crease mode to follow, by rank.
-    pub mode: usize,
-    /// Driving method.
-    pub method: foldmat::fold::FoldMethod,
-    /// Hide the progress bar.
-    pub quiet: bool,
 }
 
 /// One variant's result: its table row and, when it succeeded, what the logger takes.
@@ -75,19 +66,17 @@ fn log_point(log: &mut RunLogger, param: &str, v: &Variant) {
     }
 }
 
+/// Runs the sweep; `settings` is every variant's, its target magnitude replaced by each
+/// value of `magnitude` (one value, or a range).
 pub fn run(
     input: &str,
     params: &[String],
     magnitude: &str,
-    opts: SweepOptions,
+    settings: &RunSettings,
+    quiet: bool,
     out: &Path,
     rerun: &RerunArgs,
 ) -> anyhow::Result<()> {
-    let SweepOptions {
-        mode,
-        method,
-        quiet,
-    } = opts;
     // Fixed parameters (k=v) and at most one range (k=a:b:n).
     let mut fixed: Vec<(String, f64)> = vec![];
     let mut swept: Option<Swept> = None;
@@ -115,23 +104,9 @@ pub fn run(
         );
         swept = Some(Swept::Magnitude(magnitudes.clone()));
     }
-    let fold = FoldArgs {
-        magnitude: magnitudes[0],
-        steps: 400,
-        mode,
-        modes: 6,
-        method,
-        step_scale: 30.0,
-        edge_length: None,
-        quiet,
-        reset: foldmat::homogenize::PlasticReset::Auto,
-        full_reset: false,
-        rerun: Default::default(),
-    };
     let swept = swept.context(
         "nothing to sweep: give --param NAME=START:STOP:COUNT or --magnitude START:STOP:COUNT",
     )?;
-    let fold = &fold;
     let is_file = input.ends_with(".toml") || Path::new(input).is_file();
     let family = if is_file {
         None
@@ -164,7 +139,7 @@ pub fn run(
         Swept::Param(k, vals) => {
             let v = vals
                 .iter()
-                .map(|&x| Ok((make(Some((k, x)))?, fold.magnitude)))
+                .map(|&x| Ok((make(Some((k, x)))?, magnitudes[0])))
                 .collect::<anyhow::Result<Vec<_>>>()?;
             (k.clone(), vals.clone(), v)
         }
@@ -182,7 +157,7 @@ pub fn run(
         .and_then(|s| s.to_str())
         .unwrap_or(input)
         .to_string();
-    let bar = if fold.quiet {
+    let bar = if quiet {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(variants.len() as u64)
@@ -205,16 +180,16 @@ pub fn run(
                 .zip(values.par_iter())
                 .enumerate()
                 .for_each_with(tx, |tx, (i, ((pattern, magnitude), &value))| {
-                    let mut settings = fold.settings();
-                    settings.target_magnitude_deg = *magnitude;
-                    let v = match run_pattern(pattern, &settings, fold.plastic_reset()) {
+                    let mut settings = settings.clone();
+                    settings.fold.target_magnitude_deg = *magnitude;
+                    let v = match run_pattern(pattern, &settings, &mut |_, _| true) {
                         Ok(r) => Variant {
                             row: SummaryRow::of(&pattern.name, value, &r),
                             analysis: logging
                                 .then_some((r.analysis.profiles, r.homogenized.stiffness)),
                         },
                         Err(e) => Variant {
-                            row: SummaryRow::failed(&pattern.name, value, e),
+                            row: SummaryRow::failed(&pattern.name, value, e.to_string()),
                             analysis: None,
                         },
                     };

@@ -11,13 +11,13 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::homogenize::relax::ShellObjective;
-use crate::material::Material;
 use crate::mesh::PeriodicMesh;
+use crate::pattern::material::Material;
 use crate::shell::config::CellConfig;
 use crate::shell::dihedral;
 use crate::shell::dofs::Gauge;
 use crate::shell::energy::{CreaseModel, EnergyBuildError, EnergySplit, ShellEnergy, ShellSystem};
+use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
 use crate::solve::{NewtonSettings, SparseLdlt, newton};
 pub use metrics::{StrainStats, folding_magnitude_deg};
@@ -238,7 +238,7 @@ pub fn fold(
 
     // Crease modes at the flat state, with free creases (paper Sec. 4.2).
     let flat = CellConfig::flat(mesh);
-    let free = ShellEnergy::new(mesh, *material, CreaseModel::Hinge { stiffness: 0.0 }, None)?;
+    let free = ShellEnergy::free_creases(mesh, *material)?;
     let mut free_system = ShellSystem::new(free, mesh, Gauge::Folding);
     let modes = crease_modes(mesh, &mut free_system, &flat, s.mode_count)?;
     let mode = modes.get(s.mode).ok_or(FoldError::NoSuchMode {
@@ -286,11 +286,10 @@ pub fn fold(
         .map(|&e| mesh.edges[e as usize].crease.unwrap().assignment.sign())
         .collect();
     let c2: f64 = c.iter().map(|x| x * x).sum();
-    let k_ref = 1e-4 * material.youngs_modulus * material.thickness * l_cell * l_cell;
+    let k_ref = 1e-4 * energy_scale(mesh, material);
     let weight = s.penalty * k_ref / (c2 * c2);
-    let force_scale = material.youngs_modulus * material.thickness * l_cell;
     let newton_settings = NewtonSettings {
-        gradient_tolerance: s.newton.gradient_tolerance * force_scale,
+        gradient_tolerance: s.newton.gradient_tolerance * force_scale(mesh, material),
         ..s.newton
     };
 

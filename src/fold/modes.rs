@@ -376,7 +376,7 @@ fn picture(mesh: &PeriodicMesh, edges: &[u32], c: &[f64]) -> String {
             None => ' ',
             Some(_) if m.abs() < 0.1 * big => '.',
             Some(a) => {
-                let letter = if matches!(a, crate::mesh::Assignment::Mountain) {
+                let letter = if matches!(a, crate::pattern::Assignment::Mountain) {
                     'M'
                 } else {
                     'V'

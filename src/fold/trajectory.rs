@@ -7,10 +7,10 @@ use std::path::Path;
 use serde_json::json;
 
 use super::{FoldOutcome, FoldSettings};
-use crate::material::Material;
 use crate::mesh::PeriodicMesh;
+use crate::mesh::record::MeshRecord;
+use crate::pattern::material::Material;
 use crate::pattern::{Pattern, write_atomic};
-use crate::state::MeshRecord;
 
 /// The format tag of the header line.
 pub const TRAJECTORY_FORMAT: &str = "foldmat-trajectory";

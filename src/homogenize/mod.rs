@@ -10,20 +10,22 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::material::Material;
 use crate::mesh::PeriodicMesh;
+use crate::pattern::material::Material;
 use crate::shell::Order;
 use crate::shell::assembly::ElementError;
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::Gauge;
 use crate::shell::energy::{CreaseModel, EnergyBuildError, ShellEnergy, ShellSystem, edge_angles};
+use crate::shell::objective::energy_scale;
 use crate::solve::{Inertia, NewtonError, NewtonReport, NewtonSettings, SolveError, SparseLdlt};
 use crate::stiffness::PlateStiffness;
 pub use macro_fields::macro_displacement;
 pub use relax::relax;
 
-/// Settings of [`homogenize`].
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+/// Settings of [`homogenize`]; every field has a default (serde `default`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct HomogenizeSettings {
     /// Crease stiffness after the plastic reset (DESIGN §4.3): the material default, or a
     /// measured rotational spring.
@@ -242,19 +244,16 @@ pub fn homogenize(
         PlasticReset::Full => done(once(PlasticReset::Full, None)?),
         PlasticReset::Auto => {
             let started = Instant::now();
-            let scale =
-                material.youngs_modulus * material.thickness * mesh.lattice.signed_area().abs();
+            let scale = energy_scale(mesh, material);
             let reason = match once(PlasticReset::CreasesOnly, Some(STRESS_FREE_ENERGY * scale)) {
                 Ok(Attempt::Stressed(energy)) => format!(
                     "the facets keep stress (residual elastic energy {energy:.3e} J = {:.1e} E h |cell|), which makes the creases-only K depend on the cell",
                     energy / scale
                 ),
-                Ok(Attempt::Done(h)) => {
-                    match crate::analysis::check_positive_definite(&h.stiffness) {
-                        Ok(()) => return Ok(*h),
-                        Err(e) => e.to_string(),
-                    }
-                }
+                Ok(Attempt::Done(h)) => match h.stiffness.check_positive_definite() {
+                    Ok(()) => return Ok(*h),
+                    Err(e) => format!("the creases-only K is unusable: {e}"),
+                },
                 Err(e @ HomogenizeError::Indefinite { .. }) => e.to_string(),
                 Err(e) => return Err(e),
             };

@@ -19,9 +19,9 @@ use glam::{DVec2, DVec3};
 
 use super::ops::{crease, segment};
 use super::{Built, Family, LibraryError, ParamSpec, Params, Symmetry};
-use crate::lattice::Lattice;
 use crate::mesh::PeriodicMesh;
 use crate::pattern::Assignment::{Mountain as M, Valley as V};
+use crate::pattern::lattice::Lattice;
 use crate::shell::config::CellConfig;
 
 const PARAMS: &[ParamSpec] = &[ParamSpec {

@@ -17,9 +17,9 @@ use glam::DVec2;
 
 use super::ops::{crease, quadratic, segment};
 use super::{Built, Family, LibraryError, ParamSpec, Params, Symmetry};
-use crate::lattice::Lattice;
 use crate::pattern::Assignment::{Mountain as M, Valley as V};
 use crate::pattern::Crease;
+use crate::pattern::lattice::Lattice;
 
 pub(crate) const PARAMS: &[ParamSpec] = &[
     ParamSpec {

@@ -17,8 +17,8 @@ use glam::DVec2;
 
 use super::ops::{arc, crease, polyline, segment};
 use super::{Built, LibraryError, ParamSpec, Params, Symmetry, at};
-use crate::lattice::Lattice;
 use crate::pattern::Assignment::{Mountain as M, Valley as V};
+use crate::pattern::lattice::Lattice;
 
 pub(crate) const PARAMS: &[ParamSpec] = &[
     ParamSpec {

@@ -17,8 +17,8 @@ use glam::DVec2;
 
 use super::ops::{crease, polyline, segment};
 use super::{Built, Family, LibraryError, ParamSpec, Params, Symmetry};
-use crate::lattice::Lattice;
 use crate::pattern::Assignment::{Mountain as M, Valley as V};
+use crate::pattern::lattice::Lattice;
 
 pub(crate) const PARAMS: &[ParamSpec] = &[
     ParamSpec {

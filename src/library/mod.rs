@@ -42,8 +42,8 @@ use glam::DVec2;
 
 pub use symmetry::{Symmetry, SymmetryOp};
 
-use crate::lattice::Lattice;
-use crate::material::Material;
+use crate::pattern::lattice::Lattice;
+use crate::pattern::material::Material;
 use crate::pattern::{Crease, MeshSettings, Pattern, PatternError};
 
 /// Master vertices a generated cell aims for (the mesh lands at roughly 1k to 3k).

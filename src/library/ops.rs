@@ -4,7 +4,7 @@
 
 use glam::{DMat2, DVec2};
 
-use crate::lattice::Lattice;
+use crate::pattern::lattice::Lattice;
 use crate::pattern::{Assignment, Crease, CreaseCurve};
 
 /// An affine map of the plane, p -> m p + t (an isometry when m is orthogonal).

@@ -10,7 +10,7 @@ use super::curved_miura::{PARAMS as CURVED, check_rising, creases};
 use super::miura_ori::MiuraGeometry;
 use super::ops::{Affine, map_crease};
 use super::{Built, Family, LibraryError, ParamSpec, Params, Symmetry};
-use crate::lattice::Lattice;
+use crate::pattern::lattice::Lattice;
 
 const PARAMS: &[ParamSpec] = &[
     CURVED[0],

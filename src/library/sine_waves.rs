@@ -12,8 +12,8 @@ use glam::DVec2;
 
 use super::ops::{crease, hermite, segment};
 use super::{Built, Family, LibraryError, ParamSpec, Params, Symmetry};
-use crate::lattice::Lattice;
 use crate::pattern::Assignment::{Mountain as M, Valley as V};
+use crate::pattern::lattice::Lattice;
 
 const PARAMS: &[ParamSpec] = &[
     ParamSpec {

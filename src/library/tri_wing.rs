@@ -13,8 +13,8 @@
 
 use super::ops::{arc, crease, hexagonal, orbit};
 use super::{Built, Family, LibraryError, ParamSpec, Params, Symmetry, at};
-use crate::lattice::Lattice;
 use crate::pattern::Assignment::{self, Mountain as M, Valley as V};
+use crate::pattern::lattice::Lattice;
 
 pub(crate) const SHIFT: (f64, f64) = (0.1, 0.13);
 

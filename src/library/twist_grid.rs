@@ -22,8 +22,8 @@ use glam::DVec2;
 
 use super::ops::{Affine, crease, map_crease, s_curve};
 use super::{Built, LibraryError, Params, Symmetry};
-use crate::lattice::Lattice;
 use crate::pattern::Assignment::{Mountain as M, Valley as V};
+use crate::pattern::lattice::Lattice;
 
 /// Builds the grid for node spacing `s`, square side ratio `r`, side and pleat sagittas (over
 /// length).

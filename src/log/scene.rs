@@ -298,7 +298,7 @@ mod tests {
 
     #[test]
     fn tiled_frame_matches_tile() {
-        use crate::lattice::Lattice;
+        use crate::pattern::lattice::Lattice;
         let lattice = Lattice {
             a: DVec2::new(1.0, 0.0),
             b: DVec2::new(0.3, 1.0),

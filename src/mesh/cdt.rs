@@ -27,8 +27,8 @@ use spade::{
 
 use super::torus::EdgeKey;
 use super::{Corner, CreaseTag, MeshError, PeriodicMesh};
-use crate::lattice::Lattice;
 use crate::pattern::geometry::{self, UV_SNAP};
+use crate::pattern::lattice::Lattice;
 use crate::pattern::{CreaseCurve, Pattern, PatternError};
 
 /// Curved creases are sampled so that the polyline stays within this fraction of the target

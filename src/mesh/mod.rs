@@ -6,12 +6,13 @@
 
 pub mod cdt;
 pub mod obj;
+pub mod record;
 pub mod torus;
 
 pub use cdt::{MeshQuality, MeshingError, mesh_pattern};
 
 pub use torus::{
-    Assignment, BendingStencil, Corner, CreaseTag, EdgeSide, HingeStencil, MeshEdge, PeriodicMesh,
+    BendingStencil, Corner, CreaseTag, EdgeSide, HingeStencil, MeshEdge, PeriodicMesh,
 };
 
 /// Problems building or checking a periodic mesh.

@@ -11,7 +11,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use super::MeshError;
-use crate::lattice::Lattice;
+use crate::pattern::{Assignment, Lattice};
 
 /// One corner of a triangle: a master vertex and the lattice offset (i, j) of the copy used.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -33,27 +33,6 @@ impl Corner {
         Self {
             vertex: self.vertex,
             offset: [self.offset[0] + by[0], self.offset[1] + by[1]],
-        }
-    }
-}
-
-/// Mountain or valley (FOLD convention: valley folds have positive angle).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Assignment {
-    /// Mountain fold: negative fold angle.
-    #[serde(rename = "M")]
-    Mountain,
-    /// Valley fold: positive fold angle.
-    #[serde(rename = "V")]
-    Valley,
-}
-
-impl Assignment {
-    /// Sign of the fold angle this assignment asks for: +1 valley, -1 mountain.
-    pub fn sign(self) -> f64 {
-        match self {
-            Assignment::Mountain => -1.0,
-            Assignment::Valley => 1.0,
         }
     }
 }

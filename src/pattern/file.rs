@@ -28,9 +28,9 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use super::{Crease, CreaseCurve, MeshSettings, Pattern};
-use crate::lattice::Lattice;
-use crate::material::Material;
-use crate::mesh::Assignment;
+use crate::pattern::Assignment;
+use crate::pattern::lattice::Lattice;
+use crate::pattern::material::Material;
 
 /// `\[lattice\]`: the two lattice vectors \[m\].
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -5,7 +5,7 @@ use glam::DVec2;
 use kurbo::{CubicBez, ParamCurve, ParamCurveArclen, Point};
 
 use super::CreaseCurve;
-use crate::lattice::Lattice;
+use crate::pattern::lattice::Lattice;
 
 /// Lattice coordinates closer than this to 0 or 1 are snapped onto the cell boundary.
 pub const UV_SNAP: f64 = 1e-12;

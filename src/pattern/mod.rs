@@ -5,9 +5,12 @@
 //! mesher wraps them in. The file format is described in [`mod@file`]; [`Pattern::validate`] lists
 //! what a valid pattern satisfies.
 
+mod assignment;
 mod error;
 pub mod file;
 pub mod geometry;
+pub mod lattice;
+pub mod material;
 mod validate;
 
 use std::io::Write;
@@ -20,9 +23,9 @@ pub use error::{CreaseEnd, CreaseRef, PatternError};
 pub use validate::REL_TOL;
 pub(crate) use validate::collinear_overlap as validate_overlap;
 
-use crate::lattice::Lattice;
-use crate::material::Material;
-pub use crate::mesh::Assignment;
+pub use assignment::Assignment;
+pub use lattice::Lattice;
+pub use material::Material;
 
 /// The geometry of one crease, in pattern coordinates \[m\].
 #[derive(Clone, Debug, PartialEq)]

@@ -1,5 +1,5 @@
 use super::*;
-use crate::mesh::Assignment;
+use crate::pattern::Assignment;
 
 fn shipped(name: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

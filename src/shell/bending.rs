@@ -46,7 +46,7 @@ use super::error::{ShellError, check_finite};
 use super::hinge::check_rest_angle;
 use super::projection::project;
 use super::{LocalEval, Order, Projection};
-use crate::material::Material;
+use crate::pattern::material::Material;
 
 /// Stencil points of hinge `i` in dihedral order: (corner i+1, corner i+2, corner i, flap i).
 #[inline]

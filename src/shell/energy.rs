@@ -12,8 +12,8 @@ use super::dofs::{DofMap, Gauge};
 use super::hinge::{self, HingeRest};
 use super::membrane::{self, MembraneRest};
 use super::{Order, Projection, ShellError, dihedral};
-use crate::material::Material;
 use crate::mesh::{Corner, PeriodicMesh};
+use crate::pattern::material::Material;
 
 /// How crease edges resist folding.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -184,6 +184,12 @@ impl ShellEnergy {
             hinge_corners,
             hinge_edges,
         })
+    }
+
+    /// The energy folding runs on and crease modes are computed with (paper Sec. 4.2): the
+    /// flat pattern with free creases (no crease springs). The one place that builds it.
+    pub fn free_creases(mesh: &PeriodicMesh, material: Material) -> Result<Self, EnergyBuildError> {
+        Self::new(mesh, material, CreaseModel::Hinge { stiffness: 0.0 }, None)
     }
 
     /// Membrane rest data, one per triangle.

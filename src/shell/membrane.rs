@@ -34,7 +34,7 @@ use glam::{DMat3, DVec2, DVec3};
 use super::error::{ShellError, check_finite};
 use super::projection::project;
 use super::{LocalEval, Order, Projection};
-use crate::material::Material;
+use crate::pattern::material::Material;
 
 /// Per-triangle rest data: the rows of `Dm^-1` as corner weights `b_k` and the rest area.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -61,6 +61,7 @@ pub mod error;
 pub mod fd_check;
 pub mod hinge;
 pub mod membrane;
+pub mod objective;
 pub mod projection;
 #[cfg(test)]
 mod tests;

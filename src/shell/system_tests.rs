@@ -9,9 +9,10 @@ use super::Order;
 use super::config::CellConfig;
 use super::dofs::Gauge;
 use super::energy::{CreaseModel, ShellEnergy, ShellSystem};
-use crate::lattice::Lattice;
-use crate::material::Material;
-use crate::mesh::{Assignment, Corner, CreaseTag, PeriodicMesh};
+use crate::mesh::{Corner, CreaseTag, PeriodicMesh};
+use crate::pattern::Assignment;
+use crate::pattern::lattice::Lattice;
+use crate::pattern::material::Material;
 
 fn perturbed_system(gauge: Gauge, seed: u64) -> (ShellSystem, CellConfig) {
     let lattice = Lattice {

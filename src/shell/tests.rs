@@ -17,7 +17,7 @@ use super::hinge::{self, HingeRest};
 use super::membrane::{self, MembraneRest};
 use super::projection::{project, symmetric_eigen};
 use super::{LocalEval, Order, Projection, ShellError};
-use crate::material::Material;
+use crate::pattern::material::Material;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers.

@@ -100,7 +100,7 @@ fn mesh_command_reports_counts_and_writes_obj() {
 fn analyze_reads_states_and_stiffness_json_and_plots() {
     let dir = scratch_dir("analyze");
     // A hand-folded zigzag state: centrosymmetric, B vanishes, A and D orthotropic.
-    let state = foldmat::state::examples::pleat_zigzag(0.02, 60.0, 8).unwrap();
+    let state = crate::fixtures::pleat_zigzag(0.02, 60.0, 8).unwrap();
     let state_path = dir.join("zigzag.json");
     state.save(&state_path).unwrap();
     let png = dir.join("zigzag.png");

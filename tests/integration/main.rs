@@ -2,8 +2,10 @@
 
 mod cli;
 mod common;
+mod fixtures;
 mod flat_sheet;
 mod fold;
+mod homogenize;
 mod library;
 #[cfg(feature = "rerun")]
 mod log;

@@ -2,23 +2,19 @@
 //! little coarser than shipped to keep the suite quick (about 400-600 vertices, 30 degrees).
 
 use foldmat::analysis::symmetry::SymmetryClass;
-use foldmat::fold::FoldSettings;
-use foldmat::homogenize::PlasticReset;
 use foldmat::pattern::Pattern;
-use foldmat::pipeline::{PatternResult, run_pattern};
+use foldmat::pipeline::{PatternResult, RunSettings, run_pattern};
 
 fn folded(name: &str) -> PatternResult {
-    let mut p = Pattern::load(format!(
+    let p = Pattern::load(format!(
         "{}/patterns/{name}.toml",
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap();
-    p.mesh.target_edge_length = 1e-3;
-    let s = FoldSettings {
-        target_magnitude_deg: 30.0,
-        ..FoldSettings::default()
-    };
-    run_pattern(&p, &s, PlasticReset::Auto).unwrap_or_else(|e| panic!("{name}: {e}"))
+    let mut s = RunSettings::default();
+    s.mesh.edge_length = Some(1e-3);
+    s.fold.target_magnitude_deg = 30.0;
+    run_pattern(&p, &s, &mut |_, _| true).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// Distance of an angle from the nearest multiple of 90 degrees.

@@ -8,7 +8,7 @@ use glam::DVec2;
 use crate::app::command::Command;
 use crate::app::edit::{self, SnapKind};
 use crate::app::state::{DragTarget, LatticeVector, State, Tool};
-use crate::mesh::Assignment;
+use crate::pattern::Assignment;
 
 /// Pattern <-> screen transform (y up in the pattern, down on screen).
 #[derive(Clone, Copy)]

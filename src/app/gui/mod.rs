@@ -105,11 +105,13 @@ pub fn run(opts: ViewOptions) -> Result<(), String> {
             s
         }
         (None, Some(p)) => {
-            let mut pat = crate::pattern::Pattern::load(p).map_err(|e| e.to_string())?;
+            let pat = crate::pattern::Pattern::load(p).map_err(|e| e.to_string())?;
+            let mut s = Session::new(super::State::new(pat, Some(p.clone())));
+            // The override lives in the app state (validated there), never in the pattern.
             if let Some(l) = opts.edge_length {
-                pat.mesh.target_edge_length = l;
+                s.apply(Command::SetEdgeLength(Some(l)));
             }
-            Session::new(super::State::new(pat, Some(p.clone())))
+            s
         }
         (None, None) => Session::new(super::State::new(empty_pattern(), None)),
     };
@@ -155,7 +157,7 @@ fn empty_pattern() -> crate::pattern::Pattern {
     crate::pattern::Pattern {
         name: "untitled".into(),
         description: String::new(),
-        lattice: crate::lattice::Lattice {
+        lattice: crate::pattern::lattice::Lattice {
             a: glam::DVec2::new(0.02, 0.0),
             b: glam::DVec2::new(0.0, 0.02),
         },
@@ -533,7 +535,7 @@ impl eframe::App for FoldmatApp {
                 ui.set_min_width(480.0);
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     ui.set_min_width(470.0);
-                    plots::ui(ui, &self.session)
+                    plots::ui(ui, &self.session, &mut cmds)
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| {

@@ -6,7 +6,8 @@ use eframe::egui::{self, Color32, Pos2, Stroke};
 
 use crate::analysis::Profiles;
 use crate::analysis::symmetry::SymmetryClass;
-use crate::app::Session;
+use crate::app::{Command, Session};
+use crate::homogenize::PlasticReset;
 
 const CURRENT: Color32 = Color32::from_rgb(0, 114, 178);
 const PREVIOUS: Color32 = Color32::from_rgb(185, 185, 185);
@@ -74,7 +75,7 @@ fn class_text(c: (SymmetryClass, Option<f64>)) -> String {
 }
 
 /// Draws the plots panel.
-pub fn ui(ui: &mut egui::Ui, session: &Session) {
+pub fn ui(ui: &mut egui::Ui, session: &Session, cmds: &mut Vec<Command>) {
     let cur = session.analysis_current.as_ref();
     let prev = session.analysis_previous.as_ref();
     ui.horizontal(|ui| {
@@ -90,6 +91,23 @@ pub fn ui(ui: &mut egui::Ui, session: &Session) {
         {
             ui.spinner();
         }
+    });
+    ui.horizontal(|ui| {
+        ui.label("plastic reset");
+        let current = session.state.plastic_reset;
+        egui::ComboBox::from_id_salt("plastic-reset")
+            .selected_text(current.name())
+            .show_ui(ui, |ui| {
+                for r in [
+                    PlasticReset::Auto,
+                    PlasticReset::CreasesOnly,
+                    PlasticReset::Full,
+                ] {
+                    if ui.selectable_label(r == current, r.name()).clicked() && r != current {
+                        cmds.push(Command::SetPlasticReset(r));
+                    }
+                }
+            });
     });
     if let Some(e) = &session.analysis_error {
         ui.colored_label(Color32::from_rgb(240, 90, 80), e);

@@ -26,7 +26,7 @@ fn segment(from: [f64; 2], to: [f64; 2], assignment: Assignment) -> Crease {
     }
 }
 
-use crate::mesh::Assignment;
+use crate::pattern::Assignment;
 
 /// Checks everything a mesh of `p` must satisfy; returns its quality.
 fn check(p: &Pattern) -> (PeriodicMesh, MeshQuality) {

@@ -1,77 +1,8 @@
-//! The whole job for one pattern: mesh, fold, homogenize the folded cell, analyse it. Used by
-//! sweeps and the gallery (the `run` command prints the same steps with more detail).
+//! Reporting of sweeps and the gallery: one summary row per pipeline run, CSV, and
+//! `START:STOP:COUNT` range parsing.
 
-use std::time::Instant;
-
+use foldmat::pipeline::PatternResult;
 use serde::Serialize;
-
-use crate::analysis::centrosymmetry::{CentrosymmetryReport, CentrosymmetrySettings, check_mesh};
-use crate::analysis::{AnalysisSettings, StiffnessAnalysis, analyze_stiffness};
-use crate::fold::{FoldOutcome, FoldSettings, fold};
-use crate::homogenize::{HomogenizeSettings, Homogenized, PlasticReset, homogenize};
-use crate::mesh::{MeshQuality, PeriodicMesh, mesh_pattern};
-use crate::pattern::Pattern;
-
-/// Everything the pipeline produced for one pattern.
-pub struct PatternResult {
-    /// The mesh.
-    pub mesh: PeriodicMesh,
-    /// Its quality.
-    pub quality: MeshQuality,
-    /// The fold.
-    pub fold: FoldOutcome,
-    /// K of the folded cell.
-    pub homogenized: Homogenized,
-    /// Profiles, symmetry, coupling.
-    pub analysis: StiffnessAnalysis,
-    /// Centrosymmetry of the relaxed folded cell.
-    pub centrosymmetry: CentrosymmetryReport,
-    /// Wall time of the whole pipeline \[s\].
-    pub time_s: f64,
-}
-
-/// Runs mesh -> fold -> homogenize -> analyse; the error names the stage that failed.
-/// `reset` picks the plastic reset before homogenizing (see [`PlasticReset`]).
-pub fn run_pattern(
-    pattern: &Pattern,
-    settings: &FoldSettings,
-    reset: PlasticReset,
-) -> Result<PatternResult, String> {
-    let t = Instant::now();
-    let (mesh, quality) = mesh_pattern(pattern).map_err(|e| format!("meshing: {e}"))?;
-    let fold = fold(&mesh, &pattern.material, settings, &mut |_, _| true)
-        .map_err(|e| format!("folding: {e}"))?;
-    let homogenized = homogenize(
-        &mesh,
-        &pattern.material,
-        fold.last_state(),
-        &HomogenizeSettings {
-            reset,
-            ..HomogenizeSettings::default()
-        },
-    )
-    .map_err(|e| format!("homogenization: {e}"))?;
-    let analysis = analyze_stiffness(&homogenized.stiffness, &AnalysisSettings::default())
-        .map_err(|e| format!("analysis: {e}"))?;
-    let r = &homogenized.relaxed;
-    let centrosymmetry = check_mesh(
-        &mesh,
-        &r.positions,
-        r.ta,
-        r.tb,
-        &CentrosymmetrySettings::default(),
-    )
-    .map_err(|e| format!("centrosymmetry: {e}"))?;
-    Ok(PatternResult {
-        mesh,
-        quality,
-        fold,
-        homogenized,
-        analysis,
-        centrosymmetry,
-        time_s: t.elapsed().as_secs_f64(),
-    })
-}
 
 /// One line of a sweep or gallery table.
 #[derive(Clone, Debug, Default, Serialize)]
@@ -122,7 +53,7 @@ impl SummaryRow {
     /// The summary of a finished pipeline.
     pub fn of(pattern: &str, value: f64, r: &PatternResult) -> Self {
         let s = &r.analysis.summary;
-        let class = |c: crate::analysis::symmetry::SymmetryClass| {
+        let class = |c: foldmat::analysis::symmetry::SymmetryClass| {
             serde_json::to_value(c)
                 .ok()
                 .and_then(|v| v.as_str().map(String::from))
@@ -132,7 +63,7 @@ impl SummaryRow {
         Self {
             pattern: pattern.into(),
             value,
-            vertices: r.quality.vertices,
+            vertices: r.meshed.quality.vertices,
             fold_magnitude_deg: last.fold_magnitude_deg,
             max_membrane_strain: last.strain.max,
             fold_time_s: r.fold.time_s,

@@ -1,0 +1,91 @@
+//! Command-line options that fill [`RunSettings`]: every default is read from
+//! `RunSettings::default()`, so flags and the library cannot disagree.
+
+use foldmat::fold::{FoldMethod, FoldSettings};
+use foldmat::homogenize::{HomogenizeSettings, PlasticReset};
+use foldmat::pipeline::RunSettings;
+
+/// Mesh-size overrides (applied to a copy of the pattern, never written into its file).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct MeshArgs {
+    /// Override the pattern's target edge length \[m\].
+    #[arg(long, value_name = "METRES")]
+    pub edge_length: Option<f64>,
+    /// Override the pattern's minimum triangle angle \[deg\].
+    #[arg(long, value_name = "DEG")]
+    pub min_angle: Option<f64>,
+}
+
+impl MeshArgs {
+    /// Writes the overrides into `s`.
+    pub fn fill(&self, s: &mut RunSettings) {
+        s.mesh.edge_length = self.edge_length;
+        s.mesh.min_angle_deg = self.min_angle;
+    }
+}
+
+/// Folding options shared by `fold`, `run`, `sweep` and `gallery` (the target magnitude is
+/// each command's own: one value, or a range for `sweep`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct FoldArgs {
+    /// Most folding steps.
+    #[arg(long, default_value_t = FoldSettings::default().max_steps)]
+    pub steps: usize,
+    /// Crease mode to follow, by rank of agreement with the M/V assignment (0 = best).
+    #[arg(long, default_value_t = FoldSettings::default().mode)]
+    pub mode: usize,
+    /// How many smallest eigenmodes to compute and rank.
+    #[arg(long, default_value_t = FoldSettings::default().mode_count)]
+    pub modes: usize,
+    /// Driving method: the paper's crease-mode method or one of the two baselines.
+    #[arg(long, value_enum, default_value_t = FoldSettings::default().method)]
+    pub method: FoldMethod,
+    /// Step size s of d_beta = s |c|^2 (about s mrad of crease angle per step).
+    #[arg(long, default_value_t = FoldSettings::default().step_scale)]
+    pub step_scale: f64,
+    /// Hide the progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl FoldArgs {
+    /// Writes the fold options into `s`, with target magnitude `magnitude_deg`.
+    pub fn fill(&self, magnitude_deg: f64, s: &mut RunSettings) {
+        let f = &mut s.fold;
+        f.target_magnitude_deg = magnitude_deg;
+        f.max_steps = self.steps;
+        f.mode = self.mode;
+        f.mode_count = self.modes;
+        f.method = self.method;
+        f.step_scale = self.step_scale;
+    }
+}
+
+/// The default target folding magnitude \[deg\] (clap's default for `--magnitude`).
+pub fn default_magnitude() -> f64 {
+    FoldSettings::default().target_magnitude_deg
+}
+
+/// Homogenization options of `run`, `homogenize`, `analyze`, `sweep` and `gallery`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct HomogenizeArgs {
+    /// Plastic reset before homogenizing: `auto` takes the paper's creases-only reset unless
+    /// its residual stress leaves K indefinite, then the full reset (the report says so);
+    /// `creases-only`; `full` (the folded state becomes stress free).
+    #[arg(long, value_enum, default_value_t = HomogenizeSettings::default().reset)]
+    pub reset: PlasticReset,
+    /// Same as `--reset full`.
+    #[arg(long, conflicts_with = "reset")]
+    pub full_reset: bool,
+}
+
+impl HomogenizeArgs {
+    /// Writes the homogenization options into `s`.
+    pub fn fill(&self, s: &mut RunSettings) {
+        s.homogenize.reset = if self.full_reset {
+            PlasticReset::Full
+        } else {
+            self.reset
+        };
+    }
+}

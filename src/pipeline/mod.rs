@@ -1,0 +1,233 @@
+//! The one road from a pattern to its material: typed stage functions that every front end
+//! (CLI commands, the app's workers, sweeps, the gallery, tests and benches) calls with one
+//! [`RunSettings`].
+//!
+//! ```text
+//! mesh(pattern)        -> Meshed          (mesh overrides applied to a copy of the pattern)
+//! fold(mesh)           -> FoldOutcome     (crease modes at the flat state, then the steps)
+//! homogenize(state)    -> Homogenized     (plastic reset, relaxation, K)
+//! analyze(homogenized) -> CellAnalysis    (profiles, symmetry, coupling of K; centrosymmetry
+//!                                          of the relaxed cell)
+//! material(state)      -> StateMaterial   (homogenize + analyze)
+//! run_pattern(pattern) -> PatternResult   (all of the above)
+//! ```
+//!
+//! Each stage returns a [`PipelineError`] naming the stage that failed.
+
+mod settings;
+
+use std::time::Instant;
+
+pub use settings::{MeshOverrides, RunSettings};
+
+use crate::PlateStiffness;
+use crate::analysis::centrosymmetry::{CentrosymmetryError, CentrosymmetryReport, check_mesh};
+use crate::analysis::{AnalysisError, StiffnessAnalysis, analyze_stiffness};
+use crate::fold::{CreaseMode, FoldError, FoldOutcome, FoldStep, ModeError};
+use crate::homogenize::{HomogenizeError, Homogenized};
+use crate::mesh::{MeshQuality, MeshingError, PeriodicMesh, mesh_pattern};
+use crate::pattern::{Material, Pattern};
+use crate::shell::config::CellConfig;
+use crate::shell::dofs::Gauge;
+use crate::shell::energy::{EnergyBuildError, ShellEnergy, ShellSystem};
+
+/// Why a stage of the pipeline failed; the variant names the stage.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    /// Meshing the pattern failed (an invalid pattern or override, or the mesher).
+    #[error("meshing: {0}")]
+    Mesh(#[from] MeshingError),
+    /// The energy of the mesh could not be built (degenerate rest geometry, bad material).
+    #[error("building the energy: {0}")]
+    Energy(#[from] EnergyBuildError),
+    /// The crease modes could not be computed.
+    #[error("crease modes: {0}")]
+    Modes(#[from] ModeError),
+    /// Folding failed.
+    #[error("folding: {0}")]
+    Fold(#[from] FoldError),
+    /// Homogenization failed.
+    #[error("homogenization: {0}")]
+    Homogenize(#[from] HomogenizeError),
+    /// The stiffness could not be analysed (not positive definite, singular, bad settings).
+    #[error("analysis: {0}")]
+    Analysis(#[from] AnalysisError),
+    /// The centrosymmetry test could not run.
+    #[error("centrosymmetry: {0}")]
+    Centrosymmetry(#[from] CentrosymmetryError),
+}
+
+/// A meshed pattern.
+#[derive(Clone, Debug)]
+pub struct Meshed {
+    /// The pattern as meshed: the input with the settings' mesh overrides applied.
+    pub pattern: Pattern,
+    /// The periodic mesh.
+    pub mesh: PeriodicMesh,
+    /// Its quality.
+    pub quality: MeshQuality,
+    /// Wall time of meshing \[s\].
+    pub time_s: f64,
+}
+
+/// Stage 1: meshes a copy of `pattern` with the settings' mesh overrides (validated with the
+/// rest of the pattern; the caller's pattern is never changed).
+pub fn mesh(pattern: &Pattern, settings: &RunSettings) -> Result<Meshed, PipelineError> {
+    let t = Instant::now();
+    let pattern = settings.mesh.apply(pattern);
+    let (mesh, quality) = mesh_pattern(&pattern)?;
+    Ok(Meshed {
+        pattern,
+        mesh,
+        quality,
+        time_s: t.elapsed().as_secs_f64(),
+    })
+}
+
+/// The crease modes of a mesh at its flat state, free creases (what [`fold`] computes first;
+/// the app shows them before a fold starts).
+pub fn crease_modes(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    settings: &RunSettings,
+) -> Result<Vec<CreaseMode>, PipelineError> {
+    let free = ShellEnergy::free_creases(mesh, *material)?;
+    let mut system = ShellSystem::new(free, mesh, Gauge::Folding);
+    Ok(crate::fold::crease_modes(
+        mesh,
+        &mut system,
+        &CellConfig::flat(mesh),
+        settings.fold.mode_count,
+    )?)
+}
+
+/// Stage 2: folds the flat cell with the settings' fold settings; `observer` sees every
+/// accepted step (returning `false` stops the fold).
+pub fn fold(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    settings: &RunSettings,
+    observer: &mut dyn FnMut(&FoldStep, &CellConfig) -> bool,
+) -> Result<FoldOutcome, PipelineError> {
+    Ok(crate::fold::fold(mesh, material, &settings.fold, observer)?)
+}
+
+/// The analysis of a homogenized cell.
+#[derive(Clone, Debug)]
+pub struct CellAnalysis {
+    /// Profiles, symmetry classes and coupling of K.
+    pub stiffness: StiffnessAnalysis,
+    /// Centrosymmetry of the relaxed cell K was taken at (the folded state after the plastic
+    /// reset and relaxation), or why the test could not run.
+    pub centrosymmetry: Result<CentrosymmetryReport, CentrosymmetryError>,
+}
+
+/// What stage 3 gives for one cell state: K, and its analysis (or why K cannot be analysed:
+/// K is still reported then).
+#[derive(Debug)]
+pub struct StateMaterial {
+    /// K and how it was computed.
+    pub homogenized: Homogenized,
+    /// The analysis of K and of the relaxed cell.
+    pub analysis: Result<CellAnalysis, PipelineError>,
+}
+
+/// Analyses a stiffness alone (profiles, symmetry, coupling): for a K read from a file.
+pub fn analyze_k(
+    k: &PlateStiffness,
+    settings: &RunSettings,
+) -> Result<StiffnessAnalysis, PipelineError> {
+    Ok(analyze_stiffness(k, &settings.analysis)?)
+}
+
+/// Stage 3a: homogenizes a cell state (plastic reset, relaxation, K) with the settings'
+/// homogenization settings.
+pub fn homogenize(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    state: &CellConfig,
+    settings: &RunSettings,
+) -> Result<Homogenized, PipelineError> {
+    Ok(crate::homogenize::homogenize(
+        mesh,
+        material,
+        state,
+        &settings.homogenize,
+    )?)
+}
+
+/// Stage 3b: analyses a homogenized cell: profiles, symmetry and coupling of K, and the
+/// centrosymmetry of the relaxed cell K was taken at.
+pub fn analyze(
+    mesh: &PeriodicMesh,
+    homogenized: &Homogenized,
+    settings: &RunSettings,
+) -> Result<CellAnalysis, PipelineError> {
+    let stiffness = analyze_k(&homogenized.stiffness, settings)?;
+    let r = &homogenized.relaxed;
+    Ok(CellAnalysis {
+        stiffness,
+        centrosymmetry: check_mesh(mesh, &r.positions, r.ta, r.tb, &settings.centrosymmetry),
+    })
+}
+
+/// Stage 3: [`homogenize`] then [`analyze`]. Fails only when K cannot be computed; an
+/// analysis failure is kept in [`StateMaterial::analysis`] (K is still reported then).
+pub fn material(
+    mesh: &PeriodicMesh,
+    material: &Material,
+    state: &CellConfig,
+    settings: &RunSettings,
+) -> Result<StateMaterial, PipelineError> {
+    let homogenized = homogenize(mesh, material, state, settings)?;
+    let analysis = analyze(mesh, &homogenized, settings);
+    Ok(StateMaterial {
+        homogenized,
+        analysis,
+    })
+}
+
+/// Everything the pipeline produced for one pattern.
+pub struct PatternResult {
+    /// The meshed pattern.
+    pub meshed: Meshed,
+    /// The fold.
+    pub fold: FoldOutcome,
+    /// K of the folded cell.
+    pub homogenized: Homogenized,
+    /// Profiles, symmetry, coupling.
+    pub analysis: StiffnessAnalysis,
+    /// Centrosymmetry of the relaxed folded cell.
+    pub centrosymmetry: CentrosymmetryReport,
+    /// Wall time of the whole pipeline \[s\].
+    pub time_s: f64,
+}
+
+/// Runs mesh -> fold -> homogenize -> analyse with one settings object; the error names the
+/// stage that failed (an analysis or centrosymmetry failure fails the run).
+pub fn run_pattern(
+    pattern: &Pattern,
+    settings: &RunSettings,
+    observer: &mut dyn FnMut(&FoldStep, &CellConfig) -> bool,
+) -> Result<PatternResult, PipelineError> {
+    let t = Instant::now();
+    let meshed = mesh(pattern, settings)?;
+    let m = meshed.pattern.material;
+    let fold = fold(&meshed.mesh, &m, settings, observer)?;
+    let StateMaterial {
+        homogenized,
+        analysis,
+    } = material(&meshed.mesh, &m, fold.last_state(), settings)?;
+    let CellAnalysis {
+        stiffness,
+        centrosymmetry,
+    } = analysis?;
+    Ok(PatternResult {
+        meshed,
+        fold,
+        homogenized,
+        analysis: stiffness,
+        centrosymmetry: centrosymmetry?,
+        time_s: t.elapsed().as_secs_f64(),
+    })
+}

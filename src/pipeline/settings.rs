@@ -1,0 +1,66 @@
+//! [`RunSettings`]: every setting of a run, with every default in one place. Front ends (CLI
+//! flags, app controls, tests, benches) only fill it; the stage functions read it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::AnalysisSettings;
+use crate::analysis::centrosymmetry::CentrosymmetrySettings;
+use crate::fold::FoldSettings;
+use crate::homogenize::{HomogenizeSettings, PlasticReset};
+use crate::pattern::Pattern;
+
+/// Overrides of a pattern's own mesh settings (`[mesh]` in its file). They are applied to a
+/// copy of the pattern when meshing, never written into the user's pattern.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MeshOverrides {
+    /// Target edge length \[m\] instead of the pattern's `target_edge_length`.
+    pub edge_length: Option<f64>,
+    /// Minimum triangle angle \[deg\] instead of the pattern's `min_angle_deg`.
+    pub min_angle_deg: Option<f64>,
+}
+
+impl MeshOverrides {
+    /// The pattern with the overrides applied (validated when it is meshed).
+    pub fn apply(&self, pattern: &Pattern) -> Pattern {
+        let mut p = pattern.clone();
+        if let Some(l) = self.edge_length {
+            p.mesh.target_edge_length = l;
+        }
+        if let Some(a) = self.min_angle_deg {
+            p.mesh.min_angle_deg = a;
+        }
+        p
+    }
+
+    /// Whether nothing is overridden.
+    pub fn is_empty(&self) -> bool {
+        self.edge_length.is_none() && self.min_angle_deg.is_none()
+    }
+}
+
+/// Every setting of a pipeline run: mesh overrides, fold, homogenization, analysis.
+/// `RunSettings::default()` is the one set of defaults every front end starts from.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RunSettings {
+    /// Mesh-size overrides of the pattern's `[mesh]` settings.
+    pub mesh: MeshOverrides,
+    /// Folding: method, magnitude, steps, step scale, mode, solver settings.
+    pub fold: FoldSettings,
+    /// Homogenization: plastic reset, crease model, relaxation.
+    pub homogenize: HomogenizeSettings,
+    /// Polar profiles, symmetry and coupling tolerances.
+    pub analysis: AnalysisSettings,
+    /// The centrosymmetry test.
+    pub centrosymmetry: CentrosymmetrySettings,
+}
+
+impl RunSettings {
+    /// The defaults with another plastic reset.
+    pub fn with_reset(reset: PlasticReset) -> Self {
+        let mut s = Self::default();
+        s.homogenize.reset = reset;
+        s
+    }
+}
