@@ -6,8 +6,10 @@ mod fixtures;
 mod flat_sheet;
 mod fold;
 mod homogenize;
+mod layering;
 mod library;
 #[cfg(feature = "rerun")]
 mod log;
+mod pipeline_road;
 mod robustness;
 mod symmetry_laws;
