@@ -52,6 +52,8 @@ pub struct Session {
     drag_start: Option<Pattern>,
     /// Write autosaves (off in most tests).
     pub autosave_enabled: bool,
+    /// The folder autosaves go to ([`autosave::default_dir`] unless a test says otherwise).
+    pub autosave_dir: PathBuf,
     last_autosave: Instant,
     /// Where the last autosave went.
     pub last_autosave_path: Option<PathBuf>,
@@ -71,6 +73,11 @@ type FamilySnapshot = Option<(String, Vec<f64>)>;
 impl Session {
     /// A session on `state`; meshes the pattern and starts the modes and the flat analysis.
     pub fn new(state: State) -> Self {
+        Self::with_autosave_dir(state, autosave::default_dir())
+    }
+
+    /// [`Session::new`] with autosaves in `autosave_dir`.
+    pub fn with_autosave_dir(state: State, autosave_dir: PathBuf) -> Self {
         let mut s = Self {
             state,
             fold_job: None,
@@ -86,6 +93,7 @@ impl Session {
             fields: None,
             drag_start: None,
             autosave_enabled: true,
+            autosave_dir,
             last_autosave: Instant::now(),
             last_autosave_path: None,
             pending_screenshot: None,
@@ -95,7 +103,8 @@ impl Session {
         };
         s.pattern_changed();
         if let Some(p) = s.state.pattern_path.clone() {
-            s.state.pending_restore = autosave::newer_autosave(&p, &s.state.pattern);
+            s.state.pending_restore =
+                autosave::newer_autosave(&s.autosave_dir, &p, &s.state.pattern);
         }
         s
     }
@@ -111,8 +120,16 @@ impl Session {
 
     /// Opens a pattern file in a new session.
     pub fn open(path: &Path) -> Result<Self, String> {
+        Self::open_with_autosave_dir(path, autosave::default_dir())
+    }
+
+    /// [`Session::open`] with autosaves in `autosave_dir`.
+    pub fn open_with_autosave_dir(path: &Path, autosave_dir: PathBuf) -> Result<Self, String> {
         let p = Pattern::load(path).map_err(|e| e.to_string())?;
-        Ok(Self::new(State::new(p, Some(path.to_path_buf()))))
+        Ok(Self::with_autosave_dir(
+            State::new(p, Some(path.to_path_buf())),
+            autosave_dir,
+        ))
     }
 
     /// Applies the commands of one frame, in order.
@@ -589,7 +606,8 @@ impl Session {
                 self.analysis_current = None;
                 self.pattern_changed();
                 self.analysis_previous = None;
-                self.state.pending_restore = autosave::newer_autosave(path, &self.state.pattern);
+                self.state.pending_restore =
+                    autosave::newer_autosave(&self.autosave_dir, path, &self.state.pattern);
                 self.state.info(format!("opened {}", path.display()));
                 true
             }
@@ -600,10 +618,11 @@ impl Session {
     fn save_to(&mut self, path: &Path) -> bool {
         match self.state.pattern.save(path) {
             Ok(()) => {
-                let old_autosave = autosave::path_for(self.state.pattern_path.as_deref());
+                let dir = &self.autosave_dir;
+                let old_autosave = autosave::path_for(dir, self.state.pattern_path.as_deref());
                 self.state.pattern_path = Some(path.to_path_buf());
                 self.state.dirty = false;
-                for a in [old_autosave, autosave::path_for(Some(path))] {
+                for a in [old_autosave, autosave::path_for(dir, Some(path))] {
                     if a.exists() {
                         let _ = std::fs::remove_file(&a);
                     }
@@ -621,7 +640,7 @@ impl Session {
         if !self.autosave_enabled || !self.state.dirty {
             return;
         }
-        let path = autosave::path_for(self.state.pattern_path.as_deref());
+        let path = autosave::path_for(&self.autosave_dir, self.state.pattern_path.as_deref());
         match autosave::write(&path, &self.state.pattern) {
             Ok(()) => self.last_autosave_path = Some(path),
             Err(e) => self

@@ -345,12 +345,22 @@ fn autosave_is_written_on_edit_and_offered_on_open() {
     let d = tmp_dir("autosave");
     let path = d.join("p.toml");
     pleat().save(&path).unwrap();
-    let mut s = Session::open(&path).unwrap();
+    let autosaves = d.join("autosaves");
+    let mut s = Session::open_with_autosave_dir(&path, autosaves.clone()).unwrap();
     assert!(s.state.pending_restore.is_none());
     s.apply(Command::ToggleAssignment(0));
-    let auto = d.join("p.autosave.toml");
-    assert_eq!(s.last_autosave_path.as_deref(), Some(auto.as_path()));
+    let auto = s
+        .last_autosave_path
+        .clone()
+        .expect("an autosave was written");
+    assert_eq!(auto.parent(), Some(autosaves.as_path()));
     assert!(auto.exists());
+    // Nothing is written beside the user's file.
+    let beside: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(beside.len(), 2, "{beside:?}"); // p.toml and the autosave folder
     let edited = s.state.pattern.clone();
     drop(s);
     // Make sure the autosave is newer than the pattern file.
@@ -361,7 +371,7 @@ fn autosave_is_written_on_edit_and_offered_on_open() {
         .unwrap()
         .set_modified(old)
         .unwrap();
-    let mut t = Session::open(&path).unwrap();
+    let mut t = Session::open_with_autosave_dir(&path, autosaves).unwrap();
     t.autosave_enabled = false;
     assert_eq!(t.state.pending_restore.as_deref(), Some(auto.as_path()));
     assert!(t.apply(Command::RestoreAutosave));

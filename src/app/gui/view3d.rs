@@ -305,7 +305,6 @@ pub struct View3d {
     key: Option<SceneKey>,
     scene: Option<Arc<Scene>>,
     version: u64,
-    uploaded: u64,
     /// Seconds the last scene rebuild took.
     pub rebuild_s: f64,
 }
@@ -395,8 +394,11 @@ impl View3d {
         };
         let cam = st.view.camera;
         let aspect = rect.width() / rect.height().max(1.0);
-        let upload = (self.uploaded != self.version).then(|| (self.version, scene.clone()));
-        self.uploaded = self.version;
+        // The scene goes with every frame's callback (an Arc, no copy); `prepare` uploads it
+        // when its version is new to the GPU resources. Sending it only once lost it when the
+        // first frame's callback never ran (the window's first frame), so the flat sheet
+        // showed only after the next fold step or edit.
+        let upload = Some((self.version, scene.clone()));
         ui.painter().add(egui_wgpu::Callback::new_paint_callback(
             rect,
             Draw {
