@@ -212,11 +212,11 @@ fn run_fold(
         Err(PipelineError::Fold(FoldError::StepFailed {
             step,
             halvings,
-            message,
+            source,
             outcome,
         })) => FoldFinished {
             stop: Err(format!(
-                "folding step {step} failed after {halvings} step halvings: {message}"
+                "folding step {step} failed after {halvings} step halvings: {source}"
             )),
             modes: outcome.modes,
             time_s: t.elapsed().as_secs_f64(),

@@ -13,13 +13,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::mesh::PeriodicMesh;
 use crate::pattern::material::Material;
+use crate::shell::assembly::ElementError;
 use crate::shell::config::CellConfig;
 use crate::shell::dihedral;
 use crate::shell::dofs::Gauge;
 use crate::shell::energy::{CreaseModel, EnergyBuildError, EnergySplit, ShellEnergy, ShellSystem};
 use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
-use crate::solve::{NewtonSettings, SparseLdlt, newton};
+use crate::solve::{NewtonError, NewtonSettings, SparseLdlt, newton};
 pub use metrics::{StrainStats, folding_magnitude_deg};
 pub use modes::{CreaseMode, ModeError, crease_modes};
 use objective::{StepObjective, crease_functional};
@@ -165,12 +166,33 @@ impl FoldOutcome {
     }
 }
 
+/// Why one folding step failed (its last try).
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    /// Newton did not converge (or could not evaluate the step's objective).
+    #[error(transparent)]
+    Newton(#[from] NewtonError),
+    /// A crease angle or the energy could not be evaluated at the new state.
+    #[error(transparent)]
+    Element(#[from] ElementError),
+}
+
 /// Why a fold failed.
 #[derive(Debug, thiserror::Error)]
 pub enum FoldError {
-    /// The settings are invalid.
-    #[error("fold settings: {0}")]
-    Settings(String),
+    /// A setting is out of its range.
+    #[error("fold settings: {name} = {value} {requirement}")]
+    Settings {
+        /// The setting (field of [`FoldSettings`]).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// What it must satisfy.
+        requirement: &'static str,
+    },
+    /// The symbolic factorization of the step Hessian failed.
+    #[error("symbolic factorization of the fold system: {0}")]
+    Symbolic(#[source] crate::solve::SolveError),
     /// Rest data could not be built.
     #[error(transparent)]
     Build(#[from] EnergyBuildError),
@@ -186,24 +208,30 @@ pub enum FoldError {
         available: usize,
     },
     /// A step failed even after halving; the outcome holds every step before it.
-    #[error("folding step {step} failed after {halvings} step halvings: {message}")]
+    #[error("folding step {step} failed after {halvings} step halvings: {source}")]
     StepFailed {
         /// The step that failed.
         step: usize,
         /// Halvings tried.
         halvings: usize,
-        /// The last Newton error.
-        message: String,
+        /// Why the last try failed.
+        source: StepError,
         /// The fold up to the last good state.
         outcome: Box<FoldOutcome>,
     },
 }
 
-/// Length-weighted RMS and the per-edge angle list of the crease edges.
-fn crease_angles(system: &ShellSystem, config: &CellConfig) -> Result<Vec<f64>, String> {
+/// The fold angle of every crease edge, in the system's crease-edge order.
+fn crease_angles(system: &ShellSystem, config: &CellConfig) -> Result<Vec<f64>, ElementError> {
     (0..system.crease_edges().len())
         .map(|i| {
-            dihedral::angle(&config.corners(system.crease_stencil(i))).map_err(|e| e.to_string())
+            dihedral::angle(&config.corners(system.crease_stencil(i))).map_err(|source| {
+                ElementError {
+                    kind: "crease angle",
+                    element: system.crease_edges()[i] as usize,
+                    source,
+                }
+            })
         })
         .collect()
 }
@@ -218,22 +246,38 @@ pub fn fold(
 ) -> Result<FoldOutcome, FoldError> {
     let t_total = Instant::now();
     let s = settings;
+    let bad = |name, value, requirement| {
+        Err(FoldError::Settings {
+            name,
+            value,
+            requirement,
+        })
+    };
     if !(s.target_magnitude_deg > 0.0 && s.target_magnitude_deg < 180.0) {
-        return Err(FoldError::Settings(format!(
-            "target magnitude must lie in (0, 180) degrees, got {}",
-            s.target_magnitude_deg
-        )));
+        return bad(
+            "target_magnitude_deg",
+            s.target_magnitude_deg,
+            "must lie in (0, 180) degrees",
+        );
     }
-    if !(s.step_scale > 0.0 && s.step_scale.is_finite() && s.penalty > 0.0) || s.mode_count == 0 {
-        return Err(FoldError::Settings(
-            "step scale, penalty and mode count must be positive".into(),
-        ));
+    if !(s.step_scale > 0.0 && s.step_scale.is_finite()) {
+        return bad("step_scale", s.step_scale, "must be positive and finite");
     }
-    if s.crease_stiffness < 0.0 || !s.crease_stiffness.is_finite() {
-        return Err(FoldError::Settings(format!(
-            "crease stiffness must be >= 0, got {}",
-            s.crease_stiffness
-        )));
+    if !(s.penalty > 0.0 && s.penalty.is_finite()) {
+        return bad("penalty", s.penalty, "must be positive and finite");
+    }
+    if s.mode_count == 0 {
+        return bad("mode_count", 0.0, "must be at least 1");
+    }
+    if s.max_steps == 0 {
+        return bad("max_steps", 0.0, "must be at least 1");
+    }
+    if !(s.crease_stiffness >= 0.0 && s.crease_stiffness.is_finite()) {
+        return bad(
+            "crease_stiffness",
+            s.crease_stiffness,
+            "must be finite and >= 0",
+        );
     }
 
     // Crease modes at the flat state, with free creases (paper Sec. 4.2).
@@ -268,8 +312,7 @@ pub fn fold(
     energy.projection = s.projection;
     let membrane_rest = energy.membrane_rest().to_vec();
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
-    let mut ldlt = SparseLdlt::new(system.pattern().clone())
-        .map_err(|e| FoldError::Settings(format!("symbolic factorization: {e}")))?;
+    let mut ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
     let edges = system.crease_edges().to_vec();
     let lengths: Vec<f64> = edges
         .iter()
@@ -293,10 +336,8 @@ pub fn fold(
         ..s.newton
     };
 
-    let elastic = |system: &mut ShellSystem, x: &CellConfig| -> Result<EnergySplit, String> {
-        system
-            .evaluate(x, Order::Energy, &mut [], None)
-            .map_err(|e| e.to_string())
+    let elastic = |system: &mut ShellSystem, x: &CellConfig| -> Result<EnergySplit, ElementError> {
+        system.evaluate(x, Order::Energy, &mut [], None)
     };
     let mut outcome = FoldOutcome {
         modes: modes.clone(),
@@ -327,7 +368,7 @@ pub fn fold(
             let attempt = match s.method {
                 FoldMethod::CreaseMode => {
                     let phi_n = crease_functional(&system, &x, &c)
-                        .map_err(|m| step_failed(step, 0, m, &outcome))?;
+                        .map_err(|e| step_failed(step, 0, e.into(), &outcome))?;
                     let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
                     let mut obj = StepObjective::new(&mut system, &c, weight, target);
                     newton(&mut obj, x.clone(), &mut ldlt, &newton_settings).map(|(xn, rep)| {
@@ -361,7 +402,7 @@ pub fn fold(
                     outcome.linear_solve_s += rep.linear_solve_s;
                     outcome.factorizations += rep.factorizations;
                     let angles = crease_angles(&system, &xn)
-                        .map_err(|m| step_failed(step, halvings, m, &outcome))?;
+                        .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
                     let m = folding_magnitude_deg(&lengths, &angles);
                     let over = m - s.target_magnitude_deg;
                     if s.land_on_target && over > 0.05 && landing_tries < 4 && m > m_prev {
@@ -375,7 +416,7 @@ pub fn fold(
                 }
                 Err(e) => {
                     if halvings >= s.max_step_halvings {
-                        return Err(step_failed(step, halvings, e.to_string(), &outcome));
+                        return Err(step_failed(step, halvings, e.into(), &outcome));
                     }
                     halvings += 1;
                     scale *= 0.5;
@@ -385,8 +426,8 @@ pub fn fold(
         if driving_hinges {
             target_t += scale_used * 1e-3;
         }
-        let split =
-            elastic(&mut system, &x_new).map_err(|m| step_failed(step, halvings, m, &outcome))?;
+        let split = elastic(&mut system, &x_new)
+            .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
         // The baselines' hinges are the driving springs: report their energy as penalty.
         let (energy, penalty_energy) = if driving_hinges {
             (
@@ -427,11 +468,16 @@ pub fn fold(
     Ok(outcome)
 }
 
-fn step_failed(step: usize, halvings: usize, message: String, outcome: &FoldOutcome) -> FoldError {
+fn step_failed(
+    step: usize,
+    halvings: usize,
+    source: StepError,
+    outcome: &FoldOutcome,
+) -> FoldError {
     FoldError::StepFailed {
         step,
         halvings,
-        message,
+        source,
         outcome: Box::new(outcome.clone()),
     }
 }

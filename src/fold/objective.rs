@@ -4,6 +4,7 @@
 //! w r sum_e c_e Hess(theta_e) assembled into the fixed sparse pattern.
 
 use crate::shell::Order;
+use crate::shell::assembly::ElementError;
 use crate::shell::config::CellConfig;
 use crate::shell::dihedral;
 use crate::shell::energy::{CreaseFunctional, EnergySplit, ShellSystem};
@@ -14,11 +15,16 @@ pub fn crease_functional(
     system: &ShellSystem,
     config: &CellConfig,
     c: &[f64],
-) -> Result<f64, String> {
+) -> Result<f64, ElementError> {
     let mut phi = 0.0;
     for (i, ci) in c.iter().enumerate() {
-        let th = dihedral::angle(&config.corners(system.crease_stencil(i)))
-            .map_err(|e| format!("crease edge {}: {e}", system.crease_edges()[i]))?;
+        let th = dihedral::angle(&config.corners(system.crease_stencil(i))).map_err(|source| {
+            ElementError {
+                kind: "crease angle",
+                element: system.crease_edges()[i] as usize,
+                source,
+            }
+        })?;
         phi += ci * th;
     }
     Ok(phi)
@@ -59,16 +65,14 @@ impl<'a> StepObjective<'a> {
 
 impl Objective for StepObjective<'_> {
     type State = CellConfig;
+    type Error = ElementError;
 
     fn pattern(&self) -> &SymmetricPattern {
         self.system.pattern()
     }
 
-    fn value(&mut self, state: &CellConfig) -> Result<f64, String> {
-        let e = self
-            .system
-            .evaluate(state, Order::Energy, &mut [], None)
-            .map_err(|e| e.to_string())?;
+    fn value(&mut self, state: &CellConfig) -> Result<f64, ElementError> {
+        let e = self.system.evaluate(state, Order::Energy, &mut [], None)?;
         let r = crease_functional(self.system, state, self.c)? - self.target;
         Ok(e.total() + 0.5 * self.weight * r * r)
     }
@@ -78,7 +82,7 @@ impl Objective for StepObjective<'_> {
         state: &CellConfig,
         grad: &mut [f64],
         hessian: &mut [f64],
-    ) -> Result<f64, String> {
+    ) -> Result<f64, ElementError> {
         let r = crease_functional(self.system, state, self.c)? - self.target;
         // Gauss-Newton on the penalty: its curvature term w r Hess(Phi) is left out unless asked
         // for (it is indefinite far from the target and r is small near it); the rank-one
@@ -93,10 +97,9 @@ impl Objective for StepObjective<'_> {
             hessian_scale: scale,
             gradient: &mut self.phi_gradient,
         };
-        let (split, _) = self
-            .system
-            .evaluate_with(state, Order::Hessian, grad, Some(hessian), Some(request))
-            .map_err(|e| e.to_string())?;
+        let (split, _) =
+            self.system
+                .evaluate_with(state, Order::Hessian, grad, Some(hessian), Some(request))?;
         for (g, p) in grad.iter_mut().zip(&self.phi_gradient) {
             *g += self.weight * r * p;
         }

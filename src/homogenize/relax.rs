@@ -25,7 +25,7 @@ pub fn relax(
         .evaluate(&config, Order::Gradient, &mut grad, None)
         .map_err(|e| NewtonError::Objective {
             iteration: 0,
-            message: e.to_string(),
+            source: Box::new(e),
         })?;
     let gmax = grad.iter().fold(0.0f64, |m, g| m.max(g.abs()));
     if gmax <= settings.gradient_tolerance * scale {

@@ -2,6 +2,7 @@
 //! solver tolerances are relative to.
 
 use super::Order;
+use super::assembly::ElementError;
 use super::config::CellConfig;
 use super::energy::ShellSystem;
 use crate::mesh::PeriodicMesh;
@@ -16,17 +17,17 @@ pub struct ShellObjective<'a> {
 
 impl Objective for ShellObjective<'_> {
     type State = CellConfig;
+    type Error = ElementError;
 
     fn pattern(&self) -> &SymmetricPattern {
         self.system.pattern()
     }
 
-    fn value(&mut self, state: &CellConfig) -> Result<f64, String> {
+    fn value(&mut self, state: &CellConfig) -> Result<f64, ElementError> {
         let mut g = [];
         self.system
             .evaluate(state, Order::Energy, &mut g, None)
             .map(|e| e.total())
-            .map_err(|e| e.to_string())
     }
 
     fn derivatives(
@@ -34,11 +35,10 @@ impl Objective for ShellObjective<'_> {
         state: &CellConfig,
         grad: &mut [f64],
         hessian: &mut [f64],
-    ) -> Result<f64, String> {
+    ) -> Result<f64, ElementError> {
         self.system
             .evaluate(state, Order::Hessian, grad, Some(hessian))
             .map(|e| e.total())
-            .map_err(|e| e.to_string())
     }
 
     fn advance(&self, state: &CellConfig, dq: &[f64], step: f64) -> CellConfig {

@@ -10,17 +10,20 @@ use super::{Inertia, SolveError, SparseLdlt, SymmetricPattern};
 pub trait Objective {
     /// The point type the objective is evaluated at.
     type State: Clone;
+    /// Why the objective cannot be evaluated at a state (e.g. a degenerate element); kept,
+    /// typed, as the source of [`NewtonError::Objective`].
+    type Error: std::error::Error + Send + Sync + 'static;
     /// The fixed lower-triangle pattern of the Hessian.
     fn pattern(&self) -> &SymmetricPattern;
     /// Objective value.
-    fn value(&mut self, state: &Self::State) -> Result<f64, String>;
+    fn value(&mut self, state: &Self::State) -> Result<f64, Self::Error>;
     /// Value, gradient and Hessian (values in pattern order).
     fn derivatives(
         &mut self,
         state: &Self::State,
         grad: &mut [f64],
         hessian: &mut [f64],
-    ) -> Result<f64, String>;
+    ) -> Result<f64, Self::Error>;
     /// An extra rank-one Hessian term `w u u^T` of the last [`Objective::derivatives`] call, if
     /// any (never added to the sparse matrix: it would couple every unknown it touches).
     fn rank_one(&self) -> Option<(&[f64], f64)> {
@@ -109,12 +112,12 @@ pub enum NewtonError {
         slope: f64,
     },
     /// The objective could not be evaluated (e.g. a degenerate element).
-    #[error("Newton iteration {iteration}: {message}")]
+    #[error("Newton iteration {iteration}: {source}")]
     Objective {
         /// Iteration.
         iteration: usize,
-        /// What the objective reported.
-        message: String,
+        /// The objective's own error (downcast to its [`Objective::Error`] type).
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 
@@ -171,7 +174,10 @@ pub fn newton<O: Objective>(
         let t = std::time::Instant::now();
         let value = objective
             .derivatives(&state, &mut grad, &mut hess)
-            .map_err(|message| NewtonError::Objective { iteration, message })?;
+            .map_err(|e| NewtonError::Objective {
+                iteration,
+                source: Box::new(e),
+            })?;
         report.assembly_s += t.elapsed().as_secs_f64();
         report.value = value;
         report.gradient = inf_norm(&grad);
