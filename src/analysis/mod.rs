@@ -10,6 +10,7 @@
 //! D, and so the bending profiles and the coupling, depend on that choice.
 
 pub mod centrosymmetry;
+pub mod convergence_plot;
 mod linalg;
 pub mod plot;
 pub mod polar;

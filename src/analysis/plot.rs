@@ -120,23 +120,32 @@ fn figure_size(input: &PlotInput) -> (f64, f64) {
     (panels as f64 * PANEL_W, PANEL_H + title)
 }
 
-/// Writes the figure to `path`: PNG (twice the base resolution) or SVG by extension. The file
-/// is written to a temporary name in the same directory and renamed into place, so readers
-/// never see a half-written plot.
-pub fn write_plot(path: &Path, input: &PlotInput) -> Result<(), PlotError> {
-    let ext = path
+/// Image format of a plot file, from its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum PlotFormat {
+    /// `.png`
+    Png,
+    /// `.svg`
+    Svg,
+}
+
+/// Writes a plot atomically: `render(tmp, format)` draws into a temporary file of the same
+/// folder (format from `path`'s extension), which is then renamed into place, so readers never
+/// see a half-written plot; the temporary file is removed on failure.
+pub(crate) fn write_atomically(
+    path: &Path,
+    render: impl FnOnce(&Path, PlotFormat) -> Result<(), PlotError>,
+) -> Result<(), PlotError> {
+    let format = match path
         .extension()
         .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    let is_png = match ext.as_deref() {
-        Some("png") => true,
-        Some("svg") => false,
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("png") => PlotFormat::Png,
+        Some("svg") => PlotFormat::Svg,
         _ => return Err(PlotError::UnsupportedExtension(path.to_path_buf())),
     };
-    check_profiles(input.profiles)?;
-    if let Some(p) = input.previous {
-        check_profiles(p)?;
-    }
     register_font()?;
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -146,14 +155,12 @@ pub fn write_plot(path: &Path, input: &PlotInput) -> Result<(), PlotError> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "plot".into());
-    let ext = if is_png { "png" } else { "svg" };
-    let tmp = dir.join(format!(".{name}.tmp-{}.{ext}", std::process::id()));
-    let result = if is_png {
-        render_png(&tmp, input)
-    } else {
-        render_svg(&tmp, input)
+    let ext = match format {
+        PlotFormat::Png => "png",
+        PlotFormat::Svg => "svg",
     };
-    let result = result.and_then(|()| {
+    let tmp = dir.join(format!(".{name}.tmp-{}.{ext}", std::process::id()));
+    let result = render(&tmp, format).and_then(|()| {
         std::fs::rename(&tmp, path).map_err(|source| PlotError::Io {
             path: path.to_path_buf(),
             source,
@@ -163,6 +170,19 @@ pub fn write_plot(path: &Path, input: &PlotInput) -> Result<(), PlotError> {
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Writes the figure to `path`: PNG (twice the base resolution) or SVG by extension, atomically
+/// (see [`write_atomically`]).
+pub fn write_plot(path: &Path, input: &PlotInput) -> Result<(), PlotError> {
+    check_profiles(input.profiles)?;
+    if let Some(p) = input.previous {
+        check_profiles(p)?;
+    }
+    write_atomically(path, |tmp, format| match format {
+        PlotFormat::Png => render_png(tmp, input),
+        PlotFormat::Svg => render_svg(tmp, input),
+    })
 }
 
 fn check_profiles(p: &Profiles) -> Result<(), PlotError> {

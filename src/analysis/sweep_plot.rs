@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::plot::{FONT, PlotError, register_font};
+use super::plot::{FONT, PlotError, PlotFormat, write_atomically};
 
 /// One column of a sweep plot.
 #[derive(Clone, Debug)]
@@ -31,51 +31,20 @@ pub fn write_sweep_plot(
     if s.x.len() < 2 {
         return Err(PlotError::BadProfiles);
     }
-    register_font()?;
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     let size = (1600u32, 640u32);
-    let result = match ext.as_deref() {
-        Some("png") => {
-            let tmp = tmp.with_extension("png");
-            let r = draw(
-                &BitMapBackend::new(&tmp, size).into_drawing_area(),
-                title,
-                x_label,
-                s,
-            );
-            r.map(|()| tmp)
-        }
-        Some("svg") => {
-            let tmp = tmp.with_extension("svg");
-            let r = draw(
-                &SVGBackend::new(&tmp, size).into_drawing_area(),
-                title,
-                x_label,
-                s,
-            );
-            r.map(|()| tmp)
-        }
-        _ => return Err(PlotError::UnsupportedExtension(path.to_path_buf())),
-    };
-    let tmp = result?;
-    std::fs::rename(&tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+    write_atomically(path, |tmp, format| match format {
+        PlotFormat::Png => draw(
+            &BitMapBackend::new(tmp, size).into_drawing_area(),
+            title,
+            x_label,
+            s,
+        ),
+        PlotFormat::Svg => draw(
+            &SVGBackend::new(tmp, size).into_drawing_area(),
+            title,
+            x_label,
+            s,
+        ),
     })
 }
 

@@ -2,6 +2,7 @@
 
 mod analysis_report;
 mod analyze_cmd;
+mod converge_cmd;
 mod fold_cmd;
 mod gallery_cmd;
 mod homogenize_cmd;
@@ -20,6 +21,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 use fold_cmd::RerunArgs;
 use foldmat::pipeline::RunSettings;
+use foldmat::pipeline::convergence::StudySettings;
 use settings_args::{FoldArgs, HomogenizeArgs, MeshArgs, default_magnitude};
 
 /// foldmat: fold periodic origami crease patterns and homogenize them into plate stiffness.
@@ -150,6 +152,32 @@ enum Command {
         #[arg(short = 'o', long = "out", default_value = "out/gallery")]
         out: PathBuf,
     },
+    /// Fold and homogenize one pattern on a sequence of meshes (edge length / sqrt 2 per
+    /// level): K's error against a Richardson-extrapolated reference beside the time it took.
+    /// Prints the table; writes NAME-convergence.csv, .json and a log-log plot of error
+    /// against time.
+    Converge {
+        /// Pattern file (TOML).
+        pattern: PathBuf,
+        /// Target folding magnitude: RMS crease angle \[deg\].
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG")]
+        magnitude: f64,
+        /// Number of meshes (at least 3).
+        #[arg(long, default_value_t = StudySettings::default().levels)]
+        levels: usize,
+        /// Edge length of the coarsest mesh \[m\] (default: the pattern's, or --edge-length).
+        #[arg(long, value_name = "METRES")]
+        coarsest_edge: Option<f64>,
+        #[command(flatten)]
+        fold: FoldArgs,
+        #[command(flatten)]
+        mesh: MeshArgs,
+        #[command(flatten)]
+        homogenize: HomogenizeArgs,
+        /// Output folder.
+        #[arg(short = 'o', long = "out", default_value = "out")]
+        out: PathBuf,
+    },
     /// Homogenize a flat pattern or a cell state into its plate stiffness K = [\[A, B\], \[B^T, D\]].
     Homogenize {
         /// Pattern file (.toml, homogenized flat) or cell state (.json).
@@ -266,6 +294,28 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
             gallery_cmd::run(&patterns, &out, &s, fold.quiet)
+        }
+        Command::Converge {
+            pattern,
+            magnitude,
+            levels,
+            coarsest_edge,
+            fold,
+            mesh,
+            homogenize,
+            out,
+        } => {
+            let s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            let study = StudySettings {
+                levels,
+                coarsest_edge_length: coarsest_edge,
+                ..StudySettings::default()
+            };
+            let runs = [converge_cmd::Labelled {
+                label: "default".into(),
+                settings: s,
+            }];
+            converge_cmd::run(&pattern, &runs, &study, fold.quiet, &out)
         }
         Command::Analyze {
             input,

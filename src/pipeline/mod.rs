@@ -14,6 +14,7 @@
 //!
 //! Each stage returns a [`PipelineError`] naming the stage that failed.
 
+pub mod convergence;
 mod settings;
 
 use std::time::Instant;
@@ -55,6 +56,16 @@ pub enum PipelineError {
     /// The centrosymmetry test could not run.
     #[error("centrosymmetry: {0}")]
     Centrosymmetry(#[from] CentrosymmetryError),
+    /// A convergence study was asked with fewer than three levels or a refinement ratio <= 1.
+    #[error(
+        "a convergence study needs at least 3 levels and a refinement ratio > 1 (got {levels} levels, ratio {refinement})"
+    )]
+    Study {
+        /// Levels asked for.
+        levels: usize,
+        /// Refinement ratio asked for.
+        refinement: f64,
+    },
 }
 
 /// A meshed pattern.
