@@ -39,7 +39,7 @@ pub fn run(dir: &Path, out: &Path, settings: &RunSettings, quiet: bool) -> anyho
                 if p.creases.is_empty() {
                     return Err("no creases to fold".into());
                 }
-                let r = run_pattern(&p, settings, &mut |_, _| true).map_err(|e| e.to_string())?;
+                let r = run_pattern(&p, settings, &mut |_| true).map_err(|e| e.to_string())?;
                 let row = SummaryRow::of(&stem, f64::NAN, &r);
                 let png = out.join(format!("{stem}.png"));
                 let report = Report {

@@ -6,22 +6,49 @@ use anyhow::Context;
 use foldmat::pipeline::RunSettings;
 
 use super::input::load_cell;
-use super::report::{stiffness_json, stiffness_text};
+use super::report::{Accuracy, stiffness_json, stiffness_text};
+use foldmat::pipeline::estimate::{Cell, edge_length, estimate_error};
 
 pub fn run(input: &Path, settings: &RunSettings, as_json: bool) -> anyhow::Result<()> {
     let loaded = load_cell(input, settings)?;
     let s = &loaded.state;
     let h = foldmat::pipeline::homogenize(&s.mesh, &s.material, &s.config, settings)
         .with_context(|| format!("{}: homogenization failed", input.display()))?;
+    // A flat pattern is estimated from the flat sheet on a coarser mesh; a state file has one
+    // mesh and nothing coarser to compare with.
+    let estimate = match &s.pattern {
+        Some(p)
+            if settings.accuracy.estimate
+                && s.pattern_path
+                    .as_deref()
+                    .is_some_and(|f| f.ends_with(".toml")) =>
+        {
+            Some(
+                estimate_error(
+                    p,
+                    settings,
+                    (edge_length(p, settings), loaded.quality.vertices),
+                    &h.stiffness,
+                    Cell::Flat,
+                )
+                .with_context(|| format!("{}: error estimate", input.display()))?,
+            )
+        }
+        _ => None,
+    };
+    let accuracy = Accuracy {
+        estimate,
+        ..Accuracy::none()
+    };
     if as_json {
-        let mut v = stiffness_json(&h, &s.material, &loaded.quality, loaded.mesh_s);
+        let mut v = stiffness_json(&h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy);
         v["input"] = input.display().to_string().into();
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("{}", input.display());
         print!(
             "{}",
-            stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s)
+            stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy)
         );
     }
     Ok(())

@@ -22,7 +22,7 @@ use clap::{Parser, Subcommand};
 use fold_cmd::RerunArgs;
 use foldmat::pipeline::RunSettings;
 use foldmat::pipeline::convergence::StudySettings;
-use settings_args::{FoldArgs, HomogenizeArgs, MeshArgs, default_magnitude};
+use settings_args::{AccuracyArgs, FoldArgs, HomogenizeArgs, MeshArgs, default_magnitude};
 
 /// foldmat: fold periodic origami crease patterns and homogenize them into plate stiffness.
 #[derive(Parser, Debug)]
@@ -84,6 +84,8 @@ enum Command {
         #[command(flatten)]
         homogenize: HomogenizeArgs,
         #[command(flatten)]
+        accuracy: AccuracyArgs,
+        #[command(flatten)]
         rerun: RerunArgs,
         /// Print one JSON object instead of text (with the settings used, as `settings`).
         #[arg(long)]
@@ -126,6 +128,8 @@ enum Command {
         mesh: MeshArgs,
         #[command(flatten)]
         homogenize: HomogenizeArgs,
+        #[command(flatten)]
+        accuracy: AccuracyArgs,
         /// Output folder.
         #[arg(short = 'o', long = "out", default_value = "out")]
         out: PathBuf,
@@ -148,6 +152,8 @@ enum Command {
         mesh: MeshArgs,
         #[command(flatten)]
         homogenize: HomogenizeArgs,
+        #[command(flatten)]
+        accuracy: AccuracyArgs,
         /// Output folder.
         #[arg(short = 'o', long = "out", default_value = "out/gallery")]
         out: PathBuf,
@@ -186,6 +192,8 @@ enum Command {
         mesh: MeshArgs,
         #[command(flatten)]
         homogenize: HomogenizeArgs,
+        #[command(flatten)]
+        accuracy: AccuracyArgs,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -252,12 +260,14 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             fold,
             mesh,
             homogenize,
+            accuracy,
             rerun,
             json,
             out,
             plot,
         } => {
-            let s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            let mut s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            accuracy.fill(&mut s)?;
             let outputs = run_cmd::RunOutputs {
                 json,
                 out: out.as_deref(),
@@ -273,15 +283,17 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             fold,
             mesh,
             homogenize,
+            accuracy,
             out,
             rerun,
         } => {
             // The magnitude is each variant's (sweep_cmd parses the range).
-            let s = settings(
+            let mut s = settings(
                 Some(&mesh),
                 Some((&fold, default_magnitude())),
                 Some(&homogenize),
             );
+            accuracy.fill(&mut s)?;
             sweep_cmd::run(&input, &params, &magnitude, &s, fold.quiet, &out, &rerun)
         }
         Command::Gallery {
@@ -290,9 +302,11 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             fold,
             mesh,
             homogenize,
+            accuracy,
             out,
         } => {
-            let s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            let mut s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            accuracy.fill(&mut s)?;
             gallery_cmd::run(&patterns, &out, &s, fold.quiet)
         }
         Command::Converge {
@@ -347,12 +361,17 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             input,
             mesh,
             homogenize,
+            accuracy,
             json,
-        } => homogenize_cmd::run(
-            &input,
-            &settings(Some(&mesh), None, Some(&homogenize)),
-            json,
-        ),
+        } => {
+            let mut s = settings(Some(&mesh), None, Some(&homogenize));
+            accuracy.fill(&mut s)?;
+            anyhow::ensure!(
+                s.accuracy.tolerance.is_none(),
+                "--quality / --tolerance refine a fold: use them with `run`"
+            );
+            homogenize_cmd::run(&input, &s, json)
+        }
         Command::Pattern {
             name,
             params,

@@ -3,7 +3,95 @@
 use foldmat::Material;
 use foldmat::homogenize::Homogenized;
 use foldmat::mesh::MeshQuality;
+use foldmat::pipeline::LevelSummary;
+use foldmat::pipeline::estimate::ErrorEstimate;
 use serde_json::{Value, json};
+
+/// How accurate a reported K is.
+pub struct Accuracy<'a> {
+    /// K's error estimate, if one was made.
+    pub estimate: Option<ErrorEstimate>,
+    /// Whether it met the tolerance asked for.
+    pub meets_tolerance: Option<bool>,
+    /// The tolerance asked for.
+    pub tolerance: Option<f64>,
+    /// The meshes computed.
+    pub levels: &'a [LevelSummary],
+}
+
+impl Accuracy<'_> {
+    /// No estimate (e.g. a cell state: one mesh, nothing coarser to compare with).
+    pub fn none() -> Accuracy<'static> {
+        Accuracy {
+            estimate: None,
+            meets_tolerance: None,
+            tolerance: None,
+            levels: &[],
+        }
+    }
+
+    /// The `error_estimate` JSON object (null without an estimate).
+    fn json(&self) -> Value {
+        match &self.estimate {
+            None => Value::Null,
+            Some(e) => json!({
+                "relative": { "A": e.relative.a, "B": e.relative.b, "D": e.relative.d, "K": e.relative.k },
+                "method": "one coarser solve (Richardson): |K_h - K_rh| / (r^p - 1) per block, relative Frobenius norms, B against sqrt(|A||D|)",
+                "edge_length_m": e.edge_length,
+                "coarse_edge_length_m": e.coarse_edge_length,
+                "coarse_vertices": e.coarse_vertices,
+                "assumed_order": e.assumed_order,
+                "effective_refinement": e.effective_refinement,
+                "significant_digits": e.significant_digits(),
+                "coarse_time_s": e.coarse_time.wall_s,
+                "tolerance": self.tolerance,
+                "meets_tolerance": self.meets_tolerance,
+                "levels": self.levels,
+            }),
+        }
+    }
+
+    /// Significant digits to print K with.
+    fn digits(&self) -> usize {
+        self.estimate.map_or(6, |e| e.significant_digits())
+    }
+
+    /// The text lines.
+    fn text(&self) -> String {
+        let Some(e) = &self.estimate else {
+            return "error estimate: none (one mesh only; K printed to 6 digits)\n".into();
+        };
+        let pct = |v: f64| format!("{:.2} %", 100.0 * v);
+        let mut s = format!(
+            "estimated error of K: A {}, B {}, D {} (from one coarser solve at edge {:.3e} m, {} vertices, mesh ratio {:.3}, assumed order {}): {} significant digits shown\n",
+            pct(e.relative.a),
+            pct(e.relative.b),
+            pct(e.relative.d),
+            e.coarse_edge_length,
+            e.coarse_vertices,
+            e.effective_refinement,
+            e.assumed_order,
+            e.significant_digits()
+        );
+        if let (Some(tol), Some(met)) = (self.tolerance, self.meets_tolerance) {
+            s += &format!(
+                "tolerance {}: {} after {} meshes ({})\n",
+                pct(tol),
+                if met { "met" } else { "NOT met" },
+                self.levels.len(),
+                self.levels
+                    .iter()
+                    .map(|l| match l.estimated_error {
+                        Some(x) => format!("{} v: {}", l.vertices, pct(x)),
+                        None => format!("{} v", l.vertices),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        s
+    }
+}
 
 /// The `homogenize --json` object.
 pub fn stiffness_json(
@@ -11,9 +99,11 @@ pub fn stiffness_json(
     material: &Material,
     quality: &MeshQuality,
     mesh_s: f64,
+    accuracy: &Accuracy,
 ) -> Value {
     let k = &h.stiffness;
     json!({
+        "error_estimate": accuracy.json(),
         "A": k.a(),
         "B": k.b(),
         "D": k.d(),
@@ -49,11 +139,13 @@ pub fn stiffness_json(
     })
 }
 
-fn matrix(name: &str, unit: &str, m: [[f64; 3]; 3]) -> String {
+/// A 3x3 block with `digits` significant digits.
+fn matrix(name: &str, unit: &str, m: [[f64; 3]; 3], digits: usize) -> String {
+    let p = digits.saturating_sub(1);
     let mut s = format!("{name} [{unit}] =\n");
     for row in m {
         s += &format!(
-            "  [{:>13.5e} {:>13.5e} {:>13.5e}]\n",
+            "  [{:>13.p$e} {:>13.p$e} {:>13.p$e}]\n",
             row[0], row[1], row[2]
         );
     }
@@ -66,6 +158,7 @@ pub fn stiffness_text(
     material: &Material,
     quality: &MeshQuality,
     mesh_s: f64,
+    accuracy: &Accuracy,
 ) -> String {
     let k = &h.stiffness;
     let mut s = String::new();
@@ -99,9 +192,11 @@ pub fn stiffness_text(
         h.relaxation.iterations, h.relaxation_max_displacement
     );
     s += "strains s = (eps_xx, eps_yy, gamma_xy, k_xx, k_yy, k_xy), engineering shear and twist\n";
-    s += &matrix("A", "N/m", k.a());
-    s += &matrix("B", "N", k.b());
-    s += &matrix("D", "N m", k.d());
+    let digits = accuracy.digits();
+    s += &accuracy.text();
+    s += &matrix("A", "N/m", k.a(), digits);
+    s += &matrix("B", "N", k.b(), digits);
+    s += &matrix("D", "N m", k.d(), digits);
     let t = &h.timings;
     s += &format!(
         "time: mesh {:.3} s, homogenize {:.3} s (relax {:.3}, assemble {:.3}, factorize {:.3}, solves {:.3}, integrate {:.3})\n",

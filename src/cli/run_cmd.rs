@@ -9,9 +9,32 @@ use foldmat::pipeline::{self, RunSettings};
 use serde_json::json;
 
 use super::analysis_report::{Report, json_fields, plot, text};
-use super::fold_cmd::{RerunArgs, fold_pattern_logged, print_summary, run_name, write_outputs};
-use super::report::{stiffness_json, stiffness_text};
+use super::fold_cmd::{RerunArgs, print_summary, run_name, write_outputs};
+use super::input::Loaded;
+use super::report::{Accuracy, stiffness_json, stiffness_text};
+use foldmat::fold::FoldOutcome;
+use foldmat::fold::metrics::membrane_rest;
 use foldmat::log::RunLogger;
+use foldmat::pattern::Pattern;
+use foldmat::pipeline::Progress;
+use foldmat::shell::config::CellConfig;
+use foldmat::state::CellState;
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Logs the pattern and every step of the reported fold to rerun (after the run: a run that
+/// refines to a tolerance folds several meshes and reports the last).
+fn log_fold(log: &mut RunLogger, s: &CellState, outcome: &FoldOutcome) {
+    if !log.is_enabled() {
+        return;
+    }
+    if let Some(p) = &s.pattern {
+        log.log_pattern(p);
+    }
+    let rest = membrane_rest(&s.mesh).unwrap_or_default();
+    for (step, config) in outcome.steps.iter().zip(&outcome.states) {
+        log.log_step(step, &s.mesh, config, &rest);
+    }
+}
 
 /// What `run` writes besides its report.
 pub struct RunOutputs<'a> {
@@ -44,12 +67,61 @@ fn run_logged(
     log: &mut RunLogger,
 ) -> anyhow::Result<()> {
     let (as_json, out, plot_path) = (outputs.json, outputs.out, outputs.plot);
-    let (loaded, outcome) = fold_pattern_logged(path, settings, outputs.quiet, log)?;
+    let pattern = Pattern::load(path)?;
+    let bar = if outputs.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new((settings.fold.target_magnitude_deg * 10.0) as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} folding [{bar:40}] {msg} ({elapsed})")
+            .unwrap()
+            .progress_chars("=> "),
+    );
+    let mut level = String::new();
+    let run = pipeline::run_accurately(&pattern, settings, &mut |p| {
+        match p {
+            Progress::Level {
+                index, vertices, ..
+            } => {
+                level = format!("mesh {index} ({vertices} vertices)");
+                bar.set_position(0);
+            }
+            Progress::Step(step) => {
+                bar.set_position((step.fold_magnitude_deg * 10.0) as u64);
+                bar.set_message(format!(
+                    "{level} | step {} | {:.1} deg | max strain {:.1e} | {} Newton its",
+                    step.step, step.fold_magnitude_deg, step.strain.max, step.newton_iterations
+                ));
+            }
+        }
+        true
+    });
+    bar.finish_and_clear();
+    let run = run.with_context(|| format!("{}: run failed", path.display()))?;
+    let loaded = Loaded {
+        state: CellState {
+            material: run.meshed.pattern.material,
+            pattern: Some(run.meshed.pattern.clone()),
+            pattern_path: Some(path.display().to_string()),
+            config: CellConfig::flat(&run.meshed.mesh),
+            mesh: run.meshed.mesh.clone(),
+        },
+        quality: run.meshed.quality,
+        mesh_s: run.meshed.time_s,
+    };
+    let outcome = run.fold;
+    let m = run.material;
     let s = &loaded.state;
+    log_fold(log, s, &outcome);
     let last = outcome.last_state();
-    let m = pipeline::material(&s.mesh, &s.material, last, settings)
-        .with_context(|| format!("{}: homogenizing the folded state failed", path.display()))?;
     let h = &m.homogenized;
+    let accuracy = Accuracy {
+        estimate: run.estimate,
+        meets_tolerance: run.meets_tolerance,
+        tolerance: settings.accuracy.tolerance,
+        levels: &run.levels,
+    };
     let step = outcome.last_step();
     let nonplanarity = max_facet_nonplanarity(&s.mesh, last);
     let written = match out {
@@ -112,7 +184,7 @@ fn run_logged(
                 "factorizations": outcome.factorizations,
             },
             "settings": settings,
-            "stiffness": stiffness_json(h, &s.material, &loaded.quality, loaded.mesh_s),
+            "stiffness": stiffness_json(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy),
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         });
         let mut v = v;
@@ -139,7 +211,7 @@ fn run_logged(
         );
         print!(
             "{}",
-            stiffness_text(h, &s.material, &loaded.quality, loaded.mesh_s)
+            stiffness_text(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy)
         );
         if let Ok(report) = &analysis {
             print!("{}", text(report));

@@ -4,6 +4,7 @@
 use foldmat::fold::{FoldMethod, FoldSettings};
 use foldmat::homogenize::{HomogenizeSettings, PlasticReset};
 use foldmat::pipeline::RunSettings;
+use foldmat::pipeline::estimate::Quality;
 
 /// Mesh-size overrides (applied to a copy of the pattern, never written into its file).
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -87,5 +88,35 @@ impl HomogenizeArgs {
         } else {
             self.reset
         };
+    }
+}
+
+/// Accuracy options of `run`, `homogenize`, `sweep` and `gallery`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct AccuracyArgs {
+    /// Refine the mesh until K's estimated error meets a named target: preview 10 %,
+    /// standard 3 %, fine 1 % (relative error of K, max over the blocks A, B, D).
+    #[arg(long, value_enum, conflicts_with = "tolerance")]
+    pub quality: Option<Quality>,
+    /// Refine the mesh until K's estimated relative error is at most REL.
+    #[arg(long, value_name = "REL")]
+    pub tolerance: Option<f64>,
+    /// Skip the error estimate (one coarser solve, about half a run more).
+    #[arg(long, conflicts_with_all = ["quality", "tolerance"])]
+    pub no_estimate: bool,
+}
+
+impl AccuracyArgs {
+    /// Writes the accuracy options into `s`.
+    pub fn fill(&self, s: &mut RunSettings) -> anyhow::Result<()> {
+        if let Some(t) = self.tolerance {
+            anyhow::ensure!(
+                t > 0.0 && t < 1.0,
+                "--tolerance must be a relative error in (0, 1), got {t}"
+            );
+        }
+        s.accuracy.tolerance = self.tolerance.or(self.quality.map(Quality::tolerance));
+        s.accuracy.estimate = !self.no_estimate;
+        Ok(())
     }
 }

@@ -37,6 +37,8 @@ pub struct SummaryRow {
     pub nu_bend_max: f64,
     /// |B| / sqrt(|A| |D|) \[-\].
     pub coupling_ratio: f64,
+    /// Estimated relative error of K (max over blocks; NaN without an estimate).
+    pub err_k_estimate: f64,
     /// Plastic reset applied before homogenizing (`creases-only` or `full`).
     pub reset: String,
     /// Symmetry classes of A and D.
@@ -80,6 +82,7 @@ impl SummaryRow {
             nu_bend_min: s.bending_poisson_min.value,
             nu_bend_max: s.bending_poisson_max.value,
             coupling_ratio: s.coupling_ratio,
+            err_k_estimate: r.estimate.map_or(f64::NAN, |e| e.relative.k),
             reset: r.homogenized.reset.name().into(),
             a_class: class(r.analysis.membrane_symmetry.class),
             d_class: class(r.analysis.bending_symmetry.class),
@@ -111,6 +114,7 @@ impl SummaryRow {
             nu_bend_min: nan,
             nu_bend_max: nan,
             coupling_ratio: nan,
+            err_k_estimate: nan,
             centro_d_avg_over_l: nan,
             error,
             ..Default::default()
@@ -121,11 +125,11 @@ impl SummaryRow {
 /// CSV text of summary rows (header line first; failed rows carry their error).
 pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
     let mut out = format!(
-        "pattern,{value_name},vertices,fold_magnitude_deg,max_membrane_strain,fold_time_s,k_mem_max_N_per_m,k_mem_max_deg,k_mem_min_N_per_m,k_mem_min_deg,k_bend_max_Nm,k_bend_max_deg,k_bend_min_Nm,k_bend_min_deg,nu_mem_min,nu_mem_max,nu_bend_min,nu_bend_max,coupling_ratio,reset,A_class,D_class,centro_d_avg_over_L,centrosymmetric,error\n"
+        "pattern,{value_name},vertices,fold_magnitude_deg,max_membrane_strain,fold_time_s,k_mem_max_N_per_m,k_mem_max_deg,k_mem_min_N_per_m,k_mem_min_deg,k_bend_max_Nm,k_bend_max_deg,k_bend_min_Nm,k_bend_min_deg,nu_mem_min,nu_mem_max,nu_bend_min,nu_bend_max,coupling_ratio,err_K_estimate,reset,A_class,D_class,centro_d_avg_over_L,centrosymmetric,error\n"
     );
     for r in rows {
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
             r.pattern,
             r.value,
             r.vertices,
@@ -145,6 +149,7 @@ pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
             r.nu_bend_min,
             r.nu_bend_max,
             r.coupling_ratio,
+            r.err_k_estimate,
             r.reset,
             r.a_class,
             r.d_class,

@@ -182,7 +182,7 @@ pub fn run(
                 .for_each_with(tx, |tx, (i, ((pattern, magnitude), &value))| {
                     let mut settings = settings.clone();
                     settings.fold.target_magnitude_deg = *magnitude;
-                    let v = match run_pattern(pattern, &settings, &mut |_, _| true) {
+                    let v = match run_pattern(pattern, &settings, &mut |_| true) {
                         Ok(r) => Variant {
                             row: SummaryRow::of(&pattern.name, value, &r),
                             analysis: logging

@@ -15,6 +15,7 @@
 //! Each stage returns a [`PipelineError`] naming the stage that failed.
 
 pub mod convergence;
+pub mod estimate;
 mod settings;
 
 use std::time::Instant;
@@ -198,6 +199,185 @@ pub fn material(
     })
 }
 
+/// One mesh of a run that refined to a tolerance.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct LevelSummary {
+    /// Target edge length \[m\].
+    pub edge_length: f64,
+    /// Mesh vertices.
+    pub vertices: usize,
+    /// The error estimate of this level's K (from the level before it), if it had one.
+    pub estimated_error: Option<f64>,
+    /// Wall and CPU time of the level (mesh, fold, homogenization).
+    pub time: convergence::Timing,
+}
+
+/// A run of one pattern with its accuracy: the last mesh's fold and material, K's error
+/// estimate and, when refining to a tolerance, every mesh tried.
+#[derive(Debug)]
+pub struct AccurateRun {
+    /// The meshed pattern of the reported (last) mesh.
+    pub meshed: Meshed,
+    /// Its fold.
+    pub fold: FoldOutcome,
+    /// K and its analysis.
+    pub material: StateMaterial,
+    /// K's estimated error (`None` when the settings turn estimates off).
+    pub estimate: Option<estimate::ErrorEstimate>,
+    /// Whether the estimate met the settings' tolerance (`None` without one).
+    pub meets_tolerance: Option<bool>,
+    /// Every mesh computed, coarsest first (the estimate's coarse solve included).
+    pub levels: Vec<LevelSummary>,
+}
+
+/// What [`run_accurately`] reports while it works.
+pub enum Progress<'a> {
+    /// A mesh is about to be folded (its index among the levels, its edge length).
+    Level {
+        /// Index of the level.
+        index: usize,
+        /// Its target edge length \[m\].
+        edge_length: f64,
+        /// Its vertices.
+        vertices: usize,
+    },
+    /// A fold step of the current level was accepted.
+    Step(&'a FoldStep),
+}
+
+/// Mesh, fold and material of `pattern` at edge length `h`.
+fn one_level(
+    pattern: &Pattern,
+    settings: &RunSettings,
+    h: f64,
+    index: usize,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<(Meshed, FoldOutcome, StateMaterial, convergence::Timing), PipelineError> {
+    let mut s = settings.clone();
+    s.mesh.edge_length = Some(h);
+    let (r, t) = convergence::timed(|| -> Result<_, PipelineError> {
+        let meshed = mesh(pattern, &s)?;
+        progress(Progress::Level {
+            index,
+            edge_length: h,
+            vertices: meshed.quality.vertices,
+        });
+        let m = meshed.pattern.material;
+        let folded = fold(&meshed.mesh, &m, &s, &mut |step, _| {
+            progress(Progress::Step(step))
+        })?;
+        let mat = material(&meshed.mesh, &m, folded.last_state(), &s)?;
+        Ok((meshed, folded, mat))
+    });
+    let (meshed, folded, mat) = r?;
+    Ok((meshed, folded, mat, t))
+}
+
+/// Runs mesh -> fold -> homogenize -> analyse and says how accurate K is
+/// (`settings.accuracy`): without a tolerance, on the pattern's mesh (or the override) plus one
+/// coarser solve for the estimate; with a tolerance, from a mesh `refinement^2` coarser than
+/// that, refining by `refinement` until the estimate (each level from the one before) meets it
+/// or `max_refinements` is spent. An analysis failure is kept in the result (K is reported).
+pub fn run_accurately(
+    pattern: &Pattern,
+    settings: &RunSettings,
+    progress: &mut dyn FnMut(Progress) -> bool,
+) -> Result<AccurateRun, PipelineError> {
+    let a = settings.accuracy;
+    let r = a.refinement;
+    let h_asked = estimate::edge_length(pattern, settings);
+    let mut levels = Vec::new();
+    let Some(tolerance) = a.tolerance else {
+        let (meshed, fold, material, t) = one_level(pattern, settings, h_asked, 0, progress)?;
+        levels.push(LevelSummary {
+            edge_length: h_asked,
+            vertices: meshed.quality.vertices,
+            estimated_error: None,
+            time: t,
+        });
+        let estimate = if a.estimate {
+            let e = estimate::estimate_error(
+                pattern,
+                settings,
+                (h_asked, meshed.quality.vertices),
+                &material.homogenized.stiffness,
+                estimate::Cell::Folded,
+            )?;
+            levels.insert(
+                0,
+                LevelSummary {
+                    edge_length: e.coarse_edge_length,
+                    vertices: e.coarse_vertices,
+                    estimated_error: None,
+                    time: e.coarse_time,
+                },
+            );
+            levels.last_mut().expect("a level").estimated_error = Some(e.relative.k);
+            Some(e)
+        } else {
+            None
+        };
+        return Ok(AccurateRun {
+            meshed,
+            fold,
+            material,
+            estimate,
+            meets_tolerance: None,
+            levels,
+        });
+    };
+    // Refining to a tolerance: start coarse when no mesh size was asked for.
+    let mut h = if settings.mesh.edge_length.is_some() {
+        h_asked
+    } else {
+        h_asked * r * r
+    };
+    let mut previous: Option<(PlateStiffness, f64, usize, convergence::Timing)> = None;
+    let mut index = 0;
+    loop {
+        if previous.is_none() {
+            // The first level's estimate needs a coarser K.
+            let (k, v, t) = estimate::k_at(pattern, settings, h * r, estimate::Cell::Folded)?;
+            levels.push(LevelSummary {
+                edge_length: h * r,
+                vertices: v,
+                estimated_error: None,
+                time: t,
+            });
+            previous = Some((k, h * r, v, t));
+            index += 1;
+        }
+        let (meshed, fold, material, t) = one_level(pattern, settings, h, index, progress)?;
+        let (coarse, hc, vc, tc) = previous.take().expect("a coarser level");
+        let k = material.homogenized.stiffness;
+        let e = estimate::estimate_between(
+            (&k, meshed.quality.vertices, h),
+            (&coarse, vc, hc, tc),
+            a.assumed_order,
+        );
+        levels.push(LevelSummary {
+            edge_length: h,
+            vertices: meshed.quality.vertices,
+            estimated_error: Some(e.relative.k),
+            time: t,
+        });
+        let met = e.relative.k <= tolerance;
+        if met || index >= a.max_refinements + 1 {
+            return Ok(AccurateRun {
+                meshed,
+                fold,
+                material,
+                estimate: Some(e),
+                meets_tolerance: Some(met),
+                levels,
+            });
+        }
+        previous = Some((k, h, meshed.quality.vertices, t));
+        h /= r;
+        index += 1;
+    }
+}
+
 /// Everything the pipeline produced for one pattern.
 pub struct PatternResult {
     /// The meshed pattern.
@@ -210,35 +390,46 @@ pub struct PatternResult {
     pub analysis: StiffnessAnalysis,
     /// Centrosymmetry of the relaxed folded cell.
     pub centrosymmetry: CentrosymmetryReport,
+    /// K's estimated error, when the settings ask for it.
+    pub estimate: Option<estimate::ErrorEstimate>,
+    /// Whether the estimate met the settings' tolerance (`None` without one).
+    pub meets_tolerance: Option<bool>,
+    /// Every mesh computed, coarsest first.
+    pub levels: Vec<LevelSummary>,
     /// Wall time of the whole pipeline \[s\].
     pub time_s: f64,
 }
 
-/// Runs mesh -> fold -> homogenize -> analyse with one settings object; the error names the
-/// stage that failed (an analysis or centrosymmetry failure fails the run).
+/// Runs mesh -> fold -> homogenize -> analyse with one settings object (through
+/// [`run_accurately`]); the error names the stage that failed (an analysis or centrosymmetry
+/// failure fails the run).
 pub fn run_pattern(
     pattern: &Pattern,
     settings: &RunSettings,
-    observer: &mut dyn FnMut(&FoldStep, &CellConfig) -> bool,
+    observer: &mut dyn FnMut(&FoldStep) -> bool,
 ) -> Result<PatternResult, PipelineError> {
     let t = Instant::now();
-    let meshed = mesh(pattern, settings)?;
-    let m = meshed.pattern.material;
-    let fold = fold(&meshed.mesh, &m, settings, observer)?;
+    let run = run_accurately(pattern, settings, &mut |p| match p {
+        Progress::Step(s) => observer(s),
+        Progress::Level { .. } => true,
+    })?;
     let StateMaterial {
         homogenized,
         analysis,
-    } = material(&meshed.mesh, &m, fold.last_state(), settings)?;
+    } = run.material;
     let CellAnalysis {
         stiffness,
         centrosymmetry,
     } = analysis?;
     Ok(PatternResult {
-        meshed,
-        fold,
+        meshed: run.meshed,
+        fold: run.fold,
         homogenized,
         analysis: stiffness,
         centrosymmetry: centrosymmetry?,
+        estimate: run.estimate,
+        meets_tolerance: run.meets_tolerance,
+        levels: run.levels,
         time_s: t.elapsed().as_secs_f64(),
     })
 }

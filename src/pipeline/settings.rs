@@ -8,6 +8,7 @@ use crate::analysis::centrosymmetry::CentrosymmetrySettings;
 use crate::fold::FoldSettings;
 use crate::homogenize::{HomogenizeSettings, PlasticReset};
 use crate::pattern::Pattern;
+use crate::pipeline::estimate::AccuracySettings;
 
 /// Overrides of a pattern's own mesh settings (`[mesh]` in its file). They are applied to a
 /// copy of the pattern when meshing, never written into the user's pattern.
@@ -54,6 +55,8 @@ pub struct RunSettings {
     pub analysis: AnalysisSettings,
     /// The centrosymmetry test.
     pub centrosymmetry: CentrosymmetrySettings,
+    /// K's error estimate and the refinement to a tolerance.
+    pub accuracy: AccuracySettings,
 }
 
 impl RunSettings {

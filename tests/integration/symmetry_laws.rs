@@ -14,7 +14,9 @@ fn folded(name: &str) -> PatternResult {
     let mut s = RunSettings::default();
     s.mesh.edge_length = Some(1e-3);
     s.fold.target_magnitude_deg = 30.0;
-    run_pattern(&p, &s, &mut |_, _| true).unwrap_or_else(|e| panic!("{name}: {e}"))
+    // The symmetry laws need K, not its error estimate (a coarser fold).
+    s.accuracy.estimate = false;
+    run_pattern(&p, &s, &mut |_| true).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// Distance of an angle from the nearest multiple of 90 degrees.
