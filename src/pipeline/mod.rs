@@ -362,7 +362,7 @@ pub fn run_accurately(
             time: t,
         });
         let met = e.relative.k <= tolerance;
-        if met || index >= a.max_refinements + 1 {
+        if met || index > a.max_refinements {
             return Ok(AccurateRun {
                 meshed,
                 fold,
