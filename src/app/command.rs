@@ -66,6 +66,8 @@ pub enum Command {
     SetEdgeLength(Option<f64>),
     /// The plastic reset the stiffness analysis homogenizes with.
     SetPlasticReset(crate::homogenize::PlasticReset),
+    /// The accuracy a finished fold is refined to in the background (`None`: off).
+    SetQuality(Option<crate::pipeline::estimate::Quality>),
 
     // --- files ---
     /// Opens a pattern file.

@@ -23,6 +23,7 @@ pub mod command;
 pub mod edit;
 pub mod fields;
 pub mod params;
+pub mod refine;
 pub mod scene;
 pub mod session;
 pub mod state;

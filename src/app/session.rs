@@ -12,6 +12,7 @@ use super::command::Command;
 use super::edit;
 use super::fields::FieldRest;
 use super::params::FamilyParams;
+use super::refine::{RefineEvent, RefineJob, Refined};
 use super::state::{
     DragTarget, EDITOR_SOURCE, FoldStatus, ModeSummary, RerunSink, State, Trajectory,
     is_draft_error,
@@ -47,6 +48,12 @@ pub struct Session {
     pub analysis_previous: Option<AnalysisResult>,
     /// Why the last analysis failed.
     pub analysis_error: Option<String>,
+    /// The background refinement of the finished fold, while it runs.
+    pub refine_job: Option<RefineJob>,
+    /// Its result, shown in place of the preview analysis of the fold's last step.
+    pub refined: Option<Refined>,
+    /// What the refinement is doing, or why it failed.
+    pub refine_status: Option<String>,
     last_request: Option<AnalysisKey>,
     fields: Option<(u64, FieldRest)>,
     drag_start: Option<Pattern>,
@@ -89,6 +96,9 @@ impl Session {
             analysis_current: None,
             analysis_previous: None,
             analysis_error: None,
+            refine_job: None,
+            refined: None,
+            refine_status: None,
             last_request: None,
             fields: None,
             drag_start: None,
@@ -283,9 +293,17 @@ impl Session {
             Command::SetPlasticReset(r) => {
                 if self.state.plastic_reset != r {
                     self.state.plastic_reset = r;
-                    // Same step, new settings: analyse it again.
+                    // Same step, new settings: analyse it again (and refine it again).
                     self.last_request = None;
                     self.request_analysis();
+                    self.start_refinement();
+                }
+                true
+            }
+            Command::SetQuality(q) => {
+                if self.state.quality != q {
+                    self.state.quality = q;
+                    self.start_refinement();
                 }
                 true
             }
@@ -564,6 +582,7 @@ impl Session {
         if let Some(j) = self.fold_job.take() {
             j.cancel();
         }
+        self.stop_refinement();
         self.state.fold_status = FoldStatus::Idle;
         self.fold_stop = None;
         self.crease_modes.clear();
@@ -771,7 +790,7 @@ impl Session {
     /// Takes what the workers sent and runs the timed autosave; returns whether anything
     /// changed (so the window repaints).
     pub fn poll(&mut self) -> bool {
-        let mut changed = false;
+        let mut changed = self.poll_refinement();
         // Fold events.
         let mut finished = None;
         if let Some(job) = &self.fold_job {
@@ -817,6 +836,9 @@ impl Session {
             match f.stop {
                 Ok(stop) => {
                     self.fold_stop = Some(stop);
+                    if stop != StopReason::Cancelled {
+                        self.start_refinement();
+                    }
                     let text = format!(
                         "fold stopped ({stop:?}) at {:.2} deg after {} steps in {:.1} s{logged}",
                         last.fold_magnitude_deg, last.step, f.time_s
@@ -879,7 +901,72 @@ impl Session {
 
     /// Whether a worker is busy (the window keeps repainting while one is).
     pub fn is_working(&self) -> bool {
-        self.fold_job.is_some() || self.modes_job.is_some() || self.analysis.is_working()
+        self.fold_job.is_some()
+            || self.modes_job.is_some()
+            || self.refine_job.is_some()
+            || self.analysis.is_working()
+    }
+
+    /// Stops the background refinement and forgets its result.
+    fn stop_refinement(&mut self) {
+        if let Some(j) = self.refine_job.take() {
+            j.cancel();
+        }
+        self.refined = None;
+        self.refine_status = None;
+    }
+
+    /// Starts refining the fold's last step to the quality target (when one is set and a fold
+    /// reached a step): the same pattern and settings, folded on finer meshes until K's
+    /// estimated error meets the target.
+    fn start_refinement(&mut self) {
+        self.stop_refinement();
+        let (Some(q), Some(last)) = (self.state.quality, self.state.trajectory.steps.last()) else {
+            return;
+        };
+        if last.step == 0 || self.state.mesh.is_none() || self.fold_job.is_some() {
+            return;
+        }
+        let mut settings = self.state.run_settings();
+        settings.fold.target_magnitude_deg = last.fold_magnitude_deg;
+        settings.accuracy.estimate = true;
+        settings.accuracy.tolerance = Some(q.tolerance());
+        let key = AnalysisKey {
+            generation: self.state.mesh_generation,
+            step: self.state.trajectory.len() - 1,
+        };
+        self.refine_status = Some(format!("refining to {:.0} % ...", 100.0 * q.tolerance()));
+        self.refine_job = Some(RefineJob::start(self.state.pattern.clone(), settings, key));
+    }
+
+    /// Takes the refinement's events.
+    fn poll_refinement(&mut self) -> bool {
+        let Some(job) = &self.refine_job else {
+            return false;
+        };
+        let mut changed = false;
+        let mut done = None;
+        while let Ok(ev) = job.events.try_recv() {
+            changed = true;
+            match ev {
+                RefineEvent::Level { index, vertices } => {
+                    self.refine_status =
+                        Some(format!("refining: mesh {index}, {vertices} vertices ..."));
+                }
+                RefineEvent::Done(r) => done = Some(*r),
+            }
+        }
+        if let Some(r) = done {
+            self.refine_job = None;
+            match r {
+                Ok(refined) => {
+                    self.refine_status = None;
+                    self.refined = Some(refined);
+                }
+                Err(e) => self.refine_status = Some(format!("refinement failed: {e}")),
+            }
+        }
+        changed
     }
 
     /// Asks for the analysis of the selected step (unless it was the last request).

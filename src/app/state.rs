@@ -13,6 +13,7 @@ use crate::homogenize::PlasticReset;
 use crate::mesh::{MeshQuality, PeriodicMesh};
 use crate::pattern::{Pattern, PatternError};
 use crate::pipeline::RunSettings;
+use crate::pipeline::estimate::Quality;
 use crate::shell::config::CellConfig;
 
 /// Source name used in validation messages of the pattern being edited.
@@ -333,6 +334,11 @@ impl History {
     }
 }
 
+/// The app refines finished folds to the standard target (3 %) by default.
+fn default_quality() -> Option<Quality> {
+    Some(Quality::Standard)
+}
+
 /// The app state.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct State {
@@ -359,6 +365,10 @@ pub struct State {
     /// The plastic reset the analysis homogenizes with.
     #[serde(default)]
     pub plastic_reset: PlasticReset,
+    /// The accuracy a finished fold is refined to in the background (`None`: the interactive
+    /// mesh only).
+    #[serde(default = "default_quality")]
+    pub quality: Option<Quality>,
     /// The computed fold.
     pub trajectory: Trajectory,
     /// The step shown (in the 3D view and the plots).
@@ -435,6 +445,7 @@ impl State {
             mesh_generation: 0,
             edge_length_override: None,
             plastic_reset: PlasticReset::default(),
+            quality: default_quality(),
             trajectory: Trajectory::default(),
             selected_step: 0,
             follow_latest: true,
@@ -498,6 +509,9 @@ impl State {
         s.fold.step_scale = self.fold.step_scale;
         s.fold.mode = self.selected_mode;
         s.homogenize.reset = self.plastic_reset;
+        // The interactive analysis is a preview: no coarser solve per shown step (the
+        // background refinement gives the error estimate).
+        s.accuracy.estimate = false;
         s
     }
 

@@ -872,3 +872,44 @@ fn rerun_toggle_logs_a_fold_on_the_worker_to_an_rrd_file() {
     assert!(!rrd.exists());
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_finished_fold_is_refined_in_the_background_with_an_error_estimate() {
+    let mut s = session(pleat());
+    assert!(s.apply(Command::SetQuality(Some(
+        crate::pipeline::estimate::Quality::Preview
+    ))));
+    assert!(s.apply(Command::SetTargetMagnitude(20.0)));
+    assert!(s.apply(Command::StartFold));
+    assert!(s.wait_until(Duration::from_secs(120), |s| s.fold_job.is_none()));
+    assert!(
+        s.refine_job.is_some() || s.refined.is_some(),
+        "no refinement started: {:?}",
+        s.refine_status
+    );
+    assert!(
+        s.wait_until(Duration::from_secs(300), |s| s.refine_job.is_none()),
+        "the refinement did not finish"
+    );
+    let r = s
+        .refined
+        .clone()
+        .unwrap_or_else(|| panic!("{:?}", s.refine_status));
+    let last = s.state.trajectory.len() - 1;
+    assert_eq!(r.analysis.key.step, last);
+    assert_eq!(r.analysis.key.generation, s.state.mesh_generation);
+    let e = r.estimate.expect("an error estimate");
+    assert!(e.relative.k.is_finite() && e.relative.k > 0.0, "{e:?}");
+    assert_eq!(r.meets_tolerance, Some(e.relative.k <= 0.10));
+    assert!(r.levels.len() >= 2, "{:?}", r.levels);
+    // Folded to the magnitude the preview reached.
+    let m = s.state.trajectory.steps[last].fold_magnitude_deg;
+    assert!(
+        (r.analysis.magnitude_deg - m).abs() < 0.1,
+        "{} vs {m}",
+        r.analysis.magnitude_deg
+    );
+    // An edit forgets the refinement.
+    assert!(s.apply(Command::ToggleAssignment(0)));
+    assert!(s.refined.is_none() && s.refine_job.is_none());
+}

@@ -348,31 +348,43 @@ pub fn analyze(req: &AnalysisRequest) -> Result<AnalysisResult, String> {
     let t = Instant::now();
     let m = pipeline::material(&req.mesh, &req.material, &req.config, &req.settings)
         .map_err(|e| e.to_string())?;
-    let h = m.homogenized;
-    let cell = m.analysis.map_err(|e| e.to_string())?;
-    let a = cell.stiffness;
-    let centro = cell
-        .centrosymmetry
-        .map(|r| (r.d_avg_over_l, r.centrosymmetric))
-        .map_err(|e| e.to_string());
-    Ok(AnalysisResult {
-        key: req.key,
-        magnitude_deg: req.magnitude_deg,
-        stiffness: h.stiffness,
-        profiles: a.profiles,
-        membrane_symmetry: (
-            a.membrane_symmetry.class,
-            a.membrane_symmetry.principal_angle_deg,
-        ),
-        bending_symmetry: (
-            a.bending_symmetry.class,
-            a.bending_symmetry.principal_angle_deg,
-        ),
-        coupling_ratio: a.coupling.ratio,
-        centrosymmetry: centro,
-        reset: (h.reset, h.reset_fallback.is_some()),
-        time_s: t.elapsed().as_secs_f64(),
-    })
+    AnalysisResult::of(req.key, req.magnitude_deg, m, t)
+}
+
+impl AnalysisResult {
+    /// What the plots show of a pipeline result (`started`: when its work began).
+    pub fn of(
+        key: AnalysisKey,
+        magnitude_deg: f64,
+        m: pipeline::StateMaterial,
+        started: Instant,
+    ) -> Result<Self, String> {
+        let h = m.homogenized;
+        let cell = m.analysis.map_err(|e| e.to_string())?;
+        let a = cell.stiffness;
+        let centro = cell
+            .centrosymmetry
+            .map(|r| (r.d_avg_over_l, r.centrosymmetric))
+            .map_err(|e| e.to_string());
+        Ok(Self {
+            key,
+            magnitude_deg,
+            stiffness: h.stiffness,
+            profiles: a.profiles,
+            membrane_symmetry: (
+                a.membrane_symmetry.class,
+                a.membrane_symmetry.principal_angle_deg,
+            ),
+            bending_symmetry: (
+                a.bending_symmetry.class,
+                a.bending_symmetry.principal_angle_deg,
+            ),
+            coupling_ratio: a.coupling.ratio,
+            centrosymmetry: centro,
+            reset: (h.reset, h.reset_fallback.is_some()),
+            time_s: started.elapsed().as_secs_f64(),
+        })
+    }
 }
 
 struct Slot {

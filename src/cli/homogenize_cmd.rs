@@ -21,7 +21,8 @@ pub fn run(input: &Path, settings: &RunSettings, as_json: bool) -> anyhow::Resul
             if settings.accuracy.estimate
                 && s.pattern_path
                     .as_deref()
-                    .is_some_and(|f| f.ends_with(".toml")) =>
+                    .is_some_and(|f| f.ends_with(".toml"))
+                && edge_length(p, settings) * 1.05 < p.coarsest_edge_length() =>
         {
             Some(
                 estimate_error(

@@ -24,6 +24,10 @@ pub struct ViewArgs {
     /// Exit after the screenshot.
     #[arg(long)]
     pub exit: bool,
+    /// Do not refine finished folds in the background (the plots stay the interactive
+    /// preview; a scripted screenshot is then taken without waiting for the refinement).
+    #[arg(long)]
+    pub no_refine: bool,
     /// Log frame times to stderr once a second.
     #[arg(long)]
     pub frame_log: bool,
@@ -41,6 +45,7 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
         fold_steps: args.fold_steps,
         screenshot: args.screenshot.clone(),
         exit: args.exit,
+        no_refine: args.no_refine,
         frame_log: args.frame_log || args.screenshot.is_some(),
         size,
         family: args.family.clone(),

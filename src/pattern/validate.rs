@@ -64,6 +64,12 @@ impl Pattern {
         self.lattice.a.length().max(self.lattice.b.length())
     }
 
+    /// The coarsest admissible target edge length \[m\]: a third of the cell's narrowest
+    /// width (its area over its longer side).
+    pub fn coarsest_edge_length(&self) -> f64 {
+        self.lattice.signed_area().abs() / self.cell_scale() / 3.0
+    }
+
     /// Checks the pattern; `file` names it in the error.
     ///
     /// A valid pattern has finite numbers; a x b > 0; material and mesh settings in range;
@@ -101,14 +107,12 @@ impl Pattern {
                 message: format!("target_edge_length must be a positive length [m], got {h}"),
             });
         }
-        // Narrowest width of the cell: its height over the longer side.
-        let min_side = area / self.cell_scale();
-        if h > min_side / 3.0 {
+        if h > self.coarsest_edge_length() {
             return Err(PatternError::MeshSettings {
                 file: file_s(),
                 message: format!(
                     "target_edge_length {h} m is too coarse for the cell (at most a third of its narrowest width, {:.6e} m)",
-                    min_side / 3.0
+                    self.coarsest_edge_length()
                 ),
             });
         }

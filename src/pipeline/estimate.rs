@@ -195,7 +195,7 @@ pub fn estimate_error(
     cell: Cell,
 ) -> Result<ErrorEstimate, PipelineError> {
     let a = &settings.accuracy;
-    let hc = h * a.refinement;
+    let hc = (h * a.refinement).min(pattern.coarsest_edge_length());
     let (coarse, coarse_vertices, t) = k_at(pattern, settings, hc, cell)?;
     Ok(estimate_between(
         (k, vertices, h),

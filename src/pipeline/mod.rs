@@ -57,6 +57,9 @@ pub enum PipelineError {
     /// The centrosymmetry test could not run.
     #[error("centrosymmetry: {0}")]
     Centrosymmetry(#[from] CentrosymmetryError),
+    /// The observer stopped a fold of a run that needs the whole fold (refinement levels).
+    #[error("cancelled")]
+    Cancelled,
     /// A convergence study was asked with fewer than three levels or a refinement ratio <= 1.
     #[error(
         "a convergence study needs at least 3 levels and a refinement ratio > 1 (got {levels} levels, ratio {refinement})"
@@ -295,7 +298,9 @@ pub fn run_accurately(
             estimated_error: None,
             time: t,
         });
-        let estimate = if a.estimate {
+        // The coarse solve stays within the admissible mesh sizes; a mesh already at the
+        // coarsest has nothing coarser to compare with.
+        let estimate = if a.estimate && h_asked * 1.05 < pattern.coarsest_edge_length() {
             let e = estimate::estimate_error(
                 pattern,
                 settings,
@@ -327,11 +332,13 @@ pub fn run_accurately(
         });
     };
     // Refining to a tolerance: start coarse when no mesh size was asked for.
+    let coarsest = pattern.coarsest_edge_length();
     let mut h = if settings.mesh.edge_length.is_some() {
         h_asked
     } else {
         h_asked * r * r
-    };
+    }
+    .min(coarsest / r);
     let mut previous: Option<(PlateStiffness, f64, usize, convergence::Timing)> = None;
     let mut index = 0;
     loop {

@@ -32,6 +32,8 @@ pub struct ViewOptions {
     pub edge_length: Option<f64>,
     /// Fold this many steps at start-up (scripted runs).
     pub fold_steps: Option<usize>,
+    /// Do not refine finished folds in the background.
+    pub no_refine: bool,
     /// Save a screenshot here once the fold and its analysis are shown.
     pub screenshot: Option<PathBuf>,
     /// Exit after the screenshot.
@@ -115,6 +117,9 @@ pub fn run(opts: ViewOptions) -> Result<(), String> {
         }
         (None, None) => Session::new(super::State::new(empty_pattern(), None)),
     };
+    if opts.no_refine {
+        session.apply(Command::SetQuality(None));
+    }
     if opts.screenshot.is_some() && opts.exit {
         // A scripted run must not leave autosaves behind.
         session.autosave_enabled = false;

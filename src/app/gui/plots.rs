@@ -6,8 +6,10 @@ use eframe::egui::{self, Color32, Pos2, Stroke};
 
 use crate::analysis::Profiles;
 use crate::analysis::symmetry::SymmetryClass;
+use crate::app::worker::AnalysisKey;
 use crate::app::{Command, Session};
 use crate::homogenize::PlasticReset;
+use crate::pipeline::estimate::Quality;
 
 const CURRENT: Color32 = Color32::from_rgb(0, 114, 178);
 const PREVIOUS: Color32 = Color32::from_rgb(185, 185, 185);
@@ -76,8 +78,20 @@ fn class_text(c: (SymmetryClass, Option<f64>)) -> String {
 
 /// Draws the plots panel.
 pub fn ui(ui: &mut egui::Ui, session: &Session, cmds: &mut Vec<Command>) {
-    let cur = session.analysis_current.as_ref();
+    let shown = AnalysisKey {
+        generation: session.state.mesh_generation,
+        step: session.state.selected_step,
+    };
+    // The refined result replaces the preview of the step it refines.
+    let refined = session.refined.as_ref().filter(|r| r.analysis.key == shown);
+    let cur = refined
+        .map(|r| &r.analysis)
+        .or(session.analysis_current.as_ref());
     let prev = session.analysis_previous.as_ref();
+    // Error bands of the stiffness plots: the estimate's relative error of A and of D.
+    let band = refined
+        .and_then(|r| r.estimate)
+        .map(|e| (e.relative.a, e.relative.d));
     ui.horizontal(|ui| {
         ui.strong("Stiffness");
         if let Some(a) = cur {
@@ -109,6 +123,57 @@ pub fn ui(ui: &mut egui::Ui, session: &Session, cmds: &mut Vec<Command>) {
                 }
             });
     });
+    ui.horizontal(|ui| {
+        ui.label("refine to");
+        let current = session.state.quality;
+        let name = |q: Option<Quality>| match q {
+            None => "off (preview only)".to_string(),
+            Some(q) => format!("{:.0} %", 100.0 * q.tolerance()),
+        };
+        egui::ComboBox::from_id_salt("quality")
+            .selected_text(name(current))
+            .show_ui(ui, |ui| {
+                for q in [
+                    None,
+                    Some(Quality::Preview),
+                    Some(Quality::Standard),
+                    Some(Quality::Fine),
+                ] {
+                    if ui.selectable_label(q == current, name(q)).clicked() && q != current {
+                        cmds.push(Command::SetQuality(q));
+                    }
+                }
+            });
+    });
+    match (refined, &session.refine_status) {
+        (Some(r), _) => {
+            let e = r.estimate.map_or(f64::NAN, |e| e.relative.k);
+            ui.colored_label(
+                CURRENT,
+                format!(
+                    "refined: {} vertices, estimated error of K {:.1} %{} (bands: +-error of A, D)",
+                    r.vertices,
+                    100.0 * e,
+                    match r.meets_tolerance {
+                        Some(false) => ", target NOT met",
+                        _ => "",
+                    }
+                ),
+            );
+        }
+        (None, Some(s)) => {
+            ui.label(format!(
+                "preview ({} vertices); {s}",
+                session.state.mesh_quality.map_or(0, |q| q.vertices)
+            ));
+        }
+        (None, None) => {
+            ui.label(format!(
+                "preview ({} vertices, error not estimated)",
+                session.state.mesh_quality.map_or(0, |q| q.vertices)
+            ));
+        }
+    }
     if let Some(e) = &session.analysis_error {
         ui.colored_label(Color32::from_rgb(240, 90, 80), e);
     }
@@ -123,12 +188,17 @@ pub fn ui(ui: &mut egui::Ui, session: &Session, cmds: &mut Vec<Command>) {
         .spacing([4.0, 4.0])
         .show(ui, |ui| {
             for (i, (title, unit, sel, signed)) in panels().into_iter().enumerate() {
+                let error = match (i, band) {
+                    (0, Some((a, _))) => Some(a),
+                    (1, Some((_, d))) => Some(d),
+                    _ => None,
+                };
                 polar(
                     ui,
                     size,
                     title,
                     unit,
-                    sel(&a.profiles),
+                    (sel(&a.profiles), error),
                     prev.map(|p| sel(&p.profiles)),
                     signed,
                 );
@@ -174,12 +244,14 @@ pub fn ui(ui: &mut egui::Ui, session: &Session, cmds: &mut Vec<Command>) {
     }
 }
 
+/// One polar plot; `cur` with its relative error band (drawn as faded curves at
+/// (1 +- error) times the value), `prev` faded.
 fn polar(
     ui: &mut egui::Ui,
     size: f32,
     title: &str,
     unit: &str,
-    cur: &[f64],
+    (cur, band): (&[f64], Option<f64>),
     prev: Option<&[f64]>,
     _signed: bool,
 ) {
@@ -195,7 +267,7 @@ fn polar(
     );
     let centre = rect.center() + egui::vec2(0.0, 8.0);
     let radius = size * 0.5 - 14.0;
-    let mut max = magnitude(cur);
+    let mut max = magnitude(cur) * (1.0 + band.filter(|e| e.is_finite()).unwrap_or(0.0));
     if let Some(p) = prev {
         max = max.max(magnitude(p));
     }
@@ -242,6 +314,19 @@ fn polar(
     {
         for (pts, neg) in pieces(&alpha, p, centre, scale) {
             draw_curve(&painter, &pts, neg, Stroke::new(1.2, PREVIOUS));
+        }
+    }
+    if let Some(e) = band.filter(|e| e.is_finite()) {
+        for f in [1.0 - e, 1.0 + e] {
+            let v: Vec<f64> = cur.iter().map(|x| x * f).collect();
+            for (pts, neg) in pieces(&alpha, &v, centre, scale) {
+                draw_curve(
+                    &painter,
+                    &pts,
+                    neg,
+                    Stroke::new(1.0, CURRENT.gamma_multiply(0.45)),
+                );
+            }
         }
     }
     for (pts, neg) in pieces(&alpha, cur, centre, scale) {
