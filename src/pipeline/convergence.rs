@@ -25,9 +25,8 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::{PipelineError, RunSettings, fold, homogenize, mesh};
+use super::{PipelineError, RunSettings, analyze_k, fold, homogenize, mesh};
 use crate::PlateStiffness;
-use crate::analysis::analyze_stiffness;
 use crate::pattern::Pattern;
 
 /// Orders outside this range are reported as "not asymptotic" (no extrapolation).
@@ -169,7 +168,7 @@ pub struct Readings {
 impl Readings {
     /// The readings of K (NaN where K cannot be analysed).
     pub fn of(k: &PlateStiffness, settings: &RunSettings) -> Self {
-        match analyze_stiffness(k, &settings.analysis) {
+        match analyze_k(k, settings) {
             Ok(a) => {
                 let s = a.summary;
                 Self {
