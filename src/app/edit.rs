@@ -211,6 +211,7 @@ pub fn new_crease(from: DVec2, to: DVec2, curved: bool, assignment: Assignment) 
     };
     Crease {
         id: None,
+        stiffness: None,
         assignment,
         curve,
     }

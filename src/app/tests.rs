@@ -39,6 +39,7 @@ fn tmp_dir(name: &str) -> PathBuf {
 fn segment(a: [f64; 2], b: [f64; 2], assignment: Assignment) -> Crease {
     Crease {
         id: None,
+        stiffness: None,
         assignment,
         curve: CreaseCurve::Segment {
             from: DVec2::from(a),

@@ -2,7 +2,7 @@
 //! `RunSettings::default()`, so flags and the library cannot disagree.
 
 use foldmat::fold::{FoldMethod, FoldSettings};
-use foldmat::homogenize::{HomogenizeSettings, PlasticReset};
+use foldmat::homogenize::{HomogenizeSettings, PlasticReset, ResetCreaseModel};
 use foldmat::pipeline::RunSettings;
 
 /// Mesh-size overrides (applied to a copy of the pattern, never written into its file).
@@ -77,6 +77,11 @@ pub struct HomogenizeArgs {
     /// Same as `--reset full`.
     #[arg(long, conflicts_with = "reset")]
     pub full_reset: bool,
+    /// Creases after the plastic reset: `hinge` (physical rotational spring, kappa from the
+    /// pattern's material, mesh independent) or `paper` (the paper's material-default crease,
+    /// which stiffens as the mesh is refined).
+    #[arg(long, value_enum, default_value_t = HomogenizeSettings::default().crease_model)]
+    pub crease_model: ResetCreaseModel,
 }
 
 impl HomogenizeArgs {
@@ -87,5 +92,6 @@ impl HomogenizeArgs {
         } else {
             self.reset
         };
+        s.homogenize.crease_model = self.crease_model;
     }
 }

@@ -27,9 +27,9 @@ pub use relax::relax;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HomogenizeSettings {
-    /// Crease stiffness after the plastic reset (DESIGN §4.3): the material default, or a
-    /// measured rotational spring.
-    pub crease_model: CreaseModel,
+    /// Crease stiffness after the plastic reset (DESIGN §4 item 3): the physical hinge (default)
+    /// or the paper's material default.
+    pub crease_model: ResetCreaseModel,
     /// Newton settings of the relaxation; `gradient_tolerance` is relative to E h L (a force).
     pub relax: NewtonSettings,
     /// Skip the relaxation (only for states known to be in equilibrium, e.g. in tests).
@@ -37,6 +37,42 @@ pub struct HomogenizeSettings {
     /// Which plastic reset is applied before relaxing (DESIGN §6.1); [`PlasticReset::Auto`] by
     /// default.
     pub reset: PlasticReset,
+}
+
+/// How creases resist folding after the plastic reset (`crease_model`, `--crease-model`).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum ResetCreaseModel {
+    /// The physical hinge W = (kappa/2) l (theta - theta0)^2 with kappa from the pattern
+    /// (`[material] crease_stiffness` or `crease_length_scale`, `[[crease]] stiffness`, or the
+    /// documented default L* = 8.6 mm): mesh independent.
+    #[default]
+    Hinge,
+    /// The paper's choice (Sec. 5): creases rejoin the bending operator with the material's
+    /// stiffness, a hinge of about D / (triangle height) per metre that stiffens as the mesh is
+    /// refined (K does not converge); kept to reproduce the paper's figures.
+    #[serde(alias = "MaterialDefault")]
+    Paper,
+}
+
+impl ResetCreaseModel {
+    /// The energy's crease model.
+    pub fn crease_model(self) -> CreaseModel {
+        match self {
+            ResetCreaseModel::Hinge => CreaseModel::Physical,
+            ResetCreaseModel::Paper => CreaseModel::MaterialDefault,
+        }
+    }
+
+    /// Name as written on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ResetCreaseModel::Hinge => "hinge",
+            ResetCreaseModel::Paper => "paper",
+        }
+    }
 }
 
 /// The plastic reset applied to the folded state before homogenizing.
@@ -77,7 +113,7 @@ impl PlasticReset {
 impl Default for HomogenizeSettings {
     fn default() -> Self {
         Self {
-            crease_model: CreaseModel::MaterialDefault,
+            crease_model: ResetCreaseModel::Hinge,
             relax: NewtonSettings {
                 gradient_tolerance: 1e-10,
                 ..NewtonSettings::default()
@@ -308,7 +344,12 @@ fn homogenize_with_reset(
     let t = Instant::now();
     let config = canonicalize(mesh, state);
     let angles = edge_angles(mesh, &config)?;
-    let mut energy = ShellEnergy::new(mesh, *material, settings.crease_model, Some(&angles))?;
+    let mut energy = ShellEnergy::new(
+        mesh,
+        *material,
+        settings.crease_model.crease_model(),
+        Some(&angles),
+    )?;
     if full_reset {
         energy.make_stress_free_at(&config)?;
     }

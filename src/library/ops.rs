@@ -95,6 +95,7 @@ pub fn map_curve(c: &CreaseCurve, f: &Affine) -> CreaseCurve {
 pub fn map_crease(c: &Crease, f: &Affine) -> Crease {
     Crease {
         id: c.id.clone(),
+        stiffness: c.stiffness,
         assignment: c.assignment,
         curve: map_curve(&c.curve, f),
     }
@@ -129,6 +130,7 @@ pub fn wrap_start(c: &Crease, lattice: &Lattice) -> Crease {
 pub fn crease(id: impl Into<String>, assignment: Assignment, curve: CreaseCurve) -> Crease {
     Crease {
         id: Some(id.into()),
+        stiffness: None,
         assignment,
         curve,
     }

@@ -898,6 +898,7 @@ fn build(
         };
         mesh.edges[e].crease = Some(tag);
     }
+    mesh.crease_stiffness = pattern.creases.iter().map(|c| c.stiffness).collect();
     let q = MeshQuality::of(&mesh);
     Ok(Built {
         min_angle: q.min_angle_deg,

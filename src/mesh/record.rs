@@ -30,6 +30,10 @@ pub struct MeshRecord {
     pub triangles: Vec<[Corner; 3]>,
     /// Crease edges.
     pub creases: Vec<CreaseEdgeRecord>,
+    /// Per-crease hinge stiffness overrides (see [`PeriodicMesh::crease_stiffness`]); absent
+    /// in files written before they existed.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub crease_stiffness: Vec<Option<f64>>,
 }
 
 impl MeshRecord {
@@ -50,6 +54,7 @@ impl MeshRecord {
                     })
                 })
                 .collect(),
+            crease_stiffness: mesh.crease_stiffness.clone(),
         }
     }
 
@@ -69,11 +74,13 @@ impl MeshRecord {
                 )
             })
             .collect();
-        PeriodicMesh::new(
+        let mut mesh = PeriodicMesh::new(
             self.lattice,
             self.rest_positions.clone(),
             self.triangles.clone(),
             &creases,
-        )
+        )?;
+        mesh.crease_stiffness = self.crease_stiffness.clone();
+        Ok(mesh)
     }
 }

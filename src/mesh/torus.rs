@@ -109,6 +109,11 @@ pub struct PeriodicMesh {
     /// For each triangle, its three mesh edges (edge `k` opposite corner `k`).
     #[serde(skip)]
     pub triangle_edges: Vec<[u32; 3]>,
+    /// Per-crease hinge stiffness overrides kappa \[N m / (m rad)\], indexed by
+    /// [`CreaseTag::crease`] (the pattern's `[[crease]] stiffness`); a missing or `None` entry
+    /// means the material's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub crease_stiffness: Vec<Option<f64>>,
 }
 
 /// Key of an undirected torus edge: lower vertex first, the other end's offset relative to it.
@@ -153,6 +158,7 @@ impl PeriodicMesh {
             triangles,
             edges: vec![],
             triangle_edges: vec![],
+            crease_stiffness: vec![],
         };
         mesh.rebuild_topology()?;
         let index = mesh.edge_index_map();
@@ -179,6 +185,14 @@ impl PeriodicMesh {
     /// Rest position of a corner: `X_v + i a + j b`.
     pub fn rest_corner(&self, c: Corner) -> DVec2 {
         self.rest_positions[c.vertex as usize] + self.lattice.offset(c.offset)
+    }
+
+    /// The hinge stiffness override of a crease \[N m / (m rad)\], if its pattern gave one.
+    pub fn crease_stiffness_override(&self, crease: u32) -> Option<f64> {
+        self.crease_stiffness
+            .get(crease as usize)
+            .copied()
+            .flatten()
     }
 
     /// Number of master vertices.

@@ -96,6 +96,13 @@ pub enum PatternError {
         crease: CreaseRef,
         message: String,
     },
+    /// A crease's `stiffness` is not a positive, finite hinge stiffness.
+    #[error("{file}: {crease}: stiffness must be a positive number of N m/(m rad), got {value}")]
+    CreaseStiffness {
+        file: String,
+        crease: CreaseRef,
+        value: f64,
+    },
     /// A crease curve is degenerate: zero length, coincident control points, too few points.
     #[error("{file}: {crease}: {message}")]
     DegenerateCurve {
@@ -148,6 +155,7 @@ impl PatternError {
             | PatternError::Material { file, .. }
             | PatternError::MeshSettings { file, .. }
             | PatternError::CurveKeys { file, .. }
+            | PatternError::CreaseStiffness { file, .. }
             | PatternError::DegenerateCurve { file, .. }
             | PatternError::SelfCrossing { file, .. }
             | PatternError::Overlap { file, .. }
@@ -159,6 +167,7 @@ impl PatternError {
     pub fn crease(&self) -> Option<&CreaseRef> {
         match self {
             PatternError::CurveKeys { crease, .. }
+            | PatternError::CreaseStiffness { crease, .. }
             | PatternError::DegenerateCurve { crease, .. }
             | PatternError::SelfCrossing { crease, .. }
             | PatternError::Overlap { crease, .. }

@@ -13,6 +13,8 @@
 //! youngs_modulus = 3e9   # [Pa]
 //! poisson_ratio = 0.3    # [-]
 //! thickness = 1.5e-4     # [m]
+//! crease_length_scale = 8.6e-3  # optional L* = D / kappa [m] (default 8.6 mm), or
+//! # crease_stiffness = 0.1      # kappa [N m/(m rad)] (give one, not both)
 //!
 //! [mesh]                 # optional; defaults 1e-3 m, 25 deg
 //! target_edge_length = 1e-3   # [m]
@@ -21,6 +23,7 @@
 //! [[crease]]             # one table per crease
 //! id = "m1"              # optional label
 //! assignment = "M"       # "M" mountain or "V" valley
+//! stiffness = 0.1        # optional hinge stiffness kappa [N m/(m rad)], overrides [material]
 //! segment = [[0.005, 0.0], [0.005, 0.02]]   # or bezier = [p0, p1, p2, p3], polyline = [...]
 //! ```
 
@@ -47,6 +50,8 @@ pub(crate) struct CreaseFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub id: Option<String>,
     pub assignment: Assignment,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub segment: Option<[[f64; 2]; 2]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -124,6 +129,7 @@ impl CreaseFile {
             id: self.id.clone(),
             assignment: self.assignment,
             curve,
+            stiffness: self.stiffness,
         })
     }
 
@@ -131,6 +137,7 @@ impl CreaseFile {
         let mut f = CreaseFile {
             id: c.id.clone(),
             assignment: c.assignment,
+            stiffness: c.stiffness,
             segment: None,
             bezier: None,
             polyline: None,
@@ -224,9 +231,22 @@ pub(crate) fn write_toml(p: &Pattern) -> String {
         num(p.material.poisson_ratio)
     ));
     o.push_str(&format!(
-        "thickness = {} # [m]\n\n",
+        "thickness = {} # [m]\n",
         num(p.material.thickness)
     ));
+    if let Some(k) = p.material.crease_stiffness {
+        o.push_str(&format!(
+            "crease_stiffness = {} # hinge kappa [N m/(m rad)]\n",
+            num(k)
+        ));
+    }
+    if let Some(l) = p.material.crease_length_scale {
+        o.push_str(&format!(
+            "crease_length_scale = {} # L* = D / kappa [m]\n",
+            num(l)
+        ));
+    }
+    o.push('\n');
     o.push_str("[mesh]\n");
     o.push_str(&format!(
         "target_edge_length = {} # [m]\n",
@@ -246,6 +266,12 @@ pub(crate) fn write_toml(p: &Pattern) -> String {
             Assignment::Valley => "V",
         };
         o.push_str(&format!("assignment = \"{a}\"\n"));
+        if let Some(k) = c.stiffness {
+            o.push_str(&format!(
+                "stiffness = {} # hinge kappa [N m/(m rad)]\n",
+                num(k)
+            ));
+        }
         match &c.curve {
             CreaseCurve::Segment { from, to } => {
                 o.push_str(&format!("segment = {}\n", points(&[*from, *to])))

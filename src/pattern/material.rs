@@ -6,6 +6,10 @@ use serde::{Deserialize, Serialize};
 ///
 /// Defaults model the paper's prototypes (polymer paper, DESIGN §2): E = 3 GPa, nu = 0.3,
 /// h = 0.15 mm.
+///
+/// The crease hinge (DESIGN §4 item 3) is given by at most one of `crease_stiffness` (kappa)
+/// or `crease_length_scale` (L* = D / kappa); with neither, L* = [`DEFAULT_CREASE_LENGTH_SCALE`]
+/// (see [`Material::crease_hinge_stiffness`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
@@ -15,7 +19,24 @@ pub struct Material {
     pub poisson_ratio: f64,
     /// Sheet thickness h \[m\].
     pub thickness: f64,
+    /// Crease rotational stiffness per unit length kappa \[N m / (m rad)\] after the plastic
+    /// reset (DESIGN §4 item 3); exclusive with `crease_length_scale`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crease_stiffness: Option<f64>,
+    /// Crease length scale L* = D / kappa \[m\] (Lechenault, Thiria & Adda-Bedia, PRL 2014);
+    /// exclusive with `crease_stiffness`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crease_length_scale: Option<f64>,
 }
+
+/// Default crease length scale L* = D / kappa \[m\]: 8.6 mm, measured on scored 0.13 mm Mylar
+/// by Li, Jamalimehr, Legrand & Pasini (JMPS 2026): 1.98 N mm/rad over a 20 mm crease, i.e.
+/// kappa = 0.099 N m/(m rad). The default is a length, not a kappa, so that the crease scales
+/// with the sheet's bending modulus D: a stiffer or thicker sheet gets a proportionally
+/// stiffer crease, and the ratio of crease to facet compliance (L* against the facet size)
+/// stays that of the measured sheet. For the default material (D = 9.27e-4 N m) it gives
+/// kappa = 0.108 N m/(m rad).
+pub const DEFAULT_CREASE_LENGTH_SCALE: f64 = 8.6e-3;
 
 impl Default for Material {
     fn default() -> Self {
@@ -23,6 +44,8 @@ impl Default for Material {
             youngs_modulus: 3.0e9,
             poisson_ratio: 0.3,
             thickness: 1.5e-4,
+            crease_stiffness: None,
+            crease_length_scale: None,
         }
     }
 }
@@ -56,13 +79,44 @@ impl Material {
         ]
     }
 
+    /// Crease hinge stiffness per unit length kappa \[N m / (m rad)\]: `crease_stiffness`,
+    /// or D / `crease_length_scale`, or D / [`DEFAULT_CREASE_LENGTH_SCALE`].
+    pub fn crease_hinge_stiffness(&self) -> f64 {
+        match (self.crease_stiffness, self.crease_length_scale) {
+            (Some(k), _) => k,
+            (None, Some(l)) => self.bending_modulus() / l,
+            (None, None) => self.bending_modulus() / DEFAULT_CREASE_LENGTH_SCALE,
+        }
+    }
+
     /// Checks that every field is finite and physical; returns a description of the first problem.
     pub fn validate(&self) -> Result<(), String> {
         let Material {
             youngs_modulus: e,
             poisson_ratio: nu,
             thickness: h,
+            crease_stiffness,
+            crease_length_scale,
         } = *self;
+        match (crease_stiffness, crease_length_scale) {
+            (Some(_), Some(_)) => {
+                return Err(
+                    "give crease_stiffness or crease_length_scale, not both (L* = D / kappa)"
+                        .into(),
+                );
+            }
+            (Some(k), None) if !(k.is_finite() && k > 0.0) => {
+                return Err(format!(
+                    "crease_stiffness must be a positive number of N m/(m rad), got {k}"
+                ));
+            }
+            (None, Some(l)) if !(l.is_finite() && l > 0.0) => {
+                return Err(format!(
+                    "crease_length_scale must be a positive number of metres, got {l}"
+                ));
+            }
+            _ => {}
+        }
         if !(e.is_finite() && e > 0.0) {
             return Err(format!(
                 "youngs_modulus must be a positive number of pascals, got {e}"

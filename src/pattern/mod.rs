@@ -83,6 +83,9 @@ pub struct Crease {
     pub assignment: Assignment,
     /// The curve, in pattern coordinates \[m\].
     pub curve: CreaseCurve,
+    /// This crease's hinge stiffness per unit length kappa \[N m / (m rad)\] (`stiffness` in
+    /// the file), overriding the material's (`None`: the material's).
+    pub stiffness: Option<f64>,
 }
 
 /// Settings of the periodic mesher.

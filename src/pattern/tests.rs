@@ -55,6 +55,7 @@ fn round_trip_save_load() {
     p.description = "quotes \" and\nnewlines".into();
     p.creases.push(Crease {
         id: None,
+        stiffness: None,
         assignment: Assignment::Valley,
         curve: CreaseCurve::CubicBezier {
             points: [
@@ -67,6 +68,7 @@ fn round_trip_save_load() {
     });
     p.creases.push(Crease {
         id: Some("poly".into()),
+        stiffness: None,
         assignment: Assignment::Mountain,
         curve: CreaseCurve::Polyline {
             points: vec![
@@ -290,4 +292,64 @@ fn too_coarse_mesh_is_rejected() {
     let text = BASE.replace("target_edge_length = 0.002", "target_edge_length = 0.01");
     let e = parse(&text).unwrap_err();
     assert!(matches!(e, PatternError::MeshSettings { .. }), "{e:?}");
+}
+
+/// Two straight creases across the cell (a pleat), the first with a stiffness override.
+const PLEAT_CREASES: &str = r#"
+[[crease]]
+id = "m"
+assignment = "M"
+stiffness = 0.25
+segment = [[0.005, 0.0], [0.005, 0.02]]
+[[crease]]
+assignment = "V"
+segment = [[0.015, 0.0], [0.015, 0.02]]
+"#;
+
+#[test]
+fn crease_stiffness_keys_round_trip() {
+    for key in ["crease_stiffness = 0.125", "crease_length_scale = 0.0086"] {
+        let text = format!(
+            "{BASE}\n[material]\nyoungs_modulus = 3e9\npoisson_ratio = 0.3\nthickness = 1.5e-4\n{key}\n{PLEAT_CREASES}"
+        );
+        let p = parse(&text).unwrap();
+        assert_eq!(p.creases[0].stiffness, Some(0.25));
+        assert_eq!(p.creases[1].stiffness, None);
+        let back = Pattern::from_toml_str(&p.to_toml_string(), "mem").unwrap();
+        assert_eq!(back, p, "{key}");
+    }
+    let p = parse(&with_creases(PLEAT_CREASES)).unwrap();
+    // Neither key: L* = 8.6 mm, kappa = D / L*.
+    let m = p.material;
+    assert_eq!(m.crease_hinge_stiffness(), m.bending_modulus() / 8.6e-3);
+    let m = Material {
+        crease_length_scale: Some(0.01),
+        ..m
+    };
+    assert_eq!(m.crease_hinge_stiffness(), m.bending_modulus() / 0.01);
+}
+
+#[test]
+fn crease_stiffness_errors_name_the_file_and_crease() {
+    let text = format!(
+        "{BASE}\n[material]\nyoungs_modulus = 3e9\npoisson_ratio = 0.3\nthickness = 1.5e-4\ncrease_stiffness = 0.1\ncrease_length_scale = 0.01\n{PLEAT_CREASES}"
+    );
+    let e = parse(&text).unwrap_err();
+    assert!(matches!(e, PatternError::Material { .. }), "{e:?}");
+    assert!(
+        e.to_string().contains("test.toml") && e.to_string().contains("not both"),
+        "{e}"
+    );
+    let text = format!(
+        "{BASE}\n[material]\nyoungs_modulus = 3e9\npoisson_ratio = 0.3\nthickness = 1.5e-4\ncrease_length_scale = -0.01\n{PLEAT_CREASES}"
+    );
+    let e = parse(&text).unwrap_err();
+    assert!(e.to_string().contains("crease_length_scale"), "{e}");
+    let e = parse(&with_creases(
+        &PLEAT_CREASES.replace("stiffness = 0.25", "stiffness = -1.0"),
+    ))
+    .unwrap_err();
+    assert!(matches!(e, PatternError::CreaseStiffness { .. }), "{e:?}");
+    let msg = e.to_string();
+    assert!(msg.contains("test.toml") && msg.contains("\"m\""), "{msg}");
 }

@@ -122,6 +122,15 @@ impl Pattern {
         let tol = REL_TOL * self.cell_scale();
         let mut polylines = Vec::with_capacity(self.creases.len());
         for (i, c) in self.creases.iter().enumerate() {
+            if let Some(k) = c.stiffness
+                && !(k.is_finite() && k > 0.0)
+            {
+                return Err(PatternError::CreaseStiffness {
+                    file: file_s(),
+                    crease: self.crease_ref(i),
+                    value: k,
+                });
+            }
             self.check_degenerate(i, tol, file)?;
             let len = c.curve.length();
             let (pts, dev) = geometry::sample_curve(

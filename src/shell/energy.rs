@@ -25,8 +25,15 @@ pub enum CreaseModel {
         /// Rotational stiffness per unit length kappa \[N m / (m rad)\].
         stiffness: f64,
     },
+    /// The physical hinge (DESIGN §4 item 3): as `Hinge`, with each crease's kappa its
+    /// pattern override ([`PeriodicMesh::crease_stiffness`]) or else the material's
+    /// [`Material::crease_hinge_stiffness`]. Mesh independent once the crease is resolved along
+    /// its length (the default after the plastic reset).
+    Physical,
     /// Crease edges rejoin the shape operator with their rest angle: bending across them costs
-    /// what bending the plain sheet costs (the default after the plastic reset, DESIGN §4.3).
+    /// what bending the plain sheet costs (the paper's choice, Sec. 5; `crease_model = "paper"`).
+    /// That hinge costs about D / (triangle height) per metre of crease, so it stiffens as the
+    /// mesh is refined and K does not converge; kept to reproduce the paper.
     MaterialDefault,
 }
 
@@ -125,7 +132,16 @@ impl ShellEnergy {
         }
         let rest_angle = |e: u32| crease_rest_angles.map_or(0.0, |a| a[e as usize]);
         let is_crease = |e: u32| mesh.edges[e as usize].crease.is_some();
-        let hinge_active = matches!(crease_model, CreaseModel::Hinge { .. });
+        let hinge_active = !matches!(crease_model, CreaseModel::MaterialDefault);
+        // Hinge stiffness of a crease edge [N m/(m rad)].
+        let kappa = |e: u32| match crease_model {
+            CreaseModel::Hinge { stiffness } => stiffness,
+            CreaseModel::Physical => mesh.edges[e as usize]
+                .crease
+                .and_then(|t| mesh.crease_stiffness_override(t.crease))
+                .unwrap_or_else(|| material.crease_hinge_stiffness()),
+            CreaseModel::MaterialDefault => 0.0,
+        };
 
         let mut membrane = Vec::with_capacity(mesh.triangles.len());
         for (t, tri) in mesh.triangles.iter().enumerate() {
@@ -157,10 +173,12 @@ impl ShellEnergy {
         let mut hinges = Vec::new();
         let mut hinge_corners = Vec::new();
         let mut hinge_edges = Vec::new();
-        if let CreaseModel::Hinge { stiffness } = crease_model
-            && stiffness != 0.0
-        {
+        if hinge_active {
             for h in mesh.hinge_stencils(|e| e.crease.is_some()) {
+                let stiffness = kappa(h.edge);
+                if stiffness == 0.0 {
+                    continue;
+                }
                 let l = (mesh.rest_corner(h.corners[1]) - mesh.rest_corner(h.corners[0])).length();
                 hinges.push(HingeRest::new(l, stiffness, rest_angle(h.edge)).map_err(
                     |source| EnergyBuildError::Rest {

@@ -140,3 +140,40 @@ fn energy_is_invariant_to_rigid_motions_of_the_whole_cell() {
     // coordinates of size ~2 m against strains ~1e-2 limits agreement to about 1e-9.
     assert!((e1 - e0).abs() <= 1e-8 * e0, "{e0} vs {e1}");
 }
+
+#[test]
+fn physical_hinges_take_the_crease_override_or_the_material_kappa() {
+    let (sys, _) = perturbed_system(Gauge::Folding, 1);
+    let mut mesh = PeriodicMesh::regular(
+        Lattice {
+            a: DVec2::new(0.01, 0.0),
+            b: DVec2::new(0.003, 0.012),
+        },
+        4,
+        4,
+    )
+    .unwrap();
+    let n_hinges = sys.energy().hinge_elements().0.len();
+    assert_eq!(n_hinges, 4);
+    // Re-tag: the first two edges of the column belong to crease 0, the others to crease 1.
+    let (_, _, edges) = sys.energy().hinge_elements();
+    for (k, &e) in edges.iter().enumerate() {
+        mesh.edges[e as usize].crease = Some(CreaseTag {
+            crease: (k / 2) as u32,
+            assignment: Assignment::Valley,
+        });
+    }
+    mesh.crease_stiffness = vec![Some(0.25), None];
+    let m = Material::default();
+    let energy = ShellEnergy::new(&mesh, m, CreaseModel::Physical, None).unwrap();
+    let (rest, _, edges) = energy.hinge_elements();
+    for (h, &e) in rest.iter().zip(edges) {
+        let crease = mesh.edges[e as usize].crease.unwrap().crease;
+        let want = if crease == 0 {
+            0.25
+        } else {
+            m.crease_hinge_stiffness()
+        };
+        assert_eq!(h.stiffness, want, "edge {e}");
+    }
+}

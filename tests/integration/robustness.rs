@@ -4,7 +4,6 @@ use foldmat::homogenize::{HomogenizeError, HomogenizeSettings, homogenize};
 use foldmat::mesh::mesh_pattern;
 use foldmat::pattern::Pattern;
 use foldmat::shell::config::CellConfig;
-use foldmat::shell::energy::CreaseModel;
 
 fn pleat() -> Pattern {
     Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/pleat.toml")).unwrap()
@@ -15,9 +14,11 @@ fn free_creases_make_a_mechanism_and_homogenization_refuses() {
     // With zero-stiffness hinges the flat pleat folds along its creases at no first-order
     // cost: the fluctuation Hessian is singular and K is undefined.
     let p = pleat();
-    let (mesh, _) = mesh_pattern(&p).unwrap();
+    let (mut mesh, _) = mesh_pattern(&p).unwrap();
+    // Zero-stiffness hinges on every crease (the mesh's per-crease overrides; a pattern file
+    // cannot ask for them).
+    mesh.crease_stiffness = vec![Some(0.0); p.creases.len()];
     let settings = HomogenizeSettings {
-        crease_model: CreaseModel::Hinge { stiffness: 0.0 },
         skip_relaxation: true,
         ..Default::default()
     };

@@ -6,12 +6,15 @@ use foldmat::pattern::Pattern;
 use foldmat::pipeline::{PatternResult, RunSettings, run_pattern};
 
 fn folded(name: &str) -> PatternResult {
+    folded_with(name, RunSettings::default())
+}
+
+fn folded_with(name: &str, mut s: RunSettings) -> PatternResult {
     let p = Pattern::load(format!(
         "{}/patterns/{name}.toml",
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap();
-    let mut s = RunSettings::default();
     s.mesh.edge_length = Some(1e-3);
     s.fold.target_magnitude_deg = 30.0;
     run_pattern(&p, &s, &mut |_, _| true).unwrap_or_else(|e| panic!("{name}: {e}"))
@@ -47,7 +50,13 @@ fn mirror_symmetric_patterns_are_orthotropic_about_their_mirrors() {
 
 #[test]
 fn shearing_the_curved_miura_makes_it_anisotropic() {
-    let r = folded("sheared-curved-miura");
+    // The paper's crease model (its Sec. 6.1 figure). With the softer physical hinge
+    // (L* = 8.6 mm) the membrane block of this 30 degree fold comes out within 0.7 % of
+    // orthotropic, below the classifier's 2 % tolerance: the anisotropy is still there, but
+    // the creases that carry it are softer.
+    let mut s = RunSettings::default();
+    s.homogenize.crease_model = foldmat::homogenize::ResetCreaseModel::Paper;
+    let r = folded_with("sheared-curved-miura", s);
     assert_eq!(
         r.analysis.membrane_symmetry.class,
         SymmetryClass::Anisotropic,

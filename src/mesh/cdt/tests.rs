@@ -18,6 +18,7 @@ fn shipped(name: &str) -> Pattern {
 fn segment(from: [f64; 2], to: [f64; 2], assignment: Assignment) -> Crease {
     Crease {
         id: None,
+        stiffness: None,
         assignment,
         curve: CreaseCurve::Segment {
             from: DVec2::from(from),
@@ -229,6 +230,7 @@ fn bezier_crease_meshes() {
     p.name = "bezier".into();
     p.creases = vec![Crease {
         id: Some("wave".into()),
+        stiffness: None,
         assignment: Assignment::Valley,
         curve: CreaseCurve::CubicBezier {
             points: [
@@ -368,6 +370,7 @@ fn bezier_crossing_a_straight_crease() {
     p.creases = vec![
         Crease {
             id: Some("wave".into()),
+            stiffness: None,
             assignment: Assignment::Valley,
             curve: CreaseCurve::CubicBezier {
                 points: [
