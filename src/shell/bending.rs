@@ -50,7 +50,7 @@ use crate::pattern::material::Material;
 
 /// Stencil points of hinge `i` in dihedral order: (corner i+1, corner i+2, corner i, flap i).
 #[inline]
-const fn hinge_points(i: usize) -> [usize; 4] {
+pub(super) const fn hinge_points(i: usize) -> [usize; 4] {
     [(i + 1) % 3, (i + 2) % 3, i, 3 + i]
 }
 
@@ -63,7 +63,9 @@ pub struct BendingRest {
     active: [bool; 3],
     /// Rest angles theta0_i \[rad\] (0 on inactive edges).
     rest_angles: [f64; 3],
-    /// `c_i = d_i d_i^T / (2 A l_i)` as (xx, xy, yy) \[1/m\]; zero on inactive edges.
+    /// `c_i = d_i d_i^T / (2 A l_i)` as (xx, xy, yy) \[1/m\], on every edge (an inactive edge's
+    /// angle change is always zero, so its `c_i` never enters the paper operator; the mid-edge
+    /// operator of [`super::midedge`] uses it with the edge's own normal).
     c: [[f64; 3]; 3],
     /// `tr(c_i c_j)` \[1/m^2\].
     tr_cc: [[f64; 3]; 3],
@@ -99,11 +101,10 @@ impl BendingRest {
         let mut c = [[0.0; 3]; 3];
         let mut theta0 = [0.0; 3];
         for i in 0..3 {
-            if !active[i] {
-                continue;
+            if active[i] {
+                check_rest_angle(rest_angles[i])?;
+                theta0[i] = rest_angles[i];
             }
-            check_rest_angle(rest_angles[i])?;
-            theta0[i] = rest_angles[i];
             let t = rest[(i + 2) % 3] - rest[(i + 1) % 3];
             // Outward normal of a counter-clockwise triangle: t rotated clockwise, |d| = l.
             let d = DVec2::new(t.y, -t.x);
@@ -149,7 +150,7 @@ impl BendingRest {
     }
 
     /// `sum_i w_i c_i` as a 2x2 matrix.
-    fn combine(&self, w: &[f64; 3]) -> [[f64; 2]; 2] {
+    pub(super) fn combine(&self, w: &[f64; 3]) -> [[f64; 2]; 2] {
         let mut m = [0.0; 3];
         for i in 0..3 {
             for (mk, ck) in m.iter_mut().zip(self.c[i]) {
@@ -168,7 +169,7 @@ impl BendingRest {
     }
 
     /// The constant quadratic form `K` of the energy in the angle changes \[J/rad^2\].
-    fn stiffness(&self, material: &Material) -> [[f64; 3]; 3] {
+    pub(super) fn stiffness(&self, material: &Material) -> [[f64; 3]; 3] {
         let h = material.thickness;
         let s = self.area * h * h * h / 12.0;
         let mu2 = 2.0 * material.mu();
@@ -182,7 +183,7 @@ impl BendingRest {
 }
 
 #[inline]
-fn hinge_of(x: &[DVec3; 6], i: usize) -> [DVec3; 4] {
+pub(super) fn hinge_of(x: &[DVec3; 6], i: usize) -> [DVec3; 4] {
     hinge_points(i).map(|k| x[k])
 }
 
@@ -257,7 +258,7 @@ pub fn evaluate(
         };
         phi[i] = wrap_angle(t - rest.rest_angles[i]);
     }
-    // K phi (zero rows/columns for inactive edges, since their c_i = 0).
+    // K phi (inactive edges have phi_i = 0 and a zero angle Jacobian, so they drop out).
     let (w, kphi) = rest.quadratic(material, &phi);
     out.energy = w;
 

@@ -61,6 +61,8 @@ pub mod error;
 pub mod fd_check;
 pub mod hinge;
 pub mod membrane;
+pub mod midedge;
+pub mod midedge_hinge;
 pub mod objective;
 pub mod projection;
 #[cfg(test)]

@@ -15,6 +15,8 @@ use super::dihedral;
 use super::fd_check::{self, FdError, FdSettings, min_triangle_height};
 use super::hinge::{self, HingeRest};
 use super::membrane::{self, MembraneRest};
+use super::midedge::{self, MidedgeRest, MidedgeSide};
+use super::midedge_hinge;
 use super::projection::{project, symmetric_eigen};
 use super::{LocalEval, Order, Projection, ShellError};
 use crate::pattern::material::Material;
@@ -377,7 +379,152 @@ fd_matrix!(
     fd_hinge => hinge_setup,
     fd_membrane => membrane_setup,
     fd_bending => bending_setup,
+    fd_midedge => midedge_setup,
+    fd_midedge_hinge => midedge_hinge_setup,
 );
+
+/// Edge unknowns enter the checked vector as `L phi` (L the stencil's length scale), so the
+/// checker's step, a fraction of L, is the same fraction of a radian; the wrapped kernel
+/// returns derivatives with respect to `L phi`.
+fn scaled_angles<const N: usize, const P: usize>(l: f64, mut local: LocalEval<N>) -> LocalEval<N> {
+    let first = N - P;
+    for a in first..N {
+        local.gradient[a] /= l;
+        for b in 0..N {
+            local.hessian[a][b] /= l;
+            local.hessian[b][a] /= l;
+        }
+    }
+    local
+}
+
+fn midedge_setup(rng: &mut StdRng, case: Case) -> Setup<21> {
+    let (c, flaps) = rest_stencil(rng, case == Case::Sliver);
+    let folds = std::array::from_fn(|_| case.fold(rng));
+    let s = case.scale(rng);
+    let mut x = fold_stencil(&c, &flaps, folds);
+    let mut sides = [MidedgeSide::Smooth {
+        sign: 1.0,
+        rest_angle: 0.0,
+    }; 3];
+    let phi: [f64; 3];
+    if case == Case::Random {
+        for p in x.iter_mut() {
+            *p += 0.02 * unit_vector(rng);
+        }
+        sides = std::array::from_fn(|_| {
+            if rng.random_bool(0.25) {
+                MidedgeSide::Crease
+            } else {
+                MidedgeSide::Smooth {
+                    sign: if rng.random_bool(0.5) { 1.0 } else { -1.0 },
+                    rest_angle: rng.random_range(-1.0..1.0),
+                }
+            }
+        });
+        phi = std::array::from_fn(|_| rng.random_range(-0.5..0.5));
+    } else {
+        sides[1] = MidedgeSide::Smooth {
+            sign: -1.0,
+            rest_angle: 0.0,
+        };
+        phi = [0.1, -0.2, 0.05];
+    }
+    let rest0 = [0.3, -0.1, 0.2];
+    let x = apply(&x.map(|p| p * s), rigid(rng, s));
+    let rest = MidedgeRest::new(c.map(|p| p * s), sides)
+        .unwrap()
+        .with_rest_phi(rest0);
+    let mut ls = min_triangle_height(x[0], x[1], x[2]);
+    for i in 0..3 {
+        ls = ls.min(min_triangle_height(
+            x[(i + 2) % 3],
+            x[(i + 1) % 3],
+            x[3 + i],
+        ));
+    }
+    let material = Material::default();
+    let mut q = [0.0; 21];
+    q[..18].copy_from_slice(&flat::<6, 18>(&x));
+    for i in 0..3 {
+        q[18 + i] = ls * phi[i];
+    }
+    Setup {
+        q,
+        length_scale: ls,
+        eval: Box::new(move |q, o| {
+            let x: [DVec3; 6] =
+                std::array::from_fn(|k| DVec3::new(q[3 * k], q[3 * k + 1], q[3 * k + 2]));
+            let phi = [q[18] / ls, q[19] / ls, q[20] / ls];
+            midedge::evaluate(&rest, &material, &x, &phi, o, Projection::None)
+                .map(|l| scaled_angles::<21, 3>(ls, l))
+        }),
+    }
+}
+
+fn midedge_hinge_setup(rng: &mut StdRng, case: Case) -> Setup<14> {
+    let (x, l) = hinge_config(rng, case);
+    let rest_angle = match case {
+        Case::Random => rng.random_range(-1.0..1.0),
+        Case::NearMinusPi => PI - 2e-3,
+        _ => 0.0,
+    };
+    let phi = [rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3)];
+    let rest = HingeRest::new(l, 1e-3, rest_angle).unwrap();
+    let ls = hinge_length_scale(&x);
+    let mut q = [0.0; 14];
+    q[..12].copy_from_slice(&flat::<4, 12>(&x));
+    q[12] = ls * phi[0];
+    q[13] = ls * phi[1];
+    Setup {
+        q,
+        length_scale: ls,
+        eval: Box::new(move |q, o| {
+            let x: [DVec3; 4] =
+                std::array::from_fn(|k| DVec3::new(q[3 * k], q[3 * k + 1], q[3 * k + 2]));
+            midedge_hinge::evaluate(&rest, &x, [q[12] / ls, q[13] / ls], o, Projection::None)
+                .map(|l| scaled_angles::<14, 2>(ls, l))
+        }),
+    }
+}
+
+#[test]
+fn midedge_with_zero_tilts_is_the_paper_operator() {
+    let mut rng = StdRng::seed_from_u64(5);
+    for _ in 0..20 {
+        let (c, flaps) = rest_stencil(&mut rng, false);
+        let folds: [f64; 3] = std::array::from_fn(|_| rng.random_range(-2.0..2.0));
+        let x = fold_stencil(&c, &flaps, folds);
+        let rest_angles: [f64; 3] = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+        let paper = BendingRest::new(c, [true; 3], rest_angles).unwrap();
+        let sides = rest_angles.map(|a| MidedgeSide::Smooth {
+            sign: 1.0,
+            rest_angle: a,
+        });
+        let mid = MidedgeRest::new(c, sides).unwrap();
+        let m = Material::default();
+        let p = bending::evaluate(&paper, &m, &x, Order::Hessian, Projection::None).unwrap();
+        let q =
+            midedge::evaluate(&mid, &m, &x, &[0.0; 3], Order::Hessian, Projection::None).unwrap();
+        assert!((p.energy - q.energy).abs() <= 1e-14 * p.energy.abs().max(1e-300));
+        for a in 0..18 {
+            assert!(
+                (p.gradient[a] - q.gradient[a]).abs()
+                    <= 1e-12 * p.gradient.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+            );
+            for b in 0..18 {
+                assert!(
+                    (p.hessian[a][b] - q.hessian[a][b]).abs()
+                        <= 1e-12
+                            * p.hessian
+                                .as_flattened()
+                                .iter()
+                                .fold(0.0f64, |m, v| m.max(v.abs()))
+                );
+            }
+        }
+    }
+}
 
 // ---------------------------------------------------------------------------------------------
 // Dihedral angle.
