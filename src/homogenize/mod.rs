@@ -16,7 +16,9 @@ use crate::shell::Order;
 use crate::shell::assembly::ElementError;
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::Gauge;
-use crate::shell::energy::{CreaseModel, EnergyBuildError, ShellEnergy, ShellSystem, edge_angles};
+use crate::shell::energy::{
+    BendingModel, CreaseModel, EnergyBuildError, ShellEnergy, ShellSystem, crease_angles,
+};
 use crate::shell::objective::energy_scale;
 use crate::solve::{Inertia, NewtonError, NewtonReport, NewtonSettings, SolveError, SparseLdlt};
 use crate::stiffness::PlateStiffness;
@@ -30,6 +32,8 @@ pub struct HomogenizeSettings {
     /// Crease stiffness after the plastic reset (DESIGN §4 item 3): the physical hinge (default)
     /// or the paper's material default.
     pub crease_model: ResetCreaseModel,
+    /// The facets' bending operator (mid-edge by default; `paper` for the paper's eq. 2).
+    pub bending: BendingModel,
     /// Newton settings of the relaxation; `gradient_tolerance` is relative to E h L (a force).
     pub relax: NewtonSettings,
     /// Skip the relaxation (only for states known to be in equilibrium, e.g. in tests).
@@ -114,6 +118,7 @@ impl Default for HomogenizeSettings {
     fn default() -> Self {
         Self {
             crease_model: ResetCreaseModel::Hinge,
+            bending: BendingModel::Midedge,
             relax: NewtonSettings {
                 gradient_tolerance: 1e-10,
                 ..NewtonSettings::default()
@@ -253,6 +258,8 @@ pub fn canonicalize(mesh: &PeriodicMesh, config: &CellConfig) -> CellConfig {
             let t = q * config.tb;
             DVec3::new(t.x, t.y, 0.0)
         },
+        // Tilts of the mid-edge normals are relative to the faces: a rotation keeps them.
+        edges: config.edges.clone(),
     }
 }
 
@@ -343,11 +350,12 @@ fn homogenize_with_reset(
     // 1. Plastic reset: crease rest angles := current angles.
     let t = Instant::now();
     let config = canonicalize(mesh, state);
-    let angles = edge_angles(mesh, &config)?;
-    let mut energy = ShellEnergy::new(
+    let angles = crease_angles(mesh, &config, settings.bending)?;
+    let mut energy = ShellEnergy::with_bending(
         mesh,
         *material,
         settings.crease_model.crease_model(),
+        settings.bending,
         Some(&angles),
     )?;
     if full_reset {
@@ -411,24 +419,33 @@ fn homogenize_with_reset(
     let dofs = system.dofs().clone();
     let ubar =
         |c: crate::mesh::Corner, k: usize| macro_displacement(k, relaxed.corner(c) - centroid);
+    // Reduced DOF of local DOF l of an element (points, then edge-unknown slots), if free.
+    let local_dof = |corners: &[crate::mesh::Corner], slots: &[u32], l: usize| {
+        let nc = 3 * corners.len();
+        if l < nc {
+            dofs.vertex_dof(corners[l / 3].vertex)
+                .map(|b| b as usize + l % 3)
+        } else {
+            dofs.edge_dof(slots[l - nc]).map(|d| d as usize)
+        }
+    };
     let mut rhs = faer::Mat::<f64>::zeros(ndofs, 6);
     system
         .energy()
-        .for_each_hessian(&relaxed, |corners, h, n| {
+        .for_each_hessian(&relaxed, |corners, slots, h, n| {
             for k in 0..6 {
-                // At most 6 corners: fixed buffers, no allocation per element.
-                let mut u = [0.0f64; 18];
+                // At most 6 corners and 3 slots: fixed buffers, no allocation per element.
+                // The edge unknowns have no macro part.
+                let mut u = [0.0f64; 21];
                 for (l, &c) in corners.iter().enumerate() {
                     u[3 * l..3 * l + 3].copy_from_slice(&ubar(c, k).to_array());
                 }
                 let u = &u[..n];
-                for (l, c) in corners.iter().enumerate() {
-                    if let Some(base) = dofs.vertex_dof(c.vertex) {
-                        for axis in 0..3 {
-                            let row = &h[(3 * l + axis) * n..(3 * l + axis + 1) * n];
-                            let f: f64 = row.iter().zip(u).map(|(a, b)| a * b).sum();
-                            rhs[(base as usize + axis, k)] -= f;
-                        }
+                for l in 0..n {
+                    if let Some(d) = local_dof(corners, slots, l) {
+                        let row = &h[l * n..(l + 1) * n];
+                        let f: f64 = row.iter().zip(u).map(|(a, b)| a * b).sum();
+                        rhs[(d, k)] -= f;
                     }
                 }
             }
@@ -438,23 +455,20 @@ fn homogenize_with_reset(
 
     // 5. K_ij = u_i^T H u_j / area with u = u_bar + u_tilde at every corner (paper eq. 20).
     let t = Instant::now();
-    let fluct = |c: crate::mesh::Corner, k: usize| match dofs.vertex_dof(c.vertex) {
-        Some(b) => DVec3::new(
-            rhs[(b as usize, k)],
-            rhs[(b as usize + 1, k)],
-            rhs[(b as usize + 2, k)],
-        ),
-        None => DVec3::ZERO,
-    };
     let mut kmat = [[0.0f64; 6]; 6];
     system
         .energy()
-        .for_each_hessian(&relaxed, |corners, h, n| {
-            let mut u = [[0.0f64; 18]; 6];
-            let mut hu = [[0.0f64; 18]; 6];
+        .for_each_hessian(&relaxed, |corners, slots, h, n| {
+            let mut u = [[0.0f64; 21]; 6];
+            let mut hu = [[0.0f64; 21]; 6];
             for k in 0..6 {
                 for (l, &c) in corners.iter().enumerate() {
-                    u[k][3 * l..3 * l + 3].copy_from_slice(&(ubar(c, k) + fluct(c, k)).to_array());
+                    u[k][3 * l..3 * l + 3].copy_from_slice(&ubar(c, k).to_array());
+                }
+                for l in 0..n {
+                    if let Some(d) = local_dof(corners, slots, l) {
+                        u[k][l] += rhs[(d, k)];
+                    }
                 }
                 for r in 0..n {
                     hu[k][r] = h[r * n..(r + 1) * n]

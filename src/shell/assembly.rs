@@ -14,49 +14,80 @@ use super::{LocalEval, Order};
 use crate::mesh::Corner;
 use crate::solve::SymmetricPattern;
 
-/// Most unique reduced DOFs one element can touch: 6 corners x 3 + 3 tiling DOFs.
-const MAX_ELEMENT_DOFS: usize = 24;
+/// Most unique reduced DOFs one element can touch: 6 corners x 3 + 3 tiling DOFs + 3 edge
+/// unknowns.
+const MAX_ELEMENT_DOFS: usize = 27;
 
-/// The scatter plan of one element kind with `C` corners.
-pub struct ScatterPlan<const C: usize> {
+/// The scatter plan of one element kind with `C` corners and `S` scalar unknowns (mid-edge
+/// normal tilts, by edge slot): local DOFs `3C` point coordinates, then the `S` scalars.
+pub struct ScatterPlan<const C: usize, const S: usize = 0> {
     corners: Vec<[Corner; C]>,
     /// Unique reduced DOFs of element e: `dofs[dof_start\[e\]..dof_start\[e + 1\]]`.
     dof_start: Vec<usize>,
     dofs: Vec<u32>,
-    /// Terms of local DOF l of element e: `terms\[e * 3C + l\]`, as (unique index, coef).
+    /// Terms of local DOF l of element e: `terms\[e * (3C + S) + l\]`, as (unique index, coef).
     terms: Vec<([(u8, f64); 3], u8)>,
     /// First triplet of element e (its lower-triangle block, row-major over unique DOFs).
     trip_start: Vec<usize>,
 }
 
-impl<const C: usize> ScatterPlan<C> {
+impl<const C: usize> ScatterPlan<C, 0> {
     /// Plans the scatter of elements with the given corners, triplets numbered from
     /// `first_triplet`.
     pub fn new(corners: Vec<[Corner; C]>, map: &DofMap, first_triplet: usize) -> Self {
+        let none = vec![[]; corners.len()];
+        Self::with_scalars(corners, &none, map, first_triplet)
+    }
+}
+
+impl<const C: usize, const S: usize> ScatterPlan<C, S> {
+    /// Plans the scatter of elements with the given corners and edge-unknown slots (see
+    /// [`DofMap::edge_dof`]), triplets numbered from `first_triplet`.
+    pub fn with_scalars(
+        corners: Vec<[Corner; C]>,
+        slots: &[[u32; S]],
+        map: &DofMap,
+        first_triplet: usize,
+    ) -> Self {
+        assert_eq!(corners.len(), slots.len());
         let mut dof_start = vec![0];
         let mut dofs = Vec::new();
-        let mut terms = Vec::with_capacity(corners.len() * 3 * C);
+        let mut terms = Vec::with_capacity(corners.len() * (3 * C + S));
         let mut trip_start = Vec::with_capacity(corners.len() + 1);
         let mut next_trip = first_triplet;
-        for cs in &corners {
+        for (cs, ss) in corners.iter().zip(slots) {
             let start = dofs.len();
+            let unique = |dof: u32, dofs: &mut Vec<u32>| match dofs[start..]
+                .iter()
+                .position(|&d| d == dof)
+            {
+                Some(u) => u,
+                None => {
+                    dofs.push(dof);
+                    dofs.len() - 1 - start
+                }
+            };
             for c in cs {
                 for axis in 0..3 {
                     let (ts, k) = map.corner_terms(*c, axis);
                     let mut local = [(0u8, 0.0); 3];
                     for (slot, t) in local.iter_mut().zip(&ts[..k]) {
                         let DofTerm { dof, coef } = *t;
-                        let u = match dofs[start..].iter().position(|&d| d == dof) {
-                            Some(u) => u,
-                            None => {
-                                dofs.push(dof);
-                                dofs.len() - 1 - start
-                            }
-                        };
-                        *slot = (u as u8, coef);
+                        *slot = (unique(dof, &mut dofs) as u8, coef);
                     }
                     terms.push((local, k as u8));
                 }
+            }
+            for &slot in ss {
+                let mut local = [(0u8, 0.0); 3];
+                let k = match map.edge_dof(slot) {
+                    Some(dof) => {
+                        local[0] = (unique(dof, &mut dofs) as u8, 1.0);
+                        1
+                    }
+                    None => 0,
+                };
+                terms.push((local, k));
             }
             let nd = dofs.len() - start;
             assert!(nd <= MAX_ELEMENT_DOFS);
@@ -124,10 +155,10 @@ impl<const C: usize> ScatterPlan<C> {
         grad: &mut [f64],
         trip: Option<&mut [f64]>,
     ) {
-        debug_assert_eq!(N, 3 * C);
+        debug_assert_eq!(N, 3 * C + S);
         let dofs = self.element_dofs(e);
         let nd = dofs.len();
-        let terms = &self.terms[e * 3 * C..(e + 1) * 3 * C];
+        let terms = &self.terms[e * N..(e + 1) * N];
         if order >= Order::Gradient {
             for (l, (ts, k)) in terms.iter().enumerate() {
                 for &(u, c) in &ts[..*k as usize] {
@@ -250,7 +281,7 @@ pub trait PlanEntries {
     fn triplet_count(&self) -> usize;
 }
 
-impl<const C: usize> PlanEntries for ScatterPlan<C> {
+impl<const C: usize, const S: usize> PlanEntries for ScatterPlan<C, S> {
     fn push_entries(&self, out: &mut Vec<(u32, u32)>) {
         self.entries(out)
     }
@@ -274,9 +305,9 @@ pub struct ElementError {
 /// Evaluates one element kind over a configuration of corner positions: returns its energy,
 /// adds its reduced gradient into `grad` (when `order >= Gradient`) and writes its Hessian
 /// triplets into `trip` (when `order == Hessian`; `trip` is the full triplet buffer).
-pub fn assemble_kind<const C: usize, const N: usize, F>(
+pub fn assemble_kind<const C: usize, const S: usize, const N: usize, F>(
     kind: &'static str,
-    plan: &ScatterPlan<C>,
+    plan: &ScatterPlan<C, S>,
     positions: impl Fn(&[Corner; C]) -> [DVec3; C] + Sync,
     kernel: F,
     order: Order,

@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 use crate::mesh::{Corner, PeriodicMesh};
 
 /// Deformed positions `x_v` \[m\] of the master vertices and the deformed tiling vectors
-/// `t_a`, `t_b` \[m\]; a corner `(v, (i, j))` sits at `x_v + i t_a + j t_b`.
+/// `t_a`, `t_b` \[m\]; a corner `(v, (i, j))` sits at `x_v + i t_a + j t_b`. With the mid-edge
+/// bending operator also the tilts of the mid-edge normals \[rad\] (`edges`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CellConfig {
     /// Master vertex positions.
@@ -15,6 +16,11 @@ pub struct CellConfig {
     pub ta: DVec3,
     /// Deformed tiling vector of lattice vector `b`.
     pub tb: DVec3,
+    /// Mid-edge normal tilts \[rad\] by slot `2e + side` (see [`super::midedge`]): slot `2e`
+    /// is edge `e`'s unknown, slot `2e + 1` the second side's at a crease edge. Empty (all
+    /// zero) for the paper operator and in files written before edge unknowns existed.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub edges: Vec<f64>,
 }
 
 fn lift(p: DVec2) -> DVec3 {
@@ -28,7 +34,14 @@ impl CellConfig {
             positions: mesh.rest_positions.iter().map(|&p| lift(p)).collect(),
             ta: lift(mesh.lattice.a),
             tb: lift(mesh.lattice.b),
+            edges: Vec::new(),
         }
+    }
+
+    /// The edge unknown of a slot \[rad\] (zero where none is stored).
+    #[inline]
+    pub fn edge(&self, slot: u32) -> f64 {
+        self.edges.get(slot as usize).copied().unwrap_or(0.0)
     }
 
     /// Deformed position of a corner.
@@ -52,7 +65,10 @@ impl CellConfig {
 
     /// True when every coordinate is finite.
     pub fn is_finite(&self) -> bool {
-        self.positions.iter().all(|p| p.is_finite()) && self.ta.is_finite() && self.tb.is_finite()
+        self.positions.iter().all(|p| p.is_finite())
+            && self.ta.is_finite()
+            && self.tb.is_finite()
+            && self.edges.iter().all(|e| e.is_finite())
     }
 
     /// Area-weighted centroid of the deformed cell surface (triangles at their corner positions).

@@ -6,6 +6,12 @@
 //!   flat lattice vector `a`), `t_b = (b_x, b_y, 0)`: 3(n-1) + 3 unknowns.
 //! - [`Gauge::Fluctuation`]: tiling vectors fixed (set by the macro field), one vertex pinned
 //!   against periodic translation: 3(n-1) unknowns (DESIGN §6.4).
+//!
+//! With the mid-edge bending operator the edge unknowns (tilts of the mid-edge normals, one per
+//! edge and a second one at a crease edge, [`CellConfig::edges`] slot `2e + side`) follow, one
+//! reduced DOF per slot the energy uses, after the vertex and tiling unknowns. Rigid motions do
+//! not move them, so neither gauge pins one; in homogenization they are periodic fluctuation
+//! unknowns with no macro part.
 
 use glam::DVec3;
 
@@ -45,12 +51,21 @@ pub struct DofMap {
     tb_base: Option<u32>,
     /// Unit direction of the flat lattice vector a (z = 0).
     a_dir: DVec3,
+    /// Reduced DOF of each edge-unknown slot, `None` when the energy does not use it (empty
+    /// without edge unknowns).
+    edge_slots: Vec<Option<u32>>,
     len: usize,
 }
 
 impl DofMap {
-    /// The DOF map of `gauge` for a mesh.
+    /// The DOF map of `gauge` for a mesh, without edge unknowns.
     pub fn new(mesh: &PeriodicMesh, gauge: Gauge) -> Self {
+        Self::with_edges(mesh, gauge, &[])
+    }
+
+    /// The DOF map of `gauge` with a reduced DOF for every edge-unknown slot marked in `used`
+    /// (length 2 x edges, or empty for none).
+    pub fn with_edges(mesh: &PeriodicMesh, gauge: Gauge, used: &[bool]) -> Self {
         let n = mesh.vertex_count();
         let pinned = match gauge {
             Gauge::Folding => 0,
@@ -75,6 +90,15 @@ impl DofMap {
             }
             Gauge::Fluctuation { .. } => (None, None),
         };
+        let edge_slots = used
+            .iter()
+            .map(|&u| {
+                u.then(|| {
+                    next += 1;
+                    next - 1
+                })
+            })
+            .collect();
         let a = mesh.lattice.a.normalize();
         Self {
             gauge,
@@ -82,8 +106,25 @@ impl DofMap {
             ta_dof,
             tb_base,
             a_dir: DVec3::new(a.x, a.y, 0.0),
+            edge_slots,
             len: next as usize,
         }
+    }
+
+    /// Reduced DOF of an edge-unknown slot, `None` when it is not an unknown.
+    pub fn edge_dof(&self, slot: u32) -> Option<u32> {
+        self.edge_slots.get(slot as usize).copied().flatten()
+    }
+
+    /// Number of edge-unknown slots (2 x edges with edge unknowns, else 0).
+    pub fn edge_slot_count(&self) -> usize {
+        self.edge_slots.len()
+    }
+
+    /// Whether reduced DOF `d` is an edge unknown (massless in the crease-mode eigenproblem).
+    pub fn is_edge_dof(&self, d: usize) -> bool {
+        let first = self.len - self.edge_slots.iter().flatten().count();
+        d >= first
     }
 
     /// The gauge.
@@ -157,6 +198,14 @@ impl DofMap {
         if let (Some(ta), Some(tb)) = (self.ta_dof, self.tb_base) {
             config.ta += step * dq[ta as usize] * self.a_dir;
             config.tb += step * DVec3::new(dq[tb as usize], dq[tb as usize + 1], 0.0);
+        }
+        if !self.edge_slots.is_empty() {
+            config.edges.resize(self.edge_slots.len(), 0.0);
+            for (slot, d) in self.edge_slots.iter().enumerate() {
+                if let Some(d) = d {
+                    config.edges[slot] += step * dq[*d as usize];
+                }
+            }
         }
     }
 

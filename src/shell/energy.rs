@@ -11,6 +11,8 @@ use super::config::CellConfig;
 use super::dofs::{DofMap, Gauge};
 use super::hinge::{self, HingeRest};
 use super::membrane::{self, MembraneRest};
+use super::midedge::{self, MidedgeRest, MidedgeSide};
+use super::midedge_hinge;
 use super::{Order, Projection, ShellError, dihedral};
 use crate::mesh::{Corner, PeriodicMesh};
 use crate::pattern::material::Material;
@@ -35,6 +37,37 @@ pub enum CreaseModel {
     /// That hinge costs about D / (triangle height) per metre of crease, so it stiffens as the
     /// mesh is refined and K does not converge; kept to reproduce the paper.
     MaterialDefault,
+}
+
+/// Which discrete shape operator bends the facets (`bending`, `--bending`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum BendingModel {
+    /// Mid-edge normals (Grinspun et al. 2006, [`super::midedge`]): one extra unknown per edge
+    /// (two at a crease edge), solved for with the positions; D exact on any mesh of a flat
+    /// sheet, converging under refinement.
+    #[default]
+    Midedge,
+    /// The paper's operator (eq. 2, [`super::bending`]): the dihedral angle split evenly between
+    /// the two triangles of an edge; D exact only on one-diagonal meshes (on Delaunay meshes
+    /// about 13 % too stiff in bending and 27 % in twist, not shrinking with refinement).
+    Paper,
+}
+
+impl BendingModel {
+    /// Name as written on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            BendingModel::Midedge => "midedge",
+            BendingModel::Paper => "paper",
+        }
+    }
+}
+
+/// Edge-unknown slot of side `side` (0, 1) of mesh edge `e` (see [`CellConfig::edges`]).
+#[inline]
+pub fn edge_slot(e: u32, side: usize) -> u32 {
+    2 * e + side as u32
 }
 
 /// Energy split by element kind \[J\].
@@ -95,6 +128,16 @@ pub struct ShellEnergy {
     hinges: Vec<HingeRest>,
     hinge_corners: Vec<[Corner; 4]>,
     hinge_edges: Vec<u32>,
+    /// The facets' shape operator.
+    bending_model: BendingModel,
+    /// Mid-edge rest data, one per triangle (mid-edge only; `bending` is empty then).
+    midedge: Vec<MidedgeRest>,
+    /// Edge-unknown slots of each triangle's edges 0, 1, 2 (mid-edge only).
+    midedge_slots: Vec<[u32; 3]>,
+    /// Slots of the two sides at each crease hinge (mid-edge only).
+    hinge_slots: Vec<[u32; 2]>,
+    /// Which edge-unknown slots the energy uses (2 x edges; empty for the paper operator).
+    slots_used: Vec<bool>,
 }
 
 /// Signed dihedral angle of every mesh edge at a configuration \[rad\] (FOLD sign: valley > 0).
@@ -111,14 +154,57 @@ pub fn edge_angles(mesh: &PeriodicMesh, config: &CellConfig) -> Result<Vec<f64>,
         .collect()
 }
 
+/// The angle each crease hinge sees at a configuration \[rad\], one per mesh edge: the
+/// dihedral angle of the faces for the paper operator, that of the two sides' mid-edge normals
+/// (`theta - phi_side0 - phi_side1`, [`super::midedge_hinge`]) for the mid-edge one. The
+/// plastic reset takes these as the crease rest angles.
+pub fn crease_angles(
+    mesh: &PeriodicMesh,
+    config: &CellConfig,
+    bending: BendingModel,
+) -> Result<Vec<f64>, ElementError> {
+    let mut a = edge_angles(mesh, config)?;
+    if bending == BendingModel::Midedge {
+        for (e, (t, edge)) in a.iter_mut().zip(&mesh.edges).enumerate() {
+            if edge.crease.is_some() {
+                let e = e as u32;
+                *t = dihedral::wrap_angle(
+                    *t - config.edge(edge_slot(e, 0)) - config.edge(edge_slot(e, 1)),
+                );
+            }
+        }
+    }
+    Ok(a)
+}
+
 impl ShellEnergy {
-    /// The energy of a mesh with flat, unstrained facets. `crease_rest_angles`, one per mesh
-    /// edge, gives the rest angle of crease edges (all zero when `None`: the flat pattern);
-    /// non-crease edges always rest at zero (facets keep zero rest curvature).
+    /// The energy of a mesh with flat, unstrained facets and the paper's bending operator
+    /// (see [`Self::with_bending`]).
     pub fn new(
         mesh: &PeriodicMesh,
         material: Material,
         crease_model: CreaseModel,
+        crease_rest_angles: Option<&[f64]>,
+    ) -> Result<Self, EnergyBuildError> {
+        Self::with_bending(
+            mesh,
+            material,
+            crease_model,
+            BendingModel::Paper,
+            crease_rest_angles,
+        )
+    }
+
+    /// The energy of a mesh with flat, unstrained facets. `crease_rest_angles`, one per mesh
+    /// edge, gives the rest angle of crease edges (all zero when `None`: the flat pattern);
+    /// non-crease edges always rest at zero (facets keep zero rest curvature). With
+    /// [`BendingModel::Midedge`] a crease hinge's rest angle is that of its sides' mid-edge
+    /// normals (see [`crease_angles`]).
+    pub fn with_bending(
+        mesh: &PeriodicMesh,
+        material: Material,
+        crease_model: CreaseModel,
+        bending_model: BendingModel,
         crease_rest_angles: Option<&[f64]>,
     ) -> Result<Self, EnergyBuildError> {
         material.validate().map_err(EnergyBuildError::Material)?;
@@ -155,8 +241,49 @@ impl ShellEnergy {
             );
         }
         let stencils = mesh.bending_stencils();
-        let mut bending = Vec::with_capacity(stencils.len());
-        for s in &stencils {
+        let midedge_on = bending_model == BendingModel::Midedge;
+        let mut bending = Vec::with_capacity(if midedge_on { 0 } else { stencils.len() });
+        let mut midedge = Vec::new();
+        let mut midedge_slots = Vec::new();
+        let mut slots_used = if midedge_on {
+            vec![false; 2 * mesh.edges.len()]
+        } else {
+            Vec::new()
+        };
+        for s in stencils.iter().filter(|_| midedge_on) {
+            let rest = [0, 1, 2].map(|k| mesh.rest_corner(s.corners[k]));
+            let mut sides = [MidedgeSide::Crease; 3];
+            let mut slots = [0u32; 3];
+            for k in 0..3 {
+                let e = s.edges[k];
+                let edge = &mesh.edges[e as usize];
+                let side = edge
+                    .sides
+                    .iter()
+                    .position(|d| d.triangle == s.triangle && d.local as usize == k)
+                    .expect("a triangle is a side of each of its edges");
+                if is_crease(e) && hinge_active {
+                    sides[k] = MidedgeSide::Crease;
+                    slots[k] = edge_slot(e, side);
+                } else {
+                    sides[k] = MidedgeSide::Smooth {
+                        sign: if side == 0 { 1.0 } else { -1.0 },
+                        rest_angle: if is_crease(e) { rest_angle(e) } else { 0.0 },
+                    };
+                    slots[k] = edge_slot(e, 0);
+                }
+                slots_used[slots[k] as usize] = true;
+            }
+            midedge.push(MidedgeRest::new(rest, sides).map_err(|source| {
+                EnergyBuildError::Rest {
+                    kind: "bending",
+                    element: s.triangle as usize,
+                    source,
+                }
+            })?);
+            midedge_slots.push(slots);
+        }
+        for s in stencils.iter().filter(|_| !midedge_on) {
             let rest = [0, 1, 2].map(|k| mesh.rest_corner(s.corners[k]));
             let active = s.edges.map(|e| !(is_crease(e) && hinge_active));
             let angles = s
@@ -173,6 +300,7 @@ impl ShellEnergy {
         let mut hinges = Vec::new();
         let mut hinge_corners = Vec::new();
         let mut hinge_edges = Vec::new();
+        let mut hinge_slots = Vec::new();
         if hinge_active {
             for h in mesh.hinge_stencils(|e| e.crease.is_some()) {
                 let stiffness = kappa(h.edge);
@@ -189,6 +317,9 @@ impl ShellEnergy {
                 )?);
                 hinge_corners.push(h.corners);
                 hinge_edges.push(h.edge);
+                if midedge_on {
+                    hinge_slots.push([edge_slot(h.edge, 0), edge_slot(h.edge, 1)]);
+                }
             }
         }
         Ok(Self {
@@ -201,13 +332,49 @@ impl ShellEnergy {
             hinges,
             hinge_corners,
             hinge_edges,
+            bending_model,
+            midedge,
+            midedge_slots,
+            hinge_slots,
+            slots_used,
         })
     }
 
     /// The energy folding runs on and crease modes are computed with (paper Sec. 4.2): the
     /// flat pattern with free creases (no crease springs). The one place that builds it.
     pub fn free_creases(mesh: &PeriodicMesh, material: Material) -> Result<Self, EnergyBuildError> {
-        Self::new(mesh, material, CreaseModel::Hinge { stiffness: 0.0 }, None)
+        Self::free_creases_with(mesh, material, BendingModel::Paper)
+    }
+
+    /// [`Self::free_creases`] with a chosen bending operator.
+    pub fn free_creases_with(
+        mesh: &PeriodicMesh,
+        material: Material,
+        bending: BendingModel,
+    ) -> Result<Self, EnergyBuildError> {
+        Self::with_bending(
+            mesh,
+            material,
+            CreaseModel::Hinge { stiffness: 0.0 },
+            bending,
+            None,
+        )
+    }
+
+    /// The facets' bending operator.
+    pub fn bending_model(&self) -> BendingModel {
+        self.bending_model
+    }
+
+    /// Which edge-unknown slots the energy uses (2 x edges; empty for the paper operator).
+    pub fn edge_slots_used(&self) -> &[bool] {
+        &self.slots_used
+    }
+
+    /// Mid-edge rest data and edge-unknown slots, one per triangle (empty for the paper
+    /// operator).
+    pub fn midedge_elements(&self) -> (&[MidedgeRest], &[[u32; 3]]) {
+        (&self.midedge, &self.midedge_slots)
     }
 
     /// Membrane rest data, one per triangle.
@@ -251,6 +418,27 @@ impl ShellEnergy {
         }
         for (t, cs) in self.bending_corners.iter().enumerate() {
             let x = config.corners(cs);
+            let rest_err = |source| EnergyBuildError::Rest {
+                kind: "bending",
+                element: t,
+                source,
+            };
+            if self.bending_model == BendingModel::Midedge {
+                let old = self.midedge[t];
+                let slots = self.midedge_slots[t];
+                let mut sides = old.sides();
+                for (k, side) in sides.iter_mut().enumerate() {
+                    if let MidedgeSide::Smooth { rest_angle, .. } = side {
+                        *rest_angle =
+                            dihedral::angle(&[x[(k + 1) % 3], x[(k + 2) % 3], x[k], x[3 + k]])
+                                .map_err(rest_err)?;
+                    }
+                }
+                self.midedge[t] = MidedgeRest::new(flat([x[0], x[1], x[2]]), sides)
+                    .map_err(rest_err)?
+                    .with_rest_phi(slots.map(|s| config.edge(s)));
+                continue;
+            }
             let old = &self.bending[t];
             let active = old.active();
             let mut angles = [0.0; 3];
@@ -273,12 +461,15 @@ impl ShellEnergy {
         }
         for (i, cs) in self.hinge_corners.iter().enumerate() {
             let x = config.corners(cs);
-            self.hinges[i].rest_angle =
-                dihedral::angle(&x).map_err(|source| EnergyBuildError::Rest {
-                    kind: "crease",
-                    element: i,
-                    source,
-                })?;
+            let theta = dihedral::angle(&x).map_err(|source| EnergyBuildError::Rest {
+                kind: "crease",
+                element: i,
+                source,
+            })?;
+            self.hinges[i].rest_angle = match self.hinge_slots.get(i) {
+                Some(&[a, b]) => dihedral::wrap_angle(theta - config.edge(a) - config.edge(b)),
+                None => theta,
+            };
             self.hinges[i].length = (x[1] - x[0]).length();
         }
         Ok(())
@@ -299,10 +490,13 @@ impl ShellEnergy {
 
     /// Evaluates every element with `visit(kind, corners, local)` at a configuration; used by
     /// homogenization, which needs local Hessians against macro fields.
+    ///
+    /// `visit(corners, slots, hessian, n)`: the element's corners, its edge-unknown slots, and
+    /// its n x n Hessian (row-major) in the local order points then slots.
     pub fn for_each_hessian(
         &self,
         config: &CellConfig,
-        mut visit: impl FnMut(&[Corner], &[f64], usize),
+        mut visit: impl FnMut(&[Corner], &[u32], &[f64], usize),
     ) -> Result<(), ElementError> {
         let p = Projection::None;
         let m = &self.material;
@@ -314,7 +508,23 @@ impl ShellEnergy {
                     source,
                 },
             )?;
-            visit(cs, l.hessian.as_flattened(), 9);
+            visit(cs, &[], l.hessian.as_flattened(), 9);
+        }
+        for (e, ((rest, cs), slots)) in self
+            .midedge
+            .iter()
+            .zip(&self.bending_corners)
+            .zip(&self.midedge_slots)
+            .enumerate()
+        {
+            let phi = slots.map(|s| config.edge(s));
+            let l = midedge::evaluate(rest, m, &config.corners(cs), &phi, Order::Hessian, p)
+                .map_err(|source| ElementError {
+                    kind: "bending",
+                    element: e,
+                    source,
+                })?;
+            visit(cs, slots, l.hessian.as_flattened(), 21);
         }
         for (e, (rest, cs)) in self.bending.iter().zip(&self.bending_corners).enumerate() {
             let l = bending::evaluate(rest, m, &config.corners(cs), Order::Hessian, p).map_err(
@@ -324,17 +534,27 @@ impl ShellEnergy {
                     source,
                 },
             )?;
-            visit(cs, l.hessian.as_flattened(), 18);
+            visit(cs, &[], l.hessian.as_flattened(), 18);
         }
         for (e, (rest, cs)) in self.hinges.iter().zip(&self.hinge_corners).enumerate() {
-            let l = hinge::evaluate(rest, &config.corners(cs), Order::Hessian, p).map_err(
-                |source| ElementError {
-                    kind: "crease",
-                    element: e,
-                    source,
-                },
-            )?;
-            visit(cs, l.hessian.as_flattened(), 12);
+            let err = |source| ElementError {
+                kind: "crease",
+                element: e,
+                source,
+            };
+            let x = config.corners(cs);
+            match self.hinge_slots.get(e) {
+                Some(slots) => {
+                    let phi = slots.map(|s| config.edge(s));
+                    let l =
+                        midedge_hinge::evaluate(rest, &x, phi, Order::Hessian, p).map_err(err)?;
+                    visit(cs, slots, l.hessian.as_flattened(), 14);
+                }
+                None => {
+                    let l = hinge::evaluate(rest, &x, Order::Hessian, p).map_err(err)?;
+                    visit(cs, &[], l.hessian.as_flattened(), 12);
+                }
+            }
         }
         Ok(())
     }
@@ -346,7 +566,9 @@ pub struct ShellSystem {
     dofs: DofMap,
     membrane_plan: ScatterPlan<3>,
     bending_plan: ScatterPlan<6>,
+    midedge_plan: ScatterPlan<6, 3>,
     hinge_plan: ScatterPlan<4>,
+    midedge_hinge_plan: ScatterPlan<4, 2>,
     /// The crease-angle functional Phi = sum_e w_e theta_e over crease edges (folding).
     crease_plan: ScatterPlan<4>,
     crease_edges: Vec<u32>,
@@ -369,17 +591,41 @@ pub struct CreaseFunctional<'a> {
 impl ShellSystem {
     /// Plans the scatter of every element and builds the fixed sparsity pattern (once).
     pub fn new(energy: ShellEnergy, mesh: &PeriodicMesh, gauge: Gauge) -> Self {
-        let dofs = DofMap::new(mesh, gauge);
+        let dofs = DofMap::with_edges(mesh, gauge, &energy.slots_used);
+        let midedge_on = energy.bending_model == BendingModel::Midedge;
+        let pick = |on: bool, c: &Vec<[Corner; 6]>| if on { c.clone() } else { Vec::new() };
         let membrane_plan = ScatterPlan::new(energy.membrane_corners.clone(), &dofs, 0);
-        let t1 = membrane_plan.triplet_count();
-        let bending_plan = ScatterPlan::new(energy.bending_corners.clone(), &dofs, t1);
-        let t2 = t1 + bending_plan.triplet_count();
-        let hinge_plan = ScatterPlan::new(energy.hinge_corners.clone(), &dofs, t2);
-        let t3 = t2 + hinge_plan.triplet_count();
+        let t = membrane_plan.triplet_count();
+        let bending_plan = ScatterPlan::new(pick(!midedge_on, &energy.bending_corners), &dofs, t);
+        let t = t + bending_plan.triplet_count();
+        let midedge_plan = ScatterPlan::with_scalars(
+            pick(midedge_on, &energy.bending_corners),
+            &energy.midedge_slots,
+            &dofs,
+            t,
+        );
+        let t = t + midedge_plan.triplet_count();
+        let (plain_hinges, slotted_hinges) = if midedge_on {
+            (Vec::new(), energy.hinge_corners.clone())
+        } else {
+            (energy.hinge_corners.clone(), Vec::new())
+        };
+        let hinge_plan = ScatterPlan::new(plain_hinges, &dofs, t);
+        let t = t + hinge_plan.triplet_count();
+        let midedge_hinge_plan =
+            ScatterPlan::with_scalars(slotted_hinges, &energy.hinge_slots, &dofs, t);
+        let t3 = t + midedge_hinge_plan.triplet_count();
         let stencils = mesh.hinge_stencils(|e| e.crease.is_some());
         let crease_edges = stencils.iter().map(|h| h.edge).collect();
         let crease_plan = ScatterPlan::new(stencils.iter().map(|h| h.corners).collect(), &dofs, t3);
-        let mut entries = plan_entries(&[&membrane_plan, &bending_plan, &hinge_plan, &crease_plan]);
+        let mut entries = plan_entries(&[
+            &membrane_plan,
+            &bending_plan,
+            &midedge_plan,
+            &hinge_plan,
+            &midedge_hinge_plan,
+            &crease_plan,
+        ]);
         // Every unknown gets a diagonal entry, so the pattern is square even where an unknown
         // is untouched (its zero pivot is then reported, not hidden).
         entries.extend((0..dofs.len() as u32).map(|d| (d, d)));
@@ -390,7 +636,9 @@ impl ShellSystem {
             dofs,
             membrane_plan,
             bending_plan,
+            midedge_plan,
             hinge_plan,
+            midedge_hinge_plan,
             crease_plan,
             crease_edges,
             pattern,
@@ -483,11 +731,35 @@ impl ShellSystem {
             grad,
             trip,
         )?;
+        let bending = bending
+            + assemble_kind(
+                "bending",
+                &self.midedge_plan,
+                |cs| config.corners(cs),
+                |i, x, o| {
+                    let phi = e.midedge_slots[i].map(|s| config.edge(s));
+                    midedge::evaluate(&e.midedge[i], m, x, &phi, o, p)
+                },
+                order,
+                grad,
+                trip,
+            )?;
         let crease = assemble_kind(
             "crease",
             &self.hinge_plan,
             |cs| config.corners(cs),
             |i, x, o| hinge::evaluate(&e.hinges[i], x, o, p),
+            order,
+            grad,
+            trip,
+        )? + assemble_kind(
+            "crease",
+            &self.midedge_hinge_plan,
+            |cs| config.corners(cs),
+            |i, x, o| {
+                let phi = e.hinge_slots[i].map(|s| config.edge(s));
+                midedge_hinge::evaluate(&e.hinges[i], x, phi, o, p)
+            },
             order,
             grad,
             trip,

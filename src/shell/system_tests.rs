@@ -131,6 +131,7 @@ fn energy_is_invariant_to_rigid_motions_of_the_whole_cell() {
         positions: config.positions.iter().map(|&p| q * p + shift).collect(),
         ta: q * config.ta,
         tb: q * config.tb,
+        edges: config.edges.clone(),
     };
     let e1 = sys
         .evaluate(&moved, Order::Energy, &mut [], None)

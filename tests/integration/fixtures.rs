@@ -69,6 +69,7 @@ pub fn pleat_zigzag(length: f64, fold_angle_deg: f64, n: usize) -> Result<CellSt
         positions,
         ta: DVec3::new(length * c, 0.0, 0.0),
         tb: DVec3::new(0.0, length, 0.0),
+        edges: Vec::new(),
     };
     Ok(CellState {
         pattern: None,
