@@ -4,6 +4,7 @@
 use foldmat::fold::{FoldMethod, FoldSettings};
 use foldmat::homogenize::{HomogenizeSettings, PlasticReset, ResetCreaseModel};
 use foldmat::pipeline::RunSettings;
+use foldmat::shell::energy::BendingModel;
 
 /// Mesh-size overrides (applied to a copy of the pattern, never written into its file).
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -43,6 +44,10 @@ pub struct FoldArgs {
     /// Step size s of d_beta = s |c|^2 (about s mrad of crease angle per step).
     #[arg(long, default_value_t = FoldSettings::default().step_scale)]
     pub step_scale: f64,
+    /// Bending operator while folding: `midedge` (edge-normal unknowns, exact plate bending on
+    /// any mesh) or `paper` (the paper's eq. 2).
+    #[arg(long, value_enum, default_value_t = FoldSettings::default().bending)]
+    pub fold_bending: BendingModel,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -58,6 +63,7 @@ impl FoldArgs {
         f.mode_count = self.modes;
         f.method = self.method;
         f.step_scale = self.step_scale;
+        f.bending = self.fold_bending;
     }
 }
 
@@ -82,6 +88,10 @@ pub struct HomogenizeArgs {
     /// which stiffens as the mesh is refined).
     #[arg(long, value_enum, default_value_t = HomogenizeSettings::default().crease_model)]
     pub crease_model: ResetCreaseModel,
+    /// Bending operator of the relaxation and of K: `midedge` (edge-normal unknowns; D exact
+    /// on any mesh of a flat sheet) or `paper` (the paper's eq. 2, biased on Delaunay meshes).
+    #[arg(long, value_enum, default_value_t = HomogenizeSettings::default().bending)]
+    pub bending: BendingModel,
 }
 
 impl HomogenizeArgs {
@@ -93,5 +103,6 @@ impl HomogenizeArgs {
             self.reset
         };
         s.homogenize.crease_model = self.crease_model;
+        s.homogenize.bending = self.bending;
     }
 }

@@ -16,7 +16,9 @@ use crate::pattern::material::Material;
 use crate::shell::config::CellConfig;
 use crate::shell::dihedral;
 use crate::shell::dofs::Gauge;
-use crate::shell::energy::{CreaseModel, EnergyBuildError, EnergySplit, ShellEnergy, ShellSystem};
+use crate::shell::energy::{
+    BendingModel, CreaseModel, EnergyBuildError, EnergySplit, ShellEnergy, ShellSystem,
+};
 use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
 use crate::solve::{NewtonSettings, SparseLdlt, newton};
@@ -59,6 +61,12 @@ pub struct FoldSettings {
     pub penalty: f64,
     /// Crease rotational stiffness during folding \[N m/(m rad)\] (0: free creases).
     pub crease_stiffness: f64,
+    /// The facets' bending operator while folding. With mid-edge the edge unknowns are
+    /// minimized with the positions in every step and the crease modes are computed with them
+    /// massless. The default stays the paper's operator for folding: folded with mid-edge, the
+    /// curved squares' A comes out 5.5 % off tetragonal (1.6 % folded with the paper's), which
+    /// is not yet understood (homogenization relaxes the edge unknowns of either fold).
+    pub bending: BendingModel,
     /// Baseline target springs, in units of D / L \[N m/(m rad)\] (D the plate modulus, L the
     /// cell size).
     pub baseline_stiffness: f64,
@@ -83,6 +91,7 @@ impl Default for FoldSettings {
             step_scale: 30.0,
             penalty: 1.0,
             crease_stiffness: 0.0,
+            bending: BendingModel::Paper,
             baseline_stiffness: 1e4,
             projection: Projection::None,
             newton: NewtonSettings {
@@ -238,7 +247,7 @@ pub fn fold(
 
     // Crease modes at the flat state, with free creases (paper Sec. 4.2).
     let flat = CellConfig::flat(mesh);
-    let free = ShellEnergy::free_creases(mesh, *material)?;
+    let free = ShellEnergy::free_creases_with(mesh, *material, s.bending)?;
     let mut free_system = ShellSystem::new(free, mesh, Gauge::Folding);
     let modes = crease_modes(mesh, &mut free_system, &flat, s.mode_count)?;
     let mode = modes.get(s.mode).ok_or(FoldError::NoSuchMode {
@@ -264,7 +273,7 @@ pub fn fold(
             true,
         ),
     };
-    let mut energy = ShellEnergy::new(mesh, *material, model, None)?;
+    let mut energy = ShellEnergy::with_bending(mesh, *material, model, s.bending, None)?;
     energy.projection = s.projection;
     let membrane_rest = energy.membrane_rest().to_vec();
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);

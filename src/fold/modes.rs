@@ -13,7 +13,8 @@ use crate::solve::{EigenError, EigenSettings, SparseLdlt, smallest_eigenpairs};
 
 /// Lumped (diagonal) mass in the reduced unknowns of a system: each vertex carries a third of
 /// the area of its triangles divided by the cell area (so the sheet has unit mass), each of the
-/// three tiling unknowns the cell's mass (DESIGN §5.1). Dimensionless; only the shape of M
+/// three tiling unknowns the cell's mass (DESIGN §5.1), the mid-edge normal tilts none (the
+/// eigensolver handles massless unknowns exactly). Dimensionless; only the shape of M
 /// matters for the modes.
 pub fn lumped_mass(mesh: &PeriodicMesh, system: &ShellSystem) -> Vec<f64> {
     let cell = mesh.lattice.signed_area().abs();
@@ -25,7 +26,10 @@ pub fn lumped_mass(mesh: &PeriodicMesh, system: &ShellSystem) -> Vec<f64> {
         }
     }
     let dofs = system.dofs();
-    let mut m = vec![1.0; dofs.len()];
+    // Tiling unknowns: the cell's mass; mid-edge normal tilts: massless (DESIGN §4.2).
+    let mut m: Vec<f64> = (0..dofs.len())
+        .map(|d| if dofs.is_edge_dof(d) { 0.0 } else { 1.0 })
+        .collect();
     for (v, mv) in vertex.iter().enumerate() {
         if let Some(b) = dofs.vertex_dof(v as u32) {
             for k in 0..3 {

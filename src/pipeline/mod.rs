@@ -91,7 +91,7 @@ pub fn crease_modes(
     material: &Material,
     settings: &RunSettings,
 ) -> Result<Vec<CreaseMode>, PipelineError> {
-    let free = ShellEnergy::free_creases(mesh, *material)?;
+    let free = ShellEnergy::free_creases_with(mesh, *material, settings.fold.bending)?;
     let mut system = ShellSystem::new(free, mesh, Gauge::Folding);
     Ok(crate::fold::crease_modes(
         mesh,

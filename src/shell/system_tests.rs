@@ -8,13 +8,21 @@ use rand::{Rng, SeedableRng};
 use super::Order;
 use super::config::CellConfig;
 use super::dofs::Gauge;
-use super::energy::{CreaseModel, ShellEnergy, ShellSystem};
+use super::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
 use crate::mesh::{Corner, CreaseTag, PeriodicMesh};
 use crate::pattern::Assignment;
 use crate::pattern::lattice::Lattice;
 use crate::pattern::material::Material;
 
 fn perturbed_system(gauge: Gauge, seed: u64) -> (ShellSystem, CellConfig) {
+    perturbed_system_with(gauge, seed, BendingModel::Paper)
+}
+
+fn perturbed_system_with(
+    gauge: Gauge,
+    seed: u64,
+    bending: BendingModel,
+) -> (ShellSystem, CellConfig) {
     let lattice = Lattice {
         a: DVec2::new(0.01, 0.0),
         b: DVec2::new(0.003, 0.012),
@@ -46,18 +54,28 @@ fn perturbed_system(gauge: Gauge, seed: u64) -> (ShellSystem, CellConfig) {
     }
     config.ta = DVec3::new(0.0098, 0.0, 0.0);
     config.tb = DVec3::new(0.0031, 0.0118, 0.0);
-    let energy = ShellEnergy::new(
+    let energy = ShellEnergy::with_bending(
         &mesh,
         Material::default(),
         CreaseModel::Hinge { stiffness: 0.05 },
+        bending,
         None,
     )
     .unwrap();
+    if bending == BendingModel::Midedge {
+        config.edges = (0..2 * mesh.edges.len())
+            .map(|_| rng.random_range(-0.2..0.2))
+            .collect();
+    }
     (ShellSystem::new(energy, &mesh, gauge), config)
 }
 
 fn check(gauge: Gauge) {
-    let (mut sys, config) = perturbed_system(gauge, 7);
+    check_with(gauge, BendingModel::Paper)
+}
+
+fn check_with(gauge: Gauge, bending: BendingModel) {
+    let (mut sys, config) = perturbed_system_with(gauge, 7, bending);
     let n = sys.dofs().len();
     let mut g = vec![0.0; n];
     let mut h = vec![0.0; sys.pattern().nnz()];
@@ -116,6 +134,14 @@ fn folding_gauge_gradient_and_hessian_match_finite_differences() {
 #[test]
 fn fluctuation_gauge_gradient_and_hessian_match_finite_differences() {
     check(Gauge::Fluctuation { pinned: 5 });
+}
+
+#[test]
+fn midedge_system_gradient_and_hessian_match_finite_differences_in_both_gauges() {
+    // Edge unknowns (one per edge, two at the crease column) scattered with the positions,
+    // the crease hinges between the two sides' normals.
+    check_with(Gauge::Folding, BendingModel::Midedge);
+    check_with(Gauge::Fluctuation { pinned: 5 }, BendingModel::Midedge);
 }
 
 #[test]

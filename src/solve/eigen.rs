@@ -10,8 +10,18 @@
 //! ```
 //!
 //! with `H` sparse and symmetric (a stiffness matrix: positive semi-definite with a few
-//! near-zero modes, or slightly indefinite away from equilibrium) and `M` diagonal positive (a
-//! lumped mass). With `M` positive definite the pencil is symmetric-definite: all `lambda` are
+//! near-zero modes, or slightly indefinite away from equilibrium) and `M` diagonal non-negative
+//! (a lumped mass).
+//!
+//! # Massless unknowns
+//!
+//! Some unknowns may carry no mass (the mid-edge normal tilts of the shell, DESIGN §4.2): the
+//! massless-DOF case of structural dynamics. Their eigenvalues are infinite and drop out of
+//! shift-invert (`C` below maps them to zero, `mu = 0`); the finite pairs are unchanged, and
+//! the massless part of each eigenvector is the static response of the rest, recovered as
+//! `v = A^-1 M v / mu = A^-1 M^{1/2} y / mu` (one more solve per accepted pair). The Sturm
+//! count stays valid as long as `H` restricted to the massless unknowns is positive definite
+//! (by the inertia of the Schur complement). With `M` positive definite the pencil is symmetric-definite: all `lambda` are
 //! real and the eigenvectors can be chosen `M`-orthonormal, `V^T M V = I`.
 //!
 //! # Shift-invert
@@ -172,8 +182,8 @@ pub enum EigenError {
     /// settings.
     #[error("bad input: {0}")]
     BadInput(String),
-    /// A lumped mass entry that is zero, negative or not finite.
-    #[error("mass entry {index} is {value}: the lumped mass must be positive and finite")]
+    /// A lumped mass entry that is negative or not finite.
+    #[error("mass entry {index} is {value}: the lumped mass must be non-negative and finite")]
     BadMass {
         /// Index of the entry.
         index: usize,
@@ -244,9 +254,15 @@ pub fn smallest_eigenpairs(
     if let Some((index, &value)) = mass
         .iter()
         .enumerate()
-        .find(|(_, m)| !(m.is_finite() && **m > 0.0))
+        .find(|(_, m)| !(m.is_finite() && **m >= 0.0))
     {
         return Err(EigenError::BadMass { index, value });
+    }
+    let massive = mass.iter().filter(|m| **m > 0.0).count();
+    if k > massive {
+        return Err(EigenError::BadInput(format!(
+            "count {k} above the {massive} unknowns with mass"
+        )));
     }
     if let Some(i) = h_values.iter().position(|v| !v.is_finite()) {
         return Err(EigenError::BadInput(format!("H value {i} is not finite")));
@@ -276,6 +292,7 @@ pub fn smallest_eigenpairs(
         diag_slots,
         h_norm,
         mass_max: mass.iter().fold(0.0f64, |m, v| m.max(*v)),
+        massless: massive < n,
         ldlt,
         shifted: h_values.to_vec(),
         applications: 0,
@@ -285,9 +302,10 @@ pub fn smallest_eigenpairs(
 
     let ratio_scale = {
         let s: f64 = (0..n)
+            .filter(|&i| mass[i] > 0.0)
             .map(|i| h_values[op.diag_slots[i]].abs() / mass[i])
             .sum::<f64>()
-            / n as f64;
+            / massive as f64;
         if s > 0.0 && s.is_finite() { s } else { 1.0 }
     };
     let sigma0 = settings.shift.unwrap_or(-1e-6 * ratio_scale);
@@ -328,6 +346,7 @@ pub fn smallest_eigenpairs(
     let (sigma, shift_retries) = sigma.expect("a shift succeeded or we returned");
 
     let mut lanczos = Lanczos::new(n, settings, sigma);
+    lanczos.massive = mass.iter().map(|m| *m > 0.0).collect();
     let found = lanczos.run(&mut op)?;
     let (first, sturm) = found;
     let mut pairs = EigenPairs {
@@ -360,6 +379,8 @@ struct ShiftInvert<'a> {
     diag_slots: Vec<usize>,
     h_norm: f64,
     mass_max: f64,
+    /// Some unknowns carry no mass.
+    massless: bool,
     ldlt: SparseLdlt,
     shifted: Vec<f64>,
     applications: usize,
@@ -394,7 +415,23 @@ impl ShiftInvert<'_> {
 
     /// The eigenpair of the original problem for a unit vector `y` of the operator's space.
     fn pair(&mut self, y: Vec<f64>) -> Pair {
-        let mut v: Vec<f64> = y.iter().zip(&self.sqrt_mass).map(|(a, s)| a / s).collect();
+        let mut v: Vec<f64> = if self.massless {
+            // v = A^-1 M^{1/2} y / mu, mu = y^T C y (module docs, massless unknowns).
+            let mut w: Vec<f64> = y.iter().zip(&self.sqrt_mass).map(|(a, s)| a * s).collect();
+            self.ldlt
+                .solve_vec(&mut w)
+                .expect("the factorization succeeded before any solve");
+            let mu: f64 = w
+                .iter()
+                .zip(&y)
+                .zip(&self.sqrt_mass)
+                .map(|((a, b), s)| a * b * s)
+                .sum();
+            w.iter_mut().for_each(|a| *a /= mu);
+            w
+        } else {
+            y.iter().zip(&self.sqrt_mass).map(|(a, s)| a / s).collect()
+        };
         let m_norm = v
             .iter()
             .zip(self.mass)
@@ -409,7 +446,9 @@ impl ShiftInvert<'_> {
         for ((hv, m), vi) in self.h_v.iter().zip(self.mass).zip(&v) {
             let r = hv - lambda * m * vi;
             r2 += r * r;
-            bound2 += r * r / m;
+            if *m > 0.0 {
+                bound2 += r * r / m;
+            }
         }
         let denom = (self.h_norm + lambda.abs() * self.mass_max) * norm(&v);
         let residual = if denom > 0.0 { r2.sqrt() / denom } else { 0.0 };
@@ -458,6 +497,8 @@ struct Lanczos<'s> {
     next: Vec<f64>,
     restarts: usize,
     pending_residual: f64,
+    /// Unknowns with mass (start vectors have no massless part: `C` maps it to zero).
+    massive: Vec<bool>,
 }
 
 impl<'s> Lanczos<'s> {
@@ -481,6 +522,7 @@ impl<'s> Lanczos<'s> {
             next: Vec::new(),
             restarts: 0,
             pending_residual: f64::INFINITY,
+            massive: vec![true; n],
         }
     }
 
@@ -495,6 +537,11 @@ impl<'s> Lanczos<'s> {
     fn random_orthogonal(&mut self) -> Option<Vec<f64>> {
         for _ in 0..5 {
             let mut w: Vec<f64> = (0..self.n).map(|_| self.rng.uniform()).collect();
+            for (x, &m) in w.iter_mut().zip(&self.massive) {
+                if !m {
+                    *x = 0.0;
+                }
+            }
             let before = norm(&w);
             orthogonalize(&mut w, &self.locked, &self.basis);
             let after = norm(&w);
@@ -673,7 +720,11 @@ impl<'s> Lanczos<'s> {
 
     /// Sturm count at a gap above the `k`-th found eigenvalue (locked sorted ascending).
     fn sturm(&mut self, op: &mut ShiftInvert<'_>, k: usize) -> Result<SturmOutcome, EigenError> {
-        let scale = op.h_norm / op.mass.iter().fold(f64::INFINITY, |m, v| m.min(*v));
+        let scale = op.h_norm
+            / op.mass
+                .iter()
+                .filter(|m| **m > 0.0)
+                .fold(f64::INFINITY, |m, v| m.min(*v));
         let mut gap = None;
         for j in k..self.locked.len() {
             let (a, b) = (&self.locked[j - 1], &self.locked[j]);
@@ -776,6 +827,7 @@ impl SplitMix {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::linalg::solvers::Solve;
     use rand::{Rng, SeedableRng, rngs::StdRng};
 
     /// A symmetric matrix from (row, col, value) triplets (either triangle, duplicates summed).
@@ -1087,9 +1139,64 @@ mod tests {
     }
 
     #[test]
-    fn zero_or_negative_or_nan_mass_is_a_typed_error() {
+    fn massless_unknowns_give_the_condensed_problem() {
+        // Every third unknown massless: the finite pairs are those of the Schur complement
+        // H_mm - H_m0 H_00^-1 H_0m with M_mm (static condensation), computed densely here.
+        let n = 60;
+        let (p, h) = laplacian_1d(n);
+        let mut mass = random_mass(n, 9);
+        for i in (1..n).step_by(3) {
+            mass[i] = 0.0;
+        }
+        let pairs = smallest_eigenpairs(&p, &h, &mass, &EigenSettings::with_count(5)).unwrap();
+        let mut dense = Mat::<f64>::zeros(n, n);
+        let mut e = vec![0.0; n];
+        let mut col = vec![0.0; n];
+        for j in 0..n {
+            e.fill(0.0);
+            e[j] = 1.0;
+            p.mul_vec(&h, &e, &mut col);
+            for i in 0..n {
+                dense[(i, j)] = col[i];
+            }
+        }
+        let m_idx: Vec<usize> = (0..n).filter(|&i| mass[i] > 0.0).collect();
+        let z_idx: Vec<usize> = (0..n).filter(|&i| mass[i] == 0.0).collect();
+        let sub = |r: &[usize], c: &[usize]| {
+            Mat::<f64>::from_fn(r.len(), c.len(), |i, j| dense[(r[i], c[j])])
+        };
+        let h00 = sub(&z_idx, &z_idx);
+        let h0m = sub(&z_idx, &m_idx);
+        let x = h00.llt(Side::Lower).unwrap().solve(&h0m);
+        let schur = sub(&m_idx, &m_idx) - sub(&m_idx, &z_idx) * &x;
+        let k = Mat::<f64>::from_fn(m_idx.len(), m_idx.len(), |i, j| {
+            schur[(i, j)] / (mass[m_idx[i]] * mass[m_idx[j]]).sqrt()
+        });
+        let eig = k.self_adjoint_eigen(Side::Lower).unwrap();
+        let scale = eig.S().column_vector()[m_idx.len() - 1];
+        for (i, &l) in pairs.values.iter().enumerate() {
+            let want = eig.S().column_vector()[i];
+            assert!((l - want).abs() <= 1e-9 * scale, "pair {i}: {l} vs {want}");
+            // The massless part is the static response: H_00 v_0 + H_0m v_m = 0.
+            let v = &pairs.vectors[i];
+            let mut hv = vec![0.0; n];
+            p.mul_vec(&h, v, &mut hv);
+            let vmax = v.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+            for &z in &z_idx {
+                assert!(
+                    hv[z].abs() <= 1e-8 * scale * vmax,
+                    "pair {i} row {z}: {}",
+                    hv[z]
+                );
+            }
+        }
+        assert!(pairs.sturm.is_some());
+    }
+
+    #[test]
+    fn negative_or_nan_mass_is_a_typed_error() {
         let (p, h) = laplacian_1d(20);
-        for bad in [0.0, -1.0, f64::NAN] {
+        for bad in [-1.0, f64::NAN] {
             let mut mass = vec![1.0; 20];
             mass[7] = bad;
             match smallest_eigenpairs(&p, &h, &mass, &EigenSettings::default()) {

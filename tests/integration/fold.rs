@@ -171,6 +171,25 @@ fn pleat_folds_to_sixty_degrees_without_stretching() {
     assert!(last.strain.max < 1e-6);
 }
 
+/// The same fold with the mid-edge operator: the edge unknowns (free normals at the free
+/// creases) are minimized with the positions in every step and are massless in the crease-mode
+/// eigenproblem; a developable pleat still folds without stretching.
+#[test]
+fn pleat_folds_with_the_midedge_operator() {
+    use foldmat::shell::energy::BendingModel;
+    let p = load("pleat");
+    let (mesh, _) = mesh_pattern(&p).unwrap();
+    let s = FoldSettings {
+        bending: BendingModel::Midedge,
+        ..FoldSettings::default()
+    };
+    let out = fold(&mesh, &p.material, &s, &mut |_, _| true).unwrap();
+    let last = out.last_step();
+    assert!(last.fold_magnitude_deg >= 60.0 - 0.05);
+    assert!(last.strain.max < 1e-6, "{:e}", last.strain.max);
+    assert_eq!(out.last_state().edges.len(), 2 * mesh.edges.len());
+}
+
 #[test]
 fn observer_can_cancel_a_fold() {
     let p = load("pleat");
