@@ -67,3 +67,52 @@ fn hand_folded_pleat_zigzag_homogenizes_with_zero_coupling_and_soft_cross_pleat_
         a[1][1]
     );
 }
+
+/// A straight pleat with physical hinge creases against the closed form of a zigzag of
+/// Euler-Bernoulli strips joined by rotational springs.
+///
+/// The zigzag: strips of length s = L/2 inclined at +-beta (beta = fold / 2) to x, joined by
+/// crease hinges of stiffness kappa per unit length [N m/(m rad)]. Pulled across the pleats by
+/// N per unit length (with eps_yy = gamma = 0, the definition of A11, so every strip is in
+/// cylindrical bending: plate modulus D = E h^3/(12(1-nu^2)) and plane-strain stretching
+/// modulus A_s = E h/(1-nu^2)), each strip carries the axial force N cos(beta) and, by the
+/// centrosymmetry of every strip about its midpoint, the moment M(t) = N t sin(beta) at arc
+/// length t from its midpoint: zero there, N (s/2) sin(beta) at its creases. The complementary
+/// energy of one strip (one crease per strip) is
+///
+/// U = N^2 sin^2(beta) s^3 / (24 D) + N^2 cos^2(beta) s / (2 A_s) + N^2 s^2 sin^2(beta) / (8 kappa),
+///
+/// and the period (two strips, length 2 s cos(beta)) stretches by 4 U / N, so
+///
+/// A11 = cos(beta) / ( s^2 sin^2(beta) / (12 D) + cos^2(beta) / A_s + s sin^2(beta) / (4 kappa) ).
+///
+/// Shear deformation of the strips is neglected (Kirchhoff, h/s = 0.015). The mid-edge
+/// operator's constant curvature per triangle represents the linear moment with a relative
+/// bending-energy error of order 1 / m^2 for m elements per strip: m = 16 here. Measured:
+/// -1.90 %, -0.48 %, -0.12 % at n = 16, 32, 64 (second order; the non-conforming mid-edge
+/// element errs on the soft side).
+#[test]
+fn straight_pleat_with_hinge_creases_matches_the_zigzag_of_strips_and_springs() {
+    let (l, fold_deg, n) = (0.02, 60.0, 32);
+    let state = pleat_zigzag(l, fold_deg, n).unwrap();
+    let m = state.material;
+    let h = homogenize(
+        &state.mesh,
+        &m,
+        &state.config,
+        &HomogenizeSettings::default(),
+    )
+    .unwrap();
+    let a11 = h.stiffness.a()[0][0];
+    let beta = 0.5 * f64::to_radians(fold_deg);
+    let (s, d, kappa) = (0.5 * l, m.bending_modulus(), m.crease_hinge_stiffness());
+    let a_s = m.youngs_modulus * m.thickness / (1.0 - m.poisson_ratio.powi(2));
+    let (sb, cb) = beta.sin_cos();
+    let compliance = s * s * sb * sb / (12.0 * d) + cb * cb / a_s + s * sb * sb / (4.0 * kappa);
+    let want = cb / compliance;
+    println!(
+        "pleat A11 = {a11:.6} N/m, closed form {want:.6} N/m ({:+.3} %)",
+        100.0 * (a11 / want - 1.0)
+    );
+    assert!((a11 / want - 1.0).abs() < 0.01, "{a11} vs {want}");
+}
