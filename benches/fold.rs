@@ -1,7 +1,7 @@
-//! Folding speed: per-step time and Newton iterations at ~1k and ~20k vertices, and the ratio
-//! of a Newton iteration to its floor (one numeric factorization + one solve of the same
-//! Hessian). `cargo bench --bench fold` (prints a table; asserts nothing).
-//! `FOLDMAT_BENCH_QUICK=1` skips the ~20k-vertex cases.
+//! Folding speed: per-step time and Newton iterations at ~1k and ~5k vertices (and ~20k) with
+//! each bending operator, and the ratio of a Newton iteration to its floor (one numeric
+//! factorization + one solve of the same Hessian). `cargo bench --bench fold` (prints a table;
+//! asserts nothing). `FOLDMAT_BENCH_QUICK=1` skips the ~20k-vertex cases.
 //!
 //! With `--features rerun` it then measures the cost of logging: one fold trajectory of
 //! `patterns/miura.toml` (its own mesh, default settings) without logging and with every step
@@ -16,7 +16,7 @@ use foldmat::mesh::mesh_pattern;
 use foldmat::pattern::Pattern;
 use foldmat::shell::Order;
 use foldmat::shell::dofs::Gauge;
-use foldmat::shell::energy::{CreaseModel, ShellEnergy, ShellSystem};
+use foldmat::shell::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
 use foldmat::solve::SparseLdlt;
 
 fn main() {
@@ -33,14 +33,22 @@ fn main() {
 
 fn speed_table(quick: bool) {
     println!(
-        "| pattern | vertices | steps | mean step s | Newton its/step | factor+solve s (floor) | iteration / floor | trajectory s |"
+        "| pattern | bending | vertices | unknowns | steps | mean step s | Newton its/step | factor+solve s (floor) | iteration / floor | trajectory s |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
-    let mut cases = vec![("miura", 7.8e-4), ("curved-pleat", 8.5e-4)];
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut sizes = vec![
+        ("miura", 7.8e-4),
+        ("curved-pleat", 8.5e-4),
+        ("miura", 3.5e-4),
+        ("curved-pleat", 3.8e-4),
+    ];
     if !quick {
-        cases.extend([("miura", 1.7e-4), ("curved-pleat", 1.9e-4)]);
+        sizes.extend([("miura", 1.7e-4), ("curved-pleat", 1.9e-4)]);
     }
-    for (name, edge) in cases {
+    let cases = sizes
+        .into_iter()
+        .flat_map(|(n, e)| [(n, e, BendingModel::Paper), (n, e, BendingModel::Midedge)]);
+    for (name, edge, bending) in cases {
         let mut p = Pattern::load(format!(
             "{}/patterns/{name}.toml",
             env!("CARGO_MANIFEST_DIR")
@@ -48,7 +56,10 @@ fn speed_table(quick: bool) {
         .unwrap();
         p.mesh.target_edge_length = edge;
         let (mesh, q) = mesh_pattern(&p).unwrap();
-        let settings = FoldSettings::default();
+        let settings = FoldSettings {
+            bending,
+            ..FoldSettings::default()
+        };
         let out = fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
         let steps = out.steps.len() - 1;
         let step_s: f64 = out.steps[1..].iter().map(|s| s.time_s).sum::<f64>() / steps as f64;
@@ -59,10 +70,11 @@ fn speed_table(quick: bool) {
             / steps as f64;
         // The floor: one numeric factorization and one solve of the folding Hessian at the
         // last state (best of 3).
-        let energy = ShellEnergy::new(
+        let energy = ShellEnergy::with_bending(
             &mesh,
             p.material,
             CreaseModel::Hinge { stiffness: 0.0 },
+            bending,
             None,
         )
         .unwrap();
@@ -90,7 +102,8 @@ fn speed_table(quick: bool) {
             floor = floor.min(t.elapsed().as_secs_f64());
         }
         println!(
-            "| {name} | {} | {steps} | {step_s:.4} | {its:.2} | {floor:.4} | {:.2} | {:.2} |",
+            "| {name} | {} | {} | {n} | {steps} | {step_s:.4} | {its:.2} | {floor:.4} | {:.2} | {:.2} |",
+            bending.name(),
             q.vertices,
             step_s / its / floor,
             out.time_s

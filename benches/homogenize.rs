@@ -1,5 +1,6 @@
-//! Meshing + homogenization timings at ~1k and ~20k vertices, the share spent in numeric
-//! factorization, and the flat sheet's D error against mesh size (speed against error).
+//! Meshing + homogenization timings at ~1k and ~5k vertices with each bending operator, the
+//! share spent in numeric factorization, and the flat sheet's D error against mesh size with
+//! each operator (speed against error).
 //!
 //! `cargo bench --bench homogenize` (prints tables; asserts nothing).
 
@@ -10,6 +11,14 @@ use foldmat::homogenize::{HomogenizeSettings, homogenize};
 use foldmat::mesh::mesh_pattern;
 use foldmat::pattern::Pattern;
 use foldmat::shell::config::CellConfig;
+use foldmat::shell::energy::BendingModel;
+
+fn settings(bending: BendingModel) -> HomogenizeSettings {
+    HomogenizeSettings {
+        bending,
+        ..HomogenizeSettings::default()
+    }
+}
 
 fn pattern(name: &str, edge: f64) -> Pattern {
     let mut p = Pattern::load(format!(
@@ -25,14 +34,18 @@ fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     println!("## Meshing + homogenization (flat state), best of 3");
     println!(
-        "| pattern | vertices | unknowns | nnz(L) | mesh s | homogenize s | relax s | symbolic s | factorize s | solves s | factorize share |"
+        "| pattern | bending | vertices | unknowns | nnz(L) | mesh s | homogenize s | relax s | symbolic s | factorize s | solves s | factorize share |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    for (name, edge) in [
-        ("flat", 8.5e-4),
-        ("miura", 7.8e-4),
-        ("flat", 1.9e-4),
-        ("miura", 1.7e-4),
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (name, edge, bending) in [
+        ("flat", 8.5e-4, BendingModel::Paper),
+        ("flat", 8.5e-4, BendingModel::Midedge),
+        ("miura", 7.8e-4, BendingModel::Paper),
+        ("miura", 7.8e-4, BendingModel::Midedge),
+        ("flat", 3.8e-4, BendingModel::Paper),
+        ("flat", 3.8e-4, BendingModel::Midedge),
+        ("miura", 3.5e-4, BendingModel::Paper),
+        ("miura", 3.5e-4, BendingModel::Midedge),
     ] {
         let p = pattern(name, edge);
         let mut best: Option<(f64, foldmat::homogenize::Homogenized, usize)> = None;
@@ -44,7 +57,7 @@ fn main() {
                 &mesh,
                 &p.material,
                 &CellConfig::flat(&mesh),
-                &HomogenizeSettings::default(),
+                &settings(bending),
             )
             .unwrap();
             if best
@@ -57,7 +70,8 @@ fn main() {
         let (mesh_s, h, n) = best.unwrap();
         let t = &h.timings;
         println!(
-            "| {name} | {n} | {} | {} | {mesh_s:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0} % |",
+            "| {name} | {} | {n} | {} | {} | {mesh_s:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.0} % |",
+            bending.name(),
             h.fluctuation_unknowns,
             h.factor_nnz,
             t.total,
@@ -69,13 +83,16 @@ fn main() {
         );
     }
 
-    println!("\n## Flat sheet: D error of the paper's bending operator on Delaunay meshes");
-    println!("| vertices | time s | D11 err | D22 err | D12 err | D33 (twist) err |");
-    println!("|---|---|---|---|---|---|");
+    println!("\n## Flat sheet: D error of each bending operator on Delaunay meshes");
+    println!("| bending | vertices | time s | D11 err | D22 err | D12 err | D33 (twist) err |");
+    println!("|---|---|---|---|---|---|---|");
     let m = Material::default();
     let d0 = m.bending_modulus();
     let nu = m.poisson_ratio;
-    for edge in [2e-3, 1e-3, 5e-4, 2.5e-4] {
+    for (edge, bending) in [2e-3, 1e-3, 5e-4]
+        .into_iter()
+        .flat_map(|e| [(e, BendingModel::Paper), (e, BendingModel::Midedge)])
+    {
         let p = pattern("flat", edge);
         let t = Instant::now();
         let (mesh, q) = mesh_pattern(&p).unwrap();
@@ -83,13 +100,14 @@ fn main() {
             &mesh,
             &p.material,
             &CellConfig::flat(&mesh),
-            &HomogenizeSettings::default(),
+            &settings(bending),
         )
         .unwrap();
         let s = t.elapsed().as_secs_f64();
         let d = h.stiffness.d();
         println!(
-            "| {} | {s:.3} | {:+.3} | {:+.3} | {:+.3} | {:+.3} |",
+            "| {} | {} | {s:.3} | {:+.2e} | {:+.2e} | {:+.2e} | {:+.2e} |",
+            bending.name(),
             q.vertices,
             d[0][0] / d0 - 1.0,
             d[1][1] / d0 - 1.0,
