@@ -2,9 +2,10 @@
 //! `RunSettings::default()`, so flags and the library cannot disagree.
 
 use foldmat::fold::{FoldMethod, FoldSettings};
-use foldmat::homogenize::{HomogenizeSettings, PlasticReset};
+use foldmat::homogenize::{HomogenizeSettings, PlasticReset, ResetCreaseModel};
 use foldmat::pipeline::RunSettings;
 use foldmat::pipeline::estimate::Quality;
+use foldmat::shell::energy::BendingModel;
 
 /// Mesh-size overrides (applied to a copy of the pattern, never written into its file).
 #[derive(clap::Args, Debug, Clone, Default)]
@@ -44,6 +45,10 @@ pub struct FoldArgs {
     /// Step size s of d_beta = s |c|^2 (about s mrad of crease angle per step).
     #[arg(long, default_value_t = FoldSettings::default().step_scale)]
     pub step_scale: f64,
+    /// Bending operator while folding: `midedge` (edge-normal unknowns, exact plate bending on
+    /// any mesh) or `paper` (the paper's eq. 2).
+    #[arg(long, value_enum, default_value_t = FoldSettings::default().bending)]
+    pub fold_bending: BendingModel,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -59,6 +64,7 @@ impl FoldArgs {
         f.mode_count = self.modes;
         f.method = self.method;
         f.step_scale = self.step_scale;
+        f.bending = self.fold_bending;
     }
 }
 
@@ -78,6 +84,15 @@ pub struct HomogenizeArgs {
     /// Same as `--reset full`.
     #[arg(long, conflicts_with = "reset")]
     pub full_reset: bool,
+    /// Creases after the plastic reset: `hinge` (physical rotational spring, kappa from the
+    /// pattern's material, mesh independent) or `paper` (the paper's material-default crease,
+    /// which stiffens as the mesh is refined).
+    #[arg(long, value_enum, default_value_t = HomogenizeSettings::default().crease_model)]
+    pub crease_model: ResetCreaseModel,
+    /// Bending operator of the relaxation and of K: `midedge` (edge-normal unknowns; D exact
+    /// on any mesh of a flat sheet) or `paper` (the paper's eq. 2, biased on Delaunay meshes).
+    #[arg(long, value_enum, default_value_t = HomogenizeSettings::default().bending)]
+    pub bending: BendingModel,
 }
 
 impl HomogenizeArgs {
@@ -88,6 +103,8 @@ impl HomogenizeArgs {
         } else {
             self.reset
         };
+        s.homogenize.crease_model = self.crease_model;
+        s.homogenize.bending = self.bending;
     }
 }
 

@@ -8,13 +8,21 @@ use rand::{Rng, SeedableRng};
 use super::Order;
 use super::config::CellConfig;
 use super::dofs::Gauge;
-use super::energy::{CreaseModel, ShellEnergy, ShellSystem};
+use super::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
 use crate::mesh::{Corner, CreaseTag, PeriodicMesh};
 use crate::pattern::Assignment;
 use crate::pattern::lattice::Lattice;
 use crate::pattern::material::Material;
 
 fn perturbed_system(gauge: Gauge, seed: u64) -> (ShellSystem, CellConfig) {
+    perturbed_system_with(gauge, seed, BendingModel::Paper)
+}
+
+fn perturbed_system_with(
+    gauge: Gauge,
+    seed: u64,
+    bending: BendingModel,
+) -> (ShellSystem, CellConfig) {
     let lattice = Lattice {
         a: DVec2::new(0.01, 0.0),
         b: DVec2::new(0.003, 0.012),
@@ -46,18 +54,28 @@ fn perturbed_system(gauge: Gauge, seed: u64) -> (ShellSystem, CellConfig) {
     }
     config.ta = DVec3::new(0.0098, 0.0, 0.0);
     config.tb = DVec3::new(0.0031, 0.0118, 0.0);
-    let energy = ShellEnergy::new(
+    let energy = ShellEnergy::with_bending(
         &mesh,
         Material::default(),
         CreaseModel::Hinge { stiffness: 0.05 },
+        bending,
         None,
     )
     .unwrap();
+    if bending == BendingModel::Midedge {
+        config.edges = (0..2 * mesh.edges.len())
+            .map(|_| rng.random_range(-0.2..0.2))
+            .collect();
+    }
     (ShellSystem::new(energy, &mesh, gauge), config)
 }
 
 fn check(gauge: Gauge) {
-    let (mut sys, config) = perturbed_system(gauge, 7);
+    check_with(gauge, BendingModel::Paper)
+}
+
+fn check_with(gauge: Gauge, bending: BendingModel) {
+    let (mut sys, config) = perturbed_system_with(gauge, 7, bending);
     let n = sys.dofs().len();
     let mut g = vec![0.0; n];
     let mut h = vec![0.0; sys.pattern().nnz()];
@@ -119,6 +137,14 @@ fn fluctuation_gauge_gradient_and_hessian_match_finite_differences() {
 }
 
 #[test]
+fn midedge_system_gradient_and_hessian_match_finite_differences_in_both_gauges() {
+    // Edge unknowns (one per edge, two at the crease column) scattered with the positions,
+    // the crease hinges between the two sides' normals.
+    check_with(Gauge::Folding, BendingModel::Midedge);
+    check_with(Gauge::Fluctuation { pinned: 5 }, BendingModel::Midedge);
+}
+
+#[test]
 fn energy_is_invariant_to_rigid_motions_of_the_whole_cell() {
     let (mut sys, config) = perturbed_system(Gauge::Folding, 3);
     let e0 = sys
@@ -131,6 +157,7 @@ fn energy_is_invariant_to_rigid_motions_of_the_whole_cell() {
         positions: config.positions.iter().map(|&p| q * p + shift).collect(),
         ta: q * config.ta,
         tb: q * config.tb,
+        edges: config.edges.clone(),
     };
     let e1 = sys
         .evaluate(&moved, Order::Energy, &mut [], None)
@@ -139,4 +166,41 @@ fn energy_is_invariant_to_rigid_motions_of_the_whole_cell() {
     // Relative tolerance: the energy is a difference of O(1)-scaled lengths, so round-off of
     // coordinates of size ~2 m against strains ~1e-2 limits agreement to about 1e-9.
     assert!((e1 - e0).abs() <= 1e-8 * e0, "{e0} vs {e1}");
+}
+
+#[test]
+fn physical_hinges_take_the_crease_override_or_the_material_kappa() {
+    let (sys, _) = perturbed_system(Gauge::Folding, 1);
+    let mut mesh = PeriodicMesh::regular(
+        Lattice {
+            a: DVec2::new(0.01, 0.0),
+            b: DVec2::new(0.003, 0.012),
+        },
+        4,
+        4,
+    )
+    .unwrap();
+    let n_hinges = sys.energy().hinge_elements().0.len();
+    assert_eq!(n_hinges, 4);
+    // Re-tag: the first two edges of the column belong to crease 0, the others to crease 1.
+    let (_, _, edges) = sys.energy().hinge_elements();
+    for (k, &e) in edges.iter().enumerate() {
+        mesh.edges[e as usize].crease = Some(CreaseTag {
+            crease: (k / 2) as u32,
+            assignment: Assignment::Valley,
+        });
+    }
+    mesh.crease_stiffness = vec![Some(0.25), None];
+    let m = Material::default();
+    let energy = ShellEnergy::new(&mesh, m, CreaseModel::Physical, None).unwrap();
+    let (rest, _, edges) = energy.hinge_elements();
+    for (h, &e) in rest.iter().zip(edges) {
+        let crease = mesh.edges[e as usize].crease.unwrap().crease;
+        let want = if crease == 0 {
+            0.25
+        } else {
+            m.crease_hinge_stiffness()
+        };
+        assert_eq!(h.stiffness, want, "edge {e}");
+    }
 }
