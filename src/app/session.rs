@@ -928,6 +928,12 @@ impl Session {
             return;
         }
         let mut settings = self.state.run_settings();
+        // Refine from the preview's mesh size up (not from a coarser start).
+        settings.mesh.edge_length = Some(
+            self.state
+                .edge_length_override
+                .unwrap_or(self.state.pattern.mesh.target_edge_length),
+        );
         settings.fold.target_magnitude_deg = last.fold_magnitude_deg;
         settings.accuracy.estimate = true;
         settings.accuracy.tolerance = Some(q.tolerance());
