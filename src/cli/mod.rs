@@ -22,6 +22,7 @@ use clap::{Parser, Subcommand};
 use fold_cmd::RerunArgs;
 use foldmat::pipeline::RunSettings;
 use foldmat::pipeline::convergence::StudySettings;
+use foldmat::shell::energy::BendingModel;
 use settings_args::{AccuracyArgs, FoldArgs, HomogenizeArgs, MeshArgs, default_magnitude};
 
 /// foldmat: fold periodic origami crease patterns and homogenize them into plate stiffness.
@@ -174,6 +175,10 @@ enum Command {
         /// Edge length of the coarsest mesh \[m\] (default: the pattern's, or --edge-length).
         #[arg(long, value_name = "METRES")]
         coarsest_edge: Option<f64>,
+        /// Run the study twice, with the mid-edge and with the paper's bending operator (each
+        /// for the fold and for K), on one plot.
+        #[arg(long)]
+        compare_bending: bool,
         #[command(flatten)]
         fold: FoldArgs,
         #[command(flatten)]
@@ -314,21 +319,42 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             magnitude,
             levels,
             coarsest_edge,
+            compare_bending,
             fold,
             mesh,
             homogenize,
             out,
         } => {
-            let s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            let mut s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            // A study is of K's discretization error: no per-level error estimate.
+            s.accuracy.estimate = false;
             let study = StudySettings {
                 levels,
                 coarsest_edge_length: coarsest_edge,
                 ..StudySettings::default()
             };
-            let runs = [converge_cmd::Labelled {
-                label: "default".into(),
-                settings: s,
-            }];
+            let with = |b: BendingModel| {
+                let mut s = s.clone();
+                s.fold.bending = b;
+                s.homogenize.bending = b;
+                s
+            };
+            let runs = if compare_bending {
+                vec![
+                    converge_cmd::Labelled {
+                        label: "mid-edge".into(),
+                        settings: with(BendingModel::Midedge),
+                    },
+                    converge_cmd::Labelled {
+                        label: "paper".into(),
+                        settings: with(BendingModel::Paper),
+                    },
+                ]
+            } else {
+                let label = format!("fold {:?}, K {:?}", s.fold.bending, s.homogenize.bending)
+                    .to_lowercase();
+                vec![converge_cmd::Labelled { label, settings: s }]
+            };
             converge_cmd::run(&pattern, &runs, &study, fold.quiet, &out)
         }
         Command::Analyze {
