@@ -53,7 +53,10 @@ pub fn json_fields(r: &Report, into: &mut Value) {
     };
 }
 
-pub fn text(r: &Report) -> String {
+/// The summary as text; stiffness extremes with `digits` significant digits (what K's error
+/// estimate leaves meaningful; at most 5).
+pub fn text(r: &Report, digits: usize) -> String {
+    let p = digits.clamp(1, 5) - 1;
     let a = &r.analysis;
     let s = &a.summary;
     let class = |sym: &foldmat::analysis::symmetry::SymmetryReport| match sym.principal_angle_deg {
@@ -72,14 +75,14 @@ pub fn text(r: &Report) -> String {
     };
     let mut out = String::new();
     out += &format!(
-        "membrane stiffness: max {:.4e} N/m at {:.1} deg, min {:.4e} N/m at {:.1} deg\n",
+        "membrane stiffness: max {:.p$e} N/m at {:.1} deg, min {:.p$e} N/m at {:.1} deg\n",
         s.membrane_stiffness_max.value,
         s.membrane_stiffness_max.alpha_deg,
         s.membrane_stiffness_min.value,
         s.membrane_stiffness_min.alpha_deg
     );
     out += &format!(
-        "bending stiffness:  max {:.4e} N m at {:.1} deg, min {:.4e} N m at {:.1} deg\n",
+        "bending stiffness:  max {:.p$e} N m at {:.1} deg, min {:.p$e} N m at {:.1} deg\n",
         s.bending_stiffness_max.value,
         s.bending_stiffness_max.alpha_deg,
         s.bending_stiffness_min.value,

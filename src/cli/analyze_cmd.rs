@@ -92,7 +92,7 @@ pub fn run(
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!("{}", input.display());
-        print!("{}", text(&report));
+        print!("{}", text(&report, 5));
         if let Some(p) = plot_path {
             println!("wrote {}", p.display());
         }

@@ -214,7 +214,13 @@ fn run_logged(
             stiffness_text(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy)
         );
         if let Ok(report) = &analysis {
-            print!("{}", text(report));
+            print!(
+                "{}",
+                text(
+                    report,
+                    accuracy.estimate.map_or(5, |e| e.significant_digits())
+                )
+            );
             if let Some(p) = plot_path {
                 println!("wrote {}", p.display());
             }
