@@ -234,6 +234,9 @@ pub struct Level {
     pub readings: Readings,
     /// Error of K against the study's reference.
     pub error: BlockErrors,
+    /// What a run on this mesh would estimate as its error (from the level before it, as
+    /// [`super::estimate`] does; `None` on the coarsest level): compare with `error.k`.
+    pub estimated_error: Option<f64>,
     /// Errors of the readings against the reference's.
     pub readings_error: Readings,
 }
@@ -327,6 +330,7 @@ pub fn study(
             stiffness: h_result.stiffness,
             readings: Readings::of(&h_result.stiffness, &s),
             error: BlockErrors::default(),
+            estimated_error: None,
             readings_error: Readings::default(),
         });
         progress(i);
@@ -348,6 +352,15 @@ pub fn study(
     for l in &mut levels {
         l.error = BlockErrors::between(&l.stiffness, &reference.stiffness);
         l.readings_error = l.readings.errors(&reference.readings);
+    }
+    for i in 1..n {
+        let (c, f) = (&levels[i - 1], &levels[i]);
+        let e = super::estimate::estimate_between(
+            (&f.stiffness, f.vertices, f.edge_length),
+            (&c.stiffness, c.vertices, c.edge_length, c.fold),
+            settings.accuracy.assumed_order,
+        );
+        levels[i].estimated_error = Some(e.relative.k);
     }
     Ok(Study {
         pattern: pattern.name.clone(),
