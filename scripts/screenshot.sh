@@ -12,7 +12,9 @@
 #
 # Usage: scripts/screenshot.sh [PATTERN] [OUT.png] [FOLD_STEPS] [EDGE_LENGTH_M]
 #   env: FOLDMAT_BIN (default: cargo run --release), DISPLAY_NUM (default 99),
-#        WGPU_BACKEND (e.g. gl; default: let wgpu choose, Vulkan on lavapipe)
+#        WGPU_BACKEND (e.g. gl; default: let wgpu choose, Vulkan on lavapipe),
+#        REFINE (preview|standard|fine: the background refinement the screenshot waits for;
+#        "off": the preview plots only; default standard)
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
@@ -43,6 +45,10 @@ done
 export DISPLAY=":$display_num"
 
 args=(view "$pattern" --fold-steps "$steps" --screenshot "$out" --exit --frame-log --size 1600x1000)
+case "${REFINE:-standard}" in
+    off) args+=(--no-refine) ;;
+    *) args+=(--refine "${REFINE:-standard}") ;;
+esac
 if [ -n "$edge" ]; then
     args+=(--edge-length "$edge")
 fi

@@ -24,8 +24,12 @@ pub struct ViewArgs {
     /// Exit after the screenshot.
     #[arg(long)]
     pub exit: bool,
-    /// Do not refine finished folds in the background (the plots stay the interactive
-    /// preview; a scripted screenshot is then taken without waiting for the refinement).
+    /// Accuracy a finished fold is refined to in the background (the plots then switch to the
+    /// refined result): preview 10 %, standard 3 %, fine 1 % of K. A scripted screenshot waits
+    /// for the refinement.
+    #[arg(long, value_enum, default_value_t = foldmat::pipeline::estimate::Quality::Standard, conflicts_with = "no_refine")]
+    pub refine: foldmat::pipeline::estimate::Quality,
+    /// Do not refine finished folds (the plots stay the interactive preview).
     #[arg(long)]
     pub no_refine: bool,
     /// Log frame times to stderr once a second.
@@ -45,7 +49,7 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
         fold_steps: args.fold_steps,
         screenshot: args.screenshot.clone(),
         exit: args.exit,
-        no_refine: args.no_refine,
+        refine: (!args.no_refine).then_some(args.refine),
         frame_log: args.frame_log || args.screenshot.is_some(),
         size,
         family: args.family.clone(),

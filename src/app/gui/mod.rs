@@ -32,8 +32,8 @@ pub struct ViewOptions {
     pub edge_length: Option<f64>,
     /// Fold this many steps at start-up (scripted runs).
     pub fold_steps: Option<usize>,
-    /// Do not refine finished folds in the background.
-    pub no_refine: bool,
+    /// The accuracy finished folds are refined to in the background (`None`: off).
+    pub refine: Option<crate::pipeline::estimate::Quality>,
     /// Save a screenshot here once the fold and its analysis are shown.
     pub screenshot: Option<PathBuf>,
     /// Exit after the screenshot.
@@ -117,9 +117,7 @@ pub fn run(opts: ViewOptions) -> Result<(), String> {
         }
         (None, None) => Session::new(super::State::new(empty_pattern(), None)),
     };
-    if opts.no_refine {
-        session.apply(Command::SetQuality(None));
-    }
+    session.apply(Command::SetQuality(opts.refine));
     if opts.screenshot.is_some() && opts.exit {
         // A scripted run must not leave autosaves behind.
         session.autosave_enabled = false;
