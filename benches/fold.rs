@@ -11,9 +11,8 @@
 
 use std::time::Instant;
 
-use foldmat::fold::{FoldSettings, fold};
-use foldmat::mesh::mesh_pattern;
 use foldmat::pattern::Pattern;
+use foldmat::pipeline::{self, RunSettings};
 use foldmat::shell::Order;
 use foldmat::shell::dofs::Gauge;
 use foldmat::shell::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
@@ -49,18 +48,17 @@ fn speed_table(quick: bool) {
         .into_iter()
         .flat_map(|(n, e)| [(n, e, BendingModel::Paper), (n, e, BendingModel::Midedge)]);
     for (name, edge, bending) in cases {
-        let mut p = Pattern::load(format!(
+        let p = Pattern::load(format!(
             "{}/patterns/{name}.toml",
             env!("CARGO_MANIFEST_DIR")
         ))
         .unwrap();
-        p.mesh.target_edge_length = edge;
-        let (mesh, q) = mesh_pattern(&p).unwrap();
-        let settings = FoldSettings {
-            bending,
-            ..FoldSettings::default()
-        };
-        let out = fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
+        let mut settings = RunSettings::default();
+        settings.mesh.edge_length = Some(edge);
+        settings.fold.bending = bending;
+        let m = pipeline::mesh(&p, &settings).unwrap();
+        let (mesh, q) = (m.mesh, m.quality);
+        let out = pipeline::fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
         let steps = out.steps.len() - 1;
         let step_s: f64 = out.steps[1..].iter().map(|s| s.time_s).sum::<f64>() / steps as f64;
         let its: f64 = out.steps[1..]
@@ -122,19 +120,20 @@ fn logging_overhead() {
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap();
-    let (mesh, q) = mesh_pattern(&p).unwrap();
-    let settings = FoldSettings::default();
+    let settings = RunSettings::default();
+    let m = pipeline::mesh(&p, &settings).unwrap();
+    let (mesh, q) = (m.mesh, m.quality);
     let rrd = std::env::temp_dir().join(format!("foldmat-bench-log-{}.rrd", std::process::id()));
     println!(
         "\nlogging overhead: miura.toml, {} vertices, one trajectory to {} deg",
-        q.vertices, settings.target_magnitude_deg
+        q.vertices, settings.fold.target_magnitude_deg
     );
     println!("| round | logging | steps | fold s | in log_step s | finish s | total s |");
     println!("|---|---|---|---|---|---|---|");
     let (mut plain, mut logged) = (f64::INFINITY, f64::INFINITY);
     for round in 0..3 {
         let t = Instant::now();
-        let out = fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
+        let out = pipeline::fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
         let a = t.elapsed().as_secs_f64();
         println!(
             "| {round} | off | {} | {a:.3} | - | - | {a:.3} |",
@@ -148,7 +147,7 @@ fn logging_overhead() {
         log.log_pattern(&p);
         let rest = membrane_rest(&mesh).unwrap();
         let mut in_log = 0.0;
-        let out = fold(&mesh, &p.material, &settings, &mut |step, config| {
+        let out = pipeline::fold(&mesh, &p.material, &settings, &mut |step, config| {
             let t = Instant::now();
             log.log_step(step, &mesh, config, &rest);
             in_log += t.elapsed().as_secs_f64();

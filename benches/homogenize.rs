@@ -7,27 +7,25 @@
 use std::time::Instant;
 
 use foldmat::Material;
-use foldmat::homogenize::{HomogenizeSettings, homogenize};
-use foldmat::mesh::mesh_pattern;
 use foldmat::pattern::Pattern;
+use foldmat::pipeline::{self, RunSettings};
 use foldmat::shell::config::CellConfig;
 use foldmat::shell::energy::BendingModel;
 
-fn settings(bending: BendingModel) -> HomogenizeSettings {
-    HomogenizeSettings {
-        bending,
-        ..HomogenizeSettings::default()
-    }
+/// The run settings of one case: the defaults with this bending operator and edge length.
+fn settings(bending: BendingModel, edge: f64) -> RunSettings {
+    let mut s = RunSettings::default();
+    s.homogenize.bending = bending;
+    s.mesh.edge_length = Some(edge);
+    s
 }
 
-fn pattern(name: &str, edge: f64) -> Pattern {
-    let mut p = Pattern::load(format!(
+fn pattern(name: &str) -> Pattern {
+    Pattern::load(format!(
         "{}/patterns/{name}.toml",
         env!("CARGO_MANIFEST_DIR")
     ))
-    .unwrap();
-    p.mesh.target_edge_length = edge;
-    p
+    .unwrap()
 }
 
 fn main() {
@@ -47,19 +45,12 @@ fn main() {
         ("miura", 3.5e-4, BendingModel::Paper),
         ("miura", 3.5e-4, BendingModel::Midedge),
     ] {
-        let p = pattern(name, edge);
+        let (p, s) = (pattern(name), settings(bending, edge));
         let mut best: Option<(f64, foldmat::homogenize::Homogenized, usize)> = None;
         for _ in 0..3 {
-            let t = Instant::now();
-            let (mesh, q) = mesh_pattern(&p).unwrap();
-            let mesh_s = t.elapsed().as_secs_f64();
-            let h = homogenize(
-                &mesh,
-                &p.material,
-                &CellConfig::flat(&mesh),
-                &settings(bending),
-            )
-            .unwrap();
+            let m = pipeline::mesh(&p, &s).unwrap();
+            let (mesh, q, mesh_s) = (m.mesh, m.quality, m.time_s);
+            let h = pipeline::homogenize(&mesh, &p.material, &CellConfig::flat(&mesh), &s).unwrap();
             if best
                 .as_ref()
                 .is_none_or(|b| h.timings.total + mesh_s < b.0 + b.1.timings.total)
@@ -93,16 +84,11 @@ fn main() {
         .into_iter()
         .flat_map(|e| [(e, BendingModel::Paper), (e, BendingModel::Midedge)])
     {
-        let p = pattern("flat", edge);
+        let (p, s) = (pattern("flat"), settings(bending, edge));
         let t = Instant::now();
-        let (mesh, q) = mesh_pattern(&p).unwrap();
-        let h = homogenize(
-            &mesh,
-            &p.material,
-            &CellConfig::flat(&mesh),
-            &settings(bending),
-        )
-        .unwrap();
+        let m = pipeline::mesh(&p, &s).unwrap();
+        let (mesh, q) = (m.mesh, m.quality);
+        let h = pipeline::homogenize(&mesh, &p.material, &CellConfig::flat(&mesh), &s).unwrap();
         let s = t.elapsed().as_secs_f64();
         let d = h.stiffness.d();
         println!(
