@@ -204,3 +204,15 @@ fn physical_hinges_take_the_crease_override_or_the_material_kappa() {
         assert_eq!(h.stiffness, want, "edge {e}");
     }
 }
+
+#[test]
+fn cell_states_written_before_edge_unknowns_still_load() {
+    let old = r#"{"positions": [[0.0, 0.0, 0.0], [0.001, 0.0, 0.0]],
+                  "ta": [0.01, 0.0, 0.0], "tb": [0.0, 0.01, 0.0]}"#;
+    let c: CellConfig = serde_json::from_str(old).unwrap();
+    assert!(c.edges.is_empty());
+    assert_eq!(c.edge(7), 0.0);
+    // And an empty edge list is not written, so such files stay as they were.
+    let text = serde_json::to_string(&c).unwrap();
+    assert!(!text.contains("edges"), "{text}");
+}
