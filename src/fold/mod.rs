@@ -63,9 +63,12 @@ pub struct FoldSettings {
     pub crease_stiffness: f64,
     /// The facets' bending operator while folding. With mid-edge the edge unknowns are
     /// minimized with the positions in every step and the crease modes are computed with them
-    /// massless. The default stays the paper's operator for folding: folded with mid-edge, the
-    /// curved squares' A comes out 5.5 % off tetragonal (1.6 % folded with the paper's), which
-    /// is not yet understood (homogenization relaxes the edge unknowns of either fold).
+    /// massless. The default stays the paper's operator for folding: folded with mid-edge to
+    /// 30 deg, the four-fold curved squares reach a state with less peak strain (1.07 % against
+    /// 1.42 %) that is not four-fold symmetric (K off tetragonal by 5.5 % in A, 16 % in D,
+    /// against 1.4 % and 2.1 %, whichever operator homogenizes it). Whether that is a physical
+    /// symmetry breaking (free crease edges let the facets bend more easily) or an artifact
+    /// (a triangle with two free crease-side normals is nearly free in bending) is open.
     pub bending: BendingModel,
     /// Baseline target springs, in units of D / L \[N m/(m rad)\] (D the plate modulus, L the
     /// cell size).

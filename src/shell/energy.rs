@@ -43,12 +43,12 @@ pub enum CreaseModel {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum BendingModel {
-    /// Mid-edge normals (Grinspun et al. 2006, [`super::midedge`]): one extra unknown per edge
+    /// Mid-edge normals (Grinspun et al. 2006, shell::midedge): one extra unknown per edge
     /// (two at a crease edge), solved for with the positions; D exact on any mesh of a flat
     /// sheet, converging under refinement.
     #[default]
     Midedge,
-    /// The paper's operator (eq. 2, [`super::bending`]): the dihedral angle split evenly between
+    /// The paper's operator (eq. 2, shell::bending): the dihedral angle split evenly between
     /// the two triangles of an edge; D exact only on one-diagonal meshes (on Delaunay meshes
     /// about 13 % too stiff in bending and 27 % in twist, not shrinking with refinement).
     Paper,
