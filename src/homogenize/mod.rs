@@ -198,6 +198,14 @@ pub enum HomogenizeError {
         /// Mesh vertices.
         expected: usize,
     },
+    /// The state's mid-edge unknowns do not fit the mesh (two slots per edge, or none).
+    #[error("the cell state has {given} mid-edge unknowns, the mesh needs {expected} (or none)")]
+    EdgeUnknownMismatch {
+        /// Unknowns given.
+        given: usize,
+        /// Two per mesh edge.
+        expected: usize,
+    },
     /// The state holds NaN or infinite coordinates.
     #[error("the cell state holds NaN or infinite coordinates")]
     NonFiniteState,
@@ -336,6 +344,12 @@ fn homogenize_with_reset(
         return Err(HomogenizeError::StateMismatch {
             given: state.positions.len(),
             expected: mesh.vertex_count(),
+        });
+    }
+    if !state.edges.is_empty() && state.edges.len() != 2 * mesh.edges.len() {
+        return Err(HomogenizeError::EdgeUnknownMismatch {
+            given: state.edges.len(),
+            expected: 2 * mesh.edges.len(),
         });
     }
     if !state.is_finite() {

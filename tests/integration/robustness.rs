@@ -48,6 +48,18 @@ fn non_finite_and_mismatched_states_are_rejected() {
         Err(HomogenizeError::StateMismatch { .. })
     ));
     let mut c = CellConfig::flat(&mesh);
+    c.edges = vec![0.0; 3];
+    assert!(matches!(
+        homogenize(&mesh, &p.material, &c, &Default::default()),
+        Err(HomogenizeError::EdgeUnknownMismatch { .. })
+    ));
+    c.edges = vec![0.0; 2 * mesh.edges.len()];
+    c.edges[1] = f64::NAN;
+    assert!(matches!(
+        homogenize(&mesh, &p.material, &c, &Default::default()),
+        Err(HomogenizeError::NonFiniteState)
+    ));
+    let mut c = CellConfig::flat(&mesh);
     c.tb = c.ta * 2.0;
     assert!(matches!(
         homogenize(&mesh, &p.material, &c, &Default::default()),
