@@ -66,6 +66,10 @@ pub enum Command {
     SetEdgeLength(Option<f64>),
     /// The plastic reset the stiffness analysis homogenizes with.
     SetPlasticReset(crate::homogenize::PlasticReset),
+    /// How creases resist after the plastic reset.
+    SetCreaseModel(crate::homogenize::ResetCreaseModel),
+    /// The bending operator K is computed with.
+    SetBending(crate::shell::energy::BendingModel),
     /// The accuracy a finished fold is refined to in the background (`None`: off).
     SetQuality(Option<crate::pipeline::estimate::Quality>),
 

@@ -293,10 +293,21 @@ impl Session {
             Command::SetPlasticReset(r) => {
                 if self.state.plastic_reset != r {
                     self.state.plastic_reset = r;
-                    // Same step, new settings: analyse it again (and refine it again).
-                    self.last_request = None;
-                    self.request_analysis();
-                    self.start_refinement();
+                    self.homogenization_changed();
+                }
+                true
+            }
+            Command::SetCreaseModel(m) => {
+                if self.state.crease_model != m {
+                    self.state.crease_model = m;
+                    self.homogenization_changed();
+                }
+                true
+            }
+            Command::SetBending(b) => {
+                if self.state.bending != b {
+                    self.state.bending = b;
+                    self.homogenization_changed();
                 }
                 true
             }
@@ -905,6 +916,13 @@ impl Session {
             || self.modes_job.is_some()
             || self.refine_job.is_some()
             || self.analysis.is_working()
+    }
+
+    /// A homogenization setting changed: the same step is analysed (and refined) again.
+    fn homogenization_changed(&mut self) {
+        self.last_request = None;
+        self.request_analysis();
+        self.start_refinement();
     }
 
     /// Stops the background refinement and forgets its result.

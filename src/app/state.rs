@@ -9,12 +9,13 @@ use serde::{Deserialize, Serialize};
 
 use super::camera::OrbitCamera;
 use crate::fold::{FoldSettings, FoldStep};
-use crate::homogenize::PlasticReset;
+use crate::homogenize::{PlasticReset, ResetCreaseModel};
 use crate::mesh::{MeshQuality, PeriodicMesh};
 use crate::pattern::{Pattern, PatternError};
 use crate::pipeline::RunSettings;
 use crate::pipeline::estimate::Quality;
 use crate::shell::config::CellConfig;
+use crate::shell::energy::BendingModel;
 
 /// Source name used in validation messages of the pattern being edited.
 pub const EDITOR_SOURCE: &str = "<editor>";
@@ -365,6 +366,12 @@ pub struct State {
     /// The plastic reset the analysis homogenizes with.
     #[serde(default)]
     pub plastic_reset: PlasticReset,
+    /// How creases resist after the plastic reset (the physical hinge, or the paper's).
+    #[serde(default)]
+    pub crease_model: ResetCreaseModel,
+    /// The bending operator K is computed with.
+    #[serde(default)]
+    pub bending: BendingModel,
     /// The accuracy a finished fold is refined to in the background (`None`: the interactive
     /// mesh only).
     #[serde(default = "default_quality")]
@@ -445,6 +452,8 @@ impl State {
             mesh_generation: 0,
             edge_length_override: None,
             plastic_reset: PlasticReset::default(),
+            crease_model: ResetCreaseModel::default(),
+            bending: BendingModel::default(),
             quality: default_quality(),
             trajectory: Trajectory::default(),
             selected_step: 0,
@@ -509,6 +518,8 @@ impl State {
         s.fold.step_scale = self.fold.step_scale;
         s.fold.mode = self.selected_mode;
         s.homogenize.reset = self.plastic_reset;
+        s.homogenize.crease_model = self.crease_model;
+        s.homogenize.bending = self.bending;
         // The interactive analysis is a preview: no coarser solve per shown step (the
         // background refinement gives the error estimate).
         s.accuracy.estimate = false;

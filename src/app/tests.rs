@@ -914,3 +914,33 @@ fn a_finished_fold_is_refined_in_the_background_with_an_error_estimate() {
     assert!(s.apply(Command::ToggleAssignment(0)));
     assert!(s.refined.is_none() && s.refine_job.is_none());
 }
+
+#[test]
+fn crease_model_and_bending_operator_reach_the_analysis() {
+    let mut s = session(pleat());
+    assert!(s.wait_until(Duration::from_secs(60), |s| s.analysis_current.is_some()));
+    let hinge = s.analysis_current.clone().unwrap().stiffness;
+    assert!(s.apply(Command::SetCreaseModel(
+        crate::homogenize::ResetCreaseModel::Paper
+    )));
+    assert_eq!(
+        s.state.run_settings().homogenize.crease_model,
+        crate::homogenize::ResetCreaseModel::Paper
+    );
+    // The flat pleat bends across its creases: the paper's crease (the facets' bending
+    // stiffness) differs from the physical hinge in D.
+    assert!(
+        s.wait_until(Duration::from_secs(60), |s| s
+            .analysis_current
+            .as_ref()
+            .is_some_and(|a| a.stiffness != hinge)),
+        "the analysis did not follow the crease model"
+    );
+    assert!(s.apply(Command::SetBending(
+        crate::shell::energy::BendingModel::Paper
+    )));
+    assert_eq!(
+        s.state.run_settings().homogenize.bending,
+        crate::shell::energy::BendingModel::Paper
+    );
+}

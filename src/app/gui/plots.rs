@@ -8,7 +8,16 @@ use crate::analysis::Profiles;
 use crate::analysis::symmetry::SymmetryClass;
 use crate::app::worker::AnalysisKey;
 use crate::app::{Command, Session};
-use crate::homogenize::PlasticReset;
+use crate::homogenize::{PlasticReset, ResetCreaseModel};
+use crate::shell::energy::BendingModel;
+
+/// The crease model's name in the menu.
+fn crease_name(m: ResetCreaseModel) -> &'static str {
+    match m {
+        ResetCreaseModel::Hinge => "physical hinge",
+        ResetCreaseModel::Paper => "paper (mesh dependent)",
+    }
+}
 use crate::pipeline::estimate::Quality;
 
 const CURRENT: Color32 = Color32::from_rgb(0, 114, 178);
@@ -105,6 +114,30 @@ pub fn ui(ui: &mut egui::Ui, session: &Session, cmds: &mut Vec<Command>) {
         {
             ui.spinner();
         }
+    });
+    ui.horizontal(|ui| {
+        ui.label("creases");
+        let current = session.state.crease_model;
+        egui::ComboBox::from_id_salt("crease-model")
+            .selected_text(crease_name(current))
+            .show_ui(ui, |ui| {
+                for m in [ResetCreaseModel::Hinge, ResetCreaseModel::Paper] {
+                    if ui.selectable_label(m == current, crease_name(m)).clicked() && m != current {
+                        cmds.push(Command::SetCreaseModel(m));
+                    }
+                }
+            });
+        ui.label("bending");
+        let current = session.state.bending;
+        egui::ComboBox::from_id_salt("bending")
+            .selected_text(current.name())
+            .show_ui(ui, |ui| {
+                for b in [BendingModel::Midedge, BendingModel::Paper] {
+                    if ui.selectable_label(b == current, b.name()).clicked() && b != current {
+                        cmds.push(Command::SetBending(b));
+                    }
+                }
+            });
     });
     ui.horizontal(|ui| {
         ui.label("plastic reset");
