@@ -23,6 +23,9 @@ use crate::pattern::material::Material;
 use crate::pattern::{Pattern, write_atomic};
 use crate::shell::config::CellConfig;
 
+/// Coordinates of a state lie within this many cell sizes of the origin.
+pub const MAX_REACH_CELLS: f64 = 100.0;
+
 /// The format tag of a state file.
 pub const STATE_FORMAT: &str = "foldmat-cell-state";
 
@@ -161,6 +164,47 @@ impl CellState {
             return Err(StateError::Config {
                 path,
                 message: "NaN or infinite coordinates".into(),
+            });
+        }
+        // Folding moves points by about a cell, never by orders of magnitude more.
+        let scale = mesh.lattice.a.length().max(mesh.lattice.b.length());
+        let reach = MAX_REACH_CELLS * scale;
+        let (ta, tb) = (file.config.ta, file.config.tb);
+        let far = file
+            .config
+            .positions
+            .iter()
+            .chain([&ta, &tb])
+            .map(|p| p.abs().max_element())
+            .fold(0.0f64, f64::max);
+        if far > reach {
+            let x = far;
+            return Err(StateError::Config {
+                path,
+                message: format!(
+                    "a coordinate of {x:e} m lies more than {MAX_REACH_CELLS} cell sizes ({reach:e} m) from the origin"
+                ),
+            });
+        }
+        let tiling = ta.cross(tb).length();
+        if !(tiling > 1e-6 * mesh.lattice.signed_area()) {
+            return Err(StateError::Config {
+                path,
+                message: format!(
+                    "the tiling vectors ta = {}, tb = {} span an area of {tiling:e} m^2, below 1e-6 of the flat cell's",
+                    ta, tb
+                ),
+            });
+        }
+        let rel = file.material.thickness / scale;
+        let (lo, hi) = crate::pattern::THICKNESS_TO_CELL_RANGE;
+        if !(lo..=hi).contains(&rel) {
+            return Err(StateError::Config {
+                path,
+                message: format!(
+                    "thickness {:e} m is {rel:.3e} of the cell size {scale:e} m; h / L must lie in [{lo:e}, {hi}]",
+                    file.material.thickness
+                ),
             });
         }
         Ok(Self {

@@ -1,5 +1,6 @@
 //! `foldmat analyze STATE_OR_K_JSON`: polar profiles, symmetry, coupling, centrosymmetry.
 
+use super::out::{out, outln};
 use std::path::Path;
 
 use anyhow::Context;
@@ -89,12 +90,12 @@ pub fn run(
             out[key] = val.clone();
         }
         json_fields(&report, &mut out);
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        super::out::json(&out)?;
     } else {
-        println!("{}", input.display());
-        print!("{}", text(&report));
+        outln!("{}", input.display());
+        out!("{}", text(&report));
         if let Some(p) = plot_path {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())

@@ -1,5 +1,6 @@
 //! `foldmat fold` and the folding half of `foldmat run`.
 
+use super::out::outln;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -152,29 +153,33 @@ pub fn write_outputs(
     last.save(&state)?;
     let obj = dir.join(format!("{name}.folded-3x3.obj"));
     let c = outcome.last_state();
-    write_tiled_obj(&obj, &s.mesh, &c.positions, c.ta, c.tb, 3)?;
+    write_tiled_obj(&obj, &s.mesh, &c.positions, c.ta, c.tb, 3)
+        .with_context(|| format!("writing {}", obj.display()))?;
     Ok(vec![traj, state, obj])
 }
 
 /// Prints the ranked modes and the step table.
-pub fn print_summary(outcome: &FoldOutcome) {
-    println!("crease modes at the flat state (ranked by agreement with the M/V assignment):");
+pub fn print_summary(outcome: &FoldOutcome) -> anyhow::Result<()> {
+    outln!("crease modes at the flat state (ranked by agreement with the M/V assignment):");
     for m in &outcome.modes {
         let mark = if m.rank == outcome.chosen_mode {
             '*'
         } else {
             ' '
         };
-        println!(
+        outln!(
             " {mark} mode {}: eigenvalue {:.3e}, agreement {:+.3}, creases {}",
-            m.rank, m.eigenvalue, m.agreement, m.picture
+            m.rank,
+            m.eigenvalue,
+            m.agreement,
+            m.picture
         );
     }
-    println!(
+    outln!(
         "step | magnitude [deg] | membrane [J] | bending [J] | max strain | rms strain | Newton | time [s]"
     );
     for s in &outcome.steps {
-        println!(
+        outln!(
             "{:4} | {:15.3} | {:12.4e} | {:11.4e} | {:10.3e} | {:10.3e} | {:6} | {:.3}",
             s.step,
             s.fold_magnitude_deg,
@@ -186,10 +191,14 @@ pub fn print_summary(outcome: &FoldOutcome) {
             s.time_s
         );
     }
-    println!(
+    outln!(
         "stopped: {:?} after {:.2} s ({} factorizations, {:.2} s in factorization + solves)",
-        outcome.stop, outcome.time_s, outcome.factorizations, outcome.linear_solve_s
+        outcome.stop,
+        outcome.time_s,
+        outcome.factorizations,
+        outcome.linear_solve_s
     );
+    Ok(())
 }
 
 pub fn run(
@@ -200,10 +209,10 @@ pub fn run(
     out: &Path,
 ) -> anyhow::Result<()> {
     let (loaded, outcome) = fold_pattern(path, settings, quiet, rerun)?;
-    print_summary(&outcome);
+    print_summary(&outcome)?;
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("fold");
     for p in write_outputs(out, &loaded, &outcome, &settings.fold, name)? {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `foldmat gallery`: run every shipped pattern (fold, homogenize, analyse), write its Fig. 9
 //! row, one overview image stacking the rows, an index page and a summary CSV.
 
+use super::out::outln;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -112,7 +113,7 @@ pub fn run(dir: &Path, out: &Path, settings: &RunSettings, quiet: bool) -> anyho
     write_atomic(&index, html.as_bytes())?;
     for (stem, r, _) in &results {
         if r.error.is_empty() {
-            println!(
+            outln!(
                 "{stem:>28} | {:5} vertices | {:5.1} deg | max strain {:.2e} | {:6.1} s | A {:<12} D {:<12} | nu_mem {:+.2} .. {:+.2}",
                 r.vertices,
                 r.fold_magnitude_deg,
@@ -124,10 +125,10 @@ pub fn run(dir: &Path, out: &Path, settings: &RunSettings, quiet: bool) -> anyho
                 r.nu_mem_max
             );
         } else {
-            println!("{stem:>28} | failed: {}", r.error);
+            outln!("{stem:>28} | failed: {}", r.error);
         }
     }
-    println!(
+    outln!(
         "wrote {}, {}, {}",
         index.display(),
         overview.display(),

@@ -1,5 +1,6 @@
 //! `foldmat homogenize`.
 
+use super::out::{out, outln};
 use std::path::Path;
 
 use anyhow::Context;
@@ -16,10 +17,10 @@ pub fn run(input: &Path, settings: &RunSettings, as_json: bool) -> anyhow::Resul
     if as_json {
         let mut v = stiffness_json(&h, &s.material, &loaded.quality, loaded.mesh_s);
         v["input"] = input.display().to_string().into();
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        super::out::json(&v)?;
     } else {
-        println!("{}", input.display());
-        print!(
+        outln!("{}", input.display());
+        out!(
             "{}",
             stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s)
         );

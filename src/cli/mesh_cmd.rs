@@ -1,6 +1,9 @@
 //! `foldmat mesh`.
 
+use super::out::outln;
 use std::path::Path;
+
+use anyhow::Context;
 
 use foldmat::mesh::obj::{write_cell_obj, write_tiled_obj};
 use serde_json::json;
@@ -8,6 +11,9 @@ use serde_json::json;
 use foldmat::pipeline::RunSettings;
 
 use super::input::load_pattern;
+
+/// Most vertices of a tiled OBJ patch (about 1 GB of OBJ text).
+pub const MAX_TILED_VERTICES: usize = 20_000_000;
 
 pub fn run(
     pattern_path: &Path,
@@ -27,10 +33,19 @@ pub fn run(
     let mesh = &loaded.state.mesh;
     let c = &loaded.state.config;
     if let Some(p) = obj {
-        write_cell_obj(p, mesh, &c.positions, c.ta, c.tb)?;
+        write_cell_obj(p, mesh, &c.positions, c.ta, c.tb)
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     if let Some(p) = tiled_obj {
-        write_tiled_obj(p, mesh, &c.positions, c.ta, c.tb, tiles)?;
+        let vertices = tiles
+            .saturating_mul(tiles)
+            .saturating_mul(mesh.vertex_count());
+        anyhow::ensure!(
+            vertices <= MAX_TILED_VERTICES,
+            "--tiles {tiles}: the tiled patch would have about {vertices} vertices, at most {MAX_TILED_VERTICES}; lower --tiles"
+        );
+        write_tiled_obj(p, mesh, &c.positions, c.ta, c.tb, tiles)
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     let q = loaded.quality;
     if as_json {
@@ -42,19 +57,22 @@ pub fn run(
             "creases": pattern.creases.len(),
             "time_s": loaded.mesh_s,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        super::out::json(&out)?;
     } else {
-        println!(
+        outln!(
             "pattern {} ({}): {} creases",
             pattern.name,
             pattern_path.display(),
             pattern.creases.len()
         );
-        println!(
+        outln!(
             "mesh: {} vertices, {} triangles, {} crease edges, meshed in {:.3} s",
-            q.vertices, q.triangles, q.crease_edges, loaded.mesh_s
+            q.vertices,
+            q.triangles,
+            q.crease_edges,
+            loaded.mesh_s
         );
-        println!(
+        outln!(
             "quality: min angle {:.2} deg (asked {:.1}), max edge {:.3e} m (target {:.3e} m)",
             q.min_angle_deg,
             pattern.mesh.min_angle_deg,
@@ -62,10 +80,10 @@ pub fn run(
             pattern.mesh.target_edge_length
         );
         if let Some(p) = obj {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
         if let Some(p) = tiled_obj {
-            println!("wrote {} ({tiles} x {tiles} tiles)", p.display());
+            outln!("wrote {} ({tiles} x {tiles} tiles)", p.display());
         }
     }
     Ok(())

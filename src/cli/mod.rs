@@ -7,6 +7,7 @@ mod gallery_cmd;
 mod homogenize_cmd;
 mod input;
 mod mesh_cmd;
+pub mod out;
 mod pattern_cmd;
 mod report;
 mod run_cmd;
@@ -20,7 +21,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 use fold_cmd::RerunArgs;
 use foldmat::pipeline::RunSettings;
-use settings_args::{FoldArgs, HomogenizeArgs, MeshArgs, default_magnitude};
+use settings_args::{FoldArgs, HomogenizeArgs, MeshArgs, default_magnitude, parse_magnitude};
 
 /// foldmat: fold periodic origami crease patterns and homogenize them into plate stiffness.
 #[derive(Parser, Debug)]
@@ -30,9 +31,15 @@ pub struct Cli {
     command: Command,
 }
 
+/// Most tiles per side of `mesh --tiled-obj`.
+const MAX_TILES: u64 = 100;
+
+/// Negative numbers parse as values in every subcommand (`--steps -1` is then refused by the
+/// option's own check, with its range, instead of clap's "unexpected argument '-1'").
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Mesh a pattern's unit cell and print counts and quality; optionally write OBJ files.
+    #[command(allow_negative_numbers = true)]
     Mesh {
         /// Pattern file (TOML).
         pattern: PathBuf,
@@ -42,8 +49,8 @@ enum Command {
         /// Write a tiled k x k patch as OBJ (with --tiles).
         #[arg(long, value_name = "FILE.obj")]
         tiled_obj: Option<PathBuf>,
-        /// Tiles per side of the tiled patch.
-        #[arg(long, default_value_t = 3)]
+        /// Tiles per side of the tiled patch (1 to 100).
+        #[arg(long, default_value_t = 3, value_parser = |t: &str| settings_args::count_in(t, 1, MAX_TILES))]
         tiles: usize,
         #[command(flatten)]
         mesh: MeshArgs,
@@ -52,11 +59,12 @@ enum Command {
         json: bool,
     },
     /// Fold a flat pattern along its crease mode; write the trajectory, last state and a tiled OBJ.
+    #[command(allow_negative_numbers = true)]
     Fold {
         /// Pattern file (TOML).
         pattern: PathBuf,
         /// Target folding magnitude: RMS crease angle \[deg\].
-        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG")]
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude)]
         magnitude: f64,
         #[command(flatten)]
         fold: FoldArgs,
@@ -69,11 +77,12 @@ enum Command {
         out: PathBuf,
     },
     /// The main job: fold a pattern, homogenize the folded cell, print K.
+    #[command(allow_negative_numbers = true)]
     Run {
         /// Pattern file (TOML).
         pattern: PathBuf,
         /// Target folding magnitude: RMS crease angle \[deg\].
-        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG")]
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude)]
         magnitude: f64,
         #[command(flatten)]
         fold: FoldArgs,
@@ -95,6 +104,7 @@ enum Command {
     },
     /// Analyse a cell state or a stiffness: polar profiles, symmetry classes, coupling,
     /// centrosymmetry; optionally a Fig. 9-style plot.
+    #[command(allow_negative_numbers = true)]
     Analyze {
         /// A cell state (.json) or the output of `homogenize --json` / `run --json`.
         input: PathBuf,
@@ -109,6 +119,7 @@ enum Command {
     },
     /// Sweep a library family's parameter or the folding magnitude: fold and homogenize each
     /// variant (in parallel), write a CSV and a plot of principal stiffness against the value.
+    #[command(allow_negative_numbers = true)]
     Sweep {
         /// A library family (see `foldmat pattern --list`) or a pattern file (magnitude sweeps).
         input: String,
@@ -133,12 +144,13 @@ enum Command {
     },
     /// Run every pattern of a folder (default: patterns/) and write an overview image, an index
     /// page, a summary CSV and one Fig. 9-style row per pattern.
+    #[command(allow_negative_numbers = true)]
     Gallery {
         /// Folder of pattern files.
         #[arg(long, default_value = "patterns")]
         patterns: PathBuf,
         /// Target folding magnitude: RMS crease angle \[deg\].
-        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG")]
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude)]
         magnitude: f64,
         #[command(flatten)]
         fold: FoldArgs,
@@ -151,6 +163,7 @@ enum Command {
         out: PathBuf,
     },
     /// Homogenize a flat pattern or a cell state into its plate stiffness K = [\[A, B\], \[B^T, D\]].
+    #[command(allow_negative_numbers = true)]
     Homogenize {
         /// Pattern file (.toml, homogenized flat) or cell state (.json).
         input: PathBuf,
@@ -163,6 +176,7 @@ enum Command {
         json: bool,
     },
     /// Generate a built-in pattern family (`--list` shows families, parameters, symmetry).
+    #[command(allow_negative_numbers = true)]
     Pattern {
         /// Family name, e.g. miura-ori.
         name: Option<String>,

@@ -1,5 +1,6 @@
 //! `foldmat pattern`: list the built-in families, or generate one into a pattern file.
 
+use super::out::{out, outln};
 use std::path::Path;
 
 use anyhow::Context;
@@ -23,21 +24,22 @@ fn parse_params(raw: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
         .collect()
 }
 
-fn list() {
+fn list() -> anyhow::Result<()> {
     for f in library::families() {
         let sym = f
             .symmetry(&f.defaults())
             .map(|s| s.to_string())
             .unwrap_or_else(|e| format!("(defaults do not generate: {e})"));
-        println!("{}", f.name);
-        println!("  {}", f.description);
-        println!("  follows: {}", f.follows);
-        println!("  symmetry: {sym}");
+        outln!("{}", f.name);
+        outln!("  {}", f.description);
+        outln!("  follows: {}", f.follows);
+        outln!("  symmetry: {sym}");
         for s in f.params {
-            println!("  --param {}", Family::describe_param(s));
+            outln!("  --param {}", Family::describe_param(s));
         }
-        println!();
+        outln!();
     }
+    Ok(())
 }
 
 pub fn run(
@@ -52,8 +54,7 @@ pub fn run(
             name.is_none() && params.is_empty() && output.is_none() && pressed.is_none(),
             "--list takes no family, --param or -o"
         );
-        list();
-        return Ok(());
+        return list();
     }
     let Some(name) = name else {
         let names: Vec<&str> = library::families().iter().map(|f| f.name).collect();
@@ -85,7 +86,7 @@ pub fn run(
             mesh,
         };
         state.save(path)?;
-        println!(
+        outln!(
             "wrote {} (pressed egg-box, depth {:.3e} m = {} side, {} vertices); homogenize it with `foldmat analyze` or `foldmat homogenize` (the auto reset makes the formed shape stress free)",
             path.display(),
             depth,
@@ -96,7 +97,7 @@ pub fn run(
     match output {
         Some(path) => {
             pattern.save(path)?;
-            println!(
+            outln!(
                 "wrote {} ({name}: {}; {} creases; symmetry {symmetry}; mesh check {} vertices)",
                 path.display(),
                 p.summary(family.params),
@@ -104,7 +105,7 @@ pub fn run(
                 quality.vertices
             );
         }
-        None => print!("{}", pattern.to_toml_string()),
+        None => out!("{}", pattern.to_toml_string()),
     }
     Ok(())
 }

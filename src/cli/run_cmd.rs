@@ -1,5 +1,6 @@
 //! `foldmat run`: fold, homogenize the last state, print K (the main job).
 
+use super::out::{out, outln};
 use std::path::Path;
 
 use anyhow::Context;
@@ -120,11 +121,11 @@ fn run_logged(
             Ok(report) => json_fields(report, &mut v),
             Err(e) => v["analysis_error"] = format!("{e:#}").into(),
         }
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        super::out::json(&v)?;
     } else {
-        println!("{}", path.display());
-        print_summary(&outcome);
-        println!(
+        outln!("{}", path.display());
+        print_summary(&outcome)?;
+        outln!(
             "folded: {:.2} deg RMS crease angle in {} steps ({:.2} s); max membrane strain {:.3e}, RMS {:.3e}; facet non-planarity {:.2e}",
             step.fold_magnitude_deg,
             outcome.steps.len() - 1,
@@ -133,22 +134,24 @@ fn run_logged(
             step.strain.rms,
             nonplanarity
         );
-        println!(
+        outln!(
             "energy: membrane {:.4e} J, bending {:.4e} J, crease {:.4e} J",
-            energy.membrane, energy.bending, energy.crease
+            energy.membrane,
+            energy.bending,
+            energy.crease
         );
-        print!(
+        out!(
             "{}",
             stiffness_text(h, &s.material, &loaded.quality, loaded.mesh_s)
         );
         if let Ok(report) = &analysis {
-            print!("{}", text(report));
+            out!("{}", text(report));
             if let Some(p) = plot_path {
-                println!("wrote {}", p.display());
+                outln!("wrote {}", p.display());
             }
         }
         for p in written {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     analysis.map(|_| ())

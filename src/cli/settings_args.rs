@@ -5,15 +5,85 @@ use foldmat::fold::{FoldMethod, FoldSettings};
 use foldmat::homogenize::{HomogenizeSettings, PlasticReset};
 use foldmat::pipeline::RunSettings;
 
-/// Mesh-size overrides (applied to a copy of the pattern, never written into its file).
+/// Most folding steps `--steps` accepts.
+pub const MAX_STEPS: u64 = 100_000;
+/// Most eigenmodes `--modes` accepts.
+pub const MAX_MODES: u64 = 100;
+/// Largest `--max-vertices` (about 1 TB of factor memory; the default is far below).
+pub const MAX_VERTEX_BUDGET: u64 = 100_000_000;
+
+/// A whole number in `[lo, hi]`, with a message that says the range (negative numbers reach
+/// here: the commands allow them to parse as values).
+pub fn count_in(text: &str, lo: u64, hi: u64) -> Result<usize, String> {
+    let v: i128 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a whole number"))?;
+    if v < lo as i128 || v > hi as i128 {
+        return Err(format!("must lie in [{lo}, {hi}], got {v}"));
+    }
+    Ok(v as usize)
+}
+
+/// A finite number in `(lo, hi]` (`lo` excluded).
+fn number_in(text: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number"))?;
+    if !(v.is_finite() && v > lo && v <= hi) {
+        return Err(format!("must be a number in ({lo}, {hi}]{unit}, got {v}"));
+    }
+    Ok(v)
+}
+
+/// `--steps`: 1 to [`MAX_STEPS`].
+pub fn parse_steps(t: &str) -> Result<usize, String> {
+    count_in(t, 1, MAX_STEPS)
+}
+/// `--modes`: 1 to [`MAX_MODES`].
+pub fn parse_modes(t: &str) -> Result<usize, String> {
+    count_in(t, 1, MAX_MODES)
+}
+/// `--mode`: a rank, 0 to [`MAX_MODES`] - 1.
+pub fn parse_mode(t: &str) -> Result<usize, String> {
+    count_in(t, 0, MAX_MODES - 1)
+}
+/// `--max-vertices`: 1 to [`MAX_VERTEX_BUDGET`].
+pub fn parse_vertex_budget(t: &str) -> Result<usize, String> {
+    count_in(t, 1, MAX_VERTEX_BUDGET)
+}
+/// `--magnitude`: an RMS crease angle in (0, 180] degrees.
+pub fn parse_magnitude(t: &str) -> Result<f64, String> {
+    number_in(t, 0.0, 180.0, " deg")
+}
+/// `--step-scale`: in (0, 1000] (about that many mrad of crease angle per step).
+pub fn parse_step_scale(t: &str) -> Result<f64, String> {
+    number_in(t, 0.0, 1000.0, "")
+}
+/// `--edge-length`: a positive length (pattern validation bounds it relative to the cell).
+pub fn parse_edge_length(t: &str) -> Result<f64, String> {
+    number_in(t, 0.0, f64::MAX, " m")
+}
+/// `--min-angle`: in [0, 34] degrees.
+pub fn parse_min_angle(t: &str) -> Result<f64, String> {
+    number_in(t, -f64::MIN_POSITIVE, 34.0, " deg")
+}
+
+/// Mesh-size overrides (applied to a copy of the pattern, never written into its file) and
+/// the vertex budget.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct MeshArgs {
     /// Override the pattern's target edge length \[m\].
-    #[arg(long, value_name = "METRES")]
+    #[arg(long, value_name = "METRES", value_parser = parse_edge_length)]
     pub edge_length: Option<f64>,
     /// Override the pattern's minimum triangle angle \[deg\].
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", value_parser = parse_min_angle)]
     pub min_angle: Option<f64>,
+    /// Most mesh vertices (checked before meshing, from the cell area and edge length, and
+    /// before every factorization) [default: 200000, about 2 GB of memory].
+    #[arg(long, value_name = "N", value_parser = parse_vertex_budget)]
+    pub max_vertices: Option<usize>,
 }
 
 impl MeshArgs {
@@ -21,6 +91,7 @@ impl MeshArgs {
     pub fn fill(&self, s: &mut RunSettings) {
         s.mesh.edge_length = self.edge_length;
         s.mesh.min_angle_deg = self.min_angle;
+        s.mesh.max_vertices = self.max_vertices;
     }
 }
 
@@ -28,20 +99,20 @@ impl MeshArgs {
 /// each command's own: one value, or a range for `sweep`).
 #[derive(clap::Args, Debug, Clone)]
 pub struct FoldArgs {
-    /// Most folding steps.
-    #[arg(long, default_value_t = FoldSettings::default().max_steps)]
+    /// Most folding steps (1 to 100000).
+    #[arg(long, default_value_t = FoldSettings::default().max_steps, value_parser = parse_steps)]
     pub steps: usize,
     /// Crease mode to follow, by rank of agreement with the M/V assignment (0 = best).
-    #[arg(long, default_value_t = FoldSettings::default().mode)]
+    #[arg(long, default_value_t = FoldSettings::default().mode, value_parser = parse_mode)]
     pub mode: usize,
-    /// How many smallest eigenmodes to compute and rank.
-    #[arg(long, default_value_t = FoldSettings::default().mode_count)]
+    /// How many smallest eigenmodes to compute and rank (1 to 100).
+    #[arg(long, default_value_t = FoldSettings::default().mode_count, value_parser = parse_modes)]
     pub modes: usize,
     /// Driving method: the paper's crease-mode method or one of the two baselines.
     #[arg(long, value_enum, default_value_t = FoldSettings::default().method)]
     pub method: FoldMethod,
-    /// Step size s of d_beta = s |c|^2 (about s mrad of crease angle per step).
-    #[arg(long, default_value_t = FoldSettings::default().step_scale)]
+    /// Step size s of d_beta = s |c|^2 (about s mrad of crease angle per step; in (0, 1000]).
+    #[arg(long, default_value_t = FoldSettings::default().step_scale, value_parser = parse_step_scale)]
     pub step_scale: f64,
     /// Hide the progress bar.
     #[arg(long)]

@@ -156,7 +156,11 @@ pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
     out
 }
 
-/// Parses a range `START:STOP:COUNT` (COUNT >= 2 values, both ends included) or a single value.
+/// Most values one `START:STOP:COUNT` range may ask for (each is a fold and a homogenization).
+pub const MAX_RANGE_COUNT: usize = 1000;
+
+/// Parses a range `START:STOP:COUNT` (2 to [`MAX_RANGE_COUNT`] values, both ends included)
+/// or a single value.
 pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
     let parts: Vec<&str> = text.split(':').collect();
     let num = |s: &str| {
@@ -181,6 +185,11 @@ pub fn parse_range(text: &str) -> Result<Vec<f64>, String> {
                 .map_err(|_| format!("{n:?} in {text:?} is not a count"))?;
             if n < 2 {
                 return Err(format!("{text:?}: a range needs at least 2 values"));
+            }
+            if n > MAX_RANGE_COUNT {
+                return Err(format!(
+                    "{text:?}: a range has at most {MAX_RANGE_COUNT} values (each is a fold and a homogenization), got {n}"
+                ));
             }
             Ok((0..n)
                 .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)

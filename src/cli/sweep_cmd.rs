@@ -1,6 +1,7 @@
 //! `foldmat sweep`: fold and homogenize a family of variants (paper Figs. 4 and 5) in parallel;
 //! write a CSV and a plot of principal membrane and bending stiffness against the swept value.
 
+use super::out::outln;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::mpsc::channel;
@@ -97,6 +98,10 @@ pub fn run(
     }
     let magnitudes =
         parse_range(magnitude).map_err(|e| anyhow::anyhow!("--magnitude {magnitude:?}: {e}"))?;
+    for m in &magnitudes {
+        super::settings_args::parse_magnitude(&m.to_string())
+            .map_err(|e| anyhow::anyhow!("--magnitude {magnitude:?}: {e}"))?;
+    }
     if magnitudes.len() > 1 {
         anyhow::ensure!(
             swept.is_none(),
@@ -234,13 +239,13 @@ pub fn run(
     } else {
         false
     };
-    println!(
+    outln!(
         "{:>12} | k_mem max [N/m] (deg) | k_mem min [N/m] (deg) | k_bend max [N m] (deg) | k_bend min [N m] (deg) | A class | D class",
         name
     );
     for r in &rows {
         if r.error.is_empty() {
-            println!(
+            outln!(
                 "{:>12.5} | {:.4e} ({:5.1}) | {:.4e} ({:5.1}) | {:.4e} ({:5.1}) | {:.4e} ({:5.1}) | {} | {}",
                 r.value,
                 r.k_mem_max,
@@ -255,12 +260,12 @@ pub fn run(
                 r.d_class
             );
         } else {
-            println!("{:>12.5} | failed: {}", r.value, r.error);
+            outln!("{:>12.5} | failed: {}", r.value, r.error);
         }
     }
-    println!("wrote {}", csv.display());
+    outln!("wrote {}", csv.display());
     if plotted {
-        println!("wrote {}", png.display());
+        outln!("wrote {}", png.display());
     }
     anyhow::ensure!(!ok.is_empty(), "every variant failed");
     Ok(())

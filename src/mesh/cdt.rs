@@ -100,6 +100,18 @@ pub enum MeshingError {
         "mesh refinement did not finish within {limit} vertices; lower min_angle_deg or raise target_edge_length"
     )]
     RefinementIncomplete { limit: usize },
+    /// The mesh would have more vertices than the budget allows (estimated before meshing
+    /// from the cell area and the target edge length, or counted during refinement).
+    #[error(
+        "the mesh would have {how} {vertices} vertices, over the budget of {limit}; raise target_edge_length (now {edge_length:e} m; the count goes as 1 / edge_length^2), or raise the budget with --max-vertices (memory and time grow about linearly with it)"
+    )]
+    VertexBudget {
+        /// "about" (estimated) or "at least" (counted during refinement).
+        how: &'static str,
+        vertices: usize,
+        limit: usize,
+        edge_length: f64,
+    },
     /// The triangles do not form a valid torus mesh (a bug, or a mesh too coarse for the cell).
     #[error("the generated mesh is not a valid periodic mesh: {0}")]
     Topology(#[from] MeshError),
@@ -384,13 +396,57 @@ struct MeshPoint {
     corner: Corner,
 }
 
-/// Meshes a pattern into a periodic (torus) mesh; see the module docs for the method.
+/// The default vertex budget of the mesher (and of every factorization): about 2 GB of
+/// factor and work memory per fold or homogenization at 200k vertices, well within a 24 GiB
+/// machine. Raise it with `--max-vertices`.
+pub const DEFAULT_MAX_VERTICES: usize = 200_000;
+
+/// Vertices the mesher makes per (cell area / target_edge_length^2): measured 1.70 to 1.91 on
+/// every shipped pattern at a 25 degree minimum angle (1.76 for the flat cell).
+const VERTICES_PER_AREA: f64 = 1.75;
+
+/// About how many vertices [`mesh_pattern`] makes for a (valid) pattern: 1.75 cell area /
+/// target_edge_length^2 (within 10 % on every shipped pattern), plus the crease length over
+/// the edge length (creases wrapped many times around the cell). Cheap: used to refuse
+/// oversized requests before any meshing.
+pub fn estimate_vertices(pattern: &Pattern) -> usize {
+    let h = pattern.mesh.target_edge_length;
+    let n = VERTICES_PER_AREA * pattern.lattice.signed_area().abs() / (h * h)
+        + pattern.total_crease_length() / h;
+    // `as` saturates for huge (and maps NaN to 0).
+    n.ceil() as usize
+}
+
+/// Meshes a pattern into a periodic (torus) mesh within the default vertex budget
+/// [`DEFAULT_MAX_VERTICES`]; see [`mesh_pattern_within`].
+pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), MeshingError> {
+    mesh_pattern_within(pattern, DEFAULT_MAX_VERTICES)
+}
+
+/// Meshes a pattern into a periodic (torus) mesh of at most `max_vertices` vertices; see the
+/// module docs for the method.
+///
+/// The budget is checked twice: on the [`estimate_vertices`] before any work (so a
+/// million-vertex request is refused at once), and as a hard limit on refinement.
 ///
 /// Guarantees: every crease is covered by crease edges (tagged with the crease index and
 /// assignment); the boundary points of opposite sides are identified exactly; master vertices
 /// lie in the cell, lattice coordinates in [0, 1)^2; triangles are counter-clockwise.
-pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), MeshingError> {
+pub fn mesh_pattern_within(
+    pattern: &Pattern,
+    max_vertices: usize,
+) -> Result<(PeriodicMesh, MeshQuality), MeshingError> {
     pattern.validate(&format!("pattern \"{}\"", pattern.name))?;
+    let estimate = estimate_vertices(pattern);
+    let budget_error = |how, vertices| MeshingError::VertexBudget {
+        how,
+        vertices,
+        limit: max_vertices,
+        edge_length: pattern.mesh.target_edge_length,
+    };
+    if estimate > max_vertices {
+        return Err(budget_error("about", estimate));
+    }
     let lat = pattern.lattice;
     let h = pattern.mesh.target_edge_length;
     let tol = crate::pattern::REL_TOL * pattern.cell_scale();
@@ -499,7 +555,7 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
     let threshold = pattern.mesh.min_angle_deg - SPLIT_SLACK_DEG;
     let mut round = 0;
     loop {
-        let built = build(pattern, &nodes.uv, &used, &geo)?;
+        let built = build(pattern, &nodes.uv, &used, &geo, max_vertices)?;
         if std::env::var_os("FOLDMAT_MESH_DEBUG").is_some() {
             eprintln!(
                 "round {round}: min angle {:.2} deg, {} splits",
@@ -623,6 +679,7 @@ fn build(
     node_uv: &[DVec2],
     used: &[bool],
     geo: &Geometry,
+    max_vertices: usize,
 ) -> Result<Built, MeshingError> {
     let lat = pattern.lattice;
     let h = pattern.mesh.target_edge_length;
@@ -790,6 +847,22 @@ fn build(
     let box_area = (hi - lo + 2.0 * margin).element_product();
     let tri_area = 3f64.sqrt() / 4.0 * h * h;
     let limit = (8.0 * box_area / tri_area) as usize + 10 * pts.len() + 1000;
+    // Refinement adds points in the margin box too: allow the budget over the box's area.
+    let budget = ((max_vertices as f64) * box_area / lat.signed_area()) as usize;
+    let over_budget = |n: usize| MeshingError::VertexBudget {
+        how: "at least",
+        vertices: n,
+        limit: max_vertices,
+        edge_length: h,
+    };
+    if pts.len() > max_vertices {
+        return Err(over_budget(pts.len()));
+    }
+    let (limit, budget_bound) = if budget.saturating_sub(pts.len()) < limit {
+        (budget.saturating_sub(pts.len()), true)
+    } else {
+        (limit, false)
+    };
     let params = RefinementParameters::<f64>::new()
         .with_angle_limit(AngleLimit::from_deg(pattern.mesh.min_angle_deg))
         .with_max_allowed_area(tri_area)
@@ -804,6 +877,9 @@ fn build(
         MeshingError::RefinementPanic(msg)
     })?;
     if !result.refinement_complete {
+        if budget_bound {
+            return Err(over_budget(max_vertices));
+        }
         return Err(MeshingError::RefinementIncomplete { limit });
     }
 
@@ -897,6 +973,9 @@ fn build(
             .into());
         };
         mesh.edges[e].crease = Some(tag);
+    }
+    if mesh.vertex_count() > max_vertices {
+        return Err(over_budget(mesh.vertex_count()));
     }
     let q = MeshQuality::of(&mesh);
     Ok(Built {

@@ -9,7 +9,10 @@ pub mod obj;
 pub mod record;
 pub mod torus;
 
-pub use cdt::{MeshQuality, MeshingError, mesh_pattern};
+pub use cdt::{
+    DEFAULT_MAX_VERTICES, MeshQuality, MeshingError, estimate_vertices, mesh_pattern,
+    mesh_pattern_within,
+};
 
 pub use torus::{
     BendingStencil, Corner, CreaseTag, EdgeSide, HingeStencil, MeshEdge, PeriodicMesh,
@@ -40,6 +43,13 @@ pub enum MeshError {
     /// A crease segment does not coincide with a mesh edge.
     #[error("crease segment between vertices {vertices:?} is not an edge of the mesh")]
     CreaseEdgeMissing { vertices: [u32; 2] },
+    /// The mesh has no vertices or no triangles.
+    #[error("the mesh is empty ({vertices} vertices, {triangles} triangles)")]
+    Empty { vertices: usize, triangles: usize },
+    /// A stored mesh is out of range: a non-finite or far-away rest position, a lattice offset
+    /// beyond the neighbouring cells, a bad lattice, or more vertices than a file may hold.
+    #[error("{0}")]
+    OutOfRange(String),
     /// A regular mesh needs at least 2 x 2 cells.
     #[error("a regular mesh needs at least 2 x 2 quads, got {nu} x {nv}")]
     TooCoarse { nu: usize, nv: usize },

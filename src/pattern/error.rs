@@ -89,6 +89,32 @@ pub enum PatternError {
     /// The `\[mesh\]` table is out of range.
     #[error("{file}: [mesh]: {message}")]
     MeshSettings { file: String, message: String },
+    /// A size or coordinate lies outside the range a real sheet can have (the message states
+    /// the bound).
+    #[error("{file}: {field}: {message}")]
+    OutOfRange {
+        file: String,
+        /// What is out of range, e.g. `lattice` or `crease[3] point 7`.
+        field: String,
+        /// The value and the bound.
+        message: String,
+    },
+    /// A crease comes closer to the cell boundary than the mesher can resolve without a
+    /// sliver triangle, without lying on it.
+    #[error(
+        "{file}: {crease}: passes {gap:.3e} m from the cell boundary near ({x:.6}, {y:.6}) m; a crease must lie on the boundary or at least {min_gap:.3e} m (0.1% of target_edge_length) from it: move it onto the boundary or away, or lower target_edge_length"
+    )]
+    NearBoundary {
+        file: String,
+        crease: CreaseRef,
+        /// The distance from the boundary \[m\].
+        gap: f64,
+        /// The smallest gap accepted \[m\].
+        min_gap: f64,
+        /// Where, in the cell \[m\].
+        x: f64,
+        y: f64,
+    },
     /// A crease has none or several of `segment`, `bezier`, `polyline`.
     #[error("{file}: {crease}: {message}")]
     CurveKeys {
@@ -147,6 +173,8 @@ impl PatternError {
             | PatternError::LatticeArea { file, .. }
             | PatternError::Material { file, .. }
             | PatternError::MeshSettings { file, .. }
+            | PatternError::OutOfRange { file, .. }
+            | PatternError::NearBoundary { file, .. }
             | PatternError::CurveKeys { file, .. }
             | PatternError::DegenerateCurve { file, .. }
             | PatternError::SelfCrossing { file, .. }
@@ -162,6 +190,7 @@ impl PatternError {
             | PatternError::DegenerateCurve { crease, .. }
             | PatternError::SelfCrossing { crease, .. }
             | PatternError::Overlap { crease, .. }
+            | PatternError::NearBoundary { crease, .. }
             | PatternError::DanglingEnd { crease, .. } => Some(crease),
             _ => None,
         }

@@ -36,7 +36,9 @@ use crate::pattern::material::Material;
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct LatticeFile {
+    #[serde(deserialize_with = "exact::point")]
     pub a: [f64; 2],
+    #[serde(deserialize_with = "exact::point")]
     pub b: [f64; 2],
 }
 
@@ -47,11 +49,23 @@ pub(crate) struct CreaseFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub id: Option<String>,
     pub assignment: Assignment,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact::points_n"
+    )]
     pub segment: Option<[[f64; 2]; 2]>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact::points_n"
+    )]
     pub bezier: Option<[[f64; 2]; 4]>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "exact::polyline"
+    )]
     pub polyline: Option<Vec<[f64; 2]>>,
 }
 
@@ -69,6 +83,55 @@ pub(crate) struct PatternFile {
     pub mesh: MeshSettings,
     #[serde(default, rename = "crease")]
     pub creases: Vec<CreaseFile>,
+}
+
+/// Fixed-length arrays read exactly: serde's `[T; N]` stops after N items and some formats
+/// (toml) then drop the rest silently, so `b = [0.0, 0.02, 5.0]` would read as `[0.0, 0.02]`.
+mod exact {
+    use serde::Deserialize;
+    use serde::de::{Deserializer, Error};
+
+    fn to_point<E: Error>(p: Vec<f64>) -> Result<[f64; 2], E> {
+        match p[..] {
+            [x, y] => Ok([x, y]),
+            _ => Err(E::invalid_length(
+                p.len(),
+                &"a point of exactly 2 numbers [x, y]",
+            )),
+        }
+    }
+
+    /// A point `[x, y]`: exactly two numbers.
+    pub fn point<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+        to_point(Vec::<f64>::deserialize(d)?)
+    }
+
+    /// Exactly `N` points of exactly two numbers each.
+    pub fn points_n<'de, D: Deserializer<'de>, const N: usize>(
+        d: D,
+    ) -> Result<Option<[[f64; 2]; N]>, D::Error> {
+        let ps = Vec::<Vec<f64>>::deserialize(d)?;
+        if ps.len() != N {
+            return Err(D::Error::invalid_length(
+                ps.len(),
+                &format!("exactly {N} points [[x, y], ...]").as_str(),
+            ));
+        }
+        let mut out = [[0.0; 2]; N];
+        for (o, p) in out.iter_mut().zip(ps) {
+            *o = to_point(p)?;
+        }
+        Ok(Some(out))
+    }
+
+    /// Any number of points of exactly two numbers each.
+    pub fn polyline<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 2]>>, D::Error> {
+        let ps = Vec::<Vec<f64>>::deserialize(d)?;
+        ps.into_iter()
+            .map(to_point)
+            .collect::<Result<_, _>>()
+            .map(Some)
+    }
 }
 
 fn v(p: [f64; 2]) -> DVec2 {

@@ -10,6 +10,14 @@ use crate::pattern::lattice::Lattice;
 /// Lattice coordinates closer than this to 0 or 1 are snapped onto the cell boundary.
 pub const UV_SNAP: f64 = 1e-12;
 
+/// Most pieces [`sample_curve`] cuts one curve into (a bound on memory and time whatever the
+/// spacing asked for; validation keeps real requests far below it).
+pub const MAX_CURVE_PIECES: usize = 1 << 20;
+
+/// Most lattice lines one polyline segment is cut at by [`wrap_polyline`] (validation keeps
+/// crease points within [`super::validate::MAX_CELLS_AWAY`] cells of the cell, far below it).
+pub const MAX_WRAP_CROSSINGS: usize = 1 << 20;
+
 /// Distance from `p` to segment `a`-`b` and the parameter of the closest point.
 pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> (f64, f64) {
     let d = b - a;
@@ -73,7 +81,10 @@ pub fn sample_curve(curve: &CreaseCurve, spacing: f64, min_pieces: usize) -> (Ve
             let c = cubic(points);
             let acc = 1e-12 * scale_of(points);
             let len = c.arclen(acc);
-            let n = ((len / spacing).ceil() as usize).max(min_pieces).max(1);
+            // `as` saturates (and maps NaN to 0); the cap bounds the allocation.
+            let n = ((len / spacing).ceil() as usize)
+                .max(min_pieces)
+                .clamp(1, MAX_CURVE_PIECES);
             let at = |s: f64| {
                 let p = c.eval(c.inv_arclen(s, acc));
                 DVec2::new(p.x, p.y)
@@ -99,7 +110,7 @@ pub fn sample_curve(curve: &CreaseCurve, spacing: f64, min_pieces: usize) -> (Ve
 pub fn sample_curve_within(curve: &CreaseCurve, spacing: f64, max_dev: f64) -> (Vec<DVec2>, f64) {
     let (mut pts, mut dev) = sample_curve(curve, spacing, 1);
     let base = pts.len() - 1;
-    while dev > max_dev && pts.len() - 1 < 64 * base {
+    while dev > max_dev && pts.len() - 1 < (64 * base).min(MAX_CURVE_PIECES) {
         // Chord deviation falls with the square of the piece length.
         let factor = (dev / max_dev).sqrt().ceil().clamp(2.0, 8.0) as usize;
         let n = (pts.len() - 1) * factor;
@@ -149,8 +160,14 @@ pub fn wrap_polyline(lattice: &Lattice, points: &[DVec2]) -> Vec<WrappedPiece> {
                 continue;
             }
             let (lo, hi) = (a.min(b), a.max(b));
-            let mut k = lo.floor() + 1.0;
-            while k < hi {
+            // Integer lines lo < k < hi, counted first: at huge coordinates k + 1 == k.
+            let first = lo.floor() + 1.0;
+            let count = ((hi - first).ceil().max(0.0) as usize).min(MAX_WRAP_CROSSINGS);
+            for m in 0..=count {
+                let k = first + m as f64;
+                if k >= hi {
+                    break;
+                }
                 let t = (k - a) / (b - a);
                 if t > 1e-13 && t < 1.0 - 1e-13 {
                     if axis == 0 {
@@ -159,7 +176,6 @@ pub fn wrap_polyline(lattice: &Lattice, points: &[DVec2]) -> Vec<WrappedPiece> {
                         cuts.push((t, None, Some(k)));
                     }
                 }
-                k += 1.0;
             }
         }
         cuts.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -212,4 +228,119 @@ pub fn reduce_uv(uv: DVec2) -> DVec2 {
         if f >= 1.0 { 0.0 } else { f }
     };
     DVec2::new(r(uv.x), r(uv.y))
+}
+
+/// A uniform grid over straight segments, for near-linear proximity queries (self-crossing,
+/// overlap and end-point checks of validation): each segment is registered in the cells its
+/// bounding box, grown by `tol`, covers.
+///
+/// The cell size is the mean segment length (at least `2 tol`, and coarse enough that the
+/// grid has at most about four cells per segment), so the registrations are O(n) for any
+/// mix of segment lengths and a query costs O(1) plus the segments actually near.
+pub struct SegmentGrid {
+    lo: DVec2,
+    cell: f64,
+    boxes: Vec<(DVec2, DVec2)>,
+    cells: std::collections::HashMap<(i64, i64), Vec<u32>>,
+}
+
+impl SegmentGrid {
+    /// Registers segments `segs[i] = (p, q)`; boxes are grown by `tol[i]`.
+    pub fn new(segs: &[(DVec2, DVec2)], tol: &[f64]) -> Self {
+        let boxes: Vec<(DVec2, DVec2)> = segs
+            .iter()
+            .zip(tol)
+            .map(|(&(p, q), &t)| (p.min(q) - t, p.max(q) + t))
+            .collect();
+        let (lo, hi) = boxes.iter().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(l, h), b| (l.min(b.0), h.max(b.1)),
+        );
+        let n = segs.len().max(1) as f64;
+        let mean = segs.iter().map(|(p, q)| (*q - *p).length()).sum::<f64>() / n;
+        let tmax = tol.iter().copied().fold(0.0f64, f64::max);
+        let extent = (hi - lo).max_element().max(0.0);
+        // At most ~4n cells in all: extent^2 / cell^2 <= 4 n.
+        let cell = mean
+            .max(2.0 * tmax)
+            .max(extent / (2.0 * n.sqrt()))
+            .max(f64::MIN_POSITIVE);
+        let mut grid = Self {
+            lo,
+            cell,
+            boxes,
+            cells: Default::default(),
+        };
+        for i in 0..grid.boxes.len() {
+            let (a, b) = grid.range(grid.boxes[i]);
+            for x in a.0..=b.0 {
+                for y in a.1..=b.1 {
+                    grid.cells.entry((x, y)).or_default().push(i as u32);
+                }
+            }
+        }
+        grid
+    }
+
+    fn key(&self, p: DVec2) -> (i64, i64) {
+        let k = ((p - self.lo) / self.cell).floor();
+        (k.x as i64, k.y as i64)
+    }
+
+    fn range(&self, b: (DVec2, DVec2)) -> ((i64, i64), (i64, i64)) {
+        (self.key(b.0), self.key(b.1))
+    }
+
+    fn overlap(a: (DVec2, DVec2), b: (DVec2, DVec2)) -> bool {
+        !(b.0.x > a.1.x || b.0.y > a.1.y || b.1.x < a.0.x || b.1.y < a.0.y)
+    }
+
+    /// Calls `f(i, j)` (i < j) once for every pair of segments whose grown boxes overlap,
+    /// until `f` returns `false`.
+    pub fn pairs(&self, mut f: impl FnMut(usize, usize) -> bool) {
+        let mut keys: Vec<_> = self.cells.keys().copied().collect();
+        keys.sort_unstable();
+        for key in keys {
+            let ids = &self.cells[&key];
+            for (n, &i) in ids.iter().enumerate() {
+                for &j in &ids[n + 1..] {
+                    let (bi, bj) = (self.boxes[i as usize], self.boxes[j as usize]);
+                    if !Self::overlap(bi, bj) {
+                        continue;
+                    }
+                    // Visit the pair only in the first cell of the boxes' intersection.
+                    if self.key(bi.0.max(bj.0)) != key {
+                        continue;
+                    }
+                    let (a, b) = (i.min(j) as usize, i.max(j) as usize);
+                    if !f(a, b) {
+                        return;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Calls `f(i)` once for every segment whose grown box holds a point within `r` of `p`
+    /// (boxes of `p +- r`), until `f` returns `false`.
+    pub fn near(&self, p: DVec2, r: f64, mut f: impl FnMut(usize) -> bool) {
+        let q = (p - r, p + r);
+        let (a, b) = self.range(q);
+        for x in a.0..=b.0 {
+            for y in a.1..=b.1 {
+                let Some(ids) = self.cells.get(&(x, y)) else {
+                    continue;
+                };
+                for &i in ids {
+                    let bi = self.boxes[i as usize];
+                    if !Self::overlap(bi, q) || self.key(bi.0.max(q.0)) != (x, y) {
+                        continue;
+                    }
+                    if !f(i as usize) {
+                        return;
+                    }
+                }
+            }
+        }
+    }
 }

@@ -56,24 +56,39 @@ impl Material {
         ]
     }
 
-    /// Checks that every field is finite and physical; returns a description of the first problem.
+    /// Range of Young's modulus a real sheet can have \[Pa\]: from soft gels to graphene,
+    /// with a decade to spare. Outside it the energy scales over- or underflow.
+    pub const YOUNGS_MODULUS_RANGE: (f64, f64) = (1e2, 1e13);
+    /// Range of the Poisson ratio: inside (-1, 0.5), kept away from the ends where
+    /// 1 / (1 + nu) and the plane-stress moduli blow up.
+    pub const POISSON_RATIO_RANGE: (f64, f64) = (-0.99, 0.499);
+    /// Range of the thickness \[m\] (absolute; validation of a pattern also bounds it
+    /// relative to the cell).
+    pub const THICKNESS_RANGE: (f64, f64) = (1e-9, 10.0);
+
+    /// Checks that every field is finite and within the ranges above; returns a description
+    /// of the first problem, with the bound.
     pub fn validate(&self) -> Result<(), String> {
         let Material {
             youngs_modulus: e,
             poisson_ratio: nu,
             thickness: h,
         } = *self;
-        if !(e.is_finite() && e > 0.0) {
+        let within = |x: f64, (lo, hi): (f64, f64)| x.is_finite() && x >= lo && x <= hi;
+        if !within(e, Self::YOUNGS_MODULUS_RANGE) {
+            let (lo, hi) = Self::YOUNGS_MODULUS_RANGE;
             return Err(format!(
-                "youngs_modulus must be a positive number of pascals, got {e}"
+                "youngs_modulus must lie in [{lo:e}, {hi:e}] Pa, got {e:e}"
             ));
         }
-        if !(nu.is_finite() && nu > -1.0 && nu < 0.5) {
-            return Err(format!("poisson_ratio must lie in (-1, 0.5), got {nu}"));
+        if !within(nu, Self::POISSON_RATIO_RANGE) {
+            let (lo, hi) = Self::POISSON_RATIO_RANGE;
+            return Err(format!("poisson_ratio must lie in [{lo}, {hi}], got {nu}"));
         }
-        if !(h.is_finite() && h > 0.0) {
+        if !within(h, Self::THICKNESS_RANGE) {
+            let (lo, hi) = Self::THICKNESS_RANGE;
             return Err(format!(
-                "thickness must be a positive number of metres, got {h}"
+                "thickness must lie in [{lo:e}, {hi:e}] m, got {h:e}"
             ));
         }
         Ok(())

@@ -20,8 +20,12 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 pub use error::{CreaseEnd, CreaseRef, PatternError};
-pub use validate::REL_TOL;
 pub(crate) use validate::collinear_overlap as validate_overlap;
+pub use validate::{
+    CELL_SIZE_RANGE, MAX_CELLS_AWAY, MAX_CREASES, MAX_POLYLINE_POINTS, MAX_TOTAL_POINTS,
+    MAX_WRAPPED_PIECES, MIN_BOUNDARY_GAP_TO_EDGE, MIN_EDGE_TO_CELL, REL_TOL,
+    THICKNESS_TO_CELL_RANGE,
+};
 
 pub use assignment::Assignment;
 pub use lattice::Lattice;

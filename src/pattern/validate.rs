@@ -13,6 +13,30 @@ pub const REL_TOL: f64 = 1e-9;
 /// Bezier curves are checked on a polyline of at least this many pieces.
 const BEZIER_CHECK_PIECES: usize = 128;
 
+/// Most creases in one pattern.
+pub const MAX_CREASES: usize = 10_000;
+/// Most points of one polyline crease.
+pub const MAX_POLYLINE_POINTS: usize = 100_000;
+/// Most curve points (segment ends, control points, polyline points) of all creases.
+pub const MAX_TOTAL_POINTS: usize = 200_000;
+/// Range of the cell size (the longer lattice vector) \[m\]: micro-origami to architecture.
+pub const CELL_SIZE_RANGE: (f64, f64) = (1e-6, 1e3);
+/// Most the longer lattice vector may exceed the cell's narrowest width.
+pub const MAX_CELL_ASPECT: f64 = 1e3;
+/// Crease points lie within this many cells of the unit cell (lattice coordinates in
+/// `[-MAX_CELLS_AWAY, 1 + MAX_CELLS_AWAY]`).
+pub const MAX_CELLS_AWAY: f64 = 100.0;
+/// Most straight pieces the creases make once wrapped into the cell.
+pub const MAX_WRAPPED_PIECES: usize = 500_000;
+/// Range of the thickness relative to the cell size, h / L.
+pub const THICKNESS_TO_CELL_RANGE: (f64, f64) = (1e-6, 0.25);
+/// Smallest target edge length relative to the cell size (the vertex budget of the mesher
+/// usually refuses long before).
+pub const MIN_EDGE_TO_CELL: f64 = 1e-5;
+/// A crease off the cell boundary must keep at least this fraction of the target edge length
+/// from it (closer, the mesh gets sliver triangles it cannot refine away).
+pub const MIN_BOUNDARY_GAP_TO_EDGE: f64 = 1e-3;
+
 /// Distance between two segments and a point where it is attained.
 fn segment_distance(p0: DVec2, p1: DVec2, q0: DVec2, q1: DVec2) -> (f64, DVec2) {
     if let Some((t, s)) = geometry::line_intersection(p0, p1, q0, q1)
@@ -58,6 +82,15 @@ pub(crate) fn collinear_overlap(
     (hi - lo > tol).then(|| p0 + 0.5 * (lo + hi) * dir)
 }
 
+/// The points that define a curve: segment ends, Bezier control points, polyline points.
+fn curve_points(c: &CreaseCurve) -> std::borrow::Cow<'_, [DVec2]> {
+    match c {
+        CreaseCurve::Segment { from, to } => vec![*from, *to].into(),
+        CreaseCurve::CubicBezier { points } => points[..].into(),
+        CreaseCurve::Polyline { points } => points[..].into(),
+    }
+}
+
 impl Pattern {
     /// A length scale of the cell \[m\] (the longer lattice vector).
     pub fn cell_scale(&self) -> f64 {
@@ -74,6 +107,12 @@ impl Pattern {
     /// boundary means that a crease continues at the lattice-translated point.
     pub fn validate(&self, file: &str) -> Result<(), PatternError> {
         let file_s = || file.to_owned();
+        let range = |field: &str, message: String| PatternError::OutOfRange {
+            file: file_s(),
+            field: field.to_owned(),
+            message,
+        };
+        self.check_sizes(file)?;
         self.check_finite(file)?;
         let area = self.lattice.signed_area();
         if area <= 0.0 {
@@ -88,12 +127,44 @@ impl Pattern {
                 hint,
             });
         }
+        let scale = self.cell_scale();
+        let (lo, hi) = CELL_SIZE_RANGE;
+        if !(lo..=hi).contains(&scale) {
+            return Err(range(
+                "lattice",
+                format!(
+                    "the longer lattice vector is {scale:e} m; it must lie in [{lo:e}, {hi:e}] m"
+                ),
+            ));
+        }
+        // Narrowest width of the cell: its height over the longer side.
+        let min_side = area / scale;
+        if scale > MAX_CELL_ASPECT * min_side {
+            return Err(range(
+                "lattice",
+                format!(
+                    "the cell is {:.3e} times longer than it is wide (at most {MAX_CELL_ASPECT:e})",
+                    scale / min_side
+                ),
+            ));
+        }
         self.material
             .validate()
             .map_err(|message| PatternError::Material {
                 file: file_s(),
                 message,
             })?;
+        let rel = self.material.thickness / scale;
+        let (lo, hi) = THICKNESS_TO_CELL_RANGE;
+        if !(lo..=hi).contains(&rel) {
+            return Err(PatternError::Material {
+                file: file_s(),
+                message: format!(
+                    "thickness {:e} m is {rel:.3e} of the cell size {scale:e} m; h / L must lie in [{lo:e}, {hi}]",
+                    self.material.thickness
+                ),
+            });
+        }
         let h = self.mesh.target_edge_length;
         if h <= 0.0 {
             return Err(PatternError::MeshSettings {
@@ -101,8 +172,15 @@ impl Pattern {
                 message: format!("target_edge_length must be a positive length [m], got {h}"),
             });
         }
-        // Narrowest width of the cell: its height over the longer side.
-        let min_side = area / self.cell_scale();
+        if h < MIN_EDGE_TO_CELL * scale {
+            return Err(PatternError::MeshSettings {
+                file: file_s(),
+                message: format!(
+                    "target_edge_length {h:e} m is below {MIN_EDGE_TO_CELL:e} of the cell size ({:e} m)",
+                    MIN_EDGE_TO_CELL * scale
+                ),
+            });
+        }
         if h > min_side / 3.0 {
             return Err(PatternError::MeshSettings {
                 file: file_s(),
@@ -119,7 +197,8 @@ impl Pattern {
                 message: format!("min_angle_deg must lie in [0, 34] degrees, got {ang}"),
             });
         }
-        let tol = REL_TOL * self.cell_scale();
+        self.check_extent(file)?;
+        let tol = REL_TOL * scale;
         let mut polylines = Vec::with_capacity(self.creases.len());
         for (i, c) in self.creases.iter().enumerate() {
             self.check_degenerate(i, tol, file)?;
@@ -135,48 +214,121 @@ impl Pattern {
         self.check_ends(&polylines, tol, file)
     }
 
+    /// Counts: creases, points per polyline, points in all.
+    fn check_sizes(&self, file: &str) -> Result<(), PatternError> {
+        let err = |field: String, message: String| PatternError::OutOfRange {
+            file: file.to_owned(),
+            field,
+            message,
+        };
+        if self.creases.len() > MAX_CREASES {
+            return Err(err(
+                "crease".into(),
+                format!("{} creases; at most {MAX_CREASES}", self.creases.len()),
+            ));
+        }
+        let mut total = 0;
+        for (i, c) in self.creases.iter().enumerate() {
+            let n = match &c.curve {
+                CreaseCurve::Segment { .. } => 2,
+                CreaseCurve::CubicBezier { .. } => 4,
+                CreaseCurve::Polyline { points } => points.len(),
+            };
+            if n > MAX_POLYLINE_POINTS {
+                return Err(err(
+                    self.crease_ref(i).to_string(),
+                    format!("polyline of {n} points; at most {MAX_POLYLINE_POINTS}"),
+                ));
+            }
+            total += n;
+        }
+        if total > MAX_TOTAL_POINTS {
+            return Err(err(
+                "crease".into(),
+                format!("{total} curve points in all; at most {MAX_TOTAL_POINTS}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Every crease point within [`MAX_CELLS_AWAY`] cells, and at most
+    /// [`MAX_WRAPPED_PIECES`] pieces once wrapped (checked before any wrapping).
+    fn check_extent(&self, file: &str) -> Result<(), PatternError> {
+        let lat = &self.lattice;
+        let mut pieces = 0usize;
+        for (i, c) in self.creases.iter().enumerate() {
+            let pts = curve_points(&c.curve);
+            for (k, p) in pts.iter().enumerate() {
+                let uv = lat.to_lattice(*p);
+                if uv.min_element() < -MAX_CELLS_AWAY || uv.max_element() > 1.0 + MAX_CELLS_AWAY {
+                    return Err(PatternError::OutOfRange {
+                        file: file.to_owned(),
+                        field: format!("{} point {k}", self.crease_ref(i)),
+                        message: format!(
+                            "({:e}, {:e}) m lies {:.3e} cells from the unit cell; crease points must lie within {MAX_CELLS_AWAY} cells of it",
+                            p.x,
+                            p.y,
+                            (uv.abs().max_element() - 1.0).max(0.0)
+                        ),
+                    });
+                }
+            }
+            // Bezier pieces are checked on 128 samples within the control polygon's hull.
+            let factor = if matches!(c.curve, CreaseCurve::CubicBezier { .. }) {
+                BEZIER_CHECK_PIECES / 3 + 1
+            } else {
+                1
+            };
+            for w in pts.windows(2) {
+                let (a, b) = (lat.to_lattice(w[0]), lat.to_lattice(w[1]));
+                let cross = (b.x.floor() - a.x.floor()).abs() + (b.y.floor() - a.y.floor()).abs();
+                pieces += factor * (cross as usize + 1);
+            }
+            if pieces > MAX_WRAPPED_PIECES {
+                return Err(PatternError::OutOfRange {
+                    file: file.to_owned(),
+                    field: "crease".into(),
+                    message: format!(
+                        "the creases (up to {}) cross the cell boundary so often that they make more than {MAX_WRAPPED_PIECES} pieces in the cell",
+                        self.crease_ref(i)
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
     fn check_finite(&self, file: &str) -> Result<(), PatternError> {
         let bad = |field: String, value: f64| PatternError::NonFinite {
             file: file.to_owned(),
             field,
             value,
         };
-        let mut scalars = vec![
-            ("lattice.a[0]".to_owned(), self.lattice.a.x),
-            ("lattice.a[1]".to_owned(), self.lattice.a.y),
-            ("lattice.b[0]".to_owned(), self.lattice.b.x),
-            ("lattice.b[1]".to_owned(), self.lattice.b.y),
-            (
-                "material.youngs_modulus".to_owned(),
-                self.material.youngs_modulus,
-            ),
-            (
-                "material.poisson_ratio".to_owned(),
-                self.material.poisson_ratio,
-            ),
-            ("material.thickness".to_owned(), self.material.thickness),
-            (
-                "mesh.target_edge_length".to_owned(),
-                self.mesh.target_edge_length,
-            ),
-            ("mesh.min_angle_deg".to_owned(), self.mesh.min_angle_deg),
+        let scalars = [
+            ("lattice.a[0]", self.lattice.a.x),
+            ("lattice.a[1]", self.lattice.a.y),
+            ("lattice.b[0]", self.lattice.b.x),
+            ("lattice.b[1]", self.lattice.b.y),
+            ("material.youngs_modulus", self.material.youngs_modulus),
+            ("material.poisson_ratio", self.material.poisson_ratio),
+            ("material.thickness", self.material.thickness),
+            ("mesh.target_edge_length", self.mesh.target_edge_length),
+            ("mesh.min_angle_deg", self.mesh.min_angle_deg),
         ];
+        if let Some((f, x)) = scalars.into_iter().find(|(_, x)| !x.is_finite()) {
+            return Err(bad(f.to_owned(), x));
+        }
         for (i, c) in self.creases.iter().enumerate() {
-            let pts: Vec<DVec2> = match &c.curve {
-                CreaseCurve::Segment { from, to } => vec![*from, *to],
-                CreaseCurve::CubicBezier { points } => points.to_vec(),
-                CreaseCurve::Polyline { points } => points.clone(),
-            };
-            for (k, p) in pts.iter().enumerate() {
-                let r = self.crease_ref(i);
-                scalars.push((format!("{r} point {k} x"), p.x));
-                scalars.push((format!("{r} point {k} y"), p.y));
+            for (k, p) in curve_points(&c.curve).iter().enumerate() {
+                for (axis, x) in [("x", p.x), ("y", p.y)] {
+                    if !x.is_finite() {
+                        let r = self.crease_ref(i);
+                        return Err(bad(format!("{r} point {k} {axis}"), x));
+                    }
+                }
             }
         }
-        match scalars.into_iter().find(|(_, x)| !x.is_finite()) {
-            Some((f, x)) => Err(bad(f, x)),
-            None => Ok(()),
-        }
+        Ok(())
     }
 
     fn check_degenerate(&self, i: usize, tol: f64, file: &str) -> Result<(), PatternError> {
@@ -246,28 +398,70 @@ impl Pattern {
             x: x.x,
             y: x.y,
         };
-        for s in 0..n {
-            for t in s + 1..n {
-                let (p0, p1, q0, q1) = (pts[s], pts[s + 1], pts[t], pts[t + 1]);
-                let adjacent = t == s + 1 || (closed && s == 0 && t == n - 1);
-                if adjacent {
-                    // Consecutive pieces share a point; they cross only if they fold back.
-                    let (shared, a, b) = if t == s + 1 {
-                        (p1, p0, q1)
-                    } else {
-                        (p0, p1, q0)
-                    };
-                    let (da, db) = (a - shared, b - shared);
-                    if da.perp_dot(db).abs() <= 1e-12 * da.length() * db.length()
-                        && da.dot(db) > 0.0
-                    {
-                        return Err(err(shared));
-                    }
-                    continue;
+        let segs: Vec<(DVec2, DVec2)> = pts.windows(2).map(|w| (w[0], w[1])).collect();
+        let grid = geometry::SegmentGrid::new(&segs, &vec![tol; segs.len()]);
+        let mut found = None;
+        grid.pairs(|s, t| {
+            let (p0, p1, q0, q1) = (pts[s], pts[s + 1], pts[t], pts[t + 1]);
+            let adjacent = t == s + 1 || (closed && s == 0 && t == n - 1);
+            if adjacent {
+                // Consecutive pieces share a point; they cross only if they fold back.
+                let (shared, a, b) = if t == s + 1 {
+                    (p1, p0, q1)
+                } else {
+                    (p0, p1, q0)
+                };
+                let (da, db) = (a - shared, b - shared);
+                if da.perp_dot(db).abs() <= 1e-12 * da.length() * db.length() && da.dot(db) > 0.0 {
+                    found = Some(shared);
                 }
+            } else {
                 let (d, x) = segment_distance(p0, p1, q0, q1);
                 if d <= tol {
-                    return Err(err(x));
+                    found = Some(x);
+                }
+            }
+            found.is_none()
+        });
+        match found {
+            Some(x) => Err(err(x)),
+            None => Ok(()),
+        }
+    }
+
+    /// Crease corners (segment ends, polyline points, Bezier end points, wrapped into the
+    /// cell) that lie off a side of the cell but closer to it than
+    /// [`MIN_BOUNDARY_GAP_TO_EDGE`] target edge lengths. (Points sampled along a curve are
+    /// not features: the mesher drops samples that crowd one.)
+    fn check_boundary_gaps(&self, file: &str) -> Result<(), PatternError> {
+        let lat = &self.lattice;
+        let area = lat.signed_area();
+        // Widths across the sides u = const and v = const.
+        let (wu, wv) = (area / lat.b.length(), area / lat.a.length());
+        let min_gap = MIN_BOUNDARY_GAP_TO_EDGE * self.mesh.target_edge_length;
+        for (c, crease) in self.creases.iter().enumerate() {
+            let pts = curve_points(&crease.curve);
+            let corners: &[DVec2] = match crease.curve {
+                CreaseCurve::CubicBezier { .. } => &[pts[0], pts[3]],
+                _ => &pts,
+            };
+            for &x in corners {
+                let uv = geometry::reduce_uv(lat.to_lattice(x));
+                for (t, w) in [(uv.x, wu), (uv.y, wv)] {
+                    if t == 0.0 || t == 1.0 {
+                        continue;
+                    }
+                    let gap = t.min(1.0 - t).max(0.0) * w;
+                    if gap < min_gap {
+                        return Err(PatternError::NearBoundary {
+                            file: file.to_owned(),
+                            crease: self.crease_ref(c),
+                            gap,
+                            min_gap,
+                            x: x.x,
+                            y: x.y,
+                        });
+                    }
                 }
             }
         }
@@ -303,25 +497,28 @@ impl Pattern {
             }
             ends.push((first, pieces.len() - 1));
         }
-        let bbox = |p: &Piece| (p.p.min(p.q) - p.tol, p.p.max(p.q) + p.tol);
-        for (k, a) in pieces.iter().enumerate() {
-            let (alo, ahi) = bbox(a);
-            for b in &pieces[k + 1..] {
-                let (blo, bhi) = bbox(b);
-                if blo.x > ahi.x || blo.y > ahi.y || bhi.x < alo.x || bhi.y < alo.y {
-                    continue;
-                }
-                if let Some(x) = collinear_overlap(a.p, a.q, b.p, b.q, a.tol.max(b.tol)) {
-                    return Err(PatternError::Overlap {
-                        file: file.to_owned(),
-                        crease: self.crease_ref(a.crease),
-                        other: self.crease_ref(b.crease),
-                        x: x.x,
-                        y: x.y,
-                    });
-                }
+        let segs: Vec<(DVec2, DVec2)> = pieces.iter().map(|p| (p.p, p.q)).collect();
+        let tols: Vec<f64> = pieces.iter().map(|p| p.tol).collect();
+        let grid = geometry::SegmentGrid::new(&segs, &tols);
+        let mut overlap = None;
+        grid.pairs(|i, j| {
+            let (a, b) = (&pieces[i], &pieces[j]);
+            if let Some(x) = collinear_overlap(a.p, a.q, b.p, b.q, a.tol.max(b.tol)) {
+                overlap = Some((a.crease, b.crease, x));
+                return false;
             }
+            true
+        });
+        if let Some((a, b, x)) = overlap {
+            return Err(PatternError::Overlap {
+                file: file.to_owned(),
+                crease: self.crease_ref(a),
+                other: self.crease_ref(b),
+                x: x.x,
+                y: x.y,
+            });
         }
+        self.check_boundary_gaps(file)?;
         for (c, crease) in self.creases.iter().enumerate() {
             for end in [CreaseEnd::Start, CreaseEnd::End] {
                 let (x, own_piece) = match end {
@@ -341,15 +538,17 @@ impl Pattern {
                             continue;
                         }
                         let y = lat.from_lattice(s);
-                        for (k, pc) in pieces.iter().enumerate() {
+                        grid.near(y, 0.0, |k| {
+                            let pc = &pieces[k];
                             let (d, _) = geometry::point_segment_distance(y, pc.p, pc.q);
-                            if d > pc.tol {
-                                continue;
-                            }
-                            if k == own_piece && (y - own_point).length() <= pc.tol {
-                                continue; // the end itself
+                            if d > pc.tol || (k == own_piece && (y - own_point).length() <= pc.tol)
+                            {
+                                return true; // too far, or the end itself
                             }
                             met = true;
+                            false
+                        });
+                        if met {
                             break 'shifts;
                         }
                     }

@@ -25,7 +25,7 @@ use crate::analysis::centrosymmetry::{CentrosymmetryError, CentrosymmetryReport,
 use crate::analysis::{AnalysisError, StiffnessAnalysis, analyze_stiffness};
 use crate::fold::{CreaseMode, FoldError, FoldOutcome, FoldStep, ModeError};
 use crate::homogenize::{HomogenizeError, Homogenized};
-use crate::mesh::{MeshQuality, MeshingError, PeriodicMesh, mesh_pattern};
+use crate::mesh::{MeshQuality, MeshingError, PeriodicMesh, mesh_pattern_within};
 use crate::pattern::{Material, Pattern};
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::Gauge;
@@ -55,6 +55,21 @@ pub enum PipelineError {
     /// The centrosymmetry test could not run.
     #[error("centrosymmetry: {0}")]
     Centrosymmetry(#[from] CentrosymmetryError),
+    /// The mesh has more vertices than the vertex budget (checked before every
+    /// factorization, for meshes read from files too).
+    #[error(
+        "the mesh has {vertices} vertices, over the budget of {limit}; raise it with --max-vertices (memory and time grow about linearly with it)"
+    )]
+    VertexBudget { vertices: usize, limit: usize },
+}
+
+/// The vertex budget check before a factorization.
+fn check_budget(mesh: &PeriodicMesh, settings: &RunSettings) -> Result<(), PipelineError> {
+    let (vertices, limit) = (mesh.vertex_count(), settings.mesh.vertex_budget());
+    if vertices > limit {
+        return Err(PipelineError::VertexBudget { vertices, limit });
+    }
+    Ok(())
 }
 
 /// A meshed pattern.
@@ -75,7 +90,7 @@ pub struct Meshed {
 pub fn mesh(pattern: &Pattern, settings: &RunSettings) -> Result<Meshed, PipelineError> {
     let t = Instant::now();
     let pattern = settings.mesh.apply(pattern);
-    let (mesh, quality) = mesh_pattern(&pattern)?;
+    let (mesh, quality) = mesh_pattern_within(&pattern, settings.mesh.vertex_budget())?;
     Ok(Meshed {
         pattern,
         mesh,
@@ -91,6 +106,7 @@ pub fn crease_modes(
     material: &Material,
     settings: &RunSettings,
 ) -> Result<Vec<CreaseMode>, PipelineError> {
+    check_budget(mesh, settings)?;
     let free = ShellEnergy::free_creases(mesh, *material)?;
     let mut system = ShellSystem::new(free, mesh, Gauge::Folding);
     Ok(crate::fold::crease_modes(
@@ -109,6 +125,7 @@ pub fn fold(
     settings: &RunSettings,
     observer: &mut dyn FnMut(&FoldStep, &CellConfig) -> bool,
 ) -> Result<FoldOutcome, PipelineError> {
+    check_budget(mesh, settings)?;
     Ok(crate::fold::fold(mesh, material, &settings.fold, observer)?)
 }
 
@@ -148,6 +165,7 @@ pub fn homogenize(
     state: &CellConfig,
     settings: &RunSettings,
 ) -> Result<Homogenized, PipelineError> {
+    check_budget(mesh, settings)?;
     Ok(crate::homogenize::homogenize(
         mesh,
         material,

@@ -18,6 +18,9 @@ pub struct MeshOverrides {
     pub edge_length: Option<f64>,
     /// Minimum triangle angle \[deg\] instead of the pattern's `min_angle_deg`.
     pub min_angle_deg: Option<f64>,
+    /// Vertex budget of meshing and of every factorization (patterns and cell states alike);
+    /// `None`: [`crate::mesh::DEFAULT_MAX_VERTICES`].
+    pub max_vertices: Option<usize>,
 }
 
 impl MeshOverrides {
@@ -33,7 +36,14 @@ impl MeshOverrides {
         p
     }
 
-    /// Whether nothing is overridden.
+    /// The vertex budget: `max_vertices` or the default.
+    pub fn vertex_budget(&self) -> usize {
+        self.max_vertices
+            .unwrap_or(crate::mesh::DEFAULT_MAX_VERTICES)
+    }
+
+    /// Whether the pattern's mesh settings are left as they are (no edge length or minimum
+    /// angle override; the vertex budget applies to cell states too).
     pub fn is_empty(&self) -> bool {
         self.edge_length.is_none() && self.min_angle_deg.is_none()
     }

@@ -1,0 +1,167 @@
+//! Everything a command prints goes through here ([`outln!`] / [`out!`] / [`json`]): a
+//! closed reader (`foldmat pattern --list | head -1`) ends the command quietly with status 0,
+//! as Unix tools do, and no non-finite number is ever printed (the command fails instead).
+
+use std::io::Write;
+
+use serde_json::Value;
+
+/// Standard output was closed by its reader (a broken pipe): the command stops, and `main`
+/// exits quietly with status 0.
+#[derive(Debug, thiserror::Error)]
+#[error("standard output was closed")]
+pub struct StdoutClosed;
+
+/// A number about to be written is NaN or infinite.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}: refusing to write a non-finite number ({detail})")]
+pub struct NonFiniteOutput {
+    /// What was being written (a file, or standard output).
+    pub what: String,
+    /// Where the number was.
+    pub detail: String,
+}
+
+/// Keys whose value may be JSON `null` by design (an absent optional); a `null` anywhere
+/// else is a non-finite number that serde_json wrote as `null`.
+const NULLABLE_KEYS: &[&str] = &[
+    "fallback_reason",
+    "pattern",
+    "pattern_path",
+    "centrosymmetry",
+    "principal_angle_deg",
+    "error",
+    "reason",
+];
+
+/// Subtrees that echo validated inputs (settings, material, the pattern), whose `null`s are
+/// absent options: not searched.
+const INPUT_KEYS: &[&str] = &["settings", "material", "pattern"];
+
+/// The first token of `text` that is a non-finite number as Rust prints one (`NaN`, `inf`,
+/// `-inf`), with the line it is on.
+pub fn non_finite_token(text: &str) -> Option<String> {
+    for line in text.lines() {
+        let tokens = line.split(|c: char| c.is_whitespace() || "()[],=:|;".contains(c));
+        for t in tokens {
+            let t = t.trim_start_matches(['+', '-']).trim_end_matches('%');
+            if t == "NaN" || t == "inf" {
+                return Some(format!("`{t}` in \"{}\"", line.trim()));
+            }
+        }
+    }
+    None
+}
+
+/// The path of the first `null` in `v` at a key not in [`NULLABLE_KEYS`] (or in an array),
+/// outside the [`INPUT_KEYS`] subtrees.
+pub fn non_finite_json(v: &Value) -> Option<String> {
+    fn walk(v: &Value, path: &mut String) -> Option<String> {
+        match v {
+            Value::Object(m) => {
+                for (k, x) in m {
+                    if INPUT_KEYS.contains(&k.as_str()) {
+                        continue;
+                    }
+                    if x.is_null() && !NULLABLE_KEYS.contains(&k.as_str()) {
+                        return Some(format!("null at {path}.{k}"));
+                    }
+                    let n = path.len();
+                    path.push('.');
+                    path.push_str(k);
+                    let found = walk(x, path);
+                    path.truncate(n);
+                    if found.is_some() {
+                        return found;
+                    }
+                }
+                None
+            }
+            Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    if x.is_null() {
+                        return Some(format!("null at {path}[{i}]"));
+                    }
+                    let n = path.len();
+                    path.push_str(&format!("[{i}]"));
+                    let found = walk(x, path);
+                    path.truncate(n);
+                    if found.is_some() {
+                        return found;
+                    }
+                }
+                None
+            }
+            Value::Number(n) if n.as_f64().is_some_and(|x| !x.is_finite()) => {
+                Some(format!("{n} at {path}"))
+            }
+            _ => None,
+        }
+    }
+    walk(v, &mut String::new())
+}
+
+/// Writes `text` to standard output after the non-finite guard.
+pub fn write_str(text: &str) -> anyhow::Result<()> {
+    if let Some(detail) = non_finite_token(text) {
+        return Err(NonFiniteOutput {
+            what: "standard output".into(),
+            detail,
+        }
+        .into());
+    }
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(anyhow::Error::new(e).context("writing to standard output")),
+    }
+}
+
+/// Prints one JSON value (pretty) after the non-finite guard.
+pub fn json(v: &Value) -> anyhow::Result<()> {
+    if let Some(detail) = non_finite_json(v) {
+        return Err(NonFiniteOutput {
+            what: "standard output (JSON)".into(),
+            detail,
+        }
+        .into());
+    }
+    write_str(&format!("{}\n", serde_json::to_string_pretty(v)?))
+}
+
+/// `println!` through [`write_str`]; returns from the enclosing function on error.
+macro_rules! outln {
+    () => {
+        $crate::cli::out::write_str("\n")?
+    };
+    ($($t:tt)*) => {
+        $crate::cli::out::write_str(&format!("{}\n", format_args!($($t)*)))?
+    };
+}
+
+/// `print!` through [`write_str`]; returns from the enclosing function on error.
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::cli::out::write_str(&format!($($t)*))?
+    };
+}
+
+pub(crate) use {out, outln};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_numbers_are_found_in_text_and_json() {
+        assert!(non_finite_token("A = [1.0e3 NaN 2]").is_some());
+        assert!(non_finite_token("max -inf N/m").is_some());
+        assert!(non_finite_token("wrote /tmp/inf/x.obj, info 1.0 inference").is_none());
+        let v = serde_json::json!({"a": [1.0, f64::NAN], "fallback_reason": null});
+        assert!(non_finite_json(&v).unwrap().contains("a[1]"));
+        let v = serde_json::json!({"k": f64::INFINITY});
+        assert!(non_finite_json(&v).unwrap().contains(".k"));
+        assert!(non_finite_json(&serde_json::json!({"pattern": null, "x": 1.0})).is_none());
+    }
+}
