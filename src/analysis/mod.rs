@@ -89,6 +89,19 @@ pub enum AnalysisError {
     /// The angle step is not positive and finite or gives an unusable grid.
     #[error("angle step {0} deg is not usable (need a positive step giving 4 to 3.6e6 directions)")]
     BadAngleStep(f64),
+    /// A result came out NaN or infinite (K within floating-point range, but a profile or
+    /// norm of it beyond it): reported instead of printing NaN.
+    #[error(
+        "the analysis of K gave a non-finite {quantity}; K's entries (A up to {a:e} N/m, D up to {d:e} N m) are beyond what can be analysed"
+    )]
+    NonFiniteResult {
+        /// Which result.
+        quantity: &'static str,
+        /// Largest |A_ij| \[N/m\].
+        a: f64,
+        /// Largest |D_ij| \[N m\].
+        d: f64,
+    },
     /// A tolerance is negative or not finite.
     #[error("tolerance `{name}` = {value} must be finite and non-negative")]
     BadTolerance {
@@ -194,10 +207,42 @@ fn check_tolerance(name: &'static str, value: f64) -> Result<(), AnalysisError> 
     }
 }
 
+/// K in its own units: `A' = A / a`, `B' = B / sqrt(a d)`, `D' = D / d` with `a`, `d` the
+/// largest entries of |A| and |D|, so that every entry is O(1) and no norm or product of the
+/// analysis overflows or underflows for K of 1e300 or subnormal entries.
+///
+/// This is `K = F T K' T` with force `F = sqrt(a d)`, length `l = sqrt(d / a)` and
+/// `T = diag(l^-1/2 I, l^1/2 I)`; the analysis of K' maps back by units: membrane stiffness
+/// and A's norm times `a`, bending stiffness and D's norm times `d`, coupling eta [1/m]
+/// divided by `l`; Poisson ratios, angles, relative deviations and the coupling ratio are
+/// unchanged. Returns `(K', a, d)`; `a` or `d` = 1 where that block is zero (K is then not
+/// positive definite, which the analysis reports).
+pub fn nondimensionalize(k: &PlateStiffness) -> (PlateStiffness, f64, f64) {
+    let max_abs = |m: [[f64; 3]; 3]| m.iter().flatten().fold(0.0f64, |x, v| x.max(v.abs()));
+    let pick = |x: f64| if x > 0.0 && x.is_finite() { x } else { 1.0 };
+    let (a, d) = (pick(max_abs(k.a())), pick(max_abs(k.d())));
+    // sqrt(a) sqrt(d), not sqrt(a d): a d may overflow.
+    let sb = a.sqrt() * d.sqrt();
+    let mut out = *k;
+    for i in 0..6 {
+        for j in 0..6 {
+            let s = match (i < 3, j < 3) {
+                (true, true) => a,
+                (false, false) => d,
+                _ => sb,
+            };
+            out.k[i][j] = k.k[i][j] / s;
+        }
+    }
+    (out, a, d)
+}
+
 /// Profiles, symmetry classes of A and D, size of B and summary numbers of a plate stiffness.
 ///
 /// K is used as `(K + K^T) / 2` for the profiles (a homogenized K is symmetric to round-off).
-/// Errors (never NaN): non-finite, indefinite or singular K, bad settings.
+/// It is analysed in its own units ([`nondimensionalize`]) and the results mapped back.
+/// Errors (never NaN): non-finite, indefinite or singular K, bad settings, a result beyond
+/// floating-point range.
 pub fn analyze_stiffness(
     k: &PlateStiffness,
     settings: &AnalysisSettings,
@@ -205,19 +250,106 @@ pub fn analyze_stiffness(
     check_tolerance("symmetry_tolerance", settings.symmetry_tolerance)?;
     check_tolerance("coupling_tolerance", settings.coupling_tolerance)?;
     check_tolerance("singular_tolerance", settings.singular_tolerance)?;
-    let compliance = Compliance::new(k, settings.singular_tolerance)?;
-    let profiles = polar::profiles_of(&compliance, settings.angle_step_deg)?;
-    let coupling = symmetry::coupling(k, settings.coupling_tolerance);
-    let summary = summarize(&compliance, &profiles, coupling.ratio);
-    Ok(StiffnessAnalysis {
-        membrane_symmetry: symmetry::classify(&k.a(), settings.symmetry_tolerance),
-        bending_symmetry: symmetry::classify(&k.d(), settings.symmetry_tolerance),
+    if k.k.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(AnalysisError::NonFiniteStiffness);
+    }
+    // Reported in K's own units (the scaled K below has the same signs).
+    if let Some(i) = (0..6).find(|&i| k.k[i][i] < 0.0) {
+        return Err(AnalysisError::NotPositiveDefinite {
+            index: i,
+            value: k.k[i][i],
+        });
+    }
+    let (ks, a, d) = nondimensionalize(k);
+    let compliance = Compliance::new(&ks, settings.singular_tolerance)?;
+    let mut profiles = polar::profiles_of(&compliance, settings.angle_step_deg)?;
+    let coupling = symmetry::coupling(&ks, settings.coupling_tolerance);
+    let mut summary = summarize(&compliance, &profiles, coupling.ratio);
+    let mut membrane_symmetry = symmetry::classify(&ks.a(), settings.symmetry_tolerance);
+    let mut bending_symmetry = symmetry::classify(&ks.d(), settings.symmetry_tolerance);
+    // Back to SI: eta [1/m] scales as 1 / l = sqrt(a) / sqrt(d).
+    let eta = a.sqrt() / d.sqrt();
+    let scale = |v: &mut [f64], f: f64| v.iter_mut().for_each(|x| *x *= f);
+    scale(&mut profiles.k_mem, a);
+    scale(&mut profiles.k_bend, d);
+    scale(&mut profiles.eta, eta);
+    for (e, f) in [
+        (&mut summary.membrane_stiffness_max, a),
+        (&mut summary.membrane_stiffness_min, a),
+        (&mut summary.bending_stiffness_max, d),
+        (&mut summary.bending_stiffness_min, d),
+        (&mut summary.coupling_max, eta),
+    ] {
+        e.value *= f;
+    }
+    membrane_symmetry.norm *= a;
+    bending_symmetry.norm *= d;
+    let analysis = StiffnessAnalysis {
+        membrane_symmetry,
+        bending_symmetry,
         coupling,
         summary,
         profiles,
         units: Units::default(),
         settings: *settings,
-    })
+    };
+    if let Some(quantity) = analysis.first_non_finite() {
+        return Err(AnalysisError::NonFiniteResult { quantity, a, d });
+    }
+    Ok(analysis)
+}
+
+impl StiffnessAnalysis {
+    /// The name of the first result that is NaN or infinite, if any (the final guard of
+    /// [`analyze_stiffness`]).
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let p = &self.profiles;
+        let s = &self.summary;
+        let all = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let sym = |r: &SymmetryReport| {
+            r.norm.is_finite()
+                && r.nearest_orthotropic_angle_deg.is_finite()
+                && r.principal_angle_deg.is_none_or(f64::is_finite)
+                && [
+                    r.deviation.isotropic,
+                    r.deviation.tetragonal,
+                    r.deviation.orthotropic,
+                ]
+                .iter()
+                .all(|x| x.is_finite())
+        };
+        let extrema = [
+            s.membrane_stiffness_max,
+            s.membrane_stiffness_min,
+            s.bending_stiffness_max,
+            s.bending_stiffness_min,
+            s.membrane_poisson_max,
+            s.membrane_poisson_min,
+            s.bending_poisson_max,
+            s.bending_poisson_min,
+            s.coupling_max,
+        ];
+        [
+            ("membrane stiffness profile", all(&p.k_mem)),
+            ("bending stiffness profile", all(&p.k_bend)),
+            ("membrane Poisson profile", all(&p.nu_mem)),
+            ("bending Poisson profile", all(&p.nu_bend)),
+            ("coupling profile", all(&p.eta)),
+            ("direction grid", all(&p.alpha_deg)),
+            (
+                "summary extremum",
+                extrema
+                    .iter()
+                    .all(|e| e.value.is_finite() && e.alpha_deg.is_finite()),
+            ),
+            ("coupling ratio", self.coupling.ratio.is_finite()),
+            ("symmetry report of A", sym(&self.membrane_symmetry)),
+            ("symmetry report of D", sym(&self.bending_symmetry)),
+        ]
+        .into_iter()
+        .find(|(_, ok)| !ok)
+        .map(|(q, _)| q)
+    }
 }
 
 /// Which quantity of a [`DirectionalResponse`] an extremum is sought for.

@@ -7,7 +7,8 @@ use anyhow::Context;
 use foldmat::fold::metrics::membrane_rest;
 use foldmat::fold::{FoldOutcome, FoldSettings, trajectory};
 use foldmat::log::{LogError, RunLogger};
-use foldmat::mesh::obj::write_tiled_obj;
+use foldmat::mesh::obj::tiled_obj_text;
+use foldmat::pattern::AtomicSet;
 use foldmat::pipeline::{self, RunSettings};
 use foldmat::state::CellState;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -126,7 +127,9 @@ pub fn fold_pattern_logged(
     Ok((loaded, outcome))
 }
 
-/// Writes the trajectory, the last state and a tiled OBJ into `dir`.
+/// Writes the trajectory, a tiled OBJ and the last state into `dir` as one unit
+/// ([`AtomicSet`]): all three to temporaries, then renamed in that order, the state last, so
+/// a state on disk always has its trajectory beside it; nothing is renamed when a write fails.
 pub fn write_outputs(
     dir: &Path,
     loaded: &Loaded,
@@ -136,26 +139,30 @@ pub fn write_outputs(
 ) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let s = &loaded.state;
-    let traj = dir.join(format!("{name}.trajectory.jsonl"));
-    trajectory::write(
-        &traj,
-        outcome,
-        &s.mesh,
-        &s.material,
-        s.pattern.as_ref(),
-        settings,
-    )?;
     let last = CellState {
         config: outcome.last_state().clone(),
         ..s.clone()
     };
-    let state = dir.join(format!("{name}.state.json"));
-    last.save(&state)?;
-    let obj = dir.join(format!("{name}.folded-3x3.obj"));
     let c = outcome.last_state();
-    write_tiled_obj(&obj, &s.mesh, &c.positions, c.ta, c.tb, 3)
-        .with_context(|| format!("writing {}", obj.display()))?;
-    Ok(vec![traj, state, obj])
+    let files = [
+        (
+            dir.join(format!("{name}.trajectory.jsonl")),
+            trajectory::to_json_lines(outcome, &s.mesh, &s.material, s.pattern.as_ref(), settings),
+        ),
+        (
+            dir.join(format!("{name}.folded-3x3.obj")),
+            tiled_obj_text(&s.mesh, &c.positions, c.ta, c.tb, 3),
+        ),
+        (dir.join(format!("{name}.state.json")), last.to_json()),
+    ];
+    let mut set = AtomicSet::new();
+    for (path, text) in &files {
+        super::out::check_file(path, text)?;
+        set.add(path, text.as_bytes())
+            .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))?;
+    }
+    set.commit()
+        .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))
 }
 
 /// Prints the ranked modes and the step table.

@@ -3,9 +3,8 @@
 use super::out::outln;
 use std::path::Path;
 
-use anyhow::Context;
-
-use foldmat::mesh::obj::{write_cell_obj, write_tiled_obj};
+use foldmat::mesh::obj::tiled_obj_text;
+use foldmat::pattern::AtomicSet;
 use serde_json::json;
 
 use foldmat::pipeline::RunSettings;
@@ -32,9 +31,10 @@ pub fn run(
         .expect("a loaded pattern keeps its pattern");
     let mesh = &loaded.state.mesh;
     let c = &loaded.state.config;
+    // Both OBJ files as one unit: written to temporaries, renamed only when both are good.
+    let mut files = Vec::new();
     if let Some(p) = obj {
-        write_cell_obj(p, mesh, &c.positions, c.ta, c.tb)
-            .with_context(|| format!("writing {}", p.display()))?;
+        files.push((p, tiled_obj_text(mesh, &c.positions, c.ta, c.tb, 1)));
     }
     if let Some(p) = tiled_obj {
         let vertices = tiles
@@ -44,9 +44,16 @@ pub fn run(
             vertices <= MAX_TILED_VERTICES,
             "--tiles {tiles}: the tiled patch would have about {vertices} vertices, at most {MAX_TILED_VERTICES}; lower --tiles"
         );
-        write_tiled_obj(p, mesh, &c.positions, c.ta, c.tb, tiles)
-            .with_context(|| format!("writing {}", p.display()))?;
+        files.push((p, tiled_obj_text(mesh, &c.positions, c.ta, c.tb, tiles)));
     }
+    let mut set = AtomicSet::new();
+    for (p, text) in &files {
+        super::out::check_file(p, text)?;
+        set.add(p, text.as_bytes())
+            .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))?;
+    }
+    set.commit()
+        .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))?;
     let q = loaded.quality;
     if as_json {
         let out = json!({

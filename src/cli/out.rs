@@ -101,6 +101,32 @@ pub fn non_finite_json(v: &Value) -> Option<String> {
     walk(v, &mut String::new())
 }
 
+/// The non-finite guard for a file about to be written: JSON (`.json`) and JSON lines
+/// (`.jsonl`) parsed and searched as [`non_finite_json`], any other text as
+/// [`non_finite_token`]. The error names the file.
+pub fn check_file(path: &std::path::Path, text: &str) -> Result<(), NonFiniteOutput> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    let found = match ext {
+        "json" => serde_json::from_str::<Value>(text)
+            .ok()
+            .and_then(|v| non_finite_json(&v)),
+        "jsonl" => text.lines().enumerate().find_map(|(i, l)| {
+            serde_json::from_str::<Value>(l)
+                .ok()
+                .and_then(|v| non_finite_json(&v))
+                .map(|d| format!("line {}: {d}", i + 1))
+        }),
+        _ => non_finite_token(text),
+    };
+    match found {
+        Some(detail) => Err(NonFiniteOutput {
+            what: path.display().to_string(),
+            detail,
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Writes `text` to standard output after the non-finite guard.
 pub fn write_str(text: &str) -> anyhow::Result<()> {
     if let Some(detail) = non_finite_token(text) {

@@ -124,6 +124,21 @@ pub fn write_cell_obj(
     write_tiled_obj(path, mesh, x, t_a, t_b, 1)
 }
 
+/// The OBJ text of a `k x k` patch of tiles (what [`write_tiled_obj`] writes).
+pub fn tiled_obj_text(
+    mesh: &PeriodicMesh,
+    x: &[DVec3],
+    t_a: DVec3,
+    t_b: DVec3,
+    k: usize,
+) -> String {
+    let t = tile(mesh, x, t_a, t_b, [k, k]);
+    obj_text(
+        &t,
+        &format!("foldmat periodic cell, {k} x {k} tiles, units: m"),
+    )
+}
+
 /// Writes a `k x k` patch of tiles as OBJ, atomically (temporary file, then rename).
 pub fn write_tiled_obj(
     path: impl AsRef<Path>,
@@ -133,10 +148,6 @@ pub fn write_tiled_obj(
     t_b: DVec3,
     k: usize,
 ) -> std::io::Result<()> {
-    let t = tile(mesh, x, t_a, t_b, [k, k]);
-    let text = obj_text(
-        &t,
-        &format!("foldmat periodic cell, {k} x {k} tiles, units: m"),
-    );
+    let text = tiled_obj_text(mesh, x, t_a, t_b, k);
     crate::pattern::write_atomic(path.as_ref(), text.as_bytes())
 }

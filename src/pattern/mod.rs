@@ -6,6 +6,7 @@
 //! what a valid pattern satisfies.
 
 mod assignment;
+mod atomic;
 mod error;
 pub mod file;
 pub mod geometry;
@@ -13,7 +14,6 @@ pub mod lattice;
 pub mod material;
 mod validate;
 
-use std::io::Write;
 use std::path::Path;
 
 use glam::DVec2;
@@ -28,6 +28,7 @@ pub use validate::{
 };
 
 pub use assignment::Assignment;
+pub use atomic::{AtomicSet, remove_stale_temporaries, write_atomic};
 pub use lattice::Lattice;
 pub use material::Material;
 
@@ -221,32 +222,6 @@ impl Pattern {
             id: self.creases[index].id.clone(),
         }
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so a
-/// reader never sees a half-written file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!(".{name}.tmp{}-{n}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 #[cfg(test)]
