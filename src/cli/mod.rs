@@ -64,7 +64,7 @@ enum Command {
         /// Pattern file (TOML).
         pattern: PathBuf,
         /// Target folding magnitude: RMS crease angle \[deg\].
-        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude)]
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude, allow_hyphen_values = true)]
         magnitude: f64,
         #[command(flatten)]
         fold: FoldArgs,
@@ -82,7 +82,7 @@ enum Command {
         /// Pattern file (TOML).
         pattern: PathBuf,
         /// Target folding magnitude: RMS crease angle \[deg\].
-        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude)]
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude, allow_hyphen_values = true)]
         magnitude: f64,
         #[command(flatten)]
         fold: FoldArgs,
@@ -150,7 +150,7 @@ enum Command {
         #[arg(long, default_value = "patterns")]
         patterns: PathBuf,
         /// Target folding magnitude: RMS crease angle \[deg\].
-        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude)]
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude, allow_hyphen_values = true)]
         magnitude: f64,
         #[command(flatten)]
         fold: FoldArgs,

@@ -75,10 +75,10 @@ pub fn parse_min_angle(t: &str) -> Result<f64, String> {
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct MeshArgs {
     /// Override the pattern's target edge length \[m\].
-    #[arg(long, value_name = "METRES", value_parser = parse_edge_length)]
+    #[arg(long, value_name = "METRES", value_parser = parse_edge_length, allow_hyphen_values = true)]
     pub edge_length: Option<f64>,
     /// Override the pattern's minimum triangle angle \[deg\].
-    #[arg(long, value_name = "DEG", value_parser = parse_min_angle)]
+    #[arg(long, value_name = "DEG", value_parser = parse_min_angle, allow_hyphen_values = true)]
     pub min_angle: Option<f64>,
     /// Most mesh vertices (checked before meshing, from the cell area and edge length, and
     /// before every factorization) [default: 200000, about 2 GB of memory].
@@ -112,7 +112,7 @@ pub struct FoldArgs {
     #[arg(long, value_enum, default_value_t = FoldSettings::default().method)]
     pub method: FoldMethod,
     /// Step size s of d_beta = s |c|^2 (about s mrad of crease angle per step; in (0, 1000]).
-    #[arg(long, default_value_t = FoldSettings::default().step_scale, value_parser = parse_step_scale)]
+    #[arg(long, default_value_t = FoldSettings::default().step_scale, value_parser = parse_step_scale, allow_hyphen_values = true)]
     pub step_scale: f64,
     /// Hide the progress bar.
     #[arg(long)]
