@@ -61,6 +61,38 @@ pub enum PipelineError {
         "the mesh has {vertices} vertices, over the budget of {limit}; raise it with --max-vertices (memory and time grow about linearly with it)"
     )]
     VertexBudget { vertices: usize, limit: usize },
+    /// Folding a very thin sheet failed: the likely cause, and the failure.
+    #[error(
+        "the sheet is very thin (h / L = {h_over_l:.1e}): its membrane is (L / h)^2 = {ratio:.1e} times stiffer than its bending, beyond the ~1e8 that the crease-mode eigensolver and the fold's Newton steps resolve in double precision; use a thicker sheet (h / L >= {THIN_SHEET_H_OVER_L:e}) or a smaller cell. The failure: {source}"
+    )]
+    ThinSheet {
+        /// Thickness over the cell size.
+        h_over_l: f64,
+        /// (L / h)^2.
+        ratio: f64,
+        /// What failed.
+        source: Box<PipelineError>,
+    },
+}
+
+/// Below this h / L a failed fold is reported as [`PipelineError::ThinSheet`] (with the
+/// failure): (L / h)^2 > 1e8 is beyond what the eigensolver resolves.
+pub const THIN_SHEET_H_OVER_L: f64 = 1e-4;
+
+/// A fold failure of a sheet thinner than [`THIN_SHEET_H_OVER_L`] as
+/// [`PipelineError::ThinSheet`], anything else unchanged.
+fn thin_sheet_cause(e: PipelineError, mesh: &PeriodicMesh, material: &Material) -> PipelineError {
+    let l = mesh.lattice.a.length().max(mesh.lattice.b.length());
+    let h_over_l = material.thickness / l;
+    if h_over_l < THIN_SHEET_H_OVER_L {
+        PipelineError::ThinSheet {
+            h_over_l,
+            ratio: h_over_l.powi(-2),
+            source: Box::new(e),
+        }
+    } else {
+        e
+    }
 }
 
 /// The vertex budget check before a factorization.
@@ -109,12 +141,13 @@ pub fn crease_modes(
     check_budget(mesh, settings)?;
     let free = ShellEnergy::free_creases(mesh, *material)?;
     let mut system = ShellSystem::new(free, mesh, Gauge::Folding);
-    Ok(crate::fold::crease_modes(
+    crate::fold::crease_modes(
         mesh,
         &mut system,
         &CellConfig::flat(mesh),
         settings.fold.mode_count,
-    )?)
+    )
+    .map_err(|e| thin_sheet_cause(e.into(), mesh, material))
 }
 
 /// Stage 2: folds the flat cell with the settings' fold settings; `observer` sees every
@@ -126,7 +159,8 @@ pub fn fold(
     observer: &mut dyn FnMut(&FoldStep, &CellConfig) -> bool,
 ) -> Result<FoldOutcome, PipelineError> {
     check_budget(mesh, settings)?;
-    Ok(crate::fold::fold(mesh, material, &settings.fold, observer)?)
+    crate::fold::fold(mesh, material, &settings.fold, observer)
+        .map_err(|e| thin_sheet_cause(e.into(), mesh, material))
 }
 
 /// The analysis of a homogenized cell.

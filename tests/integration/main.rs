@@ -5,6 +5,8 @@ mod common;
 mod fixtures;
 mod flat_sheet;
 mod fold;
+mod fuzz;
+mod hard_cases;
 mod homogenize;
 mod library;
 #[cfg(feature = "rerun")]

@@ -1,0 +1,189 @@
+//! Hard cases (issue 16): each converges or gives a typed error that names the cause.
+//! The expensive ones are `#[ignore]`d (`cargo test --release --test integration hard_cases
+//! -- --ignored`).
+
+use foldmat::analysis::AnalysisSettings;
+use foldmat::mesh::{MeshingError, mesh_pattern, mesh_pattern_within};
+use foldmat::pattern::{Pattern, PatternError};
+use foldmat::pipeline::{self, PipelineError, RunSettings};
+use foldmat::shell::config::CellConfig;
+
+use crate::common::foldmat;
+
+fn shipped(name: &str) -> String {
+    std::fs::read_to_string(format!(
+        "{}/patterns/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+/// A 2 cm square cell with edge length `h`, minimum angle `angle` and the given creases.
+fn cell(h: f64, angle: f64, creases: &str) -> String {
+    format!(
+        "name = \"hard\"\n[lattice]\na = [0.02, 0.0]\nb = [0.0, 0.02]\n[mesh]\ntarget_edge_length = {h}\nmin_angle_deg = {angle}\n{creases}"
+    )
+}
+
+fn crease(a: &str, id: &str, curve: &str) -> String {
+    format!("[[crease]]\nid = \"{id}\"\nassignment = \"{a}\"\n{curve}\n")
+}
+
+/// The pleat's two creases, the mountain one at x = `xm`.
+fn pleat_at(xm: f64) -> String {
+    crease("M", "m", &format!("segment = [[{xm}, 0.0], [{xm}, 0.02]]"))
+        + &crease("V", "v", "segment = [[0.015, 0.0], [0.015, 0.02]]")
+}
+
+/// Homogenizes the flat cell of `p`: K must be finite and positive definite.
+fn flat_k(p: &Pattern) -> foldmat::PlateStiffness {
+    let (mesh, _) = mesh_pattern(p).unwrap();
+    let s = RunSettings::default();
+    let h = pipeline::homogenize(&mesh, &p.material, &CellConfig::flat(&mesh), &s).unwrap();
+    let k = h.stiffness;
+    assert!(k.k.iter().flatten().all(|x| x.is_finite()));
+    let an = foldmat::analysis::analyze_stiffness(&k, &AnalysisSettings::default()).unwrap();
+    assert_eq!(an.first_non_finite(), None);
+    k
+}
+
+#[test]
+fn a_crease_a_millionth_of_the_cell_from_the_boundary_is_refused_with_the_gap() {
+    // 1e-6 L from the side x = 0: it meshed with a 0.02 degree triangle before.
+    let e = Pattern::from_toml_str(&cell(1e-3, 25.0, &pleat_at(2e-8)), "near.toml").unwrap_err();
+    match &e {
+        PatternError::NearBoundary { crease, gap, .. } => {
+            assert_eq!(crease.index, 0);
+            assert!((gap - 2e-8).abs() < 1e-12, "{gap}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let msg = e.to_string();
+    assert!(
+        msg.contains("near.toml") && msg.contains("crease[0] (id \"m\")"),
+        "{msg}"
+    );
+    assert!(msg.contains("2.000e-8 m from the cell boundary"), "{msg}");
+    // On the boundary it is fine (a crease along the side), and so is a gap the mesher can
+    // grade to.
+    for x in [0.0, 2e-4] {
+        let p = Pattern::from_toml_str(&cell(1e-3, 25.0, &pleat_at(x)), "ok.toml").unwrap();
+        let (_, q) = mesh_pattern(&p).unwrap();
+        assert!(q.min_angle_deg > 10.0, "x = {x}: {q:?}");
+    }
+}
+
+#[test]
+fn a_five_degree_minimum_angle_meshes_and_homogenizes() {
+    let p = Pattern::from_toml_str(&cell(1e-3, 5.0, &pleat_at(0.005)), "a5.toml").unwrap();
+    let (mesh, q) = mesh_pattern(&p).unwrap();
+    assert!(q.min_angle_deg >= 4.0, "{q:?}");
+    assert!(mesh.vertex_count() > 100);
+    flat_k(&p);
+}
+
+#[test]
+fn a_one_degree_crease_intersection_meshes_and_homogenizes() {
+    // A crease leaving the mountain line at 1 degree, ending on a horizontal crease.
+    let dx = 0.018 * 1f64.to_radians().tan();
+    let creases = pleat_at(0.005)
+        + &crease("M", "h", "segment = [[0.0, 0.019], [0.02, 0.019]]")
+        + &crease(
+            "V",
+            "slant",
+            &format!("segment = [[0.005, 0.001], [{}, 0.019]]", 0.005 + dx),
+        );
+    let p = Pattern::from_toml_str(&cell(1e-3, 25.0, &creases), "one-degree.toml").unwrap();
+    let (_, q) = mesh_pattern(&p).unwrap();
+    // The input angle stays (it cannot be refined away); no sliver below it.
+    assert!(q.min_angle_deg > 0.9 && q.min_angle_deg < 1.1, "{q:?}");
+    flat_k(&p);
+}
+
+#[test]
+fn a_thick_sheet_h_over_l_one_tenth_homogenizes() {
+    let mut p = Pattern::from_toml_str(&shipped("pleat"), "pleat.toml").unwrap();
+    p.material.thickness = 0.1 * p.cell_scale();
+    p.validate("thick.toml").unwrap();
+    let k = flat_k(&p);
+    // Flat sheet: D / A = h^2 / 12 on the diagonal.
+    let ratio = k.d()[0][0] / k.a()[0][0];
+    let h = p.material.thickness;
+    assert!((ratio / (h * h / 12.0) - 1.0).abs() < 0.3, "{ratio}");
+}
+
+#[test]
+fn a_million_vertex_request_is_refused_at_once() {
+    let mut p = Pattern::from_toml_str(&shipped("pleat"), "pleat.toml").unwrap();
+    p.mesh.target_edge_length = (1.75 * 4e-4 / 1e6f64).sqrt();
+    let e = mesh_pattern_within(&p, foldmat::mesh::DEFAULT_MAX_VERTICES).unwrap_err();
+    assert!(
+        matches!(e, MeshingError::VertexBudget { vertices, .. } if vertices >= 999_000),
+        "{e:?}"
+    );
+    // The command line says how to raise it.
+    let out = foldmat(&["mesh", "patterns/pleat.toml", "--edge-length", "2.6e-5"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("patterns/pleat.toml") && err.contains("--max-vertices"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_very_thin_sheet_folds_or_says_why_not() {
+    // h / L = 1e-5: membrane stiffer than bending by (L / h)^2 = 1e10.
+    let mut p = Pattern::from_toml_str(&shipped("pleat"), "pleat.toml").unwrap();
+    p.material.thickness = 1e-5 * p.cell_scale();
+    p.mesh.target_edge_length = 2e-3;
+    let mut s = RunSettings::default();
+    s.fold.target_magnitude_deg = 5.0;
+    s.fold.max_steps = 4;
+    let m = pipeline::mesh(&p, &s).unwrap();
+    match pipeline::fold(&m.mesh, &p.material, &s, &mut |_, _| true) {
+        Ok(outcome) => assert!(outcome.last_state().is_finite()),
+        Err(e) => {
+            let msg = e.to_string();
+            assert!(
+                matches!(e, PipelineError::ThinSheet { .. }) && msg.contains("h / L"),
+                "{msg}"
+            );
+        }
+    }
+}
+
+#[test]
+#[ignore = "20k vertices: a few seconds in release"]
+fn a_twenty_thousand_vertex_cell_homogenizes() {
+    let mut p = Pattern::from_toml_str(&shipped("miura"), "miura.toml").unwrap();
+    let area = p.lattice.signed_area();
+    p.mesh.target_edge_length = (1.75 * area / 20_000.0).sqrt();
+    let (mesh, _) = mesh_pattern(&p).unwrap();
+    assert!(mesh.vertex_count() > 15_000, "{}", mesh.vertex_count());
+    flat_k(&p);
+}
+
+#[test]
+#[ignore = "a long fold: about a minute in release"]
+fn the_miura_folds_to_170_degrees() {
+    let out = foldmat(&[
+        "run",
+        "patterns/miura.toml",
+        "--magnitude",
+        "170",
+        "--steps",
+        "2000",
+        "--quiet",
+        "--json",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let m = v["fold"]["fold_magnitude_deg"].as_f64().unwrap();
+    assert!((m - 170.0).abs() < 1.0, "{m}");
+}
