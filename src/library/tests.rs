@@ -42,9 +42,13 @@ fn every_family_at_defaults_validates_and_meshes_with_1k_to_3k_vertices() {
     }
 }
 
+/// Range ends the mesher refuses for a near-tangent crease (see the test below).
+const KNOWN_SLIVER_RANGE_ENDS: &[&str] = &["huffman-parabolas depth = 0.012"];
+
 #[test]
 fn every_family_at_each_range_end_validates_and_meshes_or_says_why_not() {
     let mut incompatible = 0;
+    let mut slivers: Vec<String> = Vec::new();
     for f in families() {
         for s in f.params {
             for v in [s.min, s.max, 0.5 * (s.min + s.max)] {
@@ -56,8 +60,16 @@ fn every_family_at_each_range_end_validates_and_meshes_or_says_why_not() {
                         pat.mesh.target_edge_length *= 2.0;
                         let narrow = pat.lattice.signed_area() / pat.cell_scale() / 3.0;
                         pat.mesh.target_edge_length = pat.mesh.target_edge_length.min(narrow);
-                        mesh_pattern(&pat)
-                            .unwrap_or_else(|e| panic!("{} {} = {v}: {e}", f.name, s.name));
+                        match mesh_pattern(&pat) {
+                            Ok(_) => {}
+                            // Refused by the mesher's sliver check (issue 16): a crease
+                            // passing a hair's breadth from the boundary. Known cases only.
+                            Err(e @ crate::mesh::MeshingError::Sliver { .. }) => {
+                                println!("{} {} = {v}: {e}", f.name, s.name);
+                                slivers.push(format!("{} {} = {v}", f.name, s.name));
+                            }
+                            Err(e) => panic!("{} {} = {v}: {e}", f.name, s.name),
+                        }
                     }
                     Err(LibraryError::Incompatible { message, .. }) => {
                         incompatible += 1;
@@ -70,6 +82,13 @@ fn every_family_at_each_range_end_validates_and_meshes_or_says_why_not() {
     }
     // Each range end works with the other parameters at their defaults.
     assert_eq!(incompatible, 0, "{incompatible} incompatible range ends");
+    // Range ends whose generated creases pass within ~1e-5 L of the cell boundary: the
+    // mesher refuses them with the creases and the gap (they meshed with 0.06-degree
+    // triangles before). To fix in the generators; this list may only shrink.
+    assert_eq!(
+        slivers, KNOWN_SLIVER_RANGE_ENDS,
+        "range ends refused for slivers"
+    );
 }
 
 #[test]

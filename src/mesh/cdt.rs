@@ -112,6 +112,20 @@ pub enum MeshingError {
         limit: usize,
         edge_length: f64,
     },
+    /// Refinement left a sliver that no input angle explains: two features (creases, the cell
+    /// boundary) come closer than the mesh can resolve without meeting.
+    #[error(
+        "the mesh keeps a {angle_deg:.2} degree triangle near ({x:.6}, {y:.6}) m (min_angle_deg asks {asked_deg}): {features} come within {gap:.3e} m of each other there without meeting; move them together (onto each other) or apart, or lower target_edge_length"
+    )]
+    Sliver {
+        angle_deg: f64,
+        asked_deg: f64,
+        x: f64,
+        y: f64,
+        gap: f64,
+        /// The features at the triangle, e.g. `crease[0] (id "m") and the cell boundary`.
+        features: String,
+    },
     /// The triangles do not form a valid torus mesh (a bug, or a mesh too coarse for the cell).
     #[error("the generated mesh is not a valid periodic mesh: {0}")]
     Topology(#[from] MeshError),
@@ -564,6 +578,26 @@ pub fn mesh_pattern_within(
             );
         }
         if built.splits.is_empty() || round >= MAX_SPLIT_ROUNDS || built.min_angle >= threshold {
+            let asked = pattern.mesh.min_angle_deg;
+            if let Some(w) = built.worst
+                && w.angle_deg < asked / SLIVER_FACTOR
+            {
+                let mut f = w.features;
+                f.dedup();
+                let features = match f.len() {
+                    0 => "two creases".to_string(),
+                    1 => format!("{} and a nearby feature", f[0]),
+                    _ => f.join(" and "),
+                };
+                return Err(MeshingError::Sliver {
+                    angle_deg: w.angle_deg,
+                    asked_deg: asked,
+                    x: w.at.x,
+                    y: w.at.y,
+                    gap: w.gap,
+                    features,
+                });
+            }
             return Ok(built.result);
         }
         round += 1;
@@ -667,9 +701,30 @@ enum Origin {
     Side(usize, usize),
 }
 
+/// The worst triangle of a mesh whose smallest angle is not an input angle (not between two
+/// constraint edges).
+#[derive(Clone, Debug)]
+struct Sliver {
+    angle_deg: f64,
+    at: DVec2,
+    /// Its smallest altitude \[m\]: how close the features that pinch it come.
+    gap: f64,
+    /// What its constraint edges lie on: creases, the cell boundary.
+    features: Vec<String>,
+}
+
+/// A mesh whose worst non-input angle is below the asked minimum over this factor is refused
+/// ([`MeshingError::Sliver`]): refinement could not resolve a near-miss of two features.
+/// Measured at 25 degrees asked: a crease 1e-6 L from the boundary left 0.06 deg, 1e-3 L
+/// 1.15 deg; legitimate tight spots stay above it (a 1-degree crease wedge 7.6 deg, every
+/// library family at its range ends at a doubled edge length 4.5 deg or more).
+const SLIVER_FACTOR: f64 = 10.0;
+
 struct Built {
     result: (PeriodicMesh, MeshQuality),
     min_angle: f64,
+    /// The worst triangle that is not an input angle.
+    worst: Option<Sliver>,
     /// Constraint edges encroached by the opposite vertex of a triangle below the threshold.
     splits: Vec<Origin>,
 }
@@ -894,6 +949,7 @@ fn build(
     }
     let mut steiner: HashMap<usize, u32> = HashMap::new();
     let mut triangles = Vec::new();
+    let mut worst: Option<Sliver> = None;
     for f in cdt.inner_faces() {
         let vs = f.vertices();
         let xs = vs.map(|v| DVec2::new(v.position().x, v.position().y));
@@ -932,6 +988,44 @@ fn build(
         // A small angle between two constraint edges is an input angle: splitting cannot help.
         let input_angle = is_constraint(kmin, (kmin + 1) % 3).is_some()
             && is_constraint(kmin, (kmin + 2) % 3).is_some();
+        if !input_angle {
+            let a = angle(kmin).to_degrees();
+            if worst.as_ref().is_none_or(|w: &Sliver| a < w.angle_deg) {
+                let mut features: Vec<String> = (0..3)
+                    .filter_map(|k| is_constraint((k + 1) % 3, (k + 2) % 3))
+                    .map(|o| match o {
+                        Origin::Chain(c, _) => pattern
+                            .crease_ref(geo.chains[c].tag.crease as usize)
+                            .to_string(),
+                        Origin::Side(..) => "the cell boundary".to_string(),
+                    })
+                    .collect();
+                // A corner on the cell boundary (the side a crease runs next to).
+                let on_side = (0..3).any(|k| {
+                    handle_point.contains_key(&vs[k].fix().index()) && {
+                        let uv = lat.to_lattice(xs[k]);
+                        [uv.x, uv.y]
+                            .iter()
+                            .any(|t| t.abs() < 1e-9 || (t - 1.0).abs() < 1e-9)
+                    }
+                });
+                if on_side {
+                    features.push("the cell boundary".to_string());
+                }
+                features.sort();
+                features.dedup();
+                let area2 = (xs[1] - xs[0]).perp_dot(xs[2] - xs[0]).abs();
+                let longest = (0..3)
+                    .map(|k| (xs[(k + 1) % 3] - xs[k]).length())
+                    .fold(0.0, f64::max);
+                worst = Some(Sliver {
+                    angle_deg: a,
+                    at: (xs[0] + xs[1] + xs[2]) / 3.0,
+                    gap: area2 / longest,
+                    features,
+                });
+            }
+        }
         if angle(kmin) < threshold && !input_angle {
             for k in 0..3 {
                 if angle(k) <= std::f64::consts::FRAC_PI_2 {
@@ -979,6 +1073,7 @@ fn build(
     }
     let q = MeshQuality::of(&mesh);
     Ok(Built {
+        worst,
         min_angle: q.min_angle_deg,
         result: (mesh, q),
         splits,

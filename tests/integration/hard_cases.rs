@@ -64,6 +64,22 @@ fn a_crease_a_millionth_of_the_cell_from_the_boundary_is_refused_with_the_gap() 
         "{msg}"
     );
     assert!(msg.contains("2.000e-8 m from the cell boundary"), "{msg}");
+    // 1e-3 L: it passes validation, but the mesher cannot refine the gap away and says so
+    // (a 1.15 degree triangle before), naming the crease, the boundary and the gap.
+    let p = Pattern::from_toml_str(&cell(1e-3, 25.0, &pleat_at(2e-5)), "near.toml").unwrap();
+    let e = mesh_pattern(&p).unwrap_err();
+    match &e {
+        MeshingError::Sliver { angle_deg, gap, .. } => {
+            assert!(*angle_deg < 2.5, "{angle_deg}");
+            assert!((gap - 2e-5).abs() < 1e-6, "{gap}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let msg = e.to_string();
+    assert!(
+        msg.contains("crease[0] (id \"m\") and the cell boundary"),
+        "{msg}"
+    );
     // On the boundary it is fine (a crease along the side), and so is a gap the mesher can
     // grade to.
     for x in [0.0, 2e-4] {
