@@ -522,14 +522,22 @@ fn binary_case(args: &[String], file: Option<&Path>) -> Outcome {
     }
     match file {
         Some(f) => named(stderr, &f.display().to_string()),
-        // A command-line error names the option (clap's and ours: "--steps", "--param") or
-        // one of the files given.
+        // A command-line error names the option (clap's and ours: "--steps", "--param"), the
+        // family, or the file it is about (`FILE: ...`, `writing FILE`, `"FILE"`).
         None => {
-            let paths: Vec<&String> = args.iter().filter(|a| a.contains('/')).collect();
+            let files: Vec<&String> = args[1..]
+                .iter()
+                .filter(|a| !a.is_empty() && !a.starts_with("--"))
+                .collect();
             let named = stderr.contains("--")
                 || stderr.contains("family")
-                || paths.is_empty()
-                || paths.iter().any(|p| stderr.contains(p.as_str()));
+                || files.is_empty()
+                || files.iter().any(|f| {
+                    stderr.contains(&format!("{f}:"))
+                        || stderr.contains(&format!("writing {f}"))
+                        || stderr.contains(&format!("\"{f}\""))
+                        || stderr.contains(&format!("'{f}'"))
+                });
             Outcome::Error {
                 named,
                 message: stderr,
