@@ -81,7 +81,8 @@ pub struct MeshArgs {
     #[arg(long, value_name = "DEG", value_parser = parse_min_angle, allow_hyphen_values = true)]
     pub min_angle: Option<f64>,
     /// Most mesh vertices (checked before meshing, from the cell area and edge length, and
-    /// before every factorization) [default: 200000, about 2 GB of memory].
+    /// before every factorization) [default: 200000; a homogenization of 200k vertices peaks
+    /// at about 7 GB].
     #[arg(long, value_name = "N", value_parser = parse_vertex_budget)]
     pub max_vertices: Option<usize>,
 }

@@ -410,9 +410,9 @@ struct MeshPoint {
     corner: Corner,
 }
 
-/// The default vertex budget of the mesher (and of every factorization): about 2 GB of
-/// factor and work memory per fold or homogenization at 200k vertices, well within a 24 GiB
-/// machine. Raise it with `--max-vertices`.
+/// The default vertex budget of the mesher (and of every factorization), sized for a 24 GiB
+/// machine: a flat homogenization of 198k vertices peaked at 7.2 GB resident (227 s on two
+/// loaded cores). Raise it with `--max-vertices`.
 pub const DEFAULT_MAX_VERTICES: usize = 200_000;
 
 /// Vertices the mesher makes per (cell area / target_edge_length^2): measured 1.70 to 1.91 on
