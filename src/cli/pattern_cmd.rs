@@ -6,6 +6,7 @@ use std::path::Path;
 use anyhow::Context;
 use foldmat::library::{self, Family};
 use foldmat::mesh::mesh_pattern;
+use foldmat::pattern::AtomicSet;
 use foldmat::state::CellState;
 
 /// Parses "k=v" parameter overrides.
@@ -70,6 +71,18 @@ pub fn run(
     let (pattern, symmetry) = family.generate_with_symmetry(&p)?;
     let (mesh, quality) = mesh_pattern(&pattern)
         .with_context(|| format!("{name}: the generated pattern does not mesh"))?;
+    // The pattern file and the pressed state are one unit: both to temporaries, then renamed,
+    // the state last.
+    let mut set = AtomicSet::new();
+    let stage = |set: &mut AtomicSet, path: &Path, text: &str| {
+        super::out::check_file(path, text)?;
+        set.add(path, text.as_bytes())
+            .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))
+    };
+    if let Some(path) = output {
+        stage(&mut set, path, &pattern.to_toml_string())?;
+    }
+    let mut pressed_depth = None;
     if let Some(path) = pressed {
         anyhow::ensure!(
             name == library::eggbox_grid::FAMILY.name,
@@ -85,7 +98,12 @@ pub fn run(
             config: library::eggbox_grid::pressed_state(&mesh, side, depth),
             mesh,
         };
-        state.save(path)?;
+        stage(&mut set, path, &state.to_json())?;
+        pressed_depth = Some(depth);
+    }
+    set.commit()
+        .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))?;
+    if let (Some(path), Some(depth)) = (pressed, pressed_depth) {
         outln!(
             "wrote {} (pressed egg-box, depth {:.3e} m = {} side, {} vertices); homogenize it with `foldmat analyze` or `foldmat homogenize` (the auto reset makes the formed shape stress free)",
             path.display(),
@@ -96,7 +114,6 @@ pub fn run(
     }
     match output {
         Some(path) => {
-            pattern.save(path)?;
             outln!(
                 "wrote {} ({name}: {}; {} creases; symmetry {symmetry}; mesh check {} vertices)",
                 path.display(),
