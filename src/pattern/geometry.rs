@@ -15,7 +15,7 @@ pub const UV_SNAP: f64 = 1e-12;
 pub const MAX_CURVE_PIECES: usize = 1 << 20;
 
 /// Most lattice lines one polyline segment is cut at by [`wrap_polyline`] (validation keeps
-/// crease points within [`super::validate::MAX_CELLS_AWAY`] cells of the cell, far below it).
+/// crease points within [`crate::pattern::MAX_CELLS_AWAY`] cells of the cell, far below it).
 pub const MAX_WRAP_CROSSINGS: usize = 1 << 20;
 
 /// Distance from `p` to segment `a`-`b` and the parameter of the closest point.

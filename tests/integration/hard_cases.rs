@@ -181,7 +181,7 @@ fn a_twenty_thousand_vertex_cell_homogenizes() {
 }
 
 #[test]
-#[ignore = "a long fold: about a minute in release"]
+#[ignore = "a long fold: 95 steps, about 7 s"]
 fn the_miura_folds_to_170_degrees() {
     let out = foldmat(&[
         "run",
