@@ -45,7 +45,7 @@ pub struct SummaryRow {
     /// Centrosymmetry d_avg / L and verdict.
     pub centro_d_avg_over_l: f64,
     pub centrosymmetric: bool,
-    /// Why this variant failed, if it did (the numbers are then NaN).
+    /// Why this variant failed, if it did (the numbers are then NaN, written as empty CSV cells).
     pub error: String,
 }
 
@@ -119,6 +119,16 @@ impl SummaryRow {
 }
 
 /// CSV text of summary rows (header line first; failed rows carry their error).
+/// A CSV number: empty for the NaN of a failed variant (or of no swept value), so that no
+/// non-finite number is written.
+fn cell(x: f64) -> String {
+    if x.is_finite() {
+        x.to_string()
+    } else {
+        String::new()
+    }
+}
+
 pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
     let mut out = format!(
         "pattern,{value_name},vertices,fold_magnitude_deg,max_membrane_strain,fold_time_s,k_mem_max_N_per_m,k_mem_max_deg,k_mem_min_N_per_m,k_mem_min_deg,k_bend_max_Nm,k_bend_max_deg,k_bend_min_Nm,k_bend_min_deg,nu_mem_min,nu_mem_max,nu_bend_min,nu_bend_max,coupling_ratio,reset,A_class,D_class,centro_d_avg_over_L,centrosymmetric,error\n"
@@ -127,28 +137,28 @@ pub fn summary_csv(value_name: &str, rows: &[SummaryRow]) -> String {
         out += &format!(
             "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\"{}\"\n",
             r.pattern,
-            r.value,
+            cell(r.value),
             r.vertices,
-            r.fold_magnitude_deg,
-            r.max_membrane_strain,
-            r.fold_time_s,
-            r.k_mem_max,
-            r.k_mem_max_deg,
-            r.k_mem_min,
-            r.k_mem_min_deg,
-            r.k_bend_max,
-            r.k_bend_max_deg,
-            r.k_bend_min,
-            r.k_bend_min_deg,
-            r.nu_mem_min,
-            r.nu_mem_max,
-            r.nu_bend_min,
-            r.nu_bend_max,
-            r.coupling_ratio,
+            cell(r.fold_magnitude_deg),
+            cell(r.max_membrane_strain),
+            cell(r.fold_time_s),
+            cell(r.k_mem_max),
+            cell(r.k_mem_max_deg),
+            cell(r.k_mem_min),
+            cell(r.k_mem_min_deg),
+            cell(r.k_bend_max),
+            cell(r.k_bend_max_deg),
+            cell(r.k_bend_min),
+            cell(r.k_bend_min_deg),
+            cell(r.nu_mem_min),
+            cell(r.nu_mem_max),
+            cell(r.nu_bend_min),
+            cell(r.nu_bend_max),
+            cell(r.coupling_ratio),
             r.reset,
             r.a_class,
             r.d_class,
-            r.centro_d_avg_over_l,
+            cell(r.centro_d_avg_over_l),
             r.centrosymmetric,
             r.error.replace('"', "'")
         );
