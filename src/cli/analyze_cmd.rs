@@ -1,6 +1,6 @@
 //! `foldmat analyze STATE_OR_K_JSON`: polar profiles, symmetry, coupling, centrosymmetry.
 
-use super::out::{out, outln};
+use super::out::{echoln, out};
 use std::path::Path;
 
 use anyhow::Context;
@@ -92,10 +92,10 @@ pub fn run(
         json_fields(&report, &mut out);
         super::out::json(&out)?;
     } else {
-        outln!("{}", input.display());
+        echoln!("{}", input.display());
         out!("{}", text(&report));
         if let Some(p) = plot_path {
-            outln!("wrote {}", p.display());
+            echoln!("wrote {}", p.display());
         }
     }
     Ok(())

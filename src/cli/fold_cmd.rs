@@ -1,6 +1,6 @@
 //! `foldmat fold` and the folding half of `foldmat run`.
 
-use super::out::outln;
+use super::out::{echoln, outln};
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -219,7 +219,7 @@ pub fn run(
     print_summary(&outcome)?;
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("fold");
     for p in write_outputs(out, &loaded, &outcome, &settings.fold, name)? {
-        outln!("wrote {}", p.display());
+        echoln!("wrote {}", p.display());
     }
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! `foldmat homogenize`.
 
-use super::out::{out, outln};
+use super::out::{echoln, out};
 use std::path::Path;
 
 use anyhow::Context;
@@ -19,7 +19,7 @@ pub fn run(input: &Path, settings: &RunSettings, as_json: bool) -> anyhow::Resul
         v["input"] = input.display().to_string().into();
         super::out::json(&v)?;
     } else {
-        outln!("{}", input.display());
+        echoln!("{}", input.display());
         out!(
             "{}",
             stiffness_text(&h, &s.material, &loaded.quality, loaded.mesh_s)

@@ -1,6 +1,6 @@
 //! `foldmat mesh`.
 
-use super::out::outln;
+use super::out::{echoln, outln};
 use std::path::Path;
 
 use foldmat::mesh::obj::tiled_obj_text;
@@ -66,7 +66,7 @@ pub fn run(
         });
         super::out::json(&out)?;
     } else {
-        outln!(
+        echoln!(
             "pattern {} ({}): {} creases",
             pattern.name,
             pattern_path.display(),
@@ -87,10 +87,10 @@ pub fn run(
             pattern.mesh.target_edge_length
         );
         if let Some(p) = obj {
-            outln!("wrote {}", p.display());
+            echoln!("wrote {}", p.display());
         }
         if let Some(p) = tiled_obj {
-            outln!("wrote {} ({tiles} x {tiles} tiles)", p.display());
+            echoln!("wrote {} ({tiles} x {tiles} tiles)", p.display());
         }
     }
     Ok(())

@@ -136,12 +136,7 @@ pub fn write_str(text: &str) -> anyhow::Result<()> {
         }
         .into());
     }
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
-        Err(e) => Err(anyhow::Error::new(e).context("writing to standard output")),
-    }
+    write_echo(text)
 }
 
 /// Prints one JSON value (pretty) after the non-finite guard.
@@ -166,6 +161,24 @@ macro_rules! outln {
     };
 }
 
+/// Writes a line that only echoes the user's own text (a path, a name) and counts: no guard,
+/// since a file may be called `inf`; then as [`write_str`].
+pub fn write_echo(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(anyhow::Error::new(e).context("writing to standard output")),
+    }
+}
+
+/// `println!` of a line that only echoes paths, names and counts ([`write_echo`]).
+macro_rules! echoln {
+    ($($t:tt)*) => {
+        $crate::cli::out::write_echo(&format!("{}\n", format_args!($($t)*)))?
+    };
+}
+
 /// `print!` through [`write_str`]; returns from the enclosing function on error.
 macro_rules! out {
     ($($t:tt)*) => {
@@ -173,7 +186,7 @@ macro_rules! out {
     };
 }
 
-pub(crate) use {out, outln};
+pub(crate) use {echoln, out, outln};
 
 #[cfg(test)]
 mod tests {

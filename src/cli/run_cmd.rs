@@ -1,6 +1,6 @@
 //! `foldmat run`: fold, homogenize the last state, print K (the main job).
 
-use super::out::{out, outln};
+use super::out::{echoln, out, outln};
 use std::path::Path;
 
 use anyhow::Context;
@@ -123,7 +123,7 @@ fn run_logged(
         }
         super::out::json(&v)?;
     } else {
-        outln!("{}", path.display());
+        echoln!("{}", path.display());
         print_summary(&outcome)?;
         outln!(
             "folded: {:.2} deg RMS crease angle in {} steps ({:.2} s); max membrane strain {:.3e}, RMS {:.3e}; facet non-planarity {:.2e}",
@@ -147,11 +147,11 @@ fn run_logged(
         if let Ok(report) = &analysis {
             out!("{}", text(report));
             if let Some(p) = plot_path {
-                outln!("wrote {}", p.display());
+                echoln!("wrote {}", p.display());
             }
         }
         for p in written {
-            outln!("wrote {}", p.display());
+            echoln!("wrote {}", p.display());
         }
     }
     analysis.map(|_| ())

@@ -1,7 +1,7 @@
 //! `foldmat sweep`: fold and homogenize a family of variants (paper Figs. 4 and 5) in parallel;
 //! write a CSV and a plot of principal membrane and bending stiffness against the swept value.
 
-use super::out::outln;
+use super::out::{echoln, outln};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::mpsc::channel;
@@ -263,9 +263,9 @@ pub fn run(
             outln!("{:>12.5} | failed: {}", r.value, r.error);
         }
     }
-    outln!("wrote {}", csv.display());
+    echoln!("wrote {}", csv.display());
     if plotted {
-        outln!("wrote {}", png.display());
+        echoln!("wrote {}", png.display());
     }
     anyhow::ensure!(!ok.is_empty(), "every variant failed");
     Ok(())

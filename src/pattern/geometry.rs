@@ -231,52 +231,79 @@ pub fn reduce_uv(uv: DVec2) -> DVec2 {
 }
 
 /// A uniform grid over straight segments, for near-linear proximity queries (self-crossing,
-/// overlap and end-point checks of validation): each segment is registered in the cells its
-/// bounding box, grown by `tol`, covers.
+/// overlap and end-point checks of validation).
 ///
-/// The cell size is the mean segment length (at least `2 tol`, and coarse enough that the
-/// grid has at most about four cells per segment), so the registrations are O(n) for any
-/// mix of segment lengths and a query costs O(1) plus the segments actually near.
+/// The cell size is the mean segment length, but at most 4 times the median (a few long
+/// creases among many short pieces must not put thousands of short pieces in one cell), at
+/// least `2 tol`, and coarse enough that the grid has at most about four cells per segment.
+/// Each segment is registered in the cells along it: samples every quarter cell, each with
+/// the cells within a quarter cell plus its tolerance. So a point within a segment's
+/// tolerance of it, and two segments within the larger of their tolerances, always share a
+/// cell; the registrations are O(n) plus O(sqrt n) per long segment (a bounding-box
+/// registration would be quadratic for long diagonals among short pieces).
 pub struct SegmentGrid {
     lo: DVec2,
     cell: f64,
-    boxes: Vec<(DVec2, DVec2)>,
+    tol: Vec<f64>,
+    segs: Vec<(DVec2, DVec2)>,
     cells: std::collections::HashMap<(i64, i64), Vec<u32>>,
 }
 
 impl SegmentGrid {
-    /// Registers segments `segs[i] = (p, q)`; boxes are grown by `tol[i]`.
+    /// Registers segments `segs[i] = (p, q)` with tolerances `tol[i]`.
     pub fn new(segs: &[(DVec2, DVec2)], tol: &[f64]) -> Self {
-        let boxes: Vec<(DVec2, DVec2)> = segs
-            .iter()
-            .zip(tol)
-            .map(|(&(p, q), &t)| (p.min(q) - t, p.max(q) + t))
-            .collect();
-        let (lo, hi) = boxes.iter().fold(
+        let (lo, hi) = segs.iter().fold(
             (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-            |(l, h), b| (l.min(b.0), h.max(b.1)),
+            |(l, h), (p, q)| (l.min(p.min(*q)), h.max(p.max(*q))),
         );
         let n = segs.len().max(1) as f64;
-        let mean = segs.iter().map(|(p, q)| (*q - *p).length()).sum::<f64>() / n;
+        let mut lengths: Vec<f64> = segs.iter().map(|(p, q)| (*q - *p).length()).collect();
+        let mean = lengths.iter().sum::<f64>() / n;
+        let median = if lengths.is_empty() {
+            0.0
+        } else {
+            let m = lengths.len() / 2;
+            *lengths.select_nth_unstable_by(m, f64::total_cmp).1
+        };
         let tmax = tol.iter().copied().fold(0.0f64, f64::max);
         let extent = (hi - lo).max_element().max(0.0);
         // At most ~4n cells in all: extent^2 / cell^2 <= 4 n.
         let cell = mean
+            .min(4.0 * median)
             .max(2.0 * tmax)
             .max(extent / (2.0 * n.sqrt()))
             .max(f64::MIN_POSITIVE);
+        let lo = if lo.is_finite() {
+            lo - cell
+        } else {
+            DVec2::ZERO
+        };
         let mut grid = Self {
             lo,
             cell,
-            boxes,
+            tol: tol.to_vec(),
+            segs: segs.to_vec(),
             cells: Default::default(),
         };
-        for i in 0..grid.boxes.len() {
-            let (a, b) = grid.range(grid.boxes[i]);
-            for x in a.0..=b.0 {
-                for y in a.1..=b.1 {
-                    grid.cells.entry((x, y)).or_default().push(i as u32);
+        let mut keys = Vec::new();
+        for (i, &(p, q)) in segs.iter().enumerate() {
+            keys.clear();
+            let steps = (((q - p).length() / (0.25 * cell)).ceil() as usize).clamp(1, 1 << 24);
+            // Each sample covers the segment within half a step of it, grown by the tolerance.
+            let reach = 0.5 * (q - p).length() / steps as f64 + tol[i];
+            for k in 0..=steps {
+                let c = p + (q - p) * (k as f64 / steps as f64);
+                let (a, b) = (grid.key(c - reach), grid.key(c + reach));
+                for x in a.0..=b.0 {
+                    for y in a.1..=b.1 {
+                        keys.push((x, y));
+                    }
                 }
+            }
+            keys.sort_unstable();
+            keys.dedup();
+            for &k in &keys {
+                grid.cells.entry(k).or_default().push(i as u32);
             }
         }
         grid
@@ -287,33 +314,30 @@ impl SegmentGrid {
         (k.x as i64, k.y as i64)
     }
 
-    fn range(&self, b: (DVec2, DVec2)) -> ((i64, i64), (i64, i64)) {
-        (self.key(b.0), self.key(b.1))
-    }
-
-    fn overlap(a: (DVec2, DVec2), b: (DVec2, DVec2)) -> bool {
-        !(b.0.x > a.1.x || b.0.y > a.1.y || b.1.x < a.0.x || b.1.y < a.0.y)
-    }
-
-    /// Calls `f(i, j)` (i < j) once for every pair of segments whose grown boxes overlap,
-    /// until `f` returns `false`.
+    /// Calls `f(i, j)` (i < j) once for every pair of segments that share a cell (every pair
+    /// within the larger of their tolerances of each other among them), until `f` returns
+    /// `false`.
     pub fn pairs(&self, mut f: impl FnMut(usize, usize) -> bool) {
         let mut keys: Vec<_> = self.cells.keys().copied().collect();
         keys.sort_unstable();
+        let mut seen = std::collections::HashSet::new();
         for key in keys {
             let ids = &self.cells[&key];
             for (n, &i) in ids.iter().enumerate() {
                 for &j in &ids[n + 1..] {
-                    let (bi, bj) = (self.boxes[i as usize], self.boxes[j as usize]);
-                    if !Self::overlap(bi, bj) {
+                    let (a, b) = (i.min(j), i.max(j));
+                    if a == b || !seen.insert((a, b)) {
                         continue;
                     }
-                    // Visit the pair only in the first cell of the boxes' intersection.
-                    if self.key(bi.0.max(bj.0)) != key {
+                    // Cheap rejection: boxes grown by the tolerances do not meet.
+                    let (sa, sb) = (self.segs[a as usize], self.segs[b as usize]);
+                    let t = self.tol[a as usize] + self.tol[b as usize];
+                    let (alo, ahi) = (sa.0.min(sa.1) - t, sa.0.max(sa.1) + t);
+                    let (blo, bhi) = (sb.0.min(sb.1), sb.0.max(sb.1));
+                    if blo.x > ahi.x || blo.y > ahi.y || bhi.x < alo.x || bhi.y < alo.y {
                         continue;
                     }
-                    let (a, b) = (i.min(j) as usize, i.max(j) as usize);
-                    if !f(a, b) {
+                    if !f(a as usize, b as usize) {
                         return;
                     }
                 }
@@ -321,26 +345,66 @@ impl SegmentGrid {
         }
     }
 
-    /// Calls `f(i)` once for every segment whose grown box holds a point within `r` of `p`
-    /// (boxes of `p +- r`), until `f` returns `false`.
-    pub fn near(&self, p: DVec2, r: f64, mut f: impl FnMut(usize) -> bool) {
-        let q = (p - r, p + r);
-        let (a, b) = self.range(q);
-        for x in a.0..=b.0 {
-            for y in a.1..=b.1 {
-                let Some(ids) = self.cells.get(&(x, y)) else {
-                    continue;
-                };
-                for &i in ids {
-                    let bi = self.boxes[i as usize];
-                    if !Self::overlap(bi, q) || self.key(bi.0.max(q.0)) != (x, y) {
-                        continue;
-                    }
-                    if !f(i as usize) {
-                        return;
-                    }
-                }
+    /// Calls `f(i)` once for every segment registered in the cell of `p` (every segment
+    /// within its tolerance of `p` among them), until `f` returns `false`.
+    pub fn near(&self, p: DVec2, mut f: impl FnMut(usize) -> bool) {
+        let Some(ids) = self.cells.get(&self.key(p)) else {
+            return;
+        };
+        for &i in ids {
+            if !f(i as usize) {
+                return;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod grid_tests {
+    use super::*;
+
+    #[test]
+    fn grid_registrations_stay_linear_and_near_pairs_are_found() {
+        // 10 000 short pieces on a line plus 100 long diagonals across the whole extent:
+        // registering bounding boxes would put each diagonal in ~n cells.
+        let mut segs: Vec<(DVec2, DVec2)> = (0..10_000)
+            .map(|i| {
+                let x = i as f64 * 1e-4;
+                (DVec2::new(x, 0.5), DVec2::new(x + 1e-4, 0.5))
+            })
+            .collect();
+        for k in 0..100 {
+            let y = k as f64 * 1e-3;
+            segs.push((DVec2::new(0.0, y), DVec2::new(1.0, 1.0 - y)));
+        }
+        let tol = vec![1e-9; segs.len()];
+        let grid = SegmentGrid::new(&segs, &tol);
+        let registrations: usize = grid.cells.values().map(Vec::len).sum();
+        assert!(registrations < 40 * segs.len(), "{registrations}");
+        // Every diagonal crosses the line of short pieces: each such pair is visited once.
+        let mut crossings = 0;
+        let mut seen = std::collections::HashSet::new();
+        grid.pairs(|i, j| {
+            assert!(seen.insert((i, j)), "pair ({i}, {j}) visited twice");
+            if j >= 10_000 && i < 10_000 {
+                let (p, q) = segs[i];
+                let (a, b) = segs[j];
+                if let Some((t, s)) = line_intersection(p, q, a, b)
+                    && (0.0..=1.0).contains(&t)
+                    && (0.0..=1.0).contains(&s)
+                {
+                    crossings += 1;
+                }
+            }
+            true
+        });
+        assert!(crossings >= 100, "{crossings}");
+        // A point on a diagonal finds it.
+        let mut found = false;
+        grid.near(DVec2::new(0.25, 0.25), |i| {
+            found |= i == 10_000;
+            true
+        });
+        assert!(found);
     }
 }

@@ -538,7 +538,7 @@ impl Pattern {
                             continue;
                         }
                         let y = lat.from_lattice(s);
-                        grid.near(y, 0.0, |k| {
+                        grid.near(y, |k| {
                             let pc = &pieces[k];
                             let (d, _) = geometry::point_segment_distance(y, pc.p, pc.q);
                             if d > pc.tol || (k == own_piece && (y - own_point).length() <= pc.tol)

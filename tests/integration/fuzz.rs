@@ -459,8 +459,10 @@ fn state_case(text: String) -> Outcome {
     })
 }
 
-/// Runs the binary under the memory cap and the timeout.
+/// Runs the binary under the memory cap and the timeout, in a scratch folder (mutated
+/// arguments name output files like `-1` or `gamma=1e9`: they must not land in the tree).
 fn binary_case(args: &[String], file: Option<&Path>) -> Outcome {
+    let cwd = scratch("cwd");
     // FOLDMAT_FUZZ_BIN: another build of the binary (a copy, for a long run beside a build).
     let bin = std::env::var("FOLDMAT_FUZZ_BIN")
         .unwrap_or_else(|_| env!("CARGO_BIN_EXE_foldmat").to_string());
@@ -469,7 +471,7 @@ fn binary_case(args: &[String], file: Option<&Path>) -> Outcome {
         .arg(format!("ulimit -v {MEMORY_CAP_KIB}; exec \"$0\" \"$@\""))
         .arg(bin)
         .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .current_dir(&cwd)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
