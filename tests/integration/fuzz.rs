@@ -513,8 +513,10 @@ fn binary_case(args: &[String], file: Option<&Path>) -> Outcome {
     let Some(code) = status.code() else {
         return Outcome::Abort(format!("killed by a signal ({status}); {stderr}"));
     };
+    // A token that is one of the arguments is the user's own text echoed (a file `inf`).
     let tokens = stdout
         .split(|c: char| c.is_whitespace() || "()[],=:|;".contains(c))
+        .filter(|t| !args.iter().any(|a| a == t))
         .map(|t| t.trim_start_matches(['+', '-']));
     if tokens.clone().any(|t| t == "NaN" || t == "inf") {
         return Outcome::NonFinite(stdout);
