@@ -1,12 +1,14 @@
 //! `foldmat fold` and the folding half of `foldmat run`.
 
+use super::out::{echoln, outln};
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use foldmat::fold::metrics::membrane_rest;
 use foldmat::fold::{FoldOutcome, FoldSettings, trajectory};
 use foldmat::log::{LogError, RunLogger};
-use foldmat::mesh::obj::write_tiled_obj;
+use foldmat::mesh::obj::tiled_obj_text;
+use foldmat::pattern::AtomicSet;
 use foldmat::pipeline::{self, RunSettings};
 use foldmat::state::CellState;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -125,7 +127,9 @@ pub fn fold_pattern_logged(
     Ok((loaded, outcome))
 }
 
-/// Writes the trajectory, the last state and a tiled OBJ into `dir`.
+/// Writes the trajectory, a tiled OBJ and the last state into `dir` as one unit
+/// ([`AtomicSet`]): all three to temporaries, then renamed in that order, the state last, so
+/// a state on disk always has its trajectory beside it; nothing is renamed when a write fails.
 pub fn write_outputs(
     dir: &Path,
     loaded: &Loaded,
@@ -135,46 +139,54 @@ pub fn write_outputs(
 ) -> anyhow::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let s = &loaded.state;
-    let traj = dir.join(format!("{name}.trajectory.jsonl"));
-    trajectory::write(
-        &traj,
-        outcome,
-        &s.mesh,
-        &s.material,
-        s.pattern.as_ref(),
-        settings,
-    )?;
     let last = CellState {
         config: outcome.last_state().clone(),
         ..s.clone()
     };
-    let state = dir.join(format!("{name}.state.json"));
-    last.save(&state)?;
-    let obj = dir.join(format!("{name}.folded-3x3.obj"));
     let c = outcome.last_state();
-    write_tiled_obj(&obj, &s.mesh, &c.positions, c.ta, c.tb, 3)?;
-    Ok(vec![traj, state, obj])
+    let files = [
+        (
+            dir.join(format!("{name}.trajectory.jsonl")),
+            trajectory::to_json_lines(outcome, &s.mesh, &s.material, s.pattern.as_ref(), settings),
+        ),
+        (
+            dir.join(format!("{name}.folded-3x3.obj")),
+            tiled_obj_text(&s.mesh, &c.positions, c.ta, c.tb, 3),
+        ),
+        (dir.join(format!("{name}.state.json")), last.to_json()),
+    ];
+    let mut set = AtomicSet::new();
+    for (path, text) in &files {
+        super::out::check_file(path, text)?;
+        set.add(path, text.as_bytes())
+            .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))?;
+    }
+    set.commit()
+        .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))
 }
 
 /// Prints the ranked modes and the step table.
-pub fn print_summary(outcome: &FoldOutcome) {
-    println!("crease modes at the flat state (ranked by agreement with the M/V assignment):");
+pub fn print_summary(outcome: &FoldOutcome) -> anyhow::Result<()> {
+    outln!("crease modes at the flat state (ranked by agreement with the M/V assignment):");
     for m in &outcome.modes {
         let mark = if m.rank == outcome.chosen_mode {
             '*'
         } else {
             ' '
         };
-        println!(
+        outln!(
             " {mark} mode {}: eigenvalue {:.3e}, agreement {:+.3}, creases {}",
-            m.rank, m.eigenvalue, m.agreement, m.picture
+            m.rank,
+            m.eigenvalue,
+            m.agreement,
+            m.picture
         );
     }
-    println!(
+    outln!(
         "step | magnitude [deg] | membrane [J] | bending [J] | max strain | rms strain | Newton | time [s]"
     );
     for s in &outcome.steps {
-        println!(
+        outln!(
             "{:4} | {:15.3} | {:12.4e} | {:11.4e} | {:10.3e} | {:10.3e} | {:6} | {:.3}",
             s.step,
             s.fold_magnitude_deg,
@@ -186,10 +198,14 @@ pub fn print_summary(outcome: &FoldOutcome) {
             s.time_s
         );
     }
-    println!(
+    outln!(
         "stopped: {:?} after {:.2} s ({} factorizations, {:.2} s in factorization + solves)",
-        outcome.stop, outcome.time_s, outcome.factorizations, outcome.linear_solve_s
+        outcome.stop,
+        outcome.time_s,
+        outcome.factorizations,
+        outcome.linear_solve_s
     );
+    Ok(())
 }
 
 pub fn run(
@@ -200,10 +216,10 @@ pub fn run(
     out: &Path,
 ) -> anyhow::Result<()> {
     let (loaded, outcome) = fold_pattern(path, settings, quiet, rerun)?;
-    print_summary(&outcome);
+    print_summary(&outcome)?;
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("fold");
     for p in write_outputs(out, &loaded, &outcome, &settings.fold, name)? {
-        println!("wrote {}", p.display());
+        echoln!("wrote {}", p.display());
     }
     Ok(())
 }

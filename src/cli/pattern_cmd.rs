@@ -1,10 +1,12 @@
 //! `foldmat pattern`: list the built-in families, or generate one into a pattern file.
 
+use super::out::{out, outln};
 use std::path::Path;
 
 use anyhow::Context;
 use foldmat::library::{self, Family};
 use foldmat::mesh::mesh_pattern;
+use foldmat::pattern::AtomicSet;
 use foldmat::state::CellState;
 
 /// Parses "k=v" parameter overrides.
@@ -23,21 +25,22 @@ fn parse_params(raw: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
         .collect()
 }
 
-fn list() {
+fn list() -> anyhow::Result<()> {
     for f in library::families() {
         let sym = f
             .symmetry(&f.defaults())
             .map(|s| s.to_string())
             .unwrap_or_else(|e| format!("(defaults do not generate: {e})"));
-        println!("{}", f.name);
-        println!("  {}", f.description);
-        println!("  follows: {}", f.follows);
-        println!("  symmetry: {sym}");
+        outln!("{}", f.name);
+        outln!("  {}", f.description);
+        outln!("  follows: {}", f.follows);
+        outln!("  symmetry: {sym}");
         for s in f.params {
-            println!("  --param {}", Family::describe_param(s));
+            outln!("  --param {}", Family::describe_param(s));
         }
-        println!();
+        outln!();
     }
+    Ok(())
 }
 
 pub fn run(
@@ -52,8 +55,7 @@ pub fn run(
             name.is_none() && params.is_empty() && output.is_none() && pressed.is_none(),
             "--list takes no family, --param or -o"
         );
-        list();
-        return Ok(());
+        return list();
     }
     let Some(name) = name else {
         let names: Vec<&str> = library::families().iter().map(|f| f.name).collect();
@@ -69,6 +71,18 @@ pub fn run(
     let (pattern, symmetry) = family.generate_with_symmetry(&p)?;
     let (mesh, quality) = mesh_pattern(&pattern)
         .with_context(|| format!("{name}: the generated pattern does not mesh"))?;
+    // The pattern file and the pressed state are one unit: both to temporaries, then renamed,
+    // the state last.
+    let mut set = AtomicSet::new();
+    let stage = |set: &mut AtomicSet, path: &Path, text: &str| {
+        super::out::check_file(path, text)?;
+        set.add(path, text.as_bytes())
+            .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))
+    };
+    if let Some(path) = output {
+        stage(&mut set, path, &pattern.to_toml_string())?;
+    }
+    let mut pressed_depth = None;
     if let Some(path) = pressed {
         anyhow::ensure!(
             name == library::eggbox_grid::FAMILY.name,
@@ -84,8 +98,13 @@ pub fn run(
             config: library::eggbox_grid::pressed_state(&mesh, side, depth),
             mesh,
         };
-        state.save(path)?;
-        println!(
+        stage(&mut set, path, &state.to_json())?;
+        pressed_depth = Some(depth);
+    }
+    set.commit()
+        .map_err(|(p, e)| anyhow::Error::new(e).context(format!("writing {}", p.display())))?;
+    if let (Some(path), Some(depth)) = (pressed, pressed_depth) {
+        outln!(
             "wrote {} (pressed egg-box, depth {:.3e} m = {} side, {} vertices); homogenize it with `foldmat analyze` or `foldmat homogenize` (the auto reset makes the formed shape stress free)",
             path.display(),
             depth,
@@ -95,8 +114,7 @@ pub fn run(
     }
     match output {
         Some(path) => {
-            pattern.save(path)?;
-            println!(
+            outln!(
                 "wrote {} ({name}: {}; {} creases; symmetry {symmetry}; mesh check {} vertices)",
                 path.display(),
                 p.summary(family.params),
@@ -104,7 +122,7 @@ pub fn run(
                 quality.vertices
             );
         }
-        None => print!("{}", pattern.to_toml_string()),
+        None => out!("{}", pattern.to_toml_string()),
     }
     Ok(())
 }

@@ -100,6 +100,32 @@ pub enum MeshingError {
         "mesh refinement did not finish within {limit} vertices; lower min_angle_deg or raise target_edge_length"
     )]
     RefinementIncomplete { limit: usize },
+    /// The mesh would have more vertices than the budget allows (estimated before meshing
+    /// from the cell area and the target edge length, or counted during refinement).
+    #[error(
+        "the mesh would have {how} {vertices} vertices, over the budget of {limit}; raise target_edge_length (now {edge_length:e} m; the count goes as 1 / edge_length^2), or raise the budget with --max-vertices (memory and time grow about linearly with it)"
+    )]
+    VertexBudget {
+        /// "about" (estimated) or "at least" (counted during refinement).
+        how: &'static str,
+        vertices: usize,
+        limit: usize,
+        edge_length: f64,
+    },
+    /// Refinement left a sliver that no input angle explains: two features (creases, the cell
+    /// boundary) come closer than the mesh can resolve without meeting.
+    #[error(
+        "the mesh keeps a {angle_deg:.2} degree triangle near ({x:.6}, {y:.6}) m (min_angle_deg asks {asked_deg}): {features} come within {gap:.3e} m of each other there without meeting; move them together (onto each other) or apart, or lower target_edge_length"
+    )]
+    Sliver {
+        angle_deg: f64,
+        asked_deg: f64,
+        x: f64,
+        y: f64,
+        gap: f64,
+        /// The features at the triangle, e.g. `crease[0] (id "m") and the cell boundary`.
+        features: String,
+    },
     /// The triangles do not form a valid torus mesh (a bug, or a mesh too coarse for the cell).
     #[error("the generated mesh is not a valid periodic mesh: {0}")]
     Topology(#[from] MeshError),
@@ -384,13 +410,57 @@ struct MeshPoint {
     corner: Corner,
 }
 
-/// Meshes a pattern into a periodic (torus) mesh; see the module docs for the method.
+/// The default vertex budget of the mesher (and of every factorization), sized for a 24 GiB
+/// machine: a flat homogenization of 198k vertices peaked at 7.2 GB resident (227 s on two
+/// loaded cores). Raise it with `--max-vertices`.
+pub const DEFAULT_MAX_VERTICES: usize = 200_000;
+
+/// Vertices the mesher makes per (cell area / target_edge_length^2): measured 1.70 to 1.91 on
+/// every shipped pattern at a 25 degree minimum angle (1.76 for the flat cell).
+const VERTICES_PER_AREA: f64 = 1.75;
+
+/// About how many vertices [`mesh_pattern`] makes for a (valid) pattern: 1.75 cell area /
+/// target_edge_length^2 (within 10 % on every shipped pattern), plus the crease length over
+/// the edge length (creases wrapped many times around the cell). Cheap: used to refuse
+/// oversized requests before any meshing.
+pub fn estimate_vertices(pattern: &Pattern) -> usize {
+    let h = pattern.mesh.target_edge_length;
+    let n = VERTICES_PER_AREA * pattern.lattice.signed_area().abs() / (h * h)
+        + pattern.total_crease_length() / h;
+    // `as` saturates for huge (and maps NaN to 0).
+    n.ceil() as usize
+}
+
+/// Meshes a pattern into a periodic (torus) mesh within the default vertex budget
+/// [`DEFAULT_MAX_VERTICES`]; see [`mesh_pattern_within`].
+pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), MeshingError> {
+    mesh_pattern_within(pattern, DEFAULT_MAX_VERTICES)
+}
+
+/// Meshes a pattern into a periodic (torus) mesh of at most `max_vertices` vertices; see the
+/// module docs for the method.
+///
+/// The budget is checked twice: on the [`estimate_vertices`] before any work (so a
+/// million-vertex request is refused at once), and as a hard limit on refinement.
 ///
 /// Guarantees: every crease is covered by crease edges (tagged with the crease index and
 /// assignment); the boundary points of opposite sides are identified exactly; master vertices
 /// lie in the cell, lattice coordinates in [0, 1)^2; triangles are counter-clockwise.
-pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), MeshingError> {
+pub fn mesh_pattern_within(
+    pattern: &Pattern,
+    max_vertices: usize,
+) -> Result<(PeriodicMesh, MeshQuality), MeshingError> {
     pattern.validate(&format!("pattern \"{}\"", pattern.name))?;
+    let estimate = estimate_vertices(pattern);
+    let budget_error = |how, vertices| MeshingError::VertexBudget {
+        how,
+        vertices,
+        limit: max_vertices,
+        edge_length: pattern.mesh.target_edge_length,
+    };
+    if estimate > max_vertices {
+        return Err(budget_error("about", estimate));
+    }
     let lat = pattern.lattice;
     let h = pattern.mesh.target_edge_length;
     let tol = crate::pattern::REL_TOL * pattern.cell_scale();
@@ -499,7 +569,7 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
     let threshold = pattern.mesh.min_angle_deg - SPLIT_SLACK_DEG;
     let mut round = 0;
     loop {
-        let built = build(pattern, &nodes.uv, &used, &geo)?;
+        let built = build(pattern, &nodes.uv, &used, &geo, max_vertices)?;
         if std::env::var_os("FOLDMAT_MESH_DEBUG").is_some() {
             eprintln!(
                 "round {round}: min angle {:.2} deg, {} splits",
@@ -508,6 +578,26 @@ pub fn mesh_pattern(pattern: &Pattern) -> Result<(PeriodicMesh, MeshQuality), Me
             );
         }
         if built.splits.is_empty() || round >= MAX_SPLIT_ROUNDS || built.min_angle >= threshold {
+            let asked = pattern.mesh.min_angle_deg;
+            if let Some(w) = built.worst
+                && w.angle_deg < asked / SLIVER_FACTOR
+            {
+                let mut f = w.features;
+                f.dedup();
+                let features = match f.len() {
+                    0 => "two creases".to_string(),
+                    1 => format!("{} and a nearby feature", f[0]),
+                    _ => f.join(" and "),
+                };
+                return Err(MeshingError::Sliver {
+                    angle_deg: w.angle_deg,
+                    asked_deg: asked,
+                    x: w.at.x,
+                    y: w.at.y,
+                    gap: w.gap,
+                    features,
+                });
+            }
             return Ok(built.result);
         }
         round += 1;
@@ -611,9 +701,30 @@ enum Origin {
     Side(usize, usize),
 }
 
+/// The worst triangle of a mesh whose smallest angle is not an input angle (not between two
+/// constraint edges).
+#[derive(Clone, Debug)]
+struct Sliver {
+    angle_deg: f64,
+    at: DVec2,
+    /// Its smallest altitude \[m\]: how close the features that pinch it come.
+    gap: f64,
+    /// What its constraint edges lie on: creases, the cell boundary.
+    features: Vec<String>,
+}
+
+/// A mesh whose worst non-input angle is below the asked minimum over this factor is refused
+/// ([`MeshingError::Sliver`]): refinement could not resolve a near-miss of two features.
+/// Measured at 25 degrees asked: a crease 1e-6 L from the boundary left 0.06 deg, 1e-3 L
+/// 1.15 deg; legitimate tight spots stay above it (a 1-degree crease wedge 7.6 deg, every
+/// library family at its range ends at a doubled edge length 4.5 deg or more).
+const SLIVER_FACTOR: f64 = 10.0;
+
 struct Built {
     result: (PeriodicMesh, MeshQuality),
     min_angle: f64,
+    /// The worst triangle that is not an input angle.
+    worst: Option<Sliver>,
     /// Constraint edges encroached by the opposite vertex of a triangle below the threshold.
     splits: Vec<Origin>,
 }
@@ -623,6 +734,7 @@ fn build(
     node_uv: &[DVec2],
     used: &[bool],
     geo: &Geometry,
+    max_vertices: usize,
 ) -> Result<Built, MeshingError> {
     let lat = pattern.lattice;
     let h = pattern.mesh.target_edge_length;
@@ -790,6 +902,22 @@ fn build(
     let box_area = (hi - lo + 2.0 * margin).element_product();
     let tri_area = 3f64.sqrt() / 4.0 * h * h;
     let limit = (8.0 * box_area / tri_area) as usize + 10 * pts.len() + 1000;
+    // Refinement adds points in the margin box too: allow the budget over the box's area.
+    let budget = ((max_vertices as f64) * box_area / lat.signed_area()) as usize;
+    let over_budget = |n: usize| MeshingError::VertexBudget {
+        how: "at least",
+        vertices: n,
+        limit: max_vertices,
+        edge_length: h,
+    };
+    if pts.len() > max_vertices {
+        return Err(over_budget(pts.len()));
+    }
+    let (limit, budget_bound) = if budget.saturating_sub(pts.len()) < limit {
+        (budget.saturating_sub(pts.len()), true)
+    } else {
+        (limit, false)
+    };
     let params = RefinementParameters::<f64>::new()
         .with_angle_limit(AngleLimit::from_deg(pattern.mesh.min_angle_deg))
         .with_max_allowed_area(tri_area)
@@ -804,6 +932,9 @@ fn build(
         MeshingError::RefinementPanic(msg)
     })?;
     if !result.refinement_complete {
+        if budget_bound {
+            return Err(over_budget(max_vertices));
+        }
         return Err(MeshingError::RefinementIncomplete { limit });
     }
 
@@ -818,6 +949,7 @@ fn build(
     }
     let mut steiner: HashMap<usize, u32> = HashMap::new();
     let mut triangles = Vec::new();
+    let mut worst: Option<Sliver> = None;
     for f in cdt.inner_faces() {
         let vs = f.vertices();
         let xs = vs.map(|v| DVec2::new(v.position().x, v.position().y));
@@ -856,6 +988,44 @@ fn build(
         // A small angle between two constraint edges is an input angle: splitting cannot help.
         let input_angle = is_constraint(kmin, (kmin + 1) % 3).is_some()
             && is_constraint(kmin, (kmin + 2) % 3).is_some();
+        if !input_angle {
+            let a = angle(kmin).to_degrees();
+            if worst.as_ref().is_none_or(|w: &Sliver| a < w.angle_deg) {
+                let mut features: Vec<String> = (0..3)
+                    .filter_map(|k| is_constraint((k + 1) % 3, (k + 2) % 3))
+                    .map(|o| match o {
+                        Origin::Chain(c, _) => pattern
+                            .crease_ref(geo.chains[c].tag.crease as usize)
+                            .to_string(),
+                        Origin::Side(..) => "the cell boundary".to_string(),
+                    })
+                    .collect();
+                // A corner on the cell boundary (the side a crease runs next to).
+                let on_side = (0..3).any(|k| {
+                    handle_point.contains_key(&vs[k].fix().index()) && {
+                        let uv = lat.to_lattice(xs[k]);
+                        [uv.x, uv.y]
+                            .iter()
+                            .any(|t| t.abs() < 1e-9 || (t - 1.0).abs() < 1e-9)
+                    }
+                });
+                if on_side {
+                    features.push("the cell boundary".to_string());
+                }
+                features.sort();
+                features.dedup();
+                let area2 = (xs[1] - xs[0]).perp_dot(xs[2] - xs[0]).abs();
+                let longest = (0..3)
+                    .map(|k| (xs[(k + 1) % 3] - xs[k]).length())
+                    .fold(0.0, f64::max);
+                worst = Some(Sliver {
+                    angle_deg: a,
+                    at: (xs[0] + xs[1] + xs[2]) / 3.0,
+                    gap: area2 / longest,
+                    features,
+                });
+            }
+        }
         if angle(kmin) < threshold && !input_angle {
             for k in 0..3 {
                 if angle(k) <= std::f64::consts::FRAC_PI_2 {
@@ -899,8 +1069,12 @@ fn build(
         mesh.edges[e].crease = Some(tag);
     }
     mesh.crease_stiffness = pattern.creases.iter().map(|c| c.stiffness).collect();
+    if mesh.vertex_count() > max_vertices {
+        return Err(over_budget(mesh.vertex_count()));
+    }
     let q = MeshQuality::of(&mesh);
     Ok(Built {
+        worst,
         min_angle: q.min_angle_deg,
         result: (mesh, q),
         splits,
