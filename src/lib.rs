@@ -11,6 +11,7 @@
 
 pub mod analysis;
 pub mod app;
+pub mod exchange;
 pub mod fold;
 pub mod homogenize;
 pub mod library;

@@ -2,9 +2,11 @@
 
 mod analysis_report;
 mod analyze_cmd;
+mod export_cmd;
 mod fold_cmd;
 mod gallery_cmd;
 mod homogenize_cmd;
+mod import_cmd;
 mod input;
 mod mesh_cmd;
 mod pattern_cmd;
@@ -182,6 +184,48 @@ enum Command {
     },
     /// Open the desktop app: edit creases, watch the fold, live polar plots.
     View(view_cmd::ViewArgs),
+    /// Import a crease file of another tool (SVG, FOLD): find its unit cell and write a pattern.
+    Import {
+        /// The file (.svg or .fold).
+        input: PathBuf,
+        /// Pattern file to write (TOML, atomically); without it the pattern is printed.
+        #[arg(short, long, value_name = "PATTERN.toml")]
+        output: Option<PathBuf>,
+        /// The lattice in file units instead of detecting it.
+        #[arg(long, value_name = "AX,AY,BX,BY", allow_hyphen_values = true)]
+        lattice: Option<String>,
+        /// File units: auto, m, cm, mm, in, pt, px (96 per inch) or px:SCALE (SCALE mm per unit).
+        #[arg(long, default_value = "auto")]
+        units: String,
+        /// Matching tolerance, relative to the drawing's size.
+        #[arg(long, default_value_t = foldmat::exchange::cell::DEFAULT_TOLERANCE)]
+        tolerance: f64,
+        /// Ignore a cell that foldmat wrote into the file and detect it from the lines.
+        #[arg(long)]
+        detect: bool,
+    },
+    /// Export a pattern as a tiled SVG or FOLD crease pattern, or a folded cell state as FOLD
+    /// frames or STL.
+    Export {
+        /// Pattern file (.toml) or folded cell state (.json).
+        input: PathBuf,
+        /// Write a tiled SVG crease pattern (millimetres).
+        #[arg(long, value_name = "FILE.svg")]
+        svg: Option<PathBuf>,
+        /// Write a FOLD file: the cell (1x1) or a tiled sheet; for a state, the flat and the
+        /// folded frames.
+        #[arg(long, value_name = "FILE.fold")]
+        fold: Option<PathBuf>,
+        /// Write the folded sheet of a state as binary STL.
+        #[arg(long, value_name = "FILE.stl")]
+        stl: Option<PathBuf>,
+        /// Cells along a and b, NxM.
+        #[arg(long, default_value = "1x1")]
+        tiles: String,
+        /// SVG line style: origami-simulator or cut.
+        #[arg(long, default_value = "origami-simulator")]
+        style: String,
+    },
 }
 
 /// The settings a command's options describe: `RunSettings::default()` with the options
@@ -317,5 +361,35 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             pressed_state.as_deref(),
         ),
         Command::View(args) => view_cmd::run(&args),
+        Command::Import {
+            input,
+            output,
+            lattice,
+            units,
+            tolerance,
+            detect,
+        } => import_cmd::run(&import_cmd::ImportArgs {
+            input: &input,
+            output: output.as_deref(),
+            lattice: lattice.as_deref(),
+            units: &units,
+            tolerance,
+            detect,
+        }),
+        Command::Export {
+            input,
+            svg,
+            fold,
+            stl,
+            tiles,
+            style,
+        } => export_cmd::run(&export_cmd::ExportArgs {
+            input: &input,
+            svg: svg.as_deref(),
+            fold: fold.as_deref(),
+            stl: stl.as_deref(),
+            tiles: &tiles,
+            style: &style,
+        }),
     }
 }

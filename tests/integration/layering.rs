@@ -1,5 +1,5 @@
 //! The import direction of the library (DESIGN §10): a module may use only modules at its
-//! own level or to its left in pattern < mesh < shell < fold < homogenize < analysis < sheet <
+//! own level or to its left in pattern < mesh (= exchange, the file formats of other tools) < shell < fold < homogenize < analysis < sheet <
 //! library < pipeline < log < app, with `solve` below everything numerical, the cell-state file
 //! (`state`) beside the shell whose configuration it stores, and the stiffness type with
 //! homogenization, the first stage that makes one. Checked on the source text: every
@@ -13,6 +13,7 @@ const LEVELS: &[(&str, u32)] = &[
     ("solve", 0),
     ("pattern", 1),
     ("mesh", 2),
+    ("exchange", 2),
     ("shell", 3),
     ("state", 3),
     ("fold", 4),
