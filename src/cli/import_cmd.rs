@@ -67,8 +67,18 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
         r.lattice_source, r.lattice.a.x, r.lattice.a.y, r.lattice.b.x, r.lattice.b.y
     );
     eprintln!(
-        "match residual: {:.3e} m ({:.3e} of the cell size) over {} points",
-        r.residual, r.relative_residual, r.points_compared
+        "match residual: {:.3e} m ({:.3e} of the cell size) over {} points{}",
+        r.residual,
+        r.relative_residual,
+        r.points_compared,
+        if r.points_missed > 0 {
+            format!(
+                "; {} translated points met no crease (the drawing's edges leave creases out)",
+                r.points_missed
+            )
+        } else {
+            String::new()
+        }
     );
     eprintln!("cell: {} creases", p.creases.len());
     for (a, deg, n) in &r.fold_angles {

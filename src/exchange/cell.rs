@@ -9,8 +9,9 @@
 //!    every other vertex, shortest first. A candidate `t` is a symmetry when every crease
 //!    point `p` (vertices, and points sampled along the creases) with `p` and `p + t` inside
 //!    the region (away from its edge) has a crease of the same assignment within the
-//!    tolerance of `p + t` (some misses, at most [`MISS_FRACTION`], are allowed for ragged
-//!    tessellation edges; a wrong translation misses about half or more). The first accepted `t` is the shortest translation, the next one
+//!    tolerance of `p + t` (at most [`MISS_FRACTION`] may miss; when that finds fewer than two
+//!    translations, a lenient pass allows [`LENIENT_MISS_FRACTION`] near the drawing's edge,
+//!    for drawings whose edges leave creases out, and the report counts the misses). The first accepted `t` is the shortest translation, the next one
 //!    not parallel to it the shortest independent one; in 2D they form a reduced basis.
 //!    A drawing that holds a single period in a direction (a cell drawn once, or a strip)
 //!    gets that direction from its outline: a side of a parallelogram outline whose crease
@@ -35,8 +36,14 @@ use crate::pattern::{Assignment, Crease, CreaseCurve, Lattice, MeshSettings, Pat
 /// Default matching tolerance, relative to the size of the drawing.
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 
-/// Fraction of the compared points that may miss (ragged edges of a clipped tessellation).
-pub const MISS_FRACTION: f64 = 0.1;
+/// Fraction of the compared points that may miss in the strict pass.
+pub const MISS_FRACTION: f64 = 0.02;
+
+/// Fraction of the compared points that may miss near the drawing's edge (within half the
+/// translation of it) in the lenient pass, tried only when the strict one finds fewer than two
+/// translations (a strip whose outer creases the drawing left out). Misses deeper inside still
+/// count against [`MISS_FRACTION`].
+pub const LENIENT_MISS_FRACTION: f64 = 0.1;
 
 /// Candidate translations tried at most.
 const MAX_CANDIDATES: usize = 4000;
@@ -337,6 +344,8 @@ pub struct FoundCell {
     pub residual: f64,
     /// Crease points compared.
     pub points_compared: usize,
+    /// Crease points whose translate met no crease (drawing edges that leave creases out).
+    pub points_missed: usize,
     /// The cell's creases, cell corner at the origin (file units).
     pub creases: Vec<Crease>,
     /// Fold angles of the source lines of the cell's creases: (assignment, degrees, count).
@@ -365,6 +374,8 @@ struct Finder<'a> {
     /// Crease vertices with the assignment of one element ending there.
     vertices: Vec<(DVec2, Assignment)>,
     samples: Vec<(DVec2, Assignment)>,
+    /// The element of each segment of `grid`.
+    owner: Vec<usize>,
 }
 
 fn mean(v: &[DVec2]) -> DVec2 {
@@ -423,6 +434,7 @@ impl<'a> Finder<'a> {
             vgrid: Grid::new(1.0),
             vertices: Vec::new(),
             samples: Vec::new(),
+            owner: Vec::new(),
         };
         f.weld();
         f.split_t_junctions();
@@ -569,15 +581,19 @@ impl<'a> Finder<'a> {
         self.vgrid = Grid::new(h);
         let spacing = size / 300.0;
         let mut vkeys = std::collections::HashSet::new();
-        for e in &self.elems {
+        for (k, e) in self.elems.iter().enumerate() {
             let f = e.prim.flatten(0.1 * self.tol);
             for w in f.windows(2) {
                 self.grid.add(w[0], w[1], e.asg);
+                self.owner.push(k);
+                // Samples on the curve itself: the flattened points of a cubic lie on it.
                 self.samples.push((w[0], e.asg));
-                let n = ((w[1] - w[0]).length() / spacing).ceil().max(1.0) as usize;
-                for i in 1..n {
-                    self.samples
-                        .push((w[0] + (w[1] - w[0]) * (i as f64 / n as f64), e.asg));
+                if let Prim::Line(..) = e.prim {
+                    let n = ((w[1] - w[0]).length() / spacing).ceil().max(1.0) as usize;
+                    for i in 1..n {
+                        self.samples
+                            .push((w[0] + (w[1] - w[0]) * (i as f64 / n as f64), e.asg));
+                    }
                 }
             }
             for p in [e.prim.start(), e.prim.end()] {
@@ -605,8 +621,14 @@ impl<'a> Finder<'a> {
 
     /// Does `t` map the creases onto themselves? `None` when it clearly does not.
     fn test(&self, t: DVec2, need_overlap: bool) -> Option<Test> {
+        self.test_with(t, need_overlap, false)
+    }
+
+    fn test_with(&self, t: DVec2, need_overlap: bool, lenient: bool) -> Option<Test> {
+        let miss = MISS_FRACTION;
+        let mut soft = 0usize;
+        let deep = t.length();
         let mut r = Test::default();
-        let total_v = self.vertices.len();
         // Vertices onto vertices first: cheap, and most wrong candidates fail at once.
         for (k, &(p, _)) in self.vertices.iter().enumerate() {
             let q = p + t;
@@ -617,34 +639,54 @@ impl<'a> Finder<'a> {
             match self.vgrid.near(q, None, self.tol) {
                 Some(d) => r.residual = r.residual.max(d),
                 None => {
+                    if lenient && !self.region.contains(q, deep) {
+                        soft += 1;
+                        if soft as f64 > LENIENT_MISS_FRACTION * r.compared as f64 + 2.0 {
+                            return None;
+                        }
+                        continue;
+                    }
                     r.misses += 1;
-                    if r.misses as f64 > MISS_FRACTION * r.compared as f64 + 2.0 {
+                    if r.misses as f64 > miss * r.compared as f64 + 2.0 {
                         return None;
                     }
                 }
             }
             let _ = k;
         }
-        if need_overlap && (r.compared as f64) < 0.2 * total_v as f64 {
-            return None;
-        }
+        let vertex_compared = r.compared;
+        // Crease points on the edge of the region count (a crease along it, as the outer
+        // pleat of a strip); vertices there do not (a clipped crease ends there).
         for &(p, asg) in &self.samples {
             let q = p + t;
-            if !self.region.contains(q, self.margin) || !self.region.contains(p, self.margin) {
+            if !self.region.contains(q, -self.tol) || !self.region.contains(p, -self.tol) {
                 continue;
             }
             r.compared += 1;
             match self.grid.near(q, Some(asg), self.tol) {
                 Some(d) => r.residual = r.residual.max(d),
                 None => {
+                    if lenient && !self.region.contains(q, deep) {
+                        soft += 1;
+                        if soft as f64 > LENIENT_MISS_FRACTION * r.compared as f64 + 2.0 {
+                            return None;
+                        }
+                        continue;
+                    }
                     r.misses += 1;
-                    if r.misses as f64 > MISS_FRACTION * r.compared as f64 + 2.0 {
+                    if r.misses as f64 > miss * r.compared as f64 + 2.0 {
                         return None;
                     }
                 }
             }
         }
-        if r.misses as f64 > MISS_FRACTION * r.compared as f64 + 2.0 {
+        if r.misses as f64 > miss * r.compared as f64 + 2.0 {
+            return None;
+        }
+        r.misses += soft;
+        // A translation that moves most of the drawing off itself proves little.
+        if need_overlap && ((r.compared - vertex_compared) as f64) < 0.2 * self.samples.len() as f64
+        {
             return None;
         }
         Some(r)
@@ -673,6 +715,41 @@ impl<'a> Finder<'a> {
             }
         }
         (vc, vm, sc, sm)
+    }
+
+    /// The largest distance from a crease point `p` (with `p` and `p + t` inside) to the exact
+    /// crease of its assignment nearest `p + t` (the test measures to flattened curves).
+    fn exact_residual(&self, t: DVec2) -> (f64, usize) {
+        let mut worst: f64 = 0.0;
+        let mut misses = 0;
+        for &(p, asg) in self.samples.iter() {
+            let q = p + t;
+            if !self.region.contains(q, -self.tol) || !self.region.contains(p, -self.tol) {
+                continue;
+            }
+            let (lo, hi) = (self.grid.key(q - self.tol), self.grid.key(q + self.tol));
+            let mut best = f64::INFINITY;
+            for i in lo.0..=hi.0 {
+                for j in lo.1..=hi.1 {
+                    for &k in self.grid.cells.get(&(i, j)).into_iter().flatten() {
+                        if self.grid.segs[k].2 != asg {
+                            continue;
+                        }
+                        let d = match self.elems[self.owner[k]].prim {
+                            Prim::Line(a, b) => geometry::point_segment_distance(q, a, b).0,
+                            Prim::Cubic(c) => (nearest_on_cubic(&c, q) - q).length(),
+                        };
+                        best = best.min(d);
+                    }
+                }
+            }
+            if best <= 2.0 * self.tol {
+                worst = worst.max(best);
+            } else {
+                misses += 1;
+            }
+        }
+        (worst, misses)
     }
 
     /// The mean displacement between vertices matched by `t` (a least-squares refinement).
@@ -709,11 +786,15 @@ impl<'a> Finder<'a> {
     /// The shortest translations, shortest first (at most two, not parallel).
     fn detect(&self) -> (Vec<(DVec2, Test)>, String) {
         let c = self.region.centroid();
-        let inner: Vec<&(DVec2, Assignment)> = self
+        // The reference vertex: the one nearest the middle (inside, if any is).
+        let mut inner: Vec<&(DVec2, Assignment)> = self
             .vertices
             .iter()
             .filter(|(p, _)| self.region.contains(*p, self.margin))
             .collect();
+        if inner.is_empty() {
+            inner = self.vertices.iter().collect();
+        }
         let Some(&&(v0, _)) = inner
             .iter()
             .min_by(|a, b| (a.0 - c).length().total_cmp(&(b.0 - c).length()))
@@ -733,7 +814,24 @@ impl<'a> Finder<'a> {
         cands.truncate(MAX_CANDIDATES);
         let mut found: Vec<(DVec2, Test)> = Vec::new();
         let mut tried = 0;
-        for t in cands {
+        for lenient in [false, true] {
+            if found.len() >= 2 {
+                break;
+            }
+            found.clear();
+            tried += self.scan(&cands, lenient, &mut found);
+        }
+        let detail = format!(
+            "{} translation(s) found among {tried} candidates (vertex differences from the vertex nearest the middle)",
+            found.len()
+        );
+        (found, detail)
+    }
+
+    /// Tests candidates in order; returns how many were tried.
+    fn scan(&self, cands: &[DVec2], lenient: bool, found: &mut Vec<(DVec2, Test)>) -> usize {
+        let mut tried = 0;
+        for &t in cands {
             if let Some((t1, _)) = found.first() {
                 let par = t1.perp_dot(t).abs() <= 4.0 * self.tol * t.length();
                 if par {
@@ -741,21 +839,23 @@ impl<'a> Finder<'a> {
                 }
             }
             tried += 1;
-            if std::env::var("FOLDMAT_DEBUG_CELL").is_ok() {
+            if std::env::var("FOLDMAT_DEBUG_CELL").is_ok_and(|v| v == "2") {
                 eprintln!("candidate {t:?}: {:?}", self.test_debug(t));
             }
-            if let Some(r) = self.test(t, true) {
+            if let Some(r) = self.test_with(t, true, lenient) {
+                if std::env::var("FOLDMAT_DEBUG_CELL").is_ok() {
+                    eprintln!(
+                        "accepted {t:?} (lenient: {lenient}): {r:?}; exact {:?}",
+                        self.exact_residual(t)
+                    );
+                }
                 found.push((t, r));
                 if found.len() == 2 {
                     break;
                 }
             }
         }
-        let detail = format!(
-            "{} translation(s) found among {tried} candidates (vertex differences from the vertex nearest the middle)",
-            found.len()
-        );
-        (found, detail)
+        tried
     }
 
     /// A side of a parallelogram outline whose crease ends match those on the opposite side.
@@ -951,6 +1051,7 @@ pub fn find_cell(
     let file = d.source.clone();
     let mut residual: f64 = 0.0;
     let mut compared = 0usize;
+    let mut missed = 0usize;
     let mut from_outline = [false; 2];
     let mut fixed_origin: [Option<f64>; 2] = [None, None];
     let lattice = match given {
@@ -964,7 +1065,9 @@ pub fn find_cell(
             for t in [l.a, l.b] {
                 match f.test(t, false) {
                     Some(r) => {
-                        residual = residual.max(r.residual);
+                        let (res, m) = f.exact_residual(t);
+                        residual = residual.max(res);
+                        missed += m;
                         compared += r.compared;
                     }
                     None => {
@@ -1002,9 +1105,12 @@ pub fn find_cell(
             let (found, detail) = f.detect();
             let mut ts: Vec<(DVec2, bool, Option<DVec2>)> = Vec::new();
             for (t, r) in &found {
-                residual = residual.max(r.residual);
+                let t = f.refine(*t);
+                let (res, m) = f.exact_residual(t);
+                residual = residual.max(res);
+                missed += m;
                 compared += r.compared;
-                ts.push((f.refine(*t), false, None));
+                ts.push((t, false, None));
             }
             if ts.len() < 2 {
                 for (c0, t, r) in f.outline_sides() {
@@ -1065,7 +1171,9 @@ pub fn find_cell(
             l
         }
     };
-    cut(&f, lattice, fixed_origin, residual, compared, from_outline)
+    let mut c = cut(&f, lattice, fixed_origin, residual, compared, from_outline)?;
+    c.points_missed = missed;
+    Ok(c)
 }
 
 fn cut(
@@ -1120,10 +1228,14 @@ fn cut(
                     } else {
                         f.margin
                     };
-                    if corners
-                        .iter()
-                        .all(|c| f.region.contains(lat.from_lattice(*c), margin))
-                    {
+                    let inside = |c: &DVec2| {
+                        let x = lat.from_lattice(*c);
+                        f.region.contains(x, margin)
+                            || f.outline.as_ref().is_some_and(|o| {
+                                Region { polygon: o.clone() }.contains(x, -2.0 * f.tol)
+                            })
+                    };
+                    if corners.iter().all(inside) {
                         placements.push(o);
                     }
                 }
@@ -1387,37 +1499,57 @@ fn cut(
         }
     }
     // An end that meets nothing: on another piece's middle (a T-junction with a curve, or a
-    // point the weld did not reach) is fine, otherwise it ends nowhere.
-    let mut cgrid = Grid::new((cell_scale / 50.0).max(4.0 * f.tol));
-    for p in &pieces {
-        let fl = p.prim.flatten(0.1 * f.tol);
-        for w in fl.windows(2) {
-            cgrid.add(w[0], w[1], p.asg);
-        }
-    }
+    // point the weld did not reach) it is moved exactly onto it, otherwise it ends nowhere.
+    let mut moves: Vec<(usize, usize, DVec2)> = Vec::new();
     for (x, members) in &at {
         if members.len() == 1 {
             let (k, end) = members[0];
             let p = DVec2::new(f64::from_bits(x.0), f64::from_bits(x.1));
-            let other = pieces.iter().enumerate().any(|(j, q)| {
-                j != k && {
-                    let fl = q.prim.flatten(0.1 * f.tol);
-                    fl.windows(2)
-                        .any(|w| geometry::point_segment_distance(p, w[0], w[1]).0 <= f.tol)
+            // The nearest point of another piece, exactly on it.
+            let mut best: Option<(f64, DVec2)> = None;
+            for (j, q) in pieces.iter().enumerate() {
+                if j == k {
+                    continue;
                 }
-            });
-            if !other {
-                let g = p + origin;
-                let _ = end;
-                return Err(ExchangeError::DanglingEnd {
-                    file,
-                    element: f.d.lines[pieces[k].line].element.clone(),
-                    x: g.x,
-                    y: g.y,
-                });
+                let (lo, hi) = q.prim.bbox();
+                if p.x < lo.x - f.tol
+                    || p.y < lo.y - f.tol
+                    || p.x > hi.x + f.tol
+                    || p.y > hi.y + f.tol
+                {
+                    continue;
+                }
+                let y = match q.prim {
+                    Prim::Line(a, b) => {
+                        let (_, t) = geometry::point_segment_distance(p, a, b);
+                        a + t * (b - a)
+                    }
+                    Prim::Cubic(c) => nearest_on_cubic(&c, p),
+                };
+                let d = (y - p).length();
+                if d <= 2.0 * f.tol && best.is_none_or(|b| d < b.0) {
+                    best = Some((d, y));
+                }
             }
-            // Put the end exactly on that crease when it is a curve (straight ones were split).
-            let _ = &cgrid;
+            match best {
+                Some((_, y)) => moves.push((k, end, y)),
+                None => {
+                    let g = p + origin;
+                    return Err(ExchangeError::DanglingEnd {
+                        file,
+                        element: f.d.lines[pieces[k].line].element.clone(),
+                        x: g.x,
+                        y: g.y,
+                    });
+                }
+            }
+        }
+    }
+    for (k, end, y) in moves {
+        if end == 0 {
+            pieces[k].prim.set_start(y);
+        } else {
+            pieces[k].prim.set_end(y);
         }
     }
     for members in at.values() {
@@ -1449,6 +1581,7 @@ fn cut(
         origin,
         residual,
         points_compared: compared,
+        points_missed: 0,
         creases,
         fold_angles,
         from_outline,
@@ -1636,7 +1769,6 @@ impl FoundCell {
 }
 
 /// The point of a cubic nearest `p` (for snapping ends onto curves).
-#[allow(dead_code)]
 fn nearest_on_cubic(c: &[DVec2; 4], p: DVec2) -> DVec2 {
     let k = geometry::cubic(c);
     let n = k.nearest(Point::new(p.x, p.y), 1e-12);

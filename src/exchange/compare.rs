@@ -113,3 +113,33 @@ fn one_way(from: &Pattern, onto: &Pattern) -> f64 {
 pub fn periodic_distance(p: &Pattern, q: &Pattern) -> f64 {
     one_way(p, q).max(one_way(q, p))
 }
+
+/// The pattern with every crease moved by `d` \[m\].
+pub fn translated(p: &Pattern, d: DVec2) -> Pattern {
+    let mut q = p.clone();
+    for c in &mut q.creases {
+        c.curve = match &c.curve {
+            CreaseCurve::Segment { from, to } => CreaseCurve::Segment {
+                from: *from + d,
+                to: *to + d,
+            },
+            CreaseCurve::CubicBezier { points } => CreaseCurve::CubicBezier {
+                points: points.map(|x| x + d),
+            },
+            CreaseCurve::Polyline { points } => CreaseCurve::Polyline {
+                points: points.iter().map(|x| *x + d).collect(),
+            },
+        };
+    }
+    q
+}
+
+/// Whether `coarse` is a sublattice of `fine` (each of its vectors
+/// an integer combination of `fine`'s, to `rel_tol`).
+pub fn is_sublattice(coarse: &Lattice, fine: &Lattice, rel_tol: f64) -> bool {
+    let scale = coarse.a.length().max(coarse.b.length());
+    [coarse.a, coarse.b].iter().all(|v| {
+        let r = fine.to_lattice(*v).round();
+        (fine.from_lattice(r) - *v).length() <= rel_tol * scale
+    })
+}

@@ -306,10 +306,8 @@ fn read_frame(
     // Distinct vertices at one point: a flat-folded form, not a crease pattern.
     {
         let mut seen: HashMap<(u64, u64), usize> = HashMap::new();
-        let scale = pts.iter().fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-        let q = |x: f64| ((x / (1e-9 * scale.max(f64::MIN_POSITIVE))).round() as i64) as u64;
         for (i, p) in pts.iter().enumerate() {
-            if let Some(j) = seen.insert((q(p.x), q(p.y)), i) {
+            if let Some(j) = seen.insert(((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits()), i) {
                 return Err(ExchangeError::element(
                     file,
                     format!("{frame}: {key}[{i}]"),
@@ -379,18 +377,31 @@ fn read_frame(
 }
 
 /// Vertices and edges of a planar graph, with vertices merged by exact position.
-#[derive(Default)]
 struct Graph {
     vertices: Vec<DVec2>,
-    index: HashMap<(u64, u64), usize>,
+    index: HashMap<(i64, i64), usize>,
     edges: Vec<[usize; 2]>,
     kinds: Vec<LineKind>,
+    /// Points closer than this are one vertex.
+    quantum: f64,
 }
 
 impl Graph {
+    fn new(quantum: f64) -> Self {
+        Graph {
+            vertices: Vec::new(),
+            index: HashMap::new(),
+            edges: Vec::new(),
+            kinds: Vec::new(),
+            quantum,
+        }
+    }
+
     fn vertex(&mut self, p: DVec2) -> usize {
-        // +0.0 and -0.0 are one point.
-        let key = ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
+        let key = (
+            (p.x / self.quantum).round() as i64,
+            (p.y / self.quantum).round() as i64,
+        );
         *self.index.entry(key).or_insert_with(|| {
             self.vertices.push(p);
             self.vertices.len() - 1
@@ -472,7 +483,8 @@ fn pattern_json(p: &Pattern) -> Value {
 /// Writes the crease pattern of `p` tiled `tiles[0] x tiles[1]` times (`[1, 1]`: the cell) as
 /// FOLD 1.2 text, in metres, with the custom keys `foldmat:lattice` and `foldmat:pattern`.
 pub fn write_fold_pattern(p: &Pattern, tiles: [usize; 2]) -> String {
-    let mut g = Graph::default();
+    // Computed crossings of one point agree to round-off: merge them.
+    let mut g = Graph::new(1e-12 * p.cell_scale() * tiles[0].max(tiles[1]) as f64);
     for (a, b, k) in tiled_pieces(p, tiles) {
         g.edge(a, b, k);
     }

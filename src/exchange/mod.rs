@@ -214,12 +214,18 @@ pub struct ImportReport {
     pub lattice_source: String,
     /// The cell's lattice \[m\].
     pub lattice: Lattice,
+    /// Where the cell's corner lies in the file (file units, y up: SVG y negated); the
+    /// pattern's point (0, 0).
+    pub origin: DVec2,
     /// Largest distance between a crease point and the translated crease set \[m\].
     pub residual: f64,
     /// `residual` over the cell size.
     pub relative_residual: f64,
     /// Crease points compared to find the residual.
     pub points_compared: usize,
+    /// Compared points whose translate met no crease (edges of the drawing that leave
+    /// creases out; 0 for a complete tessellation).
+    pub points_missed: usize,
     /// The fold angles the file gave to the cell's creases, as (assignment, degrees, count).
     pub fold_angles: Vec<(Assignment, f64, usize)>,
 }
@@ -269,14 +275,6 @@ pub fn import_drawing(d: &Drawing, options: &ImportOptions) -> Result<Imported, 
         });
     }
     if let (Some(p), None) = (&d.exact, &options.lattice) {
-        let mut angles = Vec::new();
-        for a in [Assignment::Mountain, Assignment::Valley] {
-            let n = p.creases.iter().filter(|c| c.assignment == a).count();
-            if n > 0 {
-                angles.push((a, 180.0 * a.sign(), n));
-            }
-        }
-        let _ = angles;
         return Ok(Imported {
             pattern: p.clone(),
             report: ImportReport {
@@ -286,9 +284,11 @@ pub fn import_drawing(d: &Drawing, options: &ImportOptions) -> Result<Imported, 
                 units_source: "the file (foldmat)".into(),
                 lattice_source: "from the file (foldmat's own cell, exact)".into(),
                 lattice: p.lattice,
+                origin: DVec2::ZERO,
                 residual: 0.0,
                 relative_residual: 0.0,
                 points_compared: 0,
+                points_missed: 0,
                 fold_angles: Vec::new(),
             },
         });
@@ -339,9 +339,11 @@ pub fn import_drawing(d: &Drawing, options: &ImportOptions) -> Result<Imported, 
             units_source,
             lattice_source,
             lattice: pattern.lattice,
+            origin: found.origin,
             residual: found.residual * metres_per_unit,
             relative_residual: found.residual * metres_per_unit / scale,
             points_compared: found.points_compared,
+            points_missed: found.points_missed,
             fold_angles: found.fold_angles.clone(),
         },
         pattern,

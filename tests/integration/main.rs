@@ -2,6 +2,7 @@
 
 mod cli;
 mod common;
+mod exchange;
 mod fixtures;
 mod flat_sheet;
 mod fold;

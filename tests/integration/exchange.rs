@@ -1,0 +1,486 @@
+//! File exchange (issue 17): FOLD and SVG round trips of every shipped pattern, unit-cell
+//! detection on tiled exports and on other tools' files, the FOLD sign convention, CLI errors.
+
+use std::path::{Path, PathBuf};
+
+use foldmat::exchange::cell::find_cell;
+use foldmat::exchange::compare::{is_sublattice, periodic_distance, same_lattice, translated};
+use foldmat::exchange::fold::{read_fold, write_fold_folded, write_fold_pattern};
+use foldmat::exchange::svg::{SvgStyle, read_svg, write_svg};
+use foldmat::exchange::{
+    Drawing, ExchangeError, ImportOptions, Imported, import_drawing, read_drawing,
+};
+use foldmat::mesh::CreaseTag;
+use foldmat::mesh::mesh_pattern;
+use foldmat::mesh::obj::TiledMesh;
+use foldmat::pattern::{Assignment, CreaseCurve, Pattern};
+use glam::DVec3;
+use serde_json::Value;
+
+use crate::common::{foldmat, scratch_dir};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn shipped() -> Vec<(String, Pattern)> {
+    let mut out: Vec<(String, Pattern)> = std::fs::read_dir(root().join("patterns"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| (p.display().to_string(), Pattern::load(&p).unwrap()))
+        .collect();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    assert!(out.len() >= 20, "only {} shipped patterns", out.len());
+    out
+}
+
+fn data(name: &str) -> PathBuf {
+    root().join("tests/data/exchange").join(name)
+}
+
+fn curved(p: &Pattern) -> bool {
+    p.creases
+        .iter()
+        .any(|c| matches!(c.curve, CreaseCurve::CubicBezier { .. }))
+}
+
+/// The imported cell moved back into the frame of the pattern the file was written from: the
+/// file's point `zero` (file units) is that pattern's origin.
+fn aligned(imp: &Imported, zero: glam::DVec2) -> Pattern {
+    let r = &imp.report;
+    translated(&imp.pattern, (r.origin - zero) * r.metres_per_unit)
+}
+
+/// Where a foldmat SVG put the pattern's origin: the first corner of its outline.
+fn svg_zero(d: &Drawing) -> glam::DVec2 {
+    let l = d
+        .lines
+        .iter()
+        .find(|l| l.element.contains("\"outline\""))
+        .expect("foldmat's outline");
+    l.curve.start()
+}
+
+/// Compares a detected cell with the pattern: the same periodic creases, and the pattern's
+/// lattice a sublattice of the detected one (the detected cell may be smaller: the shipped
+/// cell is then not primitive). Returns whether it was smaller.
+fn check_detected(
+    name: &str,
+    p: &Pattern,
+    imp: &Imported,
+    zero: glam::DVec2,
+) -> Result<bool, String> {
+    let q = aligned(imp, zero);
+    if !is_sublattice(&p.lattice, &q.lattice, 1e-9) {
+        return Err(format!(
+            "{name}: detected lattice a = {:?}, b = {:?} does not generate the pattern's a = {:?}, b = {:?}",
+            q.lattice.a, q.lattice.b, p.lattice.a, p.lattice.b
+        ));
+    }
+    let dist = periodic_distance(p, &q);
+    if dist > 1e-9 * p.cell_scale() {
+        return Err(format!(
+            "{name}: detected creases differ by {dist:e} m ({:e} of the cell)",
+            dist / p.cell_scale()
+        ));
+    }
+    if imp.report.relative_residual > 1e-9 {
+        return Err(format!(
+            "{name}: residual {:e}",
+            imp.report.relative_residual
+        ));
+    }
+    Ok(!same_lattice(&p.lattice, &q.lattice, 1e-9))
+}
+
+#[test]
+fn fold_round_trip_is_exact_for_every_shipped_pattern() {
+    for (name, p) in shipped() {
+        let text = write_fold_pattern(&p, [1, 1]);
+        let d = read_fold(&text, &name).unwrap();
+        let back = import_drawing(&d, &ImportOptions::default())
+            .unwrap()
+            .pattern;
+        assert_eq!(back, p, "{name}: the FOLD cell reads back different");
+    }
+}
+
+#[test]
+fn fold_edges_alone_give_the_same_straight_cells() {
+    // Without foldmat:pattern, the edges (wrapped into the cell, outline B) and the lattice
+    // key still give the same periodic creases (straight patterns: curves travel as polylines).
+    let mut checked = 0;
+    for (name, p) in shipped() {
+        if curved(&p) || p.creases.is_empty() {
+            continue;
+        }
+        let mut v: Value = serde_json::from_str(&write_fold_pattern(&p, [1, 1])).unwrap();
+        v.as_object_mut().unwrap().remove("foldmat:pattern");
+        let d = read_fold(&v.to_string(), &name).unwrap();
+        assert!(d.exact.is_none() && d.lattice.is_some());
+        let imp =
+            import_drawing(&d, &ImportOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let finer = check_detected(&name, &p, &imp, glam::DVec2::ZERO).unwrap();
+        assert!(!finer, "{name}: the lattice key was given");
+        checked += 1;
+    }
+    assert!(checked >= 8, "{checked}");
+}
+
+#[test]
+fn svg_round_trip_is_exact_for_every_shipped_pattern() {
+    for (name, p) in shipped() {
+        for style in [SvgStyle::OrigamiSimulator, SvgStyle::Cut] {
+            let text = write_svg(&p, [2, 2], style);
+            let d = read_svg(&text, &name).unwrap();
+            let back = import_drawing(&d, &ImportOptions::default())
+                .unwrap()
+                .pattern;
+            assert_eq!(back, p, "{name}: the SVG cell reads back different");
+        }
+    }
+}
+
+/// Detects the cell of a tiled SVG export (ignoring foldmat's metadata) and compares.
+fn detect_from_tiled_svg(
+    p: &Pattern,
+    tiles: [usize; 2],
+    name: &str,
+) -> Result<(bool, Pattern), String> {
+    let text = write_svg(p, tiles, SvgStyle::OrigamiSimulator);
+    let mut d = read_svg(&text, name).unwrap();
+    d.exact = None;
+    d.lattice = None;
+    let imp = import_drawing(&d, &ImportOptions::default()).map_err(|e| format!("{name}: {e}"))?;
+    let finer = check_detected(name, p, &imp, svg_zero(&d))?;
+    Ok((finer, imp.pattern))
+}
+
+#[test]
+fn tiled_svg_of_every_shipped_pattern_detects_its_cell() {
+    let mut failures = Vec::new();
+    let mut finer = Vec::new();
+    for (name, p) in shipped() {
+        if p.creases.is_empty() {
+            continue;
+        }
+        match detect_from_tiled_svg(&p, [3, 3], &name) {
+            Ok((true, _)) => finer.push(name),
+            Ok((false, _)) => {}
+            Err(e) => failures.push(e),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    eprintln!("cells smaller than the shipped ones: {finer:?}");
+}
+
+#[test]
+fn tiled_miura_svg_reimported_detects_the_miura_lattice_and_meshes() {
+    let p = Pattern::load(root().join("patterns/miura.toml")).unwrap();
+    let dir = scratch_dir("exchange-miura");
+    let svg = dir.join("miura.svg");
+    let cell = dir.join("miura-cell.toml");
+    let out = foldmat(&[
+        "export",
+        "patterns/miura.toml",
+        "--svg",
+        svg.to_str().unwrap(),
+        "--tiles",
+        "4x3",
+        "--style",
+        "cut",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = foldmat(&[
+        "import",
+        svg.to_str().unwrap(),
+        "--detect",
+        "-o",
+        cell.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let q = Pattern::load(&cell).unwrap();
+    assert!(
+        same_lattice(&p.lattice, &q.lattice, 1e-9),
+        "{:?} vs {:?}",
+        q.lattice,
+        p.lattice
+    );
+    // The same creases, up to where the cell was cut.
+    let (_, q2) = detect_from_tiled_svg(&p, [4, 3], "miura").unwrap();
+    assert_eq!(q2.creases.len(), q.creases.len());
+    mesh_pattern(&q).unwrap();
+}
+
+/// Two triangles over the edge (0,0,0)-(0,1,0), the second one turned about it by `angle`.
+fn hinge(angle: f64, asg: Assignment) -> (TiledMesh, Vec<DVec3>, Vec<DVec3>) {
+    let rest = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(-1.0, 0.5, 0.0),
+        DVec3::new(1.0, 0.5, 0.0),
+    ];
+    // Valley (positive): both flaps rise towards +z, the side the sheet is drawn on.
+    let (s, c) = (0.5 * angle).sin_cos();
+    let mut x = rest.clone();
+    x[2] = DVec3::new(-c, 0.5, s);
+    x[3] = DVec3::new(c, 0.5, s);
+    let mesh = TiledMesh {
+        positions: rest.clone(),
+        triangles: vec![[0, 1, 2], [1, 0, 3]],
+        source: vec![(0, [0, 0]); 4],
+        triangle_source: vec![(0, [0, 0]); 2],
+        crease_edges: vec![(
+            [0, 1],
+            CreaseTag {
+                crease: 0,
+                assignment: asg,
+            },
+        )],
+    };
+    (mesh, rest, x)
+}
+
+#[test]
+fn folded_fold_frames_follow_the_spec_and_its_sign_convention() {
+    for (angle, asg) in [
+        (1.0f64, Assignment::Valley),
+        (-0.7, Assignment::Mountain),
+        (3.0, Assignment::Valley),
+    ] {
+        let (mesh, rest, x) = hinge(angle, asg);
+        let text = write_fold_folded("hinge", &mesh, &rest, &[x.clone()]);
+        let v: Value = serde_json::from_str(&text).unwrap();
+        // Field definitions of FOLD 1.2.
+        assert_eq!(v["file_spec"], 1.2);
+        assert_eq!(v["frame_classes"][0], "creasePattern");
+        let n = v["vertices_coords"].as_array().unwrap().len();
+        assert_eq!(n, 4);
+        for e in v["edges_vertices"].as_array().unwrap() {
+            let e = e.as_array().unwrap();
+            assert_eq!(e.len(), 2);
+            assert!(e.iter().all(|i| (i.as_u64().unwrap() as usize) < n));
+        }
+        for f in v["faces_vertices"].as_array().unwrap() {
+            assert!(
+                f.as_array()
+                    .unwrap()
+                    .iter()
+                    .all(|i| (i.as_u64().unwrap() as usize) < n)
+            );
+        }
+        let letter = v["edges_assignment"][0].as_str().unwrap();
+        assert_eq!(letter, if asg == Assignment::Valley { "V" } else { "M" });
+        assert_eq!(v["edges_foldAngle"][0].as_f64().unwrap(), 0.0, "flat frame");
+        let fr = &v["file_frames"][0];
+        assert_eq!(fr["frame_classes"][0], "foldedForm");
+        assert_eq!(fr["frame_inherit"], true);
+        assert_eq!(fr["frame_parent"], 0);
+        assert_eq!(fr["vertices_coords"].as_array().unwrap().len(), n);
+        let deg = fr["edges_foldAngle"][0].as_f64().unwrap();
+        // Positive = valley, degrees: the deviation from flat, `angle` for this hinge.
+        let want = fold_deviation_deg(angle);
+        assert!(
+            (deg - want).abs() < 1e-9,
+            "{asg:?}: {deg} deg, expected {want}"
+        );
+        assert_eq!(deg > 0.0, asg == Assignment::Valley);
+    }
+}
+
+/// The fold angle (deviation from flat) of `hinge(angle)`: each flap turned by angle / 2.
+fn fold_deviation_deg(angle: f64) -> f64 {
+    angle.to_degrees()
+}
+
+#[test]
+fn a_fold_cell_file_reads_back_its_lattice_key_and_tiles() {
+    let p = Pattern::load(root().join("patterns/pleat.toml")).unwrap();
+    let v: Value = serde_json::from_str(&write_fold_pattern(&p, [2, 3])).unwrap();
+    assert_eq!(
+        v["foldmat:lattice"]["a"][0].as_f64().unwrap(),
+        p.lattice.a.x
+    );
+    let asg: Vec<&str> = v["edges_assignment"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
+    assert!(asg.contains(&"B") && asg.contains(&"M") && asg.contains(&"V"));
+    let ang = v["edges_foldAngle"].as_array().unwrap();
+    for (a, x) in asg.iter().zip(ang) {
+        let x = x.as_f64().unwrap();
+        match *a {
+            "V" => assert!(x > 0.0),
+            "M" => assert!(x < 0.0),
+            _ => assert_eq!(x, 0.0),
+        }
+    }
+    // The tiled sheet without foldmat's keys: the lattice is detected again.
+    let mut v = v;
+    v.as_object_mut().unwrap().remove("foldmat:pattern");
+    v.as_object_mut().unwrap().remove("foldmat:lattice");
+    let d = read_fold(&v.to_string(), "pleat-2x3.fold").unwrap();
+    let imp = import_drawing(&d, &ImportOptions::default()).unwrap();
+    check_detected("pleat-2x3.fold", &p, &imp, glam::DVec2::ZERO).unwrap();
+}
+
+/// What each sample of other tools gives: the cell's crease count, or the error.
+fn import_sample(path: &Path) -> Result<(Pattern, f64), ExchangeError> {
+    let d = read_drawing(path)?;
+    let imp = import_drawing(&d, &ImportOptions::default())?;
+    Ok((imp.pattern, imp.report.relative_residual))
+}
+
+#[test]
+fn origami_simulator_svgs_import_into_cells_that_mesh() {
+    for name in ["miura_sharpangle.svg", "waterbomb.svg", "wavy_pleats.svg"] {
+        let (p, res) = import_sample(&data(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(res < 1e-4, "{name}: residual {res:e}");
+        assert!(!p.creases.is_empty());
+        mesh_pattern(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    // The Miura sample: a rectangular cell, both lattice vectors along the axes.
+    let (p, _) = import_sample(&data("miura_sharpangle.svg")).unwrap();
+    assert!(p.lattice.a.y.abs() < 1e-6 * p.lattice.a.length());
+    assert!(p.lattice.b.x.abs() < 1e-6 * p.lattice.b.length());
+    // Wavy pleats: one M/V pair of pleats per cell, the height of the sheet from its outline.
+    let (p, _) = import_sample(&data("wavy_pleats.svg")).unwrap();
+    let wavy_px = 425.2 * 0.0254 / 96.0;
+    assert!(
+        (p.lattice.b.length() - wavy_px).abs() < 1e-6 * wavy_px,
+        "{:?}",
+        p.lattice
+    );
+}
+
+#[test]
+fn other_samples_are_refused_with_a_reason() {
+    let msg = |name: &str| match import_sample(&data(name)) {
+        Ok(_) => panic!("{name} imported"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        msg("simple.fold").contains("not in one plane"),
+        "{}",
+        msg("simple.fold")
+    );
+    assert!(msg("squaretwist.fold").contains("folded form"));
+    for n in ["diagonal-cp.fold", "diagonal-folded.fold"] {
+        assert!(msg(n).contains("no translational symmetry"), "{}", msg(n));
+    }
+}
+
+#[test]
+fn box_pleat_fold_from_the_shared_samples() {
+    let p = root().join("../shared/samples/origami-simulator/BoxPleatTessellation.fold");
+    if !p.exists() {
+        eprintln!("skipped: {} is not here", p.display());
+        return;
+    }
+    let (cell, res) = import_sample(&p).unwrap();
+    assert!(res < 1e-6);
+    assert!((cell.lattice.a.length() - cell.lattice.b.length()).abs() < 1e-6 * cell.cell_scale());
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn cli_import_errors_name_the_file_and_the_element() {
+    let dir = scratch_dir("exchange-errors");
+    let svg = |body: &str| {
+        format!(r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">{body}</svg>"#)
+    };
+    // An unknown colour.
+    let f = write(
+        &dir,
+        "magenta.svg",
+        &svg(r##"<path d="M 0 0 L 10 10" stroke="#ff00ff"/>"##),
+    );
+    let out = foldmat(&["import", &f]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("magenta.svg") && err.contains("<path> #0") && err.contains("#ff00ff"),
+        "{err}"
+    );
+    // Pleats with one crease that stops in the middle of the sheet: it ends nowhere.
+    let mut body = String::new();
+    for i in 0..8 {
+        let x = 10.0 * i as f64 + 5.0;
+        let c = if i % 2 == 0 { "#ff0000" } else { "#0000ff" };
+        let y1 = if i == 4 { 50.0 } else { 100.0 };
+        body.push_str(&format!(
+            r##"<line x1="{x}" y1="0" x2="{x}" y2="{y1}" stroke="{c}"/>"##
+        ));
+    }
+    body.push_str(r##"<rect x="0" y="0" width="80" height="100" stroke="#000000" fill="none"/>"##);
+    let f = write(&dir, "open.svg", &svg(&body));
+    let out = foldmat(&["import", &f, "--lattice", "20,0,0,100"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("open.svg"), "{err}");
+    assert!(
+        err.contains("does not map") || err.contains("ends nowhere"),
+        "{err}"
+    );
+    // A lattice that does not fit.
+    let f = write(
+        &dir,
+        "pleats.svg",
+        &svg(&body.replace("y2=\"50\"", "y2=\"100\"")),
+    );
+    let out = foldmat(&["import", &f, "--lattice", "30,0,0,100"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("does not map the creases"),
+        "{err}"
+    );
+    // The right one imports: two pleats per cell.
+    let cell = dir.join("pleats.toml");
+    let out = foldmat(&["import", &f, "-o", cell.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let p = Pattern::load(&cell).unwrap();
+    assert_eq!(p.creases.len(), 2);
+    let px = 0.0254 / 96.0;
+    assert!(
+        (p.lattice.a.length() - 20.0 * px).abs() < 1e-9 * p.cell_scale(),
+        "{:?}",
+        p.lattice
+    );
+}
+
+#[test]
+fn find_cell_reports_the_residual_of_a_perturbed_tiling() {
+    // Tile the Miura cell 3 x 3 in SVG, then jitter one vertex copy by 1e-6 of the cell:
+    // still detected, and the residual says how far.
+    let p = Pattern::load(root().join("patterns/miura.toml")).unwrap();
+    let text = write_svg(&p, [3, 3], SvgStyle::OrigamiSimulator);
+    let mut d = read_svg(&text, "miura.svg").unwrap();
+    d.exact = None;
+    d.lattice = None;
+    let shift = 1e-6 * p.cell_scale() / (0.0254 / 96.0);
+    if let CreaseCurve::Segment { from, .. } = &mut d.lines[40].curve {
+        from.x += shift;
+    }
+    let c = find_cell(&d, None, 1e-4).unwrap();
+    assert!(c.residual > 0.0);
+}
