@@ -717,14 +717,18 @@ impl<'a> Finder<'a> {
         (vc, vm, sc, sm)
     }
 
-    /// The largest distance from a crease point `p` (with `p` and `p + t` inside) to the exact
-    /// crease of its assignment nearest `p + t` (the test measures to flattened curves).
+    /// The largest distance from a crease point `p` (with `p` and `p + t` inside, 5 % of `t`
+    /// from the edge) to the exact crease of its assignment nearest `p + t` (the test measures
+    /// to flattened curves), and the number of points with none within twice the tolerance.
     fn exact_residual(&self, t: DVec2) -> (f64, usize) {
         let mut worst: f64 = 0.0;
         let mut misses = 0;
+        // Away from the drawing's edge, where a crease the drawing left out would be taken for
+        // a mismatch with a neighbour.
+        let inset = 0.05 * t.length();
         for &(p, asg) in self.samples.iter() {
             let q = p + t;
-            if !self.region.contains(q, -self.tol) || !self.region.contains(p, -self.tol) {
+            if !self.region.contains(q, inset) || !self.region.contains(p, inset) {
                 continue;
             }
             let (lo, hi) = (self.grid.key(q - self.tol), self.grid.key(q + self.tol));
@@ -1187,16 +1191,65 @@ fn cut(
     let file = f.d.source.clone();
     // Origin: the middle of the largest gap between the vertices' fractional lattice
     // coordinates, in each direction (unless the outline fixes it).
-    let uv: Vec<DVec2> = f
+    let mut uv: Vec<DVec2> = f
         .vertices
         .iter()
         .filter(|(p, _)| f.region.contains(*p, f.margin))
         .map(|(p, _)| lat.to_lattice(*p))
         .collect();
+    if uv.is_empty() {
+        uv = f.vertices.iter().map(|(p, _)| lat.to_lattice(*p)).collect();
+    }
+    let outline_uv: Vec<DVec2> = f
+        .outline
+        .iter()
+        .flatten()
+        .map(|p| lat.to_lattice(*p))
+        .collect();
+    // Where curves turn parallel to a side (extremes of u or v along a cubic): a side there
+    // would touch the curve, so those count as vertices too.
+    let mut turns: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    for e in &f.elems {
+        if let Prim::Cubic(c) = e.prim {
+            if !f.region.contains(c[0], -f.tol) && !f.region.contains(c[3], -f.tol) {
+                continue;
+            }
+            let w = c.map(|p| lat.to_lattice(p));
+            for (k, list) in turns.iter_mut().enumerate() {
+                let (p0, p1, p2, p3) = (w[0][k], w[1][k], w[2][k], w[3][k]);
+                // d/dt of the cubic: 3 [(p1-p0)(1-t)^2 + 2(p2-p1)(1-t)t + (p3-p2)t^2].
+                let (a, b, c2) = (p1 - p0, p2 - p1, p3 - p2);
+                for t in kurbo::common::solve_quadratic(a, 2.0 * (b - a), a - 2.0 * b + c2) {
+                    if t > 0.0 && t < 1.0 {
+                        let mt = 1.0 - t;
+                        list.push(
+                            mt * mt * mt * p0
+                                + 3.0 * mt * mt * t * p1
+                                + 3.0 * mt * t * t * p2
+                                + t * t * t * p3,
+                        );
+                    }
+                }
+            }
+        }
+    }
     let cand = |k: usize| -> Vec<(f64, f64)> {
         match fixed[k] {
             Some(x) => vec![(x, 1.0)],
-            None => gaps(&uv.iter().map(|p| p[k]).collect::<Vec<_>>(), 3),
+            None => {
+                let mut vals: Vec<f64> = uv.iter().map(|p| p[k]).collect();
+                vals.extend(&turns[k]);
+                let mut g = gaps(&vals, 3);
+                // The outline's lowest corner too (a drawing of one cell), scored low.
+                if let Some(lo) = outline_uv
+                    .iter()
+                    .map(|p| p[k])
+                    .min_by(|a, b| a.total_cmp(b))
+                {
+                    g.push((lo, 1e-6));
+                }
+                g
+            }
         }
     };
     let (cu, cv) = (cand(0), cand(1));
