@@ -204,19 +204,19 @@ enum Command {
         #[arg(long)]
         detect: bool,
     },
-    /// Export a pattern as a tiled SVG or FOLD crease pattern, or a folded cell state as FOLD
-    /// frames or STL.
+    /// Export a pattern as a tiled SVG or FOLD crease pattern, or a folded cell state or a
+    /// trajectory as FOLD frames or STL.
     Export {
-        /// Pattern file (.toml) or folded cell state (.json).
+        /// Pattern file (.toml), folded cell state (.json) or trajectory (.jsonl).
         input: PathBuf,
         /// Write a tiled SVG crease pattern (millimetres).
         #[arg(long, value_name = "FILE.svg")]
         svg: Option<PathBuf>,
-        /// Write a FOLD file: the cell (1x1) or a tiled sheet; for a state, the flat and the
-        /// folded frames.
+        /// Write a FOLD file: the cell (1x1) or a tiled sheet; for a state or a trajectory, the
+        /// flat frame and one folded frame per step.
         #[arg(long, value_name = "FILE.fold")]
         fold: Option<PathBuf>,
-        /// Write the folded sheet of a state as binary STL.
+        /// Write the folded sheet of a state (a trajectory's last step) as binary STL.
         #[arg(long, value_name = "FILE.stl")]
         stl: Option<PathBuf>,
         /// Cells along a and b, NxM.

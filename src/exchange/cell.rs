@@ -120,12 +120,6 @@ impl Prim {
             }
         }
     }
-    pub(crate) fn curve(&self) -> CreaseCurve {
-        match self {
-            Prim::Line(a, b) => CreaseCurve::Segment { from: *a, to: *b },
-            Prim::Cubic(p) => CreaseCurve::CubicBezier { points: *p },
-        }
-    }
 }
 
 #[derive(Clone, Debug)]
@@ -315,15 +309,11 @@ fn outline(segs: &[(DVec2, DVec2)], tol: f64) -> Option<Vec<DVec2>> {
             poly.push(if (a - last).length() <= tol { b } else { a });
         }
         if closed && poly.len() >= 3 {
-            let area = Region {
-                polygon: poly.clone(),
-            };
             let n = poly.len();
             let a: f64 = (0..n)
                 .map(|i| poly[i].perp_dot(poly[(i + 1) % n]))
                 .sum::<f64>()
                 .abs();
-            let _ = area;
             if best.as_ref().is_none_or(|(b, _)| a > *b) {
                 best = Some((a, poly));
             }
@@ -517,8 +507,7 @@ impl<'a> Finder<'a> {
             .flat_map(|e| [e.prim.start(), e.prim.end()])
             .collect();
         let mut grid = Grid::new((self.tol * 1000.0).max(f64::MIN_POSITIVE));
-        for (k, p) in ends.iter().enumerate() {
-            let _ = k;
+        for p in &ends {
             grid.add(*p, *p, Assignment::Mountain);
         }
         let mut out = Vec::with_capacity(self.elems.len());
@@ -630,7 +619,7 @@ impl<'a> Finder<'a> {
         let deep = t.length();
         let mut r = Test::default();
         // Vertices onto vertices first: cheap, and most wrong candidates fail at once.
-        for (k, &(p, _)) in self.vertices.iter().enumerate() {
+        for &(p, _) in &self.vertices {
             let q = p + t;
             if !self.region.contains(q, self.margin) || !self.region.contains(p, self.margin) {
                 continue;
@@ -652,7 +641,6 @@ impl<'a> Finder<'a> {
                     }
                 }
             }
-            let _ = k;
         }
         let vertex_compared = r.compared;
         // Crease points on the edge of the region count (a crease along it, as the outer
@@ -690,31 +678,6 @@ impl<'a> Finder<'a> {
             return None;
         }
         Some(r)
-    }
-
-    fn test_debug(&self, t: DVec2) -> (usize, usize, usize, usize) {
-        let (mut vc, mut vm, mut sc, mut sm) = (0, 0, 0, 0);
-        for &(p, _) in &self.vertices {
-            let q = p + t;
-            if !self.region.contains(q, self.margin) || !self.region.contains(p, self.margin) {
-                continue;
-            }
-            vc += 1;
-            if self.vgrid.near(q, None, self.tol).is_none() {
-                vm += 1;
-            }
-        }
-        for &(p, asg) in &self.samples {
-            let q = p + t;
-            if !self.region.contains(q, self.margin) || !self.region.contains(p, self.margin) {
-                continue;
-            }
-            sc += 1;
-            if self.grid.near(q, Some(asg), self.tol).is_none() {
-                sm += 1;
-            }
-        }
-        (vc, vm, sc, sm)
     }
 
     /// The largest distance from a crease point `p` (with `p` and `p + t` inside, 5 % of `t`
@@ -843,16 +806,7 @@ impl<'a> Finder<'a> {
                 }
             }
             tried += 1;
-            if std::env::var("FOLDMAT_DEBUG_CELL").is_ok_and(|v| v == "2") {
-                eprintln!("candidate {t:?}: {:?}", self.test_debug(t));
-            }
             if let Some(r) = self.test_with(t, true, lenient) {
-                if std::env::var("FOLDMAT_DEBUG_CELL").is_ok() {
-                    eprintln!(
-                        "accepted {t:?} (lenient: {lenient}): {r:?}; exact {:?}",
-                        self.exact_residual(t)
-                    );
-                }
                 found.push((t, r));
                 if found.len() == 2 {
                     break;
@@ -1293,12 +1247,6 @@ fn cut(
                     }
                 }
             }
-            if std::env::var("FOLDMAT_DEBUG_CELL").is_ok() {
-                eprintln!(
-                    "origin candidates ({ou}, {ov}) gaps ({gu}, {gv}) fixed {fixed:?}: {placements:?}; hull {:?}",
-                    f.region.polygon.len()
-                );
-            }
             placements.sort_by(|a, b| {
                 (*a + 0.5 - centre)
                     .length()
@@ -1617,7 +1565,7 @@ fn cut(
     // Only straight pieces join.
     let straight = |k: usize| matches!(pieces[k].prim, Prim::Line(..));
     links.retain(|(k, _), (k2, _, _)| straight(*k) && straight(*k2));
-    let creases = join(&pieces, &links, lat, f.d);
+    let creases = join(&pieces, &links, lat, f.d, 0.01 * f.tol);
     let mut angles: HashMap<(Assignment, u64), usize> = HashMap::new();
     for p in &pieces {
         if let Some(a) = f.d.lines[p.line].fold_angle_deg {
@@ -1648,6 +1596,7 @@ fn join(
     links: &HashMap<(usize, usize), (usize, usize, [i32; 2])>,
     lat: Lattice,
     d: &Drawing,
+    tol: f64,
 ) -> Vec<Crease> {
     let n = pieces.len();
     let mut used = vec![false; n];
@@ -1722,12 +1671,15 @@ fn join(
         let curve = match p.prim {
             Prim::Cubic(c) => CreaseCurve::CubicBezier { points: c },
             Prim::Line(..) => {
-                // Drop collinear interior points.
+                // Drop interior points within 1 % of the tolerance of the straight line on (the file's
+                // round-off between collinear edges); only degree-2 joints are interior, so no
+                // other crease ends there, and the chain's ends stay exact.
                 let mut q: Vec<DVec2> = vec![pts[0]];
                 for i in 1..pts.len() - 1 {
                     let (a, b, c) = (*q.last().unwrap(), pts[i], pts[i + 1]);
                     let (u, v) = (b - a, c - b);
-                    if u.perp_dot(v).abs() > 1e-12 * u.length() * v.length() || u.dot(v) < 0.0 {
+                    let off = geometry::point_segment_distance(b, a, c).0;
+                    if off > tol || u.dot(v) < 0.0 {
                         q.push(b);
                     }
                 }
@@ -1815,7 +1767,7 @@ impl FoundCell {
         p.validate(&d.source)
             .map_err(|e| ExchangeError::InvalidCell {
                 file: d.source.clone(),
-                source: e,
+                source: Box::new(e),
             })?;
         Ok(p)
     }

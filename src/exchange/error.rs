@@ -130,7 +130,7 @@ pub enum ExchangeError {
         file: String,
         /// What validation said.
         #[source]
-        source: PatternError,
+        source: Box<PatternError>,
     },
     /// An option is out of range (units, tiles, tolerance).
     #[error("{option}: {message}")]

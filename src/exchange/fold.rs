@@ -24,7 +24,7 @@ use serde_json::{Map, Value, json};
 
 use super::{Drawing, DrawnLine, ExchangeError, LineKind};
 use crate::mesh::obj::TiledMesh;
-use crate::pattern::file::{CreaseFile, PatternFile};
+use crate::pattern::file::PatternFile;
 use crate::pattern::geometry;
 use crate::pattern::{Assignment, CreaseCurve, Lattice, Pattern};
 
@@ -202,7 +202,7 @@ pub fn read_fold(text: &str, file: &str) -> Result<Drawing, ExchangeError> {
         p.validate(&format!("{file}: foldmat:pattern"))
             .map_err(|e| ExchangeError::InvalidCell {
                 file: file.to_owned(),
-                source: e,
+                source: Box::new(e),
             })?;
         d.exact = Some(p);
     }
@@ -546,7 +546,10 @@ pub fn fold_angle_deg(x: &[DVec3], t0: [u32; 3], t1: [u32; 3], i: u32, j: u32) -
 }
 
 /// Crease edges of a tiled mesh with their two faces, and the fold angle at each.
-fn crease_faces(t: &TiledMesh) -> Vec<([u32; 2], Assignment, Option<(usize, usize)>)> {
+/// A crease edge, its assignment and its two faces (when it has two).
+type CreaseFaces = ([u32; 2], Assignment, Option<(usize, usize)>);
+
+fn crease_faces(t: &TiledMesh) -> Vec<CreaseFaces> {
     let mut by_edge: HashMap<(u32, u32), usize> = HashMap::new();
     for (k, tri) in t.triangles.iter().enumerate() {
         for s in 0..3 {
@@ -629,14 +632,4 @@ pub fn write_fold_folded(
         root.insert("file_frames".into(), Value::Array(frames));
     }
     serde_json::to_string_pretty(&Value::Object(root)).expect("JSON")
-}
-
-/// The creases of a pattern as FOLD custom-key JSON (one object per crease, the TOML fields).
-pub fn creases_json(p: &Pattern) -> Value {
-    json!(
-        p.creases
-            .iter()
-            .map(CreaseFile::from_crease)
-            .collect::<Vec<_>>()
-    )
 }

@@ -250,16 +250,14 @@ impl Reader<'_> {
                 "path" | "line" | "polyline" | "polygon" | "rect" | "circle" | "ellipse" => {
                     self.shape(c, m2, &st)?
                 }
-                "use" | "image" => {
-                    if st.stroke.flatten().is_some() {
-                        return Err(ExchangeError::Unsupported {
-                            file: self.file.to_owned(),
-                            element: self.name(c),
-                            message: format!(
-                                "a stroked <{tag}>: convert it to a path in the drawing tool"
-                            ),
-                        });
-                    }
+                "use" | "image" if st.stroke.flatten().is_some() => {
+                    return Err(ExchangeError::Unsupported {
+                        file: self.file.to_owned(),
+                        element: self.name(c),
+                        message: format!(
+                            "a stroked <{tag}>: convert it to a path in the drawing tool"
+                        ),
+                    });
                 }
                 _ => {}
             }
@@ -501,7 +499,7 @@ pub fn read_svg(text: &str, file: &str) -> Result<Drawing, ExchangeError> {
         p.validate(&format!("{file}: <metadata id=\"foldmat-cell\">"))
             .map_err(|e| ExchangeError::InvalidCell {
                 file: file.to_owned(),
-                source: e,
+                source: Box::new(e),
             })?;
         d.lattice = Some(crate::pattern::Lattice {
             a: p.lattice.a / METRES_PER_PX,

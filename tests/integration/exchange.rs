@@ -258,7 +258,7 @@ fn folded_fold_frames_follow_the_spec_and_its_sign_convention() {
         (3.0, Assignment::Valley),
     ] {
         let (mesh, rest, x) = hinge(angle, asg);
-        let text = write_fold_folded("hinge", &mesh, &rest, &[x.clone()]);
+        let text = write_fold_folded("hinge", &mesh, &rest, std::slice::from_ref(&x));
         let v: Value = serde_json::from_str(&text).unwrap();
         // Field definitions of FOLD 1.2.
         assert_eq!(v["file_spec"], 1.2);
@@ -483,4 +483,75 @@ fn find_cell_reports_the_residual_of_a_perturbed_tiling() {
     }
     let c = find_cell(&d, None, 1e-4).unwrap();
     assert!(c.residual > 0.0);
+}
+
+#[test]
+fn a_folded_trajectory_and_state_export_as_fold_frames_and_stl() {
+    let dir = scratch_dir("exchange-folded");
+    let out = foldmat(&[
+        "fold",
+        "patterns/pleat.toml",
+        "--steps",
+        "2",
+        "--quiet",
+        "-o",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let traj = dir.join("pleat.trajectory.jsonl");
+    let state = dir.join("pleat.state.json");
+    let fold = dir.join("pleat.fold");
+    let stl = dir.join("pleat.stl");
+    let out = foldmat(&[
+        "export",
+        traj.to_str().unwrap(),
+        "--fold",
+        fold.to_str().unwrap(),
+        "--tiles",
+        "2x2",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&fold).unwrap()).unwrap();
+    let frames = v["file_frames"].as_array().unwrap();
+    assert!(!frames.is_empty());
+    let n = v["vertices_coords"].as_array().unwrap().len();
+    // The pleat folds its valley up and its mountain down: the signs follow the assignment.
+    let last = frames.last().unwrap();
+    assert_eq!(last["vertices_coords"].as_array().unwrap().len(), n);
+    let mut folded = 0;
+    for (a, x) in v["edges_assignment"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(last["edges_foldAngle"].as_array().unwrap())
+    {
+        let x = x.as_f64().unwrap();
+        if x.abs() > 1.0 {
+            folded += 1;
+            assert_eq!(x > 0.0, a == "V", "{a} crease at {x} deg");
+        }
+    }
+    assert!(folded > 0);
+    let out = foldmat(&[
+        "export",
+        state.to_str().unwrap(),
+        "--stl",
+        stl.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&stl).unwrap();
+    let tris = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
+    assert!(tris > 0 && bytes.len() == 84 + 50 * tris);
 }
