@@ -1194,13 +1194,14 @@ fn cut(
                 let mut vals: Vec<f64> = uv.iter().map(|p| p[k]).collect();
                 vals.extend(&turns[k]);
                 let mut g = gaps(&vals, 3);
-                // The outline's lowest corner too (a drawing of one cell), scored low.
+                // The outline's lowest corner too (a drawing of one cell): a last resort, its gap
+                // marked negative so that any real gap wins.
                 if let Some(lo) = outline_uv
                     .iter()
                     .map(|p| p[k])
                     .min_by(|a, b| a.total_cmp(b))
                 {
-                    g.push((lo, 1e-6));
+                    g.push((lo, -1.0));
                 }
                 g
             }
