@@ -428,6 +428,7 @@ impl<'a> Finder<'a> {
         };
         f.weld();
         f.split_t_junctions();
+        f.split_crossings();
         f.dedup();
         f.outline = outline(&bsegs, tol);
         // The region compared is the creases' convex hull, not the outline: sheets often have
@@ -537,6 +538,133 @@ impl<'a> Finder<'a> {
             cuts.dedup_by(|x, y| x.1 == y.1);
             let mut prev = a;
             for (_, p) in cuts {
+                out.push(Elem {
+                    prim: Prim::Line(prev, p),
+                    ..e.clone()
+                });
+                prev = p;
+            }
+            out.push(Elem {
+                prim: Prim::Line(prev, b),
+                ..e.clone()
+            });
+        }
+        self.elems = out;
+    }
+
+    /// Splits straight creases where they cross each other, at one point per crossing: crossings
+    /// closer than the tolerance (lines the file draws through a vertex, not quite at one
+    /// point) and crossings near a crease end are merged into that point, so the mesher sees
+    /// one vertex there, not a sliver.
+    fn split_crossings(&mut self) {
+        let lines: Vec<(usize, DVec2, DVec2)> = self
+            .elems
+            .iter()
+            .enumerate()
+            .filter_map(|(k, e)| match e.prim {
+                Prim::Line(a, b) => Some((k, a, b)),
+                _ => None,
+            })
+            .collect();
+        if lines.len() < 2 {
+            return;
+        }
+        let lo = lines
+            .iter()
+            .fold(DVec2::splat(f64::INFINITY), |m, l| m.min(l.1).min(l.2));
+        let hi = lines
+            .iter()
+            .fold(DVec2::splat(f64::NEG_INFINITY), |m, l| m.max(l.1).max(l.2));
+        let h = ((hi - lo).max_element() / 64.0)
+            .max(4.0 * self.tol)
+            .max(f64::MIN_POSITIVE);
+        let key = |p: DVec2| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
+        let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        for (i, l) in lines.iter().enumerate() {
+            let (a, b) = (key(l.1.min(l.2)), key(l.1.max(l.2)));
+            for x in a.0..=b.0 {
+                for y in a.1..=b.1 {
+                    cells.entry((x, y)).or_default().push(i);
+                }
+            }
+        }
+        // Points where lines cross, merged within the tolerance (and onto crease ends).
+        let mut points: Vec<DVec2> = self
+            .elems
+            .iter()
+            .flat_map(|e| [e.prim.start(), e.prim.end()])
+            .collect();
+        let mut pgrid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        let pk = |p: DVec2| {
+            (
+                (p.x / self.tol.max(f64::MIN_POSITIVE)).floor() as i64,
+                (p.y / self.tol.max(f64::MIN_POSITIVE)).floor() as i64,
+            )
+        };
+        for (i, p) in points.iter().enumerate() {
+            pgrid.entry(pk(*p)).or_default().push(i);
+        }
+        let mut cuts: Vec<Vec<usize>> = vec![Vec::new(); lines.len()];
+        let mut seen = std::collections::HashSet::new();
+        for list in cells.values() {
+            for (x, &i) in list.iter().enumerate() {
+                for &j in &list[x + 1..] {
+                    if !seen.insert((i.min(j), i.max(j))) {
+                        continue;
+                    }
+                    let ((_, p0, p1), (_, q0, q1)) = (lines[i], lines[j]);
+                    let Some((t, u)) = geometry::line_intersection(p0, p1, q0, q1) else {
+                        continue;
+                    };
+                    if !(0.0..=1.0).contains(&t) || !(0.0..=1.0).contains(&u) {
+                        continue;
+                    }
+                    let c = p0 + t * (p1 - p0);
+                    // The merged point: an existing one within the tolerance, or a new one.
+                    let (ki, kj) = pk(c);
+                    let mut found = None;
+                    'near: for a in ki - 1..=ki + 1 {
+                        for b in kj - 1..=kj + 1 {
+                            for &m in pgrid.get(&(a, b)).into_iter().flatten() {
+                                if (points[m] - c).length() <= self.tol {
+                                    found = Some(m);
+                                    break 'near;
+                                }
+                            }
+                        }
+                    }
+                    let m = found.unwrap_or_else(|| {
+                        points.push(c);
+                        pgrid.entry((ki, kj)).or_default().push(points.len() - 1);
+                        points.len() - 1
+                    });
+                    cuts[i].push(m);
+                    cuts[j].push(m);
+                }
+            }
+        }
+        let mut out: Vec<Elem> = Vec::with_capacity(self.elems.len());
+        let mut is_line = vec![None; self.elems.len()];
+        for (i, l) in lines.iter().enumerate() {
+            is_line[l.0] = Some(i);
+        }
+        for (k, e) in self.elems.iter().enumerate() {
+            let Some(i) = is_line[k] else {
+                out.push(e.clone());
+                continue;
+            };
+            let (_, a, b) = lines[i];
+            let len = (b - a).length();
+            let mut ts: Vec<(f64, DVec2)> = cuts[i]
+                .iter()
+                .map(|&m| points[m])
+                .filter(|p| (*p - a).length() > self.tol && (*p - b).length() > self.tol)
+                .map(|p| ((p - a).dot(b - a) / (len * len), p))
+                .collect();
+            ts.sort_by(|x, y| x.0.total_cmp(&y.0));
+            ts.dedup_by(|x, y| x.1 == y.1);
+            let mut prev = a;
+            for (_, p) in ts {
                 out.push(Elem {
                     prim: Prim::Line(prev, p),
                     ..e.clone()
