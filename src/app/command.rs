@@ -143,6 +143,13 @@ pub enum Command {
     ExportTrajectory(PathBuf),
     /// Saves the whole app state (JSON).
     SaveAppState(PathBuf),
+    /// Writes the crease pattern tiled as the 3D view tiles it, as SVG for fabrication
+    /// (Origami Simulator's colours; `foldmat export --svg`).
+    ExportSvg(PathBuf),
+    /// Writes the cell as a FOLD file with the foldmat lattice (`foldmat export --fold`).
+    ExportFold(PathBuf),
+    /// Writes the shown step, tiled as the 3D view tiles it, as binary STL.
+    ExportStl(PathBuf),
 }
 
 impl Command {

@@ -375,6 +375,29 @@ impl Session {
             }
             Command::ExportPlot(p) => self.export_plot(&p),
             Command::ExportState(p) => self.export_state(&p),
+            Command::ExportSvg(p) => {
+                let tiles = self.state.view.tiles;
+                let svg = crate::exchange::svg::write_svg(
+                    &self.state.pattern,
+                    tiles,
+                    crate::exchange::svg::SvgStyle::OrigamiSimulator,
+                );
+                self.write_export(&p, svg.as_bytes(), "crease pattern (SVG)")
+            }
+            Command::ExportFold(p) => {
+                let fold = crate::exchange::fold::write_fold_pattern(&self.state.pattern, [1, 1]);
+                self.write_export(&p, fold.as_bytes(), "cell (FOLD)")
+            }
+            Command::ExportStl(p) => {
+                let (Some(mesh), Some(c)) = (self.state.mesh.clone(), self.state.selected_config())
+                else {
+                    return self.refuse("no mesh to export");
+                };
+                let t =
+                    crate::mesh::obj::tile(&mesh, &c.positions, c.ta, c.tb, self.state.view.tiles);
+                let stl = crate::exchange::stl::write_stl(&self.state.pattern.name, &t);
+                self.write_export(&p, &stl, "tiled sheet (STL)")
+            }
             Command::ExportTrajectory(p) => self.export_trajectory(&p),
             Command::SaveAppState(p) => {
                 match crate::pattern::write_atomic(&p, self.state.to_json().as_bytes()) {
@@ -386,6 +409,21 @@ impl Session {
                     Err(e) => self.refuse(format!("{}: {e}", p.display())),
                 }
             }
+        }
+    }
+
+    /// Writes an export atomically and says so (or why not).
+    fn write_export(&mut self, path: &Path, bytes: &[u8], what: &str) -> bool {
+        if let Some(d) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            let _ = std::fs::create_dir_all(d);
+        }
+        match crate::pattern::write_atomic(path, bytes) {
+            Ok(()) => {
+                self.state
+                    .info(format!("{what} written to {}", path.display()));
+                true
+            }
+            Err(e) => self.refuse(format!("{}: {e}", path.display())),
         }
     }
 
@@ -618,12 +656,29 @@ impl Session {
     }
 
     fn open_file(&mut self, path: &Path) -> bool {
-        match Pattern::load(path) {
-            Ok(p) => {
+        // A drawing of another tool (SVG, FOLD) is imported: its unit cell is found and the
+        // pattern is kept unsaved, to be saved as NAME.toml beside the drawing.
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let imported = matches!(ext.as_deref(), Some("svg" | "fold"));
+        let loaded = if imported {
+            crate::exchange::import_file(path, &Default::default())
+                .map(|i| (i.pattern, path.with_extension("toml")))
+                .map_err(|e| e.to_string())
+        } else {
+            Pattern::load(path)
+                .map(|p| (p, path.to_path_buf()))
+                .map_err(|e| e.to_string())
+        };
+        match loaded {
+            Ok((p, pattern_path)) => {
                 if let Some(j) = self.fold_job.take() {
                     j.cancel();
                 }
-                let mut st = State::new(p, Some(path.to_path_buf()));
+                let mut st = State::new(p, Some(pattern_path.clone()));
+                st.dirty = imported;
                 st.view.tiles = self.state.view.tiles;
                 st.view.color_mode = self.state.view.color_mode;
                 st.fold = self.state.fold;
@@ -636,12 +691,23 @@ impl Session {
                 self.analysis_current = None;
                 self.pattern_changed();
                 self.analysis_previous = None;
-                self.state.pending_restore =
-                    autosave::newer_autosave(&self.autosave_dir, path, &self.state.pattern);
-                self.state.info(format!("opened {}", path.display()));
+                self.state.pending_restore = autosave::newer_autosave(
+                    &self.autosave_dir,
+                    &pattern_path,
+                    &self.state.pattern,
+                );
+                self.state.info(if imported {
+                    format!(
+                        "imported {} (its unit cell); Save writes {}",
+                        path.display(),
+                        pattern_path.display()
+                    )
+                } else {
+                    format!("opened {}", path.display())
+                });
                 true
             }
-            Err(e) => self.refuse(e.to_string()),
+            Err(e) => self.refuse(e),
         }
     }
 

@@ -944,3 +944,34 @@ fn crease_model_and_bending_operator_reach_the_analysis() {
         crate::shell::energy::BendingModel::Paper
     );
 }
+
+#[test]
+fn exports_of_the_exchange_formats_write_files_that_read_back() {
+    let d = tmp_dir("exchange-export");
+    let mut s = session(pleat());
+    assert!(s.apply(Command::ExportSvg(d.join("p.svg"))));
+    assert!(s.apply(Command::ExportFold(d.join("p.fold"))));
+    assert!(s.apply(Command::ExportStl(d.join("p.stl"))));
+    // The FOLD file carries the cell exactly.
+    let back = crate::exchange::import_file(&d.join("p.fold"), &Default::default()).unwrap();
+    assert_eq!(back.pattern.lattice, s.state.pattern.lattice);
+    assert_eq!(back.pattern.creases.len(), s.state.pattern.creases.len());
+    // Binary STL: 80-byte header, a count, 50 bytes per facet.
+    let stl = std::fs::read(d.join("p.stl")).unwrap();
+    let n = u32::from_le_bytes(stl[80..84].try_into().unwrap()) as usize;
+    assert!(
+        n > 0 && stl.len() == 84 + 50 * n,
+        "{n} facets, {} bytes",
+        stl.len()
+    );
+    assert!(
+        std::fs::read_to_string(d.join("p.svg"))
+            .unwrap()
+            .contains("<svg")
+    );
+    // Opening the SVG imports its cell, unsaved, to be saved beside it as TOML.
+    assert!(s.apply(Command::Open(d.join("p.svg"))));
+    assert_eq!(s.state.pattern.creases.len(), pleat().creases.len());
+    assert!(s.state.dirty);
+    assert_eq!(s.state.pattern_path, Some(d.join("p.toml")));
+}

@@ -18,6 +18,7 @@ pub struct ExportArgs<'a> {
     pub svg: Option<&'a Path>,
     pub fold: Option<&'a Path>,
     pub stl: Option<&'a Path>,
+    pub gltf: Option<&'a Path>,
     pub tiles: &'a str,
     pub style: &'a str,
 }
@@ -85,6 +86,12 @@ fn trajectory(a: &ExportArgs, tiles: [usize; 2]) -> anyhow::Result<()> {
     if let Some(f) = a.stl {
         write(f, &foldmat::exchange::stl::write_stl(&title, &last))?;
     }
+    if let Some(f) = a.gltf {
+        write(
+            f,
+            foldmat::exchange::gltf::write_gltf(&title, &last).as_bytes(),
+        )?;
+    }
     Ok(())
 }
 
@@ -92,8 +99,8 @@ pub fn run(a: &ExportArgs) -> anyhow::Result<()> {
     let tiles = parse_tiles(a.tiles)?;
     let style: SvgStyle = a.style.parse()?;
     anyhow::ensure!(
-        a.svg.is_some() || a.fold.is_some() || a.stl.is_some(),
-        "nothing to write: give --svg, --fold or --stl"
+        a.svg.is_some() || a.fold.is_some() || a.stl.is_some() || a.gltf.is_some(),
+        "nothing to write: give --svg, --fold, --stl or --gltf"
     );
     let ext = a
         .input
@@ -112,8 +119,8 @@ pub fn run(a: &ExportArgs) -> anyhow::Result<()> {
             write(f, write_fold_pattern(&p, tiles).as_bytes())?;
         }
         anyhow::ensure!(
-            a.stl.is_none(),
-            "--stl needs a folded cell state (.json from `foldmat fold`), not a pattern"
+            a.stl.is_none() && a.gltf.is_none(),
+            "--stl and --gltf need a folded cell state (.json from `foldmat fold`), not a pattern"
         );
         return Ok(());
     }
@@ -142,6 +149,12 @@ pub fn run(a: &ExportArgs) -> anyhow::Result<()> {
     }
     if let Some(f) = a.stl {
         write(f, &foldmat::exchange::stl::write_stl(&title, &folded))?;
+    }
+    if let Some(f) = a.gltf {
+        write(
+            f,
+            foldmat::exchange::gltf::write_gltf(&title, &folded).as_bytes(),
+        )?;
     }
     Ok(())
 }

@@ -276,6 +276,10 @@ enum Command {
         /// Write the folded sheet of a state (a trajectory's last step) as binary STL.
         #[arg(long, value_name = "FILE.stl")]
         stl: Option<PathBuf>,
+        /// Write the folded sheet of a state (a trajectory's last step) as glTF 2.0 (one
+        /// self-contained .gltf, metres, y up).
+        #[arg(long, value_name = "FILE.gltf")]
+        gltf: Option<PathBuf>,
         /// Cells along a and b, NxM.
         #[arg(long, default_value = "1x1")]
         tiles: String,
@@ -492,6 +496,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             svg,
             fold,
             stl,
+            gltf,
             tiles,
             style,
         } => export_cmd::run(&export_cmd::ExportArgs {
@@ -499,6 +504,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             svg: svg.as_deref(),
             fold: fold.as_deref(),
             stl: stl.as_deref(),
+            gltf: gltf.as_deref(),
             tiles: &tiles,
             style: &style,
         }),

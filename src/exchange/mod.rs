@@ -16,6 +16,7 @@ pub mod cell;
 pub mod compare;
 mod error;
 pub mod fold;
+pub mod gltf;
 pub mod stl;
 pub mod svg;
 

@@ -286,6 +286,30 @@ impl FoldmatApp {
             if ui.button("app state").clicked() {
                 cmds.push(Command::SaveAppState(self.export_path("app.json")));
             }
+            ui.separator();
+            if ui
+                .button("svg")
+                .on_hover_text(
+                    "the tiled crease pattern for fabrication (Origami Simulator colours)",
+                )
+                .clicked()
+            {
+                cmds.push(Command::ExportSvg(self.export_path("svg")));
+            }
+            if ui
+                .button("fold")
+                .on_hover_text("the cell as a FOLD file")
+                .clicked()
+            {
+                cmds.push(Command::ExportFold(self.export_path("fold")));
+            }
+            if ui
+                .button("stl")
+                .on_hover_text("the shown step, tiled")
+                .clicked()
+            {
+                cmds.push(Command::ExportStl(self.export_path("stl")));
+            }
         });
         if let Some(m) = &self.session.state.message {
             let c = match m.level {
