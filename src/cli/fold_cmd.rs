@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use foldmat::fold::metrics::membrane_rest;
-use foldmat::fold::{FoldOutcome, FoldSettings, trajectory};
+use foldmat::fold::{FoldOutcome, FoldSettings, FoldStep, trajectory};
 use foldmat::log::{LogError, RunLogger};
 use foldmat::mesh::obj::tiled_obj_text;
 use foldmat::pattern::AtomicSet;
@@ -70,6 +70,30 @@ pub fn run_name(path: &Path) -> &str {
         .unwrap_or("foldmat")
 }
 
+/// The folding progress bar (tenths of a degree up to the target; hidden with `quiet`).
+pub fn fold_bar(settings: &RunSettings, quiet: bool) -> ProgressBar {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new((settings.fold.target_magnitude_deg * 10.0) as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} folding [{bar:40}] {msg} ({elapsed})")
+            .unwrap()
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Shows an accepted step on the bar, after `prefix` (e.g. which mesh).
+pub fn show_step(bar: &ProgressBar, prefix: &str, step: &FoldStep) {
+    bar.set_position((step.fold_magnitude_deg * 10.0) as u64);
+    bar.set_message(format!(
+        "{prefix}step {} | {:.1} deg | max strain {:.1e} | {} Newton its",
+        step.step, step.fold_magnitude_deg, step.strain.max, step.newton_iterations
+    ));
+}
+
 /// Meshes and folds a pattern with a progress bar (hidden with `quiet`), logging to rerun
 /// as `rerun` asks.
 pub fn fold_pattern(
@@ -92,16 +116,7 @@ pub fn fold_pattern_logged(
     log: &mut RunLogger,
 ) -> anyhow::Result<(Loaded, FoldOutcome)> {
     let loaded = load_pattern(path, settings)?;
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new((settings.fold.target_magnitude_deg * 10.0) as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} folding [{bar:40}] {msg} ({elapsed})")
-            .unwrap()
-            .progress_chars("=> "),
-    );
+    let bar = fold_bar(settings, quiet);
     let s = &loaded.state;
     // Rest data for the strain colours; only built when logging (a degenerate mesh fails
     // the fold itself with a proper error).
@@ -115,11 +130,7 @@ pub fn fold_pattern_logged(
     };
     let result = pipeline::fold(&s.mesh, &s.material, settings, &mut |step, config| {
         log.log_step(step, &s.mesh, config, &rest);
-        bar.set_position((step.fold_magnitude_deg * 10.0) as u64);
-        bar.set_message(format!(
-            "step {} | {:.1} deg | max strain {:.1e} | {} Newton its",
-            step.step, step.fold_magnitude_deg, step.strain.max, step.newton_iterations
-        ));
+        show_step(&bar, "", step);
         true
     });
     bar.finish_and_clear();

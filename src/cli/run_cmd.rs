@@ -10,7 +10,7 @@ use foldmat::pipeline::{self, RunSettings};
 use serde_json::json;
 
 use super::analysis_report::{Report, json_fields, plot, text};
-use super::fold_cmd::{RerunArgs, print_summary, run_name, write_outputs};
+use super::fold_cmd::{RerunArgs, fold_bar, print_summary, run_name, show_step, write_outputs};
 use super::input::Loaded;
 use super::report::{Accuracy, stiffness_json, stiffness_text};
 use foldmat::fold::FoldOutcome;
@@ -20,7 +20,6 @@ use foldmat::pattern::Pattern;
 use foldmat::pipeline::Progress;
 use foldmat::shell::config::CellConfig;
 use foldmat::state::CellState;
-use indicatif::{ProgressBar, ProgressStyle};
 
 /// Logs the pattern and every step of the reported fold to rerun (after the run: a run that
 /// refines to a tolerance folds several meshes and reports the last).
@@ -69,32 +68,17 @@ fn run_logged(
 ) -> anyhow::Result<()> {
     let (as_json, out, plot_path) = (outputs.json, outputs.out, outputs.plot);
     let pattern = Pattern::load(path)?;
-    let bar = if outputs.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new((settings.fold.target_magnitude_deg * 10.0) as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{spinner} folding [{bar:40}] {msg} ({elapsed})")
-            .unwrap()
-            .progress_chars("=> "),
-    );
+    let bar = fold_bar(settings, outputs.quiet);
     let mut level = String::new();
     let run = pipeline::run_accurately(&pattern, settings, &mut |p| {
         match p {
             Progress::Level {
                 index, vertices, ..
             } => {
-                level = format!("mesh {index} ({vertices} vertices)");
+                level = format!("mesh {index} ({vertices} vertices) | ");
                 bar.set_position(0);
             }
-            Progress::Step(step) => {
-                bar.set_position((step.fold_magnitude_deg * 10.0) as u64);
-                bar.set_message(format!(
-                    "{level} | step {} | {:.1} deg | max strain {:.1e} | {} Newton its",
-                    step.step, step.fold_magnitude_deg, step.strain.max, step.newton_iterations
-                ));
-            }
+            Progress::Step(step) => show_step(&bar, &level, step),
         }
         true
     });
