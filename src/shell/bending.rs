@@ -50,6 +50,33 @@ use crate::pattern::material::Material;
 
 /// Stencil points of hinge `i` in dihedral order: (corner i+1, corner i+2, corner i, flap i).
 #[inline]
+/// Adds `sum_i w_i Hess(theta_i)` to a stencil Hessian whose first 18 entries are the six
+/// stencil points: `hesss[i]` is the 12x12 Hessian of edge i's dihedral angle in its hinge
+/// order ([`hinge_points`]); inactive edges and zero weights are skipped. Shared by the
+/// paper's operator and the mid-edge one (whose tilt unknowns follow the points).
+pub(super) fn add_dihedral_hessians<const N: usize>(
+    hessian: &mut [[f64; N]; N],
+    active: &[bool; 3],
+    w: &[f64; 3],
+    hesss: &[[[f64; 12]; 12]; 3],
+) {
+    for i in 0..3 {
+        if !active[i] || w[i] == 0.0 {
+            continue;
+        }
+        let pts = hinge_points(i);
+        for (a, &pa) in pts.iter().enumerate() {
+            for (b, &pb) in pts.iter().enumerate() {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        hessian[3 * pa + r][3 * pb + c] += w[i] * hesss[i][3 * a + r][3 * b + c];
+                    }
+                }
+            }
+        }
+    }
+}
+
 pub(super) const fn hinge_points(i: usize) -> [usize; 4] {
     [(i + 1) % 3, (i + 2) % 3, i, 3 + i]
 }
@@ -307,22 +334,7 @@ pub fn evaluate(
         }
     }
     // sum_i (K phi)_i Hess(theta_i), scattered.
-    for i in 0..3 {
-        if !rest.active[i] || kphi[i] == 0.0 {
-            continue;
-        }
-        let pts = hinge_points(i);
-        for (a, &pa) in pts.iter().enumerate() {
-            for (b, &pb) in pts.iter().enumerate() {
-                for r in 0..3 {
-                    for c in 0..3 {
-                        out.hessian[3 * pa + r][3 * pb + c] +=
-                            kphi[i] * hesss[i][3 * a + r][3 * b + c];
-                    }
-                }
-            }
-        }
-    }
+    add_dihedral_hessians(&mut out.hessian, &rest.active, &kphi, &hesss);
     if projection != Projection::None {
         project(&mut out.hessian, projection);
     }

@@ -50,7 +50,7 @@
 
 use glam::{DVec2, DVec3};
 
-use super::bending::{BendingRest, hinge_of, hinge_points};
+use super::bending::{BendingRest, add_dihedral_hessians, hinge_of, hinge_points};
 use super::dihedral::{self, wrap_angle};
 use super::error::{ShellError, check_finite};
 use super::projection::project;
@@ -259,22 +259,7 @@ pub fn evaluate(
         }
     }
     // sum_i (K delta)_i a_i Hess(theta_i), scattered.
-    for i in 0..3 {
-        if !active[i] || kd[i] == 0.0 {
-            continue;
-        }
-        let pts = hinge_points(i);
-        for (a, &pa) in pts.iter().enumerate() {
-            for (b, &pb) in pts.iter().enumerate() {
-                for r in 0..3 {
-                    for c in 0..3 {
-                        out.hessian[3 * pa + r][3 * pb + c] +=
-                            kd[i] * hesss[i][3 * a + r][3 * b + c];
-                    }
-                }
-            }
-        }
-    }
+    add_dihedral_hessians(&mut out.hessian, &active, &kd, &hesss);
     if projection != Projection::None {
         project(&mut out.hessian, projection);
     }
