@@ -1,7 +1,9 @@
-//! Folding speed: per-step time and Newton iterations at ~1k and ~5k vertices (and ~20k) with
-//! each bending operator, and the ratio of a Newton iteration to its floor (one numeric
-//! factorization + one solve of the same Hessian). `cargo bench --bench fold` (prints a table;
-//! asserts nothing). `FOLDMAT_BENCH_QUICK=1` skips the ~20k-vertex cases.
+//! Folding speed. `cargo bench --bench fold` (prints tables; asserts nothing) prints issue 14's
+//! table first (see `speed/mod.rs`: Miura-ori at ~1k, ~5k, ~20k vertices, both bending
+//! operators, homogenization, fold step and its split, modes). With `FOLDMAT_BENCH_PATTERNS=1` it
+//! then prints the older per-pattern table: per-step time and Newton iterations of whole
+//! trajectories of the Miura-ori and the curved pleat with each bending operator, and the ratio
+//! of a Newton iteration to its floor. `FOLDMAT_BENCH_QUICK=1` skips the ~20k-vertex cases.
 //!
 //! With `--features rerun` it then measures the cost of logging: one fold trajectory of
 //! `patterns/miura.toml` (its own mesh, default settings) without logging and with every step
@@ -18,11 +20,16 @@ use foldmat::shell::dofs::Gauge;
 use foldmat::shell::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
 use foldmat::solve::SparseLdlt;
 
+mod speed;
+
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
     let quick = std::env::var_os("FOLDMAT_BENCH_QUICK").is_some();
     if std::env::var_os("FOLDMAT_BENCH_LOG").is_none() {
-        speed_table(quick);
+        speed::issue_table(true);
+        if std::env::var_os("FOLDMAT_BENCH_PATTERNS").is_some() {
+            speed_table(quick);
+        }
     }
     #[cfg(feature = "rerun")]
     logging_overhead();

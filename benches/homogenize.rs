@@ -2,7 +2,8 @@
 //! share spent in numeric factorization, and the flat sheet's D error against mesh size with
 //! each operator (speed against error).
 //!
-//! `cargo bench --bench homogenize` (prints tables; asserts nothing).
+//! `cargo bench --bench homogenize` (prints tables; asserts nothing). Issue 14's table (see
+//! `speed/mod.rs`) comes first; `FOLDMAT_BENCH_TABLE_ONLY=1` stops after it.
 
 use std::time::Instant;
 
@@ -28,8 +29,14 @@ fn pattern(name: &str) -> Pattern {
     .unwrap()
 }
 
+mod speed;
+
 fn main() {
     faer::set_global_parallelism(faer::Par::Seq);
+    speed::issue_table(true);
+    if std::env::var_os("FOLDMAT_BENCH_TABLE_ONLY").is_some() {
+        return;
+    }
     println!("## Meshing + homogenization (flat state), best of 3");
     println!(
         "| pattern | bending | vertices | unknowns | nnz(L) | mesh s | homogenize s | relax s | symbolic s | factorize s | solves s | factorize share |"

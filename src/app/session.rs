@@ -1216,6 +1216,10 @@ impl Session {
             time_s: self.state.trajectory.steps.iter().map(|s| s.time_s).sum(),
             linear_solve_s: 0.0,
             factorizations: 0,
+            factorize_s: 0.0,
+            solve_s: 0.0,
+            assembly_s: 0.0,
+            modes_s: 0.0,
         };
         match trajectory::write(
             path,

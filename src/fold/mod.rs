@@ -164,6 +164,14 @@ pub struct FoldOutcome {
     pub linear_solve_s: f64,
     /// Numeric factorizations done.
     pub factorizations: usize,
+    /// Seconds spent in the steps' numeric factorizations (part of `linear_solve_s`).
+    pub factorize_s: f64,
+    /// Seconds spent in the steps' triangular solves (part of `linear_solve_s`).
+    pub solve_s: f64,
+    /// Seconds spent assembling the steps' gradients and Hessians.
+    pub assembly_s: f64,
+    /// Seconds from the start to the flat step 0: crease modes and the fold system's setup.
+    pub modes_s: f64,
 }
 
 impl FoldOutcome {
@@ -363,6 +371,10 @@ pub fn fold(
         time_s: 0.0,
         linear_solve_s: 0.0,
         factorizations: 0,
+        factorize_s: 0.0,
+        solve_s: 0.0,
+        assembly_s: 0.0,
+        modes_s: t_total.elapsed().as_secs_f64(),
     };
     observer(&outcome.steps[0], &flat);
     let mut x = flat;
@@ -413,6 +425,9 @@ pub fn fold(
                     newton_iterations += rep.iterations;
                     outcome.linear_solve_s += rep.linear_solve_s;
                     outcome.factorizations += rep.factorizations;
+                    outcome.factorize_s += rep.factorize_s;
+                    outcome.solve_s += rep.solve_s;
+                    outcome.assembly_s += rep.assembly_s;
                     let angles = crease_angles(&system, &xn)
                         .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
                     let m = folding_magnitude_deg(&lengths, &angles);

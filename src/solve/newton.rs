@@ -132,8 +132,13 @@ pub struct NewtonReport {
     pub value: f64,
     /// Largest gradient entry at the end.
     pub gradient: f64,
-    /// Seconds spent in numeric factorization and solves.
+    /// Seconds spent in numeric factorization and solves (`factorize_s + solve_s` and the
+    /// vector work between them).
     pub linear_solve_s: f64,
+    /// Seconds spent in numeric factorizations (shifted retries included).
+    pub factorize_s: f64,
+    /// Seconds spent in triangular solves (Sherman-Morrison, step, refinement).
+    pub solve_s: f64,
     /// Seconds spent assembling derivatives.
     pub assembly_s: f64,
 }
@@ -208,7 +213,9 @@ pub fn newton<O: Objective>(
                 }
             }
             report.factorizations += 1;
+            let tf = std::time::Instant::now();
             let outcome = ldlt.factorize(&shifted);
+            report.factorize_s += tf.elapsed().as_secs_f64();
             let inertia = match outcome {
                 Ok(i) => i,
                 Err(SolveError::ZeroPivot(_)) => Inertia {
@@ -239,12 +246,17 @@ pub fn newton<O: Objective>(
         let mut z = None;
         if let Some((u, _)) = &rank_one {
             let mut zz = u.clone();
+            let ts = std::time::Instant::now();
             ldlt.solve_vec(&mut zz)
                 .map_err(|source| NewtonError::Factorization { iteration, source })?;
+            report.solve_s += ts.elapsed().as_secs_f64();
             z = Some(zz);
         }
+        let mut solve_s = 0.0;
         let mut apply_inverse = |r: &mut Vec<f64>| -> Result<(), SolveError> {
+            let ts = std::time::Instant::now();
             ldlt.solve_vec(r)?;
+            solve_s += ts.elapsed().as_secs_f64();
             if let (Some((u, w)), Some(z)) = (&rank_one, &z) {
                 let coef = w * dot(u, r) / (1.0 + w * dot(u, z));
                 for (d, zi) in r.iter_mut().zip(z) {
@@ -275,6 +287,7 @@ pub fn newton<O: Objective>(
                 }
             }
         }
+        report.solve_s += solve_s;
         report.linear_solve_s += t.elapsed().as_secs_f64();
         let slope = dot(&grad, &dq);
         if !(slope < 0.0) {

@@ -1,0 +1,279 @@
+//! The speed table of issue 14, shared by `benches/fold.rs` and `benches/homogenize.rs`: Miura-ori
+//! cells at ~1k, ~5k and ~20k vertices with each bending operator; per case the unknowns and
+//! nnz(L) of the fold system, homogenization of the flat and of the folded state, the mean fold
+//! step with its Newton iterations and factorizations, its ratio to the floor (one numeric
+//! factorization + one solve of the same Hessian, best of 3), the step's time split
+//! (factorization, solves, assembly, other) and the crease-mode computation against a step.
+//! Wall and CPU seconds (`getrusage`, all threads) side by side; `uptime` before and after.
+//!
+//! Environment: `FOLDMAT_BENCH_QUICK=1` skips ~20k; `FOLDMAT_BENCH_STEPS` (default 3) fold
+//! steps are timed per case; `FOLDMAT_BENCH_BENDING=paper|midedge` runs one operator only.
+
+use std::time::Instant;
+
+use foldmat::pattern::Pattern;
+use foldmat::pipeline::convergence::process_cpu_seconds;
+use foldmat::pipeline::{self, RunSettings};
+use foldmat::shell::Order;
+use foldmat::shell::config::CellConfig;
+use foldmat::shell::dofs::Gauge;
+use foldmat::shell::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
+use foldmat::solve::SparseLdlt;
+
+/// Edge lengths of the Miura cases \[m\] (about 1k, 5k and 20k vertices).
+const MIURA_EDGES: [f64; 3] = [7.8e-4, 3.5e-4, 1.7e-4];
+
+/// Wall and CPU seconds of a piece of work.
+#[derive(Clone, Copy, Default)]
+struct WallCpu {
+    wall: f64,
+    cpu: f64,
+}
+
+impl WallCpu {
+    fn measure<T>(f: impl FnOnce() -> T) -> (T, Self) {
+        let (w, c) = (Instant::now(), process_cpu_seconds());
+        let out = f();
+        let t = WallCpu {
+            wall: w.elapsed().as_secs_f64(),
+            cpu: process_cpu_seconds() - c,
+        };
+        (out, t)
+    }
+}
+
+impl std::fmt::Display for WallCpu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:.3} / {:.3}", self.wall, self.cpu)
+    }
+}
+
+/// One row of the table.
+struct Row {
+    bending: BendingModel,
+    vertices: usize,
+    unknowns: usize,
+    factor_nnz: usize,
+    homogenize_flat: WallCpu,
+    homogenize_folded: WallCpu,
+    folded_deg: f64,
+    step: WallCpu,
+    its: f64,
+    factorizations: f64,
+    floor: f64,
+    factorize: f64,
+    solves: f64,
+    assembly: f64,
+    modes: WallCpu,
+}
+
+fn uptime() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_default()
+}
+
+/// Runs and prints the table; `homogenize` adds the homogenization columns.
+pub fn issue_table(homogenize: bool) {
+    let quick = std::env::var_os("FOLDMAT_BENCH_QUICK").is_some();
+    let steps: usize = std::env::var("FOLDMAT_BENCH_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let only = std::env::var("FOLDMAT_BENCH_BENDING").ok();
+    let pattern = Pattern::load(format!(
+        "{}/patterns/miura.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    println!(
+        "## Issue 14 speed table: patterns/miura.toml, {steps} fold steps per case, wall / CPU s"
+    );
+    println!("load average before: {}", uptime());
+    let edges = if quick {
+        &MIURA_EDGES[..2]
+    } else {
+        &MIURA_EDGES[..]
+    };
+    let mut rows = Vec::new();
+    for &edge in edges {
+        for bending in [BendingModel::Paper, BendingModel::Midedge] {
+            if only.as_deref().is_some_and(|o| o != bending.name()) {
+                continue;
+            }
+            let row = case(&pattern, edge, bending, steps, homogenize);
+            print_row(&row, homogenize, rows.is_empty());
+            rows.push(row);
+        }
+    }
+    println!("load average after: {}", uptime());
+    println!("\n### Time split of a fold step (wall s per step)");
+    println!(
+        "| bending | vertices | step s | factorization s | solves s | assembly s | other s | factorizations/step | modes s (wall / CPU) | modes / step |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let other = r.step.wall - r.factorize - r.solves - r.assembly;
+        println!(
+            "| {} | {} | {:.3} | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.2} | {} | {:.2} |",
+            r.bending.name(),
+            r.vertices,
+            r.step.wall,
+            r.factorize,
+            100.0 * r.factorize / r.step.wall,
+            r.solves,
+            100.0 * r.solves / r.step.wall,
+            r.assembly,
+            100.0 * r.assembly / r.step.wall,
+            other,
+            100.0 * other / r.step.wall,
+            r.factorizations,
+            r.modes,
+            r.modes.wall / r.step.wall,
+        );
+    }
+}
+
+fn print_row(r: &Row, homogenize: bool, header: bool) {
+    if header {
+        if homogenize {
+            println!(
+                "| bending | vertices | unknowns | nnz(L) | homogenize flat s | homogenize folded s | folded at deg | fold step s | Newton its/step | floor s | step / (1 factorization + 1 solve) |"
+            );
+            println!("|---|---|---|---|---|---|---|---|---|---|---|");
+        } else {
+            println!(
+                "| bending | vertices | unknowns | nnz(L) | fold step s | Newton its/step | floor s | step / (1 factorization + 1 solve) |"
+            );
+            println!("|---|---|---|---|---|---|---|---|");
+        }
+    }
+    let common = format!(
+        "| {} | {} | {} | {:.2}M |",
+        r.bending.name(),
+        r.vertices,
+        r.unknowns,
+        r.factor_nnz as f64 / 1e6
+    );
+    let fold = format!(
+        " {} | {:.2} | {:.3} | {:.2} |",
+        r.step,
+        r.its,
+        r.floor,
+        r.step.wall / r.floor
+    );
+    if homogenize {
+        println!(
+            "{common} {} | {} | {:.1} |{fold}",
+            r.homogenize_flat, r.homogenize_folded, r.folded_deg
+        );
+    } else {
+        println!("{common}{fold}");
+    }
+}
+
+fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog: bool) -> Row {
+    let mut settings = RunSettings::default();
+    settings.mesh.edge_length = Some(edge);
+    settings.fold.bending = bending;
+    settings.fold.max_steps = steps;
+    settings.homogenize.bending = bending;
+    let m = pipeline::mesh(pattern, &settings).unwrap();
+    let mesh = m.mesh;
+    // CPU seconds at the start and at each observed step (step 0 comes after the modes).
+    let mut marks: Vec<(f64, f64)> = Vec::new();
+    let t0 = Instant::now();
+    let c0 = process_cpu_seconds();
+    let out = pipeline::fold(&mesh, &pattern.material, &settings, &mut |_, _| {
+        marks.push((t0.elapsed().as_secs_f64(), process_cpu_seconds() - c0));
+        true
+    })
+    .unwrap();
+    let n_steps = out.steps.len() - 1;
+    let (w0, cpu0) = marks[0];
+    let (w1, cpu1) = *marks.last().unwrap();
+    let per = |x: f64| x / n_steps as f64;
+    let step = WallCpu {
+        wall: per(w1 - w0),
+        cpu: per(cpu1 - cpu0),
+    };
+    let modes = WallCpu {
+        wall: w0,
+        cpu: cpu0,
+    };
+    let its = per(out.steps[1..]
+        .iter()
+        .map(|s| s.newton_iterations as f64)
+        .sum());
+    let (unknowns, factor_nnz, floor) = floor(&mesh, pattern, bending, out.last_state());
+    let (homogenize_flat, homogenize_folded) = if homog {
+        let h = |state: &CellConfig| {
+            WallCpu::measure(|| {
+                pipeline::homogenize(&mesh, &pattern.material, state, &settings).unwrap()
+            })
+            .1
+        };
+        (h(&CellConfig::flat(&mesh)), h(out.last_state()))
+    } else {
+        Default::default()
+    };
+    Row {
+        bending,
+        vertices: mesh.vertex_count(),
+        unknowns,
+        factor_nnz,
+        homogenize_flat,
+        homogenize_folded,
+        folded_deg: out.last_step().fold_magnitude_deg,
+        step,
+        its,
+        factorizations: per(out.factorizations as f64),
+        floor,
+        factorize: per(out.factorize_s),
+        solves: per(out.solve_s),
+        assembly: per(out.assembly_s),
+        modes,
+    }
+}
+
+/// Unknowns, nnz(L) and the floor (one numeric factorization + one solve of the fold Hessian at
+/// `state`, best of 3, wall s) of the fold system.
+fn floor(
+    mesh: &foldmat::mesh::PeriodicMesh,
+    pattern: &Pattern,
+    bending: BendingModel,
+    state: &CellConfig,
+) -> (usize, usize, f64) {
+    let energy = ShellEnergy::with_bending(
+        mesh,
+        pattern.material,
+        CreaseModel::Hinge { stiffness: 0.0 },
+        bending,
+        None,
+    )
+    .unwrap();
+    let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
+    let n = system.dofs().len();
+    let mut g = vec![0.0; n];
+    let mut h = vec![0.0; system.pattern().nnz()];
+    system
+        .evaluate(state, Order::Hessian, &mut g, Some(&mut h))
+        .unwrap();
+    let diag: Vec<usize> = (0..n)
+        .map(|i| system.pattern().slot(i, i).unwrap())
+        .collect();
+    let scale = diag.iter().fold(0.0f64, |m, &k| m.max(h[k]));
+    for &k in &diag {
+        h[k] += 1e-9 * scale;
+    }
+    let mut ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
+    let mut best = f64::INFINITY;
+    for _ in 0..3 {
+        let t = Instant::now();
+        let _ = ldlt.factorize(&h);
+        let mut b = g.clone();
+        ldlt.solve_vec(&mut b).unwrap();
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    (n, ldlt.factor_nnz(), best)
+}
