@@ -1,6 +1,7 @@
-//! Sparse symmetric LDL^T over faer with a fixed pattern: the symbolic factorization (AMD
-//! ordering, supernodal or simplicial as faer chooses) is computed once per pattern and every
-//! numeric factorization reuses it. Reports the inertia of the factored matrix.
+//! Sparse symmetric LDL^T over faer with a fixed pattern: the symbolic factorization (nested
+//! dissection on the compressed graph or AMD, see [`super::ordering`]; supernodal or
+//! simplicial as faer chooses) is computed once per pattern and every numeric factorization
+//! reuses it. Reports the inertia of the factored matrix.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
@@ -13,6 +14,7 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::SolveError;
+use super::ordering::{NESTED_DISSECTION_MIN_DIM, OrderingMethod, nested_dissection};
 
 /// The lower triangle (row >= column) of a symmetric sparsity pattern in compressed columns.
 #[derive(Clone, Debug)]
@@ -26,20 +28,54 @@ impl SymmetricPattern {
     /// Builds the pattern from (row, column) entries in any order, with duplicates and either
     /// triangle. Returns the pattern and, for each entry, the index of its value slot, so an
     /// assembler can add entry `k`'s value into `values[slots\[k\]]`.
+    ///
+    /// Entries are bucketed by column (a counting sort); each column's distinct rows are
+    /// sorted once and every entry finds its slot through a row -> slot marker array, so the
+    /// cost is linear in the entries plus a sort of each column's distinct rows.
     pub fn from_entries(n: usize, entries: &[(u32, u32)]) -> (Self, Vec<u32>) {
         let lower = |&(r, c): &(u32, u32)| if r >= c { (r, c) } else { (c, r) };
-        let mut cols: Vec<Vec<u32>> = vec![Vec::new(); n];
+        // Entries by column: bucket[bucket_ptr[c]..bucket_ptr[c + 1]] are their indices.
+        let mut bucket_ptr = vec![0usize; n + 1];
         for e in entries {
-            let (r, c) = lower(e);
-            cols[c as usize].push(r);
+            bucket_ptr[lower(e).1 as usize + 1] += 1;
         }
+        for c in 0..n {
+            bucket_ptr[c + 1] += bucket_ptr[c];
+        }
+        let mut fill = bucket_ptr.clone();
+        let mut bucket = vec![0u32; entries.len()];
+        for (k, e) in entries.iter().enumerate() {
+            let c = lower(e).1 as usize;
+            bucket[fill[c]] = k as u32;
+            fill[c] += 1;
+        }
+        drop(fill);
         let mut col_ptr = Vec::with_capacity(n + 1);
         let mut row_idx = Vec::new();
+        let mut slots = vec![0u32; entries.len()];
+        // marker[r] = column + 1 when row r was seen in the current column; slot_of[r] its slot.
+        let mut marker = vec![0usize; n];
+        let mut slot_of = vec![0u32; n];
+        let mut rows: Vec<usize> = Vec::new();
         col_ptr.push(0);
-        for col in cols.iter_mut() {
-            col.sort_unstable();
-            col.dedup();
-            row_idx.extend(col.iter().map(|&r| r as usize));
+        for c in 0..n {
+            let bucket = &bucket[bucket_ptr[c]..bucket_ptr[c + 1]];
+            rows.clear();
+            for &k in bucket {
+                let r = lower(&entries[k as usize]).0 as usize;
+                if marker[r] != c + 1 {
+                    marker[r] = c + 1;
+                    rows.push(r);
+                }
+            }
+            rows.sort_unstable();
+            for &r in &rows {
+                slot_of[r] = row_idx.len() as u32;
+                row_idx.push(r);
+            }
+            for &k in bucket {
+                slots[k as usize] = slot_of[lower(&entries[k as usize]).0 as usize];
+            }
             col_ptr.push(row_idx.len());
         }
         let pattern = Self {
@@ -47,16 +83,12 @@ impl SymmetricPattern {
             col_ptr,
             row_idx,
         };
-        let slots = entries
-            .iter()
-            .map(|e| {
-                let (r, c) = lower(e);
-                pattern
-                    .slot(r as usize, c as usize)
-                    .expect("entry is in the pattern") as u32
-            })
-            .collect();
         (pattern, slots)
+    }
+
+    /// The compressed columns: column pointers and row indices of the lower triangle.
+    pub fn raw(&self) -> (&[usize], &[usize]) {
+        (&self.col_ptr, &self.row_idx)
     }
 
     /// Value index of entry (row, col) of the lower triangle, if present.
@@ -137,9 +169,10 @@ pub struct SparseLdlt {
 }
 
 impl SparseLdlt {
-    /// Symbolic analysis (AMD ordering) of a pattern; done once per mesh.
+    /// Symbolic analysis of a pattern with the default ordering
+    /// ([`OrderingMethod::Auto`]); done once per mesh.
     pub fn new(pattern: SymmetricPattern) -> Result<Self, SolveError> {
-        Self::with_threshold(pattern, SupernodalThreshold::AUTO)
+        Self::with_options(pattern, OrderingMethod::Auto, SupernodalThreshold::AUTO)
     }
 
     /// As [`SparseLdlt::new`], with faer's simplicial/supernodal selection threshold.
@@ -147,17 +180,40 @@ impl SparseLdlt {
         pattern: SymmetricPattern,
         threshold: SupernodalThreshold,
     ) -> Result<Self, SolveError> {
+        Self::with_options(pattern, OrderingMethod::Auto, threshold)
+    }
+
+    /// Symbolic analysis with a chosen fill-reducing ordering and faer's simplicial/supernodal
+    /// selection threshold.
+    pub fn with_options(
+        pattern: SymmetricPattern,
+        ordering: OrderingMethod,
+        threshold: SupernodalThreshold,
+    ) -> Result<Self, SolveError> {
         let params = CholeskySymbolicParams {
             supernodal_flop_ratio_threshold: threshold,
             ..Default::default()
         };
-        let symbolic = factorize_symbolic_cholesky(
-            pattern.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            params,
-        )
-        .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
+        let nd = match ordering {
+            OrderingMethod::Amd => false,
+            OrderingMethod::NestedDissection => true,
+            OrderingMethod::Auto => pattern.dim() >= NESTED_DISSECTION_MIN_DIM,
+        };
+        let perm = if nd {
+            Some(nested_dissection(&pattern)?)
+        } else {
+            None
+        };
+        let order = match &perm {
+            Some(p) => SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
+                &p.forward,
+                &p.inverse,
+                pattern.dim(),
+            )),
+            None => SymmetricOrdering::Amd,
+        };
+        let symbolic = factorize_symbolic_cholesky(pattern.symbolic(), Side::Lower, order, params)
+            .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
         let par = Par::Seq;
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
@@ -177,6 +233,11 @@ impl SparseLdlt {
     /// The pattern this factorization was built for.
     pub fn pattern(&self) -> &SymmetricPattern {
         &self.pattern
+    }
+
+    /// True when the last numeric factorization succeeded (solves may use it).
+    pub fn is_factored(&self) -> bool {
+        self.factored
     }
 
     /// Number of non-zeros of the factor L.

@@ -4,10 +4,12 @@
 pub mod eigen;
 pub mod ldlt;
 pub mod newton;
+pub mod ordering;
 
 pub use eigen::{EigenError, EigenPairs, EigenSettings, SturmCheck, smallest_eigenpairs};
 pub use ldlt::{Inertia, SparseLdlt, SymmetricPattern};
 pub use newton::{NewtonError, NewtonReport, NewtonSettings, Objective, newton};
+pub use ordering::{OrderingError, OrderingMethod};
 
 /// Failures of the linear solvers.
 #[derive(Debug, thiserror::Error)]
@@ -24,4 +26,7 @@ pub enum SolveError {
     /// A solve was asked for before a successful factorization.
     #[error("solve called without a successful factorization")]
     NotFactored,
+    /// The fill-reducing ordering could not be computed.
+    #[error("fill-reducing ordering: {0}")]
+    Ordering(#[from] OrderingError),
 }

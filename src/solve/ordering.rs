@@ -1,0 +1,326 @@
+//! Fill-reducing orderings for [`super::SparseLdlt`].
+//!
+//! Nested dissection (METIS `METIS_NodeND`, vendored by `metis-sys`) works on the *compressed*
+//! graph of the pattern: unknowns with the same closed neighbourhood (the three coordinates of
+//! a vertex) are one node weighted by their count, so the ordering is the vertex graph's
+//! (plus one node per mid-edge unknown), expanded back to the unknowns. Nodes adjacent to a
+//! large share of the graph (the tiling unknowns of a periodic cell) are taken out of the
+//! dissection and ordered last, where a dense row belongs.
+
+use super::SymmetricPattern;
+
+/// Which fill-reducing ordering the symbolic factorization uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OrderingMethod {
+    /// Nested dissection on the compressed graph for patterns of at least
+    /// [`NESTED_DISSECTION_MIN_DIM`] unknowns, approximate minimum degree below.
+    #[default]
+    Auto,
+    /// faer's approximate minimum degree on the scalar pattern.
+    Amd,
+    /// Nested dissection (METIS) on the compressed graph.
+    NestedDissection,
+}
+
+/// Smallest dimension at which [`OrderingMethod::Auto`] picks nested dissection (measured on the
+/// Miura-ori: below ~2k unknowns AMD's factor is as small and its ordering cheaper).
+pub const NESTED_DISSECTION_MIN_DIM: usize = 2000;
+
+/// Why an ordering could not be computed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum OrderingError {
+    /// The graph is too large for METIS's 32-bit indices.
+    #[error("the graph has {0} adjacency entries, more than METIS's 32-bit indices hold")]
+    TooLarge(usize),
+    /// METIS returned an error status.
+    #[error("METIS_NodeND failed with status {0}")]
+    Metis(i32),
+}
+
+/// A fill-reducing permutation: `forward[k]` is the unknown eliminated k-th, `inverse` its
+/// inverse.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Permutation {
+    /// New position -> old unknown.
+    pub forward: Vec<usize>,
+    /// Old unknown -> new position.
+    pub inverse: Vec<usize>,
+}
+
+/// The symmetric adjacency (both triangles, no diagonal) of a pattern in compressed rows.
+fn full_adjacency(pattern: &SymmetricPattern) -> (Vec<usize>, Vec<usize>) {
+    let n = pattern.dim();
+    let (col_ptr, row_idx) = pattern.raw();
+    let mut degree = vec![0usize; n + 1];
+    for c in 0..n {
+        for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
+            if r != c {
+                degree[r + 1] += 1;
+                degree[c + 1] += 1;
+            }
+        }
+    }
+    for i in 0..n {
+        degree[i + 1] += degree[i];
+    }
+    let ptr = degree;
+    let mut fill = ptr.clone();
+    let mut adj = vec![0usize; ptr[n]];
+    for c in 0..n {
+        for &r in &row_idx[col_ptr[c]..col_ptr[c + 1]] {
+            if r != c {
+                adj[fill[r]] = c;
+                fill[r] += 1;
+                adj[fill[c]] = r;
+                fill[c] += 1;
+            }
+        }
+    }
+    // Rows come out sorted: column c's entries are visited in increasing c.
+    (ptr, adj)
+}
+
+/// Groups unknowns with identical closed neighbourhoods. Returns, per unknown, its group, and
+/// the groups' members in increasing order.
+fn compress(n: usize, ptr: &[usize], adj: &[usize]) -> (Vec<usize>, Vec<Vec<usize>>) {
+    // The closed neighbourhood of i, sorted: adj row i with i inserted.
+    let closed = |i: usize| {
+        let row = &adj[ptr[i]..ptr[i + 1]];
+        let at = row.partition_point(|&j| j < i);
+        row[..at]
+            .iter()
+            .copied()
+            .chain(std::iter::once(i))
+            .chain(row[at..].iter().copied())
+    };
+    let key = |i: usize| {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        for j in closed(i) {
+            h = (h ^ j as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+        (ptr[i + 1] - ptr[i], h)
+    };
+    let mut order: Vec<(usize, u64, usize)> = (0..n)
+        .map(|i| {
+            let (d, h) = key(i);
+            (d, h, i)
+        })
+        .collect();
+    order.sort_unstable();
+    let mut group = vec![usize::MAX; n];
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    let mut start = 0;
+    while start < n {
+        let mut end = start + 1;
+        while end < n && order[end].0 == order[start].0 && order[end].1 == order[start].1 {
+            end += 1;
+        }
+        // Equal keys: split by the actual neighbourhoods (hash collisions are rare).
+        let mut reps: Vec<usize> = Vec::new();
+        for &(_, _, i) in &order[start..end] {
+            match reps.iter().position(|&r| closed(r).eq(closed(i))) {
+                Some(k) => {
+                    let g = group[reps[k]];
+                    group[i] = g;
+                    members[g].push(i);
+                }
+                None => {
+                    reps.push(i);
+                    group[i] = members.len();
+                    members.push(vec![i]);
+                }
+            }
+        }
+        start = end;
+    }
+    for m in &mut members {
+        m.sort_unstable();
+    }
+    (group, members)
+}
+
+/// Nested-dissection permutation of a symmetric pattern (see the module docs).
+pub fn nested_dissection(pattern: &SymmetricPattern) -> Result<Permutation, OrderingError> {
+    let n = pattern.dim();
+    let (ptr, adj) = full_adjacency(pattern);
+    let (group, members) = compress(n, &ptr, &adj);
+    let g = members.len();
+    // The quotient graph's adjacency, sorted and deduplicated per node.
+    let mut q_adj: Vec<Vec<usize>> = members
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let i = m[0];
+            let mut row: Vec<usize> = adj[ptr[i]..ptr[i + 1]]
+                .iter()
+                .map(|&j| group[j])
+                .filter(|&h| h != k)
+                .collect();
+            row.sort_unstable();
+            row.dedup();
+            row
+        })
+        .collect();
+    // Dense nodes (adjacent to more than a tenth of the graph, and well above the mean
+    // degree) are ordered last and left out of the dissection.
+    let total: usize = q_adj.iter().map(Vec::len).sum();
+    let mean = total as f64 / g.max(1) as f64;
+    let dense: Vec<bool> = q_adj
+        .iter()
+        .map(|r| r.len() as f64 > (0.1 * g as f64).max(10.0 * mean))
+        .collect();
+    let mut local = vec![usize::MAX; g];
+    let mut kept = Vec::new();
+    for k in 0..g {
+        if !dense[k] {
+            local[k] = kept.len();
+            kept.push(k);
+        }
+    }
+    for row in &mut q_adj {
+        row.retain(|&h| !dense[h]);
+    }
+    let mut xadj: Vec<i32> = Vec::with_capacity(kept.len() + 1);
+    let mut adjncy: Vec<i32> = Vec::new();
+    let mut vwgt: Vec<i32> = Vec::with_capacity(kept.len());
+    xadj.push(0);
+    for &k in &kept {
+        adjncy.extend(q_adj[k].iter().map(|&h| local[h] as i32));
+        let len = adjncy.len();
+        xadj.push(i32::try_from(len).map_err(|_| OrderingError::TooLarge(len))?);
+        vwgt.push(members[k].len() as i32);
+    }
+    let order = metis_node_nd(&mut xadj, &mut adjncy, &mut vwgt)?;
+    let mut forward = Vec::with_capacity(n);
+    for &p in &order {
+        forward.extend_from_slice(&members[kept[p]]);
+    }
+    for k in 0..g {
+        if dense[k] {
+            forward.extend_from_slice(&members[k]);
+        }
+    }
+    debug_assert_eq!(forward.len(), n);
+    let mut inverse = vec![0; n];
+    for (k, &i) in forward.iter().enumerate() {
+        inverse[i] = k;
+    }
+    Ok(Permutation { forward, inverse })
+}
+
+/// METIS_NodeND on a graph in CSR form (no self loops, symmetric) with vertex weights; returns
+/// the elimination order (position -> vertex).
+fn metis_node_nd(
+    xadj: &mut [i32],
+    adjncy: &mut [i32],
+    vwgt: &mut [i32],
+) -> Result<Vec<usize>, OrderingError> {
+    let mut nvtxs = vwgt.len() as i32;
+    if nvtxs == 0 {
+        return Ok(Vec::new());
+    }
+    if adjncy.is_empty() {
+        // No edges: any order is fill free (METIS rejects an edgeless graph's empty array).
+        return Ok((0..vwgt.len()).collect());
+    }
+    let mut perm = vec![0i32; vwgt.len()];
+    let mut iperm = vec![0i32; vwgt.len()];
+    // SAFETY: the arrays are a valid CSR graph of `nvtxs` vertices (xadj has nvtxs + 1
+    // non-decreasing offsets into adjncy, whose entries are vertex indices in 0..nvtxs) and
+    // vwgt, perm, iperm hold nvtxs entries; a null options pointer selects METIS's defaults.
+    // METIS only reads the inputs and writes perm and iperm.
+    let status = unsafe {
+        metis_sys::METIS_NodeND(
+            &mut nvtxs,
+            xadj.as_mut_ptr(),
+            adjncy.as_mut_ptr(),
+            vwgt.as_mut_ptr(),
+            std::ptr::null_mut(),
+            perm.as_mut_ptr(),
+            iperm.as_mut_ptr(),
+        )
+    };
+    if status != metis_sys::rstatus_et_METIS_OK {
+        return Err(OrderingError::Metis(status));
+    }
+    // METIS: row i of the permuted matrix is row perm[i] of the original.
+    Ok(perm.into_iter().map(|p| p as usize).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pattern of a 2D grid Laplacian with `b` unknowns per grid point (all coupled).
+    fn block_grid(m: usize, b: usize) -> SymmetricPattern {
+        let node = |i: usize, j: usize| i + m * j;
+        let mut entries = vec![];
+        for j in 0..m {
+            for i in 0..m {
+                let mut nbrs = vec![node(i, j)];
+                if i + 1 < m {
+                    nbrs.push(node(i + 1, j));
+                }
+                if j + 1 < m {
+                    nbrs.push(node(i, j + 1));
+                }
+                for &v in &nbrs {
+                    for p in 0..b {
+                        for q in 0..b {
+                            entries.push(((b * v + p) as u32, (b * node(i, j) + q) as u32));
+                        }
+                    }
+                }
+            }
+        }
+        SymmetricPattern::from_entries(m * m * b, &entries).0
+    }
+
+    #[test]
+    fn compression_groups_the_coordinates_of_a_vertex() {
+        let p = block_grid(5, 3);
+        let (ptr, adj) = full_adjacency(&p);
+        let (group, members) = compress(p.dim(), &ptr, &adj);
+        assert_eq!(members.len(), 25);
+        for v in 0..25 {
+            assert_eq!(group[3 * v], group[3 * v + 1]);
+            assert_eq!(group[3 * v], group[3 * v + 2]);
+        }
+    }
+
+    #[test]
+    fn nested_dissection_is_a_permutation_that_keeps_blocks_together() {
+        let p = block_grid(12, 3);
+        let perm = nested_dissection(&p).unwrap();
+        let mut seen = vec![false; p.dim()];
+        for &i in &perm.forward {
+            assert!(!seen[i]);
+            seen[i] = true;
+        }
+        for (k, &i) in perm.forward.iter().enumerate() {
+            assert_eq!(perm.inverse[i], k);
+        }
+        for k in (0..p.dim()).step_by(3) {
+            let v = perm.forward[k] / 3;
+            assert!((0..3).all(|d| perm.forward[k + d] == 3 * v + d));
+        }
+    }
+
+    #[test]
+    fn a_node_coupled_to_everything_goes_last() {
+        // A path of 200 nodes and one node coupled to all of them (like a tiling unknown).
+        let n = 201;
+        let mut entries = vec![];
+        for i in 0..200u32 {
+            entries.push((i, i));
+            entries.push((200, i));
+            if i + 1 < 200 {
+                entries.push((i + 1, i));
+            }
+        }
+        entries.push((200, 200));
+        let (p, _) = SymmetricPattern::from_entries(n, &entries);
+        let perm = nested_dissection(&p).unwrap();
+        assert_eq!(*perm.forward.last().unwrap(), 200);
+    }
+}
