@@ -55,6 +55,31 @@ pub struct NewtonSettings {
     /// Iterative-refinement steps against the unshifted Hessian when a shift or a rank-one
     /// term is present.
     pub refinement_steps: usize,
+    /// Modified Newton: keep using the call's last numeric factorization while the gradient
+    /// contracts by `reuse_contraction` per iteration, refining each step against the current
+    /// Hessian. (Reusing the previous call's factorization was measured on the folding steps:
+    /// its direction needed backtracking and a refactorization at every step.)
+    #[serde(default)]
+    pub reuse_factorization: bool,
+    /// Largest ratio of successive gradient norms (largest entries) under which a
+    /// factorization is kept (with `reuse_factorization`; always refactors above it).
+    #[serde(default = "default_reuse_contraction")]
+    pub reuse_contraction: f64,
+    /// Most refinement steps of a step computed with a reused factorization.
+    #[serde(default = "default_reuse_refinement_steps")]
+    pub reuse_refinement_steps: usize,
+    /// Refinement stops once the step's linear residual is at most this share of the gradient
+    /// (largest entries); 0 always does every refinement step.
+    #[serde(default)]
+    pub refinement_tolerance: f64,
+}
+
+fn default_reuse_contraction() -> f64 {
+    0.25
+}
+
+fn default_reuse_refinement_steps() -> usize {
+    6
 }
 
 impl Default for NewtonSettings {
@@ -68,6 +93,10 @@ impl Default for NewtonSettings {
             initial_shift: 1e-10,
             min_shift: 0.0,
             refinement_steps: 2,
+            reuse_factorization: false,
+            reuse_contraction: default_reuse_contraction(),
+            reuse_refinement_steps: default_reuse_refinement_steps(),
+            refinement_tolerance: 0.0,
         }
     }
 }
@@ -159,6 +188,13 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// Minimizes `objective` from `state` with a reused symbolic factorization `ldlt` (built once
 /// for `objective.pattern()`). Returns the minimizer and a report.
+///
+/// Each iteration assembles the gradient and Hessian. With
+/// [`NewtonSettings::reuse_factorization`] it is a modified Newton method: the call's last
+/// numeric factorization stays in use while the gradient drops by
+/// [`NewtonSettings::reuse_contraction`] per iteration, and the step is refined against the current Hessian (a preconditioned
+/// Richardson iteration, at most [`NewtonSettings::reuse_refinement_steps`]); a stalled
+/// contraction, a backtracked line search or a failed direction refactors.
 pub fn newton<O: Objective>(
     objective: &mut O,
     state: O::State,
@@ -172,106 +208,151 @@ pub fn newton<O: Objective>(
     let diag_slots: Vec<usize> = (0..n)
         .map(|i| objective.pattern().slot(i, i).expect("diagonal in pattern"))
         .collect();
+    let mut dq = vec![0.0; n];
+    let mut hd = vec![0.0; n];
+    let mut r = vec![0.0; n];
     let mut report = NewtonReport::default();
     let mut state = state;
     let mut shift = 0.0f64;
-    for iteration in 0..=settings.max_iterations {
-        let t = std::time::Instant::now();
-        let value = objective
-            .derivatives(&state, &mut grad, &mut hess)
-            .map_err(|e| NewtonError::Objective {
-                iteration,
-                source: Box::new(e),
-            })?;
-        report.assembly_s += t.elapsed().as_secs_f64();
-        report.value = value;
-        report.gradient = inf_norm(&grad);
-        if report.gradient <= settings.gradient_tolerance {
-            return Ok((state, report));
-        }
-        if iteration == settings.max_iterations {
-            break;
-        }
-        let t = std::time::Instant::now();
-        let scale = diag_slots
-            .iter()
-            .fold(0.0f64, |m, &k| m.max(hess[k].abs()))
-            .max(f64::MIN_POSITIVE);
-        // Factor H + shift * scale * I, raising the shift until it is positive definite; the
-        // shift relaxes again after a success.
-        shift = if shift > 0.0 { shift * 0.1 } else { 0.0 };
-        if shift < settings.initial_shift {
-            shift = 0.0;
-        }
-        shift = shift.max(settings.min_shift);
-        let mut tries = 0;
-        loop {
-            shifted.copy_from_slice(&hess);
-            if shift > 0.0 {
-                for &k in &diag_slots {
-                    shifted[k] += shift * scale;
-                }
+    let reuse = settings.reuse_factorization;
+    // Whether this call has a factorization the next iteration may use (modified Newton),
+    // whether it is of the unshifted Hessian, and whether the next iteration must refactor.
+    let mut have_factor = false;
+    let mut factor_exact = false;
+    let mut refactor = true;
+    let mut previous_gradient = f64::INFINITY;
+    let mut iteration = 0;
+    let mut value = 0.0;
+    let mut assembled = false;
+    loop {
+        if !assembled {
+            let t = std::time::Instant::now();
+            value = objective
+                .derivatives(&state, &mut grad, &mut hess)
+                .map_err(|e| NewtonError::Objective {
+                    iteration,
+                    source: Box::new(e),
+                })?;
+            report.assembly_s += t.elapsed().as_secs_f64();
+            report.value = value;
+            report.gradient = inf_norm(&grad);
+            if report.gradient <= settings.gradient_tolerance {
+                return Ok((state, report));
             }
-            report.factorizations += 1;
-            let tf = std::time::Instant::now();
-            let outcome = ldlt.factorize(&shifted);
-            report.factorize_s += tf.elapsed().as_secs_f64();
-            let inertia = match outcome {
-                Ok(i) => i,
-                Err(SolveError::ZeroPivot(_)) => Inertia {
-                    positive: 0,
-                    negative: 0,
-                    zero: n,
-                },
-                Err(source) => return Err(NewtonError::Factorization { iteration, source }),
-            };
-            if inertia.is_positive_definite() {
+            if iteration == settings.max_iterations {
                 break;
             }
-            tries += 1;
-            if !settings.allow_shift || tries > 30 {
-                return Err(NewtonError::Indefinite { iteration, inertia });
+            if report.gradient > settings.reuse_contraction * previous_gradient {
+                refactor = true;
             }
-            shift = if shift == 0.0 {
-                settings.initial_shift
-            } else {
-                shift * 10.0
-            };
+            assembled = true;
+        }
+        let t = std::time::Instant::now();
+        let fresh = !reuse || refactor || !have_factor;
+        let mut tries = 0;
+        if fresh {
+            let scale = diag_slots
+                .iter()
+                .fold(0.0f64, |m, &k| m.max(hess[k].abs()))
+                .max(f64::MIN_POSITIVE);
+            // Factor H + shift * scale * I, raising the shift until it is positive definite;
+            // the shift relaxes again after a success.
+            shift = if shift > 0.0 { shift * 0.1 } else { 0.0 };
+            if shift < settings.initial_shift {
+                shift = 0.0;
+            }
+            shift = shift.max(settings.min_shift);
+            loop {
+                shifted.copy_from_slice(&hess);
+                if shift > 0.0 {
+                    for &k in &diag_slots {
+                        shifted[k] += shift * scale;
+                    }
+                }
+                report.factorizations += 1;
+                let tf = std::time::Instant::now();
+                let outcome = ldlt.factorize(&shifted);
+                report.factorize_s += tf.elapsed().as_secs_f64();
+                let inertia = match outcome {
+                    Ok(i) => i,
+                    Err(SolveError::ZeroPivot(_)) => Inertia {
+                        positive: 0,
+                        negative: 0,
+                        zero: n,
+                    },
+                    Err(source) => return Err(NewtonError::Factorization { iteration, source }),
+                };
+                if inertia.is_positive_definite() {
+                    break;
+                }
+                tries += 1;
+                if !settings.allow_shift || tries > 30 {
+                    return Err(NewtonError::Indefinite { iteration, inertia });
+                }
+                shift = if shift == 0.0 {
+                    settings.initial_shift
+                } else {
+                    shift * 10.0
+                };
+            }
+            have_factor = true;
+            factor_exact = shift == 0.0;
+            refactor = false;
         }
         // dq = -(H + w u u^T)^-1 g by Sherman-Morrison on the sparse factorization of the
-        // (possibly shifted) H, then iterative refinement against the unshifted H + w u u^T:
-        // H may be singular along mechanisms that only the rank-one term stiffens, where the
-        // shifted solve alone loses digits.
+        // (possibly shifted, possibly older) H, then iterative refinement against the current,
+        // unshifted H + w u u^T: H may be singular along mechanisms that only the rank-one
+        // term stiffens, where the shifted solve alone loses digits. The preconditioner is
+        // (H0 + w u u^T)^-1 with the current rank-one term and z = H0^-1 u.
         let rank_one = objective.rank_one().map(|(u, w)| (u.to_vec(), w));
-        let mut z = None;
-        if let Some((u, _)) = &rank_one {
-            let mut zz = u.clone();
-            let ts = std::time::Instant::now();
-            ldlt.solve_vec(&mut zz)
-                .map_err(|source| NewtonError::Factorization { iteration, source })?;
-            report.solve_s += ts.elapsed().as_secs_f64();
-            z = Some(zz);
-        }
         let mut solve_s = 0.0;
-        let mut apply_inverse = |r: &mut Vec<f64>| -> Result<(), SolveError> {
-            let ts = std::time::Instant::now();
-            ldlt.solve_vec(r)?;
-            solve_s += ts.elapsed().as_secs_f64();
-            if let (Some((u, w)), Some(z)) = (&rank_one, &z) {
-                let coef = w * dot(u, r) / (1.0 + w * dot(u, z));
-                for (d, zi) in r.iter_mut().zip(z) {
+        for (d, g) in dq.iter_mut().zip(&grad) {
+            *d = -g;
+        }
+        let sm = |v: &mut [f64], pre: &Option<(Vec<f64>, f64, Vec<f64>)>| {
+            if let Some((u, w, z)) = pre {
+                let coef = w * dot(u, v) / (1.0 + w * dot(u, z));
+                for (d, zi) in v.iter_mut().zip(z) {
                     *d -= coef * zi;
                 }
             }
-            Ok(())
         };
-        let mut dq: Vec<f64> = grad.iter().map(|g| -g).collect();
-        apply_inverse(&mut dq)
-            .map_err(|source| NewtonError::Factorization { iteration, source })?;
-        if shift > 0.0 || rank_one.is_some() {
+        let factorization_error = |source| NewtonError::Factorization { iteration, source };
+        // The current rank-one term (u, w) and z = H0^-1 u with the factorization in use.
+        let preconditioner = match &rank_one {
+            Some((u, w)) => {
+                // z = H0^-1 u and H0^-1 (-g) in one two-column solve.
+                let mut block = Vec::with_capacity(2 * n);
+                block.extend_from_slice(u);
+                block.extend_from_slice(&dq);
+                let ts = std::time::Instant::now();
+                ldlt.solve_in_place(faer::MatMut::from_column_major_slice_mut(&mut block, n, 2))
+                    .map_err(factorization_error)?;
+                solve_s += ts.elapsed().as_secs_f64();
+                dq.copy_from_slice(&block[n..]);
+                block.truncate(n);
+                let pre = Some((u.clone(), *w, block));
+                sm(&mut dq, &pre);
+                pre
+            }
+            None => {
+                let ts = std::time::Instant::now();
+                ldlt.solve_vec(&mut dq).map_err(factorization_error)?;
+                solve_s += ts.elapsed().as_secs_f64();
+                None
+            }
+        };
+        let refine = !fresh || !factor_exact || rank_one.is_some();
+        let steps = if fresh {
+            settings.refinement_steps
+        } else {
+            settings.reuse_refinement_steps
+        };
+        let mut refinements = 0;
+        if refine {
             let pattern = objective.pattern();
-            let mut hd = vec![0.0; n];
-            for _ in 0..settings.refinement_steps {
+            let gnorm = inf_norm(&grad);
+            for _ in 0..steps {
                 pattern.mul_vec(&hess, &dq, &mut hd);
                 if let Some((u, w)) = &rank_one {
                     let ud = w * dot(u, &dq);
@@ -279,18 +360,31 @@ pub fn newton<O: Objective>(
                         *h += ud * ui;
                     }
                 }
-                let mut r: Vec<f64> = grad.iter().zip(&hd).map(|(g, h)| -g - h).collect();
-                apply_inverse(&mut r)
-                    .map_err(|source| NewtonError::Factorization { iteration, source })?;
+                for ((ri, g), h) in r.iter_mut().zip(&grad).zip(&hd) {
+                    *ri = -g - h;
+                }
+                // Refine only as far as the step needs.
+                if inf_norm(&r) <= settings.refinement_tolerance * gnorm {
+                    break;
+                }
+                let ts = std::time::Instant::now();
+                ldlt.solve_vec(&mut r).map_err(factorization_error)?;
+                solve_s += ts.elapsed().as_secs_f64();
+                sm(&mut r, &preconditioner);
                 for (d, ri) in dq.iter_mut().zip(&r) {
                     *d += ri;
                 }
+                refinements += 1;
             }
         }
         report.solve_s += solve_s;
         report.linear_solve_s += t.elapsed().as_secs_f64();
         let slope = dot(&grad, &dq);
         if !(slope < 0.0) {
+            if !fresh {
+                refactor = true;
+                continue;
+            }
             return Err(NewtonError::LineSearch { iteration, slope });
         }
         let mut step = 1.0;
@@ -316,18 +410,32 @@ pub fn newton<O: Objective>(
                 break;
             }
             step *= 0.5;
+            if !fresh {
+                // A reused factorization's direction that needs backtracking: refactor.
+                break;
+            }
         }
         if debug_enabled() {
             eprintln!(
-                "newton it {iteration}: value {value:.6e} |g| {:.3e} shift {shift:.1e} tries {tries} step {step:.3e} slope {slope:.3e}",
+                "newton it {iteration}: value {value:.6e} |g| {:.3e} fresh {fresh} refinements {refinements} shift {shift:.1e} tries {tries} step {step:.3e} slope {slope:.3e}",
                 report.gradient
             );
         }
         match accepted {
             Some(s) => state = s,
+            None if !fresh => {
+                refactor = true;
+                continue;
+            }
             None => return Err(NewtonError::LineSearch { iteration, slope }),
         }
+        if reuse && step < 1.0 {
+            refactor = true;
+        }
+        previous_gradient = report.gradient;
         report.iterations += 1;
+        iteration += 1;
+        assembled = false;
     }
     Err(NewtonError::MaxIterations {
         iterations: report.iterations,
