@@ -7,7 +7,10 @@
 //! Wall and CPU seconds (`getrusage`, all threads) side by side; `uptime` before and after.
 //!
 //! Environment: `FOLDMAT_BENCH_QUICK=1` skips ~20k; `FOLDMAT_BENCH_STEPS` (default 3) fold
-//! steps are timed per case; `FOLDMAT_BENCH_BENDING=paper|midedge` runs one operator only.
+//! steps are timed per case; `FOLDMAT_BENCH_BENDING=paper|midedge` runs one operator only;
+//! `FOLDMAT_BENCH_REUSE`, `FOLDMAT_BENCH_PREDICTOR`, `FOLDMAT_BENCH_EXACT` (`0` or `1`) override
+//! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian` (to measure
+//! each lever).
 
 use std::time::Instant;
 
@@ -178,6 +181,16 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
     settings.fold.bending = bending;
     settings.fold.max_steps = steps;
     settings.homogenize.bending = bending;
+    let flag = |name: &str| std::env::var(name).ok().map(|v| v == "1");
+    if let Some(on) = flag("FOLDMAT_BENCH_REUSE") {
+        settings.fold.newton.reuse_factorization = on;
+    }
+    if let Some(on) = flag("FOLDMAT_BENCH_PREDICTOR") {
+        settings.fold.predictor = on;
+    }
+    if let Some(on) = flag("FOLDMAT_BENCH_EXACT") {
+        settings.fold.exact_penalty_hessian = on;
+    }
     let m = pipeline::mesh(pattern, &settings).unwrap();
     let mesh = m.mesh;
     // CPU seconds at the start and at each observed step (step 0 comes after the modes).

@@ -82,6 +82,13 @@ pub struct FoldSettings {
     pub max_step_halvings: usize,
     /// Refine the last step so the fold lands on the target magnitude (within 0.05 deg).
     pub land_on_target: bool,
+    /// Start each step's Newton iteration from the secant predictor
+    /// x_n + (s / s_prev) (x_n - x_{n-1}) instead of x_n (from the second step on).
+    pub predictor: bool,
+    /// Newton on the crease-mode step includes the penalty's curvature term w r Hess(Phi)
+    /// (exact Newton, quadratic convergence; indefinite parts are shifted away) instead of the
+    /// Gauss-Newton Hessian.
+    pub exact_penalty_hessian: bool,
 }
 
 impl Default for FoldSettings {
@@ -102,10 +109,14 @@ impl Default for FoldSettings {
                 gradient_tolerance: 1e-9,
                 max_iterations: 60,
                 min_shift: 1e-9,
+                reuse_factorization: true,
+                refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()
             },
             max_step_halvings: 6,
             land_on_target: true,
+            predictor: true,
+            exact_penalty_hessian: false,
         }
     }
 }
@@ -378,6 +389,8 @@ pub fn fold(
     };
     observer(&outcome.steps[0], &flat);
     let mut x = flat;
+    // The state before `x` and the step scale that led from it to `x` (for the predictor).
+    let mut previous: Option<(CellConfig, f64)> = None;
     // The baselines' target parameter (growing by s mrad per step).
     let mut target_t = 0.0;
     for step in 1..=s.max_steps {
@@ -388,14 +401,22 @@ pub fn fold(
         let mut newton_iterations = 0;
         let mut landing_tries = 0;
         let (x_new, penalty_energy, m_new, scale_used) = loop {
-            // One try of this step with step scale `scale`.
+            // One try of this step with step scale `scale`, from the predicted state.
+            let start = match &previous {
+                Some((xp, sp)) if s.predictor => {
+                    let p = x.extrapolate(xp, scale / sp);
+                    if p.is_finite() { p } else { x.clone() }
+                }
+                _ => x.clone(),
+            };
             let attempt = match s.method {
                 FoldMethod::CreaseMode => {
                     let phi_n = crease_functional(&system, &x, &c)
                         .map_err(|e| step_failed(step, 0, e.into(), &outcome))?;
                     let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
                     let mut obj = StepObjective::new(&mut system, &c, weight, target);
-                    newton(&mut obj, x.clone(), &mut ldlt, &newton_settings).map(|(xn, rep)| {
+                    obj.exact_penalty_hessian = s.exact_penalty_hessian;
+                    newton(&mut obj, start, &mut ldlt, &newton_settings).map(|(xn, rep)| {
                         let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN) - target;
                         (xn, rep, 0.5 * weight * r * r)
                     })
@@ -413,7 +434,7 @@ pub fn fold(
                     let mut obj = ShellObjective {
                         system: &mut system,
                     };
-                    let r = newton(&mut obj, x.clone(), &mut ldlt, &newton_settings);
+                    let r = newton(&mut obj, start, &mut ldlt, &newton_settings);
                     r.map(|(xn, rep)| {
                         let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
                         (xn, rep, crease)
@@ -479,7 +500,7 @@ pub fn fold(
             step_scale: scale_used,
             time_s: t_step.elapsed().as_secs_f64(),
         };
-        x = x_new;
+        previous = Some((std::mem::replace(&mut x, x_new), scale_used));
         outcome.steps.push(record);
         outcome.states.push(x.clone());
         if !observer(&record, &x) {

@@ -63,6 +63,33 @@ impl CellConfig {
         self.ta.cross(self.tb).length()
     }
 
+    /// The linear extrapolation `self + ratio (self - previous)` of two states of the same
+    /// mesh (a secant predictor; the gauge conditions are linear, so it keeps them). Mid-edge
+    /// unknowns are extrapolated when both states have them, else copied from `self`.
+    pub fn extrapolate(&self, previous: &CellConfig, ratio: f64) -> CellConfig {
+        let lerp = |a: DVec3, b: DVec3| a + ratio * (a - b);
+        let edges = if self.edges.len() == previous.edges.len() {
+            self.edges
+                .iter()
+                .zip(&previous.edges)
+                .map(|(a, b)| a + ratio * (a - b))
+                .collect()
+        } else {
+            self.edges.clone()
+        };
+        CellConfig {
+            positions: self
+                .positions
+                .iter()
+                .zip(&previous.positions)
+                .map(|(&a, &b)| lerp(a, b))
+                .collect(),
+            ta: lerp(self.ta, previous.ta),
+            tb: lerp(self.tb, previous.tb),
+            edges,
+        }
+    }
+
     /// True when every coordinate is finite.
     pub fn is_finite(&self) -> bool {
         self.positions.iter().all(|p| p.is_finite())
