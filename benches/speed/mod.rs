@@ -6,7 +6,8 @@
 //! (factorization, solves, assembly, other) and the crease-mode computation against a step.
 //! Wall and CPU seconds (`getrusage`, all threads) side by side; `uptime` before and after.
 //!
-//! Environment: `FOLDMAT_BENCH_QUICK=1` skips ~20k; `FOLDMAT_BENCH_STEPS` (default 3) fold
+//! Environment: `FOLDMAT_BENCH_QUICK=1` skips ~20k; `FOLDMAT_BENCH_SIZES=0,2` picks sizes (0:
+//! ~1k, 1: ~5k, 2: ~20k); `FOLDMAT_BENCH_STEPS` (default 3) fold
 //! steps are timed per case; `FOLDMAT_BENCH_BENDING=paper|midedge` runs one operator only;
 //! `FOLDMAT_BENCH_REUSE`, `FOLDMAT_BENCH_PREDICTOR`, `FOLDMAT_BENCH_EXACT` (`0` or `1`) override
 //! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian` (to measure
@@ -93,13 +94,17 @@ pub fn issue_table(homogenize: bool) {
         "## Issue 14 speed table: patterns/miura.toml, {steps} fold steps per case, wall / CPU s"
     );
     println!("load average before: {}", uptime());
-    let edges = if quick {
-        &MIURA_EDGES[..2]
-    } else {
-        &MIURA_EDGES[..]
-    };
+    let sizes: Option<Vec<usize>> = std::env::var("FOLDMAT_BENCH_SIZES")
+        .ok()
+        .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect());
+    let edges: Vec<f64> = MIURA_EDGES
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| sizes.as_ref().map_or(!quick || *i < 2, |s| s.contains(i)))
+        .map(|(_, e)| *e)
+        .collect();
     let mut rows = Vec::new();
-    for &edge in edges {
+    for &edge in &edges {
         for bending in [BendingModel::Paper, BendingModel::Midedge] {
             if only.as_deref().is_some_and(|o| o != bending.name()) {
                 continue;

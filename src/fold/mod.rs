@@ -24,7 +24,7 @@ use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
 use crate::solve::{NewtonError, NewtonSettings, SparseLdlt, newton};
 pub use metrics::{StrainStats, folding_magnitude_deg};
-pub use modes::{CreaseMode, ModeError, crease_modes};
+pub use modes::{CreaseMode, ModeError, crease_modes, crease_modes_with};
 use objective::{StepObjective, crease_functional};
 
 /// How the fold is driven.
@@ -315,7 +315,13 @@ pub fn fold(
     let flat = CellConfig::flat(mesh);
     let free = ShellEnergy::free_creases_with(mesh, *material, s.bending)?;
     let mut free_system = ShellSystem::new(free, mesh, Gauge::Folding);
-    let modes = crease_modes(mesh, &mut free_system, &flat, s.mode_count)?;
+    if free_system.crease_edges().is_empty() {
+        return Err(ModeError::NoCreases.into());
+    }
+    // One symbolic factorization for the modes and (when the patterns agree, as they do for
+    // free creases) for every step.
+    let mut ldlt = SparseLdlt::new(free_system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    let modes = crease_modes_with(mesh, &mut free_system, &flat, s.mode_count, &mut ldlt)?;
     let mode = modes.get(s.mode).ok_or(FoldError::NoSuchMode {
         requested: s.mode,
         available: modes.len(),
@@ -343,7 +349,9 @@ pub fn fold(
     energy.projection = s.projection;
     let membrane_rest = energy.membrane_rest().to_vec();
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
-    let mut ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    if system.pattern().raw() != ldlt.pattern().raw() {
+        ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    }
     let edges = system.crease_edges().to_vec();
     let lengths: Vec<f64> = edges
         .iter()

@@ -9,7 +9,7 @@ use crate::shell::Order;
 use crate::shell::config::CellConfig;
 use crate::shell::dihedral;
 use crate::shell::energy::ShellSystem;
-use crate::solve::{EigenError, EigenSettings, SparseLdlt, smallest_eigenpairs};
+use crate::solve::{EigenError, EigenSettings, SolveError, SparseLdlt, smallest_eigenpairs_with};
 
 /// Lumped (diagonal) mass in the reduced unknowns of a system: each vertex carries a third of
 /// the area of its triangles divided by the cell area (so the sheet has unit mass), each of the
@@ -139,6 +139,7 @@ pub fn crease_moment_forces(
 /// when the shifted matrix does not factor as positive definite.
 fn shifted_response(
     system: &ShellSystem,
+    ldlt: &mut SparseLdlt,
     hess: &[f64],
     mass: &[f64],
     sigma: f64,
@@ -149,7 +150,6 @@ fn shifted_response(
     for (i, m) in mass.iter().enumerate() {
         shifted[pattern.slot(i, i)?] -= sigma * m;
     }
-    let mut ldlt = SparseLdlt::new(pattern.clone()).ok()?;
     if !ldlt.factorize(&shifted).ok()?.is_positive_definite() {
         return None;
     }
@@ -187,6 +187,9 @@ pub enum ModeError {
     /// The eigensolver failed.
     #[error("crease-mode eigensolver: {0}")]
     Eigen(#[from] EigenError),
+    /// The symbolic factorization of the system failed.
+    #[error("crease-mode factorization: {0}")]
+    Symbolic(#[from] SolveError),
     /// No mode moves the creases.
     #[error("none of the {0} smallest modes moves the creases")]
     NoCreaseMotion(usize),
@@ -203,17 +206,29 @@ pub fn crease_modes(
     if system.crease_edges().is_empty() {
         return Err(ModeError::NoCreases);
     }
+    let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
+    crease_modes_with(mesh, system, config, count, &mut ldlt)
+}
+
+/// As [`crease_modes`], with the symbolic factorization `ldlt` of `system.pattern()` (built
+/// once, e.g. shared with the fold steps); it is left holding a numeric factorization.
+pub fn crease_modes_with(
+    mesh: &PeriodicMesh,
+    system: &mut ShellSystem,
+    config: &CellConfig,
+    count: usize,
+    ldlt: &mut SparseLdlt,
+) -> Result<Vec<CreaseMode>, ModeError> {
+    if system.crease_edges().is_empty() {
+        return Err(ModeError::NoCreases);
+    }
     let n = system.dofs().len();
     let mut grad = vec![0.0; n];
     let mut hess = vec![0.0; system.pattern().nnz()];
     system.evaluate(config, Order::Hessian, &mut grad, Some(&mut hess))?;
     let mass = lumped_mass(mesh, system);
-    let pairs = smallest_eigenpairs(
-        system.pattern(),
-        &hess,
-        &mass,
-        &EigenSettings::with_count(count.min(n)),
-    )?;
+    let pairs =
+        smallest_eigenpairs_with(ldlt, &hess, &mass, &EigenSettings::with_count(count.min(n)))?;
     let edges: Vec<_> = system
         .crease_edges()
         .iter()
@@ -292,7 +307,8 @@ pub fn crease_modes(
     }
     let moments: Vec<f64> = lengths.iter().zip(&signs).map(|(l, s)| l * s).collect();
     let forces = crease_moment_forces(system, config, &moments)?;
-    if let Some((v, quotient)) = shifted_response(system, &hess, &mass, pairs.shift, &forces) {
+    if let Some((v, quotient)) = shifted_response(system, ldlt, &hess, &mass, pairs.shift, &forces)
+    {
         let c = crease_rates(system, config, &v)?;
         candidates.push(Candidate {
             eigen_index: 0,

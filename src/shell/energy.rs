@@ -572,8 +572,13 @@ pub struct ShellSystem {
     /// The crease-angle functional Phi = sum_e w_e theta_e over crease edges (folding).
     crease_plan: ScatterPlan<4>,
     crease_edges: Vec<u32>,
-    pattern: GlobalPattern,
+    /// The Hessian pattern and gather lists, built on first use (a gradient-only use, such as
+    /// checking that a state is already in equilibrium, never builds them).
+    pattern: std::sync::OnceLock<GlobalPattern>,
+    /// Triplet buffer of the Hessian (allocated on the first Hessian evaluation).
     triplets: Vec<f64>,
+    /// Number of triplets of all plans.
+    triplet_count: usize,
 }
 
 /// A request to evaluate the crease-angle functional Phi(x) = sum_e w_e theta_e(x) over the crease
@@ -618,19 +623,7 @@ impl ShellSystem {
         let stencils = mesh.hinge_stencils(|e| e.crease.is_some());
         let crease_edges = stencils.iter().map(|h| h.edge).collect();
         let crease_plan = ScatterPlan::new(stencils.iter().map(|h| h.corners).collect(), &dofs, t3);
-        let mut entries = plan_entries(&[
-            &membrane_plan,
-            &bending_plan,
-            &midedge_plan,
-            &hinge_plan,
-            &midedge_hinge_plan,
-            &crease_plan,
-        ]);
-        // Every unknown gets a diagonal entry, so the pattern is square even where an unknown
-        // is untouched (its zero pivot is then reported, not hidden).
-        entries.extend((0..dofs.len() as u32).map(|d| (d, d)));
-        let pattern = GlobalPattern::new(dofs.len(), &entries);
-        let triplets = vec![0.0; pattern.triplets()];
+        let triplet_count = t3 + crease_plan.triplet_count();
         Self {
             energy,
             dofs,
@@ -641,9 +634,30 @@ impl ShellSystem {
             midedge_hinge_plan,
             crease_plan,
             crease_edges,
-            pattern,
-            triplets,
+            pattern: std::sync::OnceLock::new(),
+            triplets: Vec::new(),
+            triplet_count,
         }
+    }
+
+    /// The fixed pattern and gather lists, built on first use.
+    fn global_pattern(&self) -> &GlobalPattern {
+        self.pattern.get_or_init(|| {
+            let mut entries = plan_entries(&[
+                &self.membrane_plan,
+                &self.bending_plan,
+                &self.midedge_plan,
+                &self.hinge_plan,
+                &self.midedge_hinge_plan,
+                &self.crease_plan,
+            ]);
+            // Every unknown gets a diagonal entry, so the pattern is square even where an
+            // unknown is untouched (its zero pivot is then reported, not hidden).
+            entries.extend((0..self.dofs.len() as u32).map(|d| (d, d)));
+            let pattern = GlobalPattern::new(self.dofs.len(), &entries);
+            debug_assert_eq!(pattern.triplets(), self.triplet_count + self.dofs.len());
+            pattern
+        })
     }
 
     /// Mesh edges of the crease functional, in weight order.
@@ -676,9 +690,9 @@ impl ShellSystem {
         &self.dofs
     }
 
-    /// The fixed lower-triangle Hessian pattern.
+    /// The fixed lower-triangle Hessian pattern (built on the first call).
     pub fn pattern(&self) -> &crate::solve::SymmetricPattern {
-        &self.pattern.pattern
+        &self.global_pattern().pattern
     }
 
     /// Energy, and on request the reduced gradient (`grad`, length = number of unknowns) and
@@ -710,6 +724,12 @@ impl ShellSystem {
         } else {
             order
         };
+        if order == Order::Hessian {
+            let total = self.global_pattern().triplets();
+            if self.triplets.len() != total {
+                self.triplets = vec![0.0; total];
+            }
+        }
         let e = &self.energy;
         let (m, p) = (&e.material, e.projection);
         let trip = &mut self.triplets;
@@ -797,7 +817,8 @@ impl ShellSystem {
             }
         };
         if let Some(h) = hessian {
-            self.pattern.gather(trip, h);
+            let pattern = self.pattern.get().expect("built for the Hessian above");
+            pattern.gather(trip, h);
         }
         Ok((
             EnergySplit {

@@ -227,6 +227,21 @@ pub fn smallest_eigenpairs(
     mass: &[f64],
     settings: &EigenSettings,
 ) -> Result<EigenPairs, EigenError> {
+    let mut ldlt = SparseLdlt::new(pattern.clone())
+        .map_err(|e| EigenError::BadInput(format!("symbolic analysis failed: {e}")))?;
+    smallest_eigenpairs_with(&mut ldlt, h_values, mass, settings)
+}
+
+/// As [`smallest_eigenpairs`], on the pattern and symbolic factorization of `ldlt` (reused:
+/// no symbolic analysis here). `ldlt` is left holding the last numeric factorization made
+/// (of `H - sigma M`, or of a Sturm-check shift).
+pub fn smallest_eigenpairs_with(
+    ldlt: &mut SparseLdlt,
+    h_values: &[f64],
+    mass: &[f64],
+    settings: &EigenSettings,
+) -> Result<EigenPairs, EigenError> {
+    let pattern = &ldlt.pattern().clone();
     let n = pattern.dim();
     let k = settings.count;
     if h_values.len() != pattern.nnz() {
@@ -278,8 +293,6 @@ pub fn smallest_eigenpairs(
             }
         }
     }
-    let ldlt = SparseLdlt::new(pattern.clone())
-        .map_err(|e| EigenError::BadInput(format!("symbolic analysis failed: {e}")))?;
     let abs_values: Vec<f64> = h_values.iter().map(|v| v.abs()).collect();
     let mut row_sums = vec![0.0; n];
     pattern.mul_vec(&abs_values, &vec![1.0; n], &mut row_sums);
@@ -381,7 +394,7 @@ struct ShiftInvert<'a> {
     mass_max: f64,
     /// Some unknowns carry no mass.
     massless: bool,
-    ldlt: SparseLdlt,
+    ldlt: &'a mut SparseLdlt,
     shifted: Vec<f64>,
     applications: usize,
     factorizations: usize,

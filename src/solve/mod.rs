@@ -6,7 +6,10 @@ pub mod ldlt;
 pub mod newton;
 pub mod ordering;
 
-pub use eigen::{EigenError, EigenPairs, EigenSettings, SturmCheck, smallest_eigenpairs};
+pub use eigen::{
+    EigenError, EigenPairs, EigenSettings, SturmCheck, smallest_eigenpairs,
+    smallest_eigenpairs_with,
+};
 pub use ldlt::{Inertia, SparseLdlt, SymmetricPattern};
 pub use newton::{NewtonError, NewtonReport, NewtonSettings, Objective, newton};
 pub use ordering::{OrderingError, OrderingMethod};

@@ -15,4 +15,5 @@ mod library;
 mod log;
 mod pipeline_road;
 mod robustness;
+mod same_results;
 mod symmetry_laws;
