@@ -23,7 +23,7 @@ use crate::shell::objective::energy_scale;
 use crate::solve::{Inertia, NewtonError, NewtonReport, NewtonSettings, SolveError, SparseLdlt};
 use crate::stiffness::PlateStiffness;
 pub use macro_fields::macro_displacement;
-pub use relax::relax;
+pub use relax::{relax, relax_with};
 
 /// Settings of [`homogenize`]; every field has a default (serde `default`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
@@ -121,6 +121,8 @@ impl Default for HomogenizeSettings {
             bending: BendingModel::Midedge,
             relax: NewtonSettings {
                 gradient_tolerance: 1e-10,
+                reuse_factorization: true,
+                refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()
             },
             skip_relaxation: false,
@@ -283,8 +285,19 @@ pub fn homogenize(
     state: &CellConfig,
     settings: &HomogenizeSettings,
 ) -> Result<Homogenized, HomogenizeError> {
-    let once = |reset, stress_limit| {
-        homogenize_with_reset(mesh, material, state, settings, reset, stress_limit)
+    // Symbolic factorizations of the relaxation and fluctuation systems, shared by the
+    // attempts (their patterns depend on the mesh and the operator, not on the reset).
+    let mut cache = (None, None);
+    let mut once = |reset, stress_limit| {
+        homogenize_with_reset(
+            mesh,
+            material,
+            state,
+            settings,
+            reset,
+            stress_limit,
+            &mut cache,
+        )
     };
     let done = |attempt| match attempt {
         Attempt::Done(h) => Ok(*h),
@@ -336,6 +349,7 @@ fn homogenize_with_reset(
     settings: &HomogenizeSettings,
     reset: PlasticReset,
     stress_limit: Option<f64>,
+    cache: &mut (Option<SparseLdlt>, Option<SparseLdlt>),
 ) -> Result<Attempt, HomogenizeError> {
     let full_reset = reset == PlasticReset::Full;
     let t_total = Instant::now();
@@ -382,7 +396,7 @@ fn homogenize_with_reset(
     let (relaxed, relaxation, energy) = if settings.skip_relaxation {
         (config.clone(), NewtonReport::default(), energy)
     } else {
-        relax(mesh, energy, config.clone(), &settings.relax)?
+        relax_with(mesh, energy, config.clone(), &settings.relax, &mut cache.0)?
     };
     timings.relax = t.elapsed().as_secs_f64();
     let relaxation_max_displacement = relaxed
@@ -406,7 +420,7 @@ fn homogenize_with_reset(
         return Ok(Attempt::Stressed(residual_energy));
     }
     let t = Instant::now();
-    let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
+    let ldlt = relax::reusable(&mut cache.1, system.pattern())?;
     timings.symbolic = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let inertia = match ldlt.factorize(&hess) {

@@ -6,7 +6,9 @@ use crate::shell::config::CellConfig;
 use crate::shell::dofs::Gauge;
 use crate::shell::energy::{ShellEnergy, ShellSystem};
 use crate::shell::objective::{ShellObjective, force_scale};
-use crate::solve::{NewtonError, NewtonReport, NewtonSettings, SparseLdlt, newton};
+use crate::solve::{
+    NewtonError, NewtonReport, NewtonSettings, SolveError, SparseLdlt, SymmetricPattern, newton,
+};
 
 /// Minimizes the energy from `config` over vertex positions and tiling vectors; the settings'
 /// gradient tolerance is relative to [`force_scale`]. Returns the equilibrium, the Newton
@@ -17,9 +19,22 @@ pub fn relax(
     config: CellConfig,
     settings: &NewtonSettings,
 ) -> Result<(CellConfig, NewtonReport, ShellEnergy), NewtonError> {
+    relax_with(mesh, energy, config, settings, &mut None)
+}
+
+/// As [`relax`], with a symbolic factorization of the relaxation system kept in `ldlt` across
+/// calls on the same mesh (built here on first need; reused when its pattern matches).
+pub fn relax_with(
+    mesh: &PeriodicMesh,
+    energy: ShellEnergy,
+    config: CellConfig,
+    settings: &NewtonSettings,
+    ldlt: &mut Option<SparseLdlt>,
+) -> Result<(CellConfig, NewtonReport, ShellEnergy), NewtonError> {
     let scale = force_scale(mesh, &energy.material);
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
-    // Already in equilibrium (e.g. a flat sheet): skip the symbolic factorization.
+    // Already in equilibrium (e.g. a flat sheet): skip the Hessian pattern and the symbolic
+    // factorization (a gradient evaluation builds neither).
     let mut grad = vec![0.0; system.dofs().len()];
     let e = system
         .evaluate(&config, Order::Gradient, &mut grad, None)
@@ -36,11 +51,10 @@ pub fn relax(
         };
         return Ok((config, report, system.into_energy()));
     }
-    let mut ldlt =
-        SparseLdlt::new(system.pattern().clone()).map_err(|source| NewtonError::Factorization {
-            iteration: 0,
-            source,
-        })?;
+    let ldlt = reusable(ldlt, system.pattern()).map_err(|source| NewtonError::Factorization {
+        iteration: 0,
+        source,
+    })?;
     let mut objective = ShellObjective {
         system: &mut system,
     };
@@ -48,6 +62,20 @@ pub fn relax(
         gradient_tolerance: settings.gradient_tolerance * scale,
         ..*settings
     };
-    let (state, report) = newton(&mut objective, config, &mut ldlt, &settings)?;
+    let (state, report) = newton(&mut objective, config, ldlt, &settings)?;
     Ok((state, report, system.into_energy()))
+}
+
+/// The factorization in `slot` when it was built for `pattern`, else a new one put there.
+pub fn reusable<'a>(
+    slot: &'a mut Option<SparseLdlt>,
+    pattern: &SymmetricPattern,
+) -> Result<&'a mut SparseLdlt, SolveError> {
+    if slot
+        .as_ref()
+        .is_some_and(|l| l.pattern().raw() == pattern.raw())
+    {
+        return Ok(slot.as_mut().expect("checked above"));
+    }
+    Ok(slot.insert(SparseLdlt::new(pattern.clone())?))
 }

@@ -79,7 +79,7 @@ fn default_reuse_contraction() -> f64 {
 }
 
 fn default_reuse_refinement_steps() -> usize {
-    6
+    2
 }
 
 impl Default for NewtonSettings {
