@@ -11,7 +11,7 @@
 //! steps are timed per case; `FOLDMAT_BENCH_BENDING=paper|midedge` runs one operator only;
 //! `FOLDMAT_BENCH_REUSE`, `FOLDMAT_BENCH_PREDICTOR`, `FOLDMAT_BENCH_EXACT` (`0` or `1`) override
 //! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian` (to measure
-//! each lever).
+//! each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`.
 
 use std::time::Instant;
 
@@ -69,6 +69,9 @@ struct Row {
     solves: f64,
     assembly: f64,
     modes: WallCpu,
+    /// Stage timings of the folded-state homogenization and whether it fell back to the full
+    /// reset.
+    homogenize_split: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
 }
 
 fn uptime() -> String {
@@ -139,6 +142,32 @@ pub fn issue_table(homogenize: bool) {
             r.modes,
             r.modes.wall / r.step.wall,
         );
+    }
+    if !homogenize {
+        return;
+    }
+    println!("\n### Homogenization of the folded state: stages (wall s)");
+    println!(
+        "| bending | vertices | total | reset | relax | assemble | symbolic | factorize | solves | integrate | fell back to full reset |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        if let Some((t, fallback)) = &r.homogenize_split {
+            println!(
+                "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
+                r.bending.name(),
+                r.vertices,
+                t.total,
+                t.reset,
+                t.relax,
+                t.assemble,
+                t.symbolic,
+                t.factorize,
+                t.solve,
+                t.integrate,
+                if *fallback { "yes" } else { "no" }
+            );
+        }
     }
 }
 
@@ -224,14 +253,17 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         .map(|s| s.newton_iterations as f64)
         .sum());
     let (unknowns, factor_nnz, floor) = floor(&mesh, pattern, bending, out.last_state());
+    let mut homogenize_split = None;
     let (homogenize_flat, homogenize_folded) = if homog {
         let h = |state: &CellConfig| {
             WallCpu::measure(|| {
                 pipeline::homogenize(&mesh, &pattern.material, state, &settings).unwrap()
             })
-            .1
         };
-        (h(&CellConfig::flat(&mesh)), h(out.last_state()))
+        let flat = h(&CellConfig::flat(&mesh)).1;
+        let (folded, t) = h(out.last_state());
+        homogenize_split = Some((folded.timings, folded.reset_fallback.is_some()));
+        (flat, t)
     } else {
         Default::default()
     };
@@ -251,6 +283,7 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         solves: per(out.solve_s),
         assembly: per(out.assembly_s),
         modes,
+        homogenize_split,
     }
 }
 
@@ -286,12 +319,34 @@ fn floor(
     }
     let mut ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
     let mut best = f64::INFINITY;
+    let mut best_par = (f64::INFINITY, f64::INFINITY);
+    let mut best_seq_cpu = f64::INFINITY;
+    let par = std::env::var_os("FOLDMAT_BENCH_PAR").is_some();
     for _ in 0..3 {
-        let t = Instant::now();
-        let _ = ldlt.factorize(&h);
-        let mut b = g.clone();
-        ldlt.solve_vec(&mut b).unwrap();
-        best = best.min(t.elapsed().as_secs_f64());
+        ldlt.set_parallelism(faer::Par::Seq);
+        let (_, t) = WallCpu::measure(|| {
+            let _ = ldlt.factorize(&h);
+            let mut b = g.clone();
+            ldlt.solve_vec(&mut b).unwrap();
+        });
+        best = best.min(t.wall);
+        best_seq_cpu = best_seq_cpu.min(t.cpu);
+        if par {
+            // The same with faer's parallel factorization and solves on 2 threads.
+            ldlt.set_parallelism(faer::Par::rayon(2));
+            let (_, t) = WallCpu::measure(|| {
+                let _ = ldlt.factorize(&h);
+                let mut b = g.clone();
+                ldlt.solve_vec(&mut b).unwrap();
+            });
+            best_par = (best_par.0.min(t.wall), best_par.1.min(t.cpu));
+        }
+    }
+    if par {
+        println!(
+            "floor (best of 3, wall / CPU s): Par::Seq {best:.3} / {best_seq_cpu:.3}, Par::rayon(2) {:.3} / {:.3}",
+            best_par.0, best_par.1
+        );
     }
     (n, ldlt.factor_nnz(), best)
 }

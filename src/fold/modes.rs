@@ -40,6 +40,20 @@ pub fn lumped_mass(mesh: &PeriodicMesh, system: &ShellSystem) -> Vec<f64> {
     m
 }
 
+/// Crease moments `L_e s_e` that follow the assignment (edge length times M/V sign), in
+/// `ShellSystem::crease_edges` order.
+fn assignment_moments(mesh: &PeriodicMesh, system: &ShellSystem) -> Vec<f64> {
+    system
+        .crease_edges()
+        .iter()
+        .map(|&e| {
+            let ed = mesh.edges[e as usize];
+            let l = (mesh.rest_corner(ed.ends[1]) - mesh.rest_corner(ed.ends[0])).length();
+            l * ed.crease.expect("crease edge").assignment.sign()
+        })
+        .collect()
+}
+
 /// One crease mode.
 #[derive(Clone, Debug, Serialize)]
 pub struct CreaseMode {
@@ -135,32 +149,14 @@ pub fn crease_moment_forces(
     Ok(forces)
 }
 
-/// The response `(H - sigma M)^{-1} f` and its Rayleigh quotient `v^T H v / v^T M v`; `None`
-/// when the shifted matrix does not factor as positive definite.
-fn shifted_response(
-    system: &ShellSystem,
-    ldlt: &mut SparseLdlt,
-    hess: &[f64],
-    mass: &[f64],
-    sigma: f64,
-    f: &[f64],
-) -> Option<(Vec<f64>, f64)> {
-    let pattern = system.pattern();
-    let mut shifted = hess.to_vec();
-    for (i, m) in mass.iter().enumerate() {
-        shifted[pattern.slot(i, i)?] -= sigma * m;
-    }
-    if !ldlt.factorize(&shifted).ok()?.is_positive_definite() {
-        return None;
-    }
-    let mut v = f.to_vec();
-    ldlt.solve_vec(&mut v).ok()?;
+/// The Rayleigh quotient `v^T H v / v^T M v` of a response `v` (`None` when not finite).
+fn rayleigh_quotient(system: &ShellSystem, hess: &[f64], mass: &[f64], v: &[f64]) -> Option<f64> {
     let mut hv = vec![0.0; v.len()];
-    pattern.mul_vec(hess, &v, &mut hv);
+    system.pattern().mul_vec(hess, v, &mut hv);
     let vhv: f64 = v.iter().zip(&hv).map(|(a, b)| a * b).sum();
     let vmv: f64 = v.iter().zip(mass).map(|(a, m)| a * a * m).sum();
     let q = vhv / vmv;
-    q.is_finite().then_some((v, q))
+    q.is_finite().then_some(q)
 }
 
 /// A crease-angle direction before orientation, scaling and ranking.
@@ -227,8 +223,19 @@ pub fn crease_modes_with(
     let mut hess = vec![0.0; system.pattern().nnz()];
     system.evaluate(config, Order::Hessian, &mut grad, Some(&mut hess))?;
     let mass = lumped_mass(mesh, system);
-    let pairs =
-        smallest_eigenpairs_with(ldlt, &hess, &mass, &EigenSettings::with_count(count.min(n)))?;
+    // The assignment response (H - sigma M)^-1 J^T L s is solved with the eigensolver's own
+    // factorization at its shift sigma.
+    let moments = assignment_moments(mesh, system);
+    let forces = crease_moment_forces(system, config, &moments)?;
+    let mut extra = [forces];
+    let pairs = smallest_eigenpairs_with(
+        ldlt,
+        &hess,
+        &mass,
+        &EigenSettings::with_count(count.min(n)),
+        &mut extra,
+    )?;
+    let [response] = extra;
     let edges: Vec<_> = system
         .crease_edges()
         .iter()
@@ -305,11 +312,8 @@ pub fn crease_modes_with(
             });
         }
     }
-    let moments: Vec<f64> = lengths.iter().zip(&signs).map(|(l, s)| l * s).collect();
-    let forces = crease_moment_forces(system, config, &moments)?;
-    if let Some((v, quotient)) = shifted_response(system, ldlt, &hess, &mass, pairs.shift, &forces)
-    {
-        let c = crease_rates(system, config, &v)?;
+    if let Some(quotient) = rayleigh_quotient(system, &hess, &mass, &response) {
+        let c = crease_rates(system, config, &response)?;
         candidates.push(Candidate {
             eigen_index: 0,
             eigenvalue: quotient,

@@ -229,17 +229,20 @@ pub fn smallest_eigenpairs(
 ) -> Result<EigenPairs, EigenError> {
     let mut ldlt = SparseLdlt::new(pattern.clone())
         .map_err(|e| EigenError::BadInput(format!("symbolic analysis failed: {e}")))?;
-    smallest_eigenpairs_with(&mut ldlt, h_values, mass, settings)
+    smallest_eigenpairs_with(&mut ldlt, h_values, mass, settings, &mut [])
 }
 
 /// As [`smallest_eigenpairs`], on the pattern and symbolic factorization of `ldlt` (reused:
-/// no symbolic analysis here). `ldlt` is left holding the last numeric factorization made
-/// (of `H - sigma M`, or of a Sturm-check shift).
+/// no symbolic analysis here). Each vector of `extra_rhs` is replaced by its solution
+/// `(H - sigma M)^-1 b` with the returned shift `sigma` (solved with the factorization the
+/// eigenpairs came from, before any Sturm-check factorization). `ldlt` is left holding the last
+/// numeric factorization made (of `H - sigma M`, or of a Sturm-check shift).
 pub fn smallest_eigenpairs_with(
     ldlt: &mut SparseLdlt,
     h_values: &[f64],
     mass: &[f64],
     settings: &EigenSettings,
+    extra_rhs: &mut [Vec<f64>],
 ) -> Result<EigenPairs, EigenError> {
     let pattern = &ldlt.pattern().clone();
     let n = pattern.dim();
@@ -311,7 +314,15 @@ pub fn smallest_eigenpairs_with(
         applications: 0,
         factorizations: 0,
         h_v: vec![0.0; n],
+        extra: extra_rhs.iter_mut().map(std::mem::take).collect(),
+        extra_solved: false,
     };
+    if let Some(b) = op.extra.iter().find(|b| b.len() != n) {
+        return Err(EigenError::BadInput(format!(
+            "extra right-hand side of length {} for dimension {n}",
+            b.len()
+        )));
+    }
 
     let ratio_scale = {
         let s: f64 = (0..n)
@@ -360,8 +371,11 @@ pub fn smallest_eigenpairs_with(
 
     let mut lanczos = Lanczos::new(n, settings, sigma);
     lanczos.massive = mass.iter().map(|m| *m > 0.0).collect();
-    let found = lanczos.run(&mut op)?;
-    let (first, sturm) = found;
+    let found = lanczos.run(&mut op);
+    for (slot, b) in extra_rhs.iter_mut().zip(std::mem::take(&mut op.extra)) {
+        *slot = b;
+    }
+    let (first, sturm) = found?;
     let mut pairs = EigenPairs {
         values: Vec::with_capacity(k),
         vectors: Vec::with_capacity(k),
@@ -399,9 +413,27 @@ struct ShiftInvert<'a> {
     applications: usize,
     factorizations: usize,
     h_v: Vec<f64>,
+    /// Extra right-hand sides, solved in place at the final shift (see
+    /// [`smallest_eigenpairs_with`]).
+    extra: Vec<Vec<f64>>,
+    extra_solved: bool,
 }
 
 impl ShiftInvert<'_> {
+    /// Solves the extra right-hand sides with the current factorization (of `H - sigma M`),
+    /// once.
+    fn solve_extra(&mut self) {
+        if self.extra_solved {
+            return;
+        }
+        for b in &mut self.extra {
+            self.ldlt
+                .solve_vec(b)
+                .expect("the factorization succeeded before any solve");
+        }
+        self.extra_solved = true;
+    }
+
     /// Factors `H - s M`.
     fn factor_at(&mut self, s: f64) -> Result<Inertia, SolveError> {
         self.shifted.copy_from_slice(self.h_values);
@@ -578,6 +610,9 @@ impl<'s> Lanczos<'s> {
         let mut sturm_rounds = 0;
         loop {
             if self.locked.len() >= self.target {
+                // The factorization is still that of the shift: solve the extra systems
+                // before a Sturm count replaces it.
+                op.solve_extra();
                 self.locked
                     .sort_by(|a, b| a.lambda.partial_cmp(&b.lambda).expect("finite"));
                 if self.locked.len() == self.n || !self.settings.sturm_check {
@@ -1270,6 +1305,35 @@ mod tests {
             Err(EigenError::Factorization { shifts, .. }) => assert_eq!(shifts.len(), 3),
             other => panic!("expected Factorization, got {:?}", other.map(|p| p.values)),
         }
+    }
+
+    #[test]
+    fn extra_right_hand_sides_are_solved_at_the_final_shift() {
+        let (p, h) = laplacian_2d(9, 7);
+        let n = p.dim();
+        let mass = random_mass(n, 11);
+        let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.61).cos()).collect();
+        let mut extra = [b.clone()];
+        let mut ldlt = SparseLdlt::new(p.clone()).unwrap();
+        let pairs = smallest_eigenpairs_with(
+            &mut ldlt,
+            &h,
+            &mass,
+            &EigenSettings::with_count(3),
+            &mut extra,
+        )
+        .unwrap();
+        assert!(
+            pairs.sturm.is_some(),
+            "the Sturm check refactored afterwards"
+        );
+        // (H - sigma M) x = b.
+        let mut hx = vec![0.0; n];
+        p.mul_vec(&h, &extra[0], &mut hx);
+        let err = (0..n)
+            .map(|i| (hx[i] - pairs.shift * mass[i] * extra[0][i] - b[i]).abs())
+            .fold(0.0f64, f64::max);
+        assert!(err < 1e-10, "residual {err:e}");
     }
 
     #[test]

@@ -164,6 +164,8 @@ pub struct SparseLdlt {
     l_values: Vec<f64>,
     buffer: MemBuffer,
     factored: bool,
+    /// Parallelism of the numeric factorization and the solves.
+    par: Par,
     /// Relative pivot threshold: |d_i| <= threshold * max|A_ii| counts as a zero pivot.
     pub zero_pivot_threshold: f64,
 }
@@ -215,10 +217,7 @@ impl SparseLdlt {
         let symbolic = factorize_symbolic_cholesky(pattern.symbolic(), Side::Lower, order, params)
             .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
         let par = Par::Seq;
-        let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(6, par),
-        ]);
+        let req = Self::scratch(&symbolic, par);
         let l_values = vec![0.0; symbolic.len_val()];
         Ok(Self {
             pattern,
@@ -226,6 +225,7 @@ impl SparseLdlt {
             l_values,
             buffer: MemBuffer::new(req),
             factored: false,
+            par,
             zero_pivot_threshold: 1e-13,
         })
     }
@@ -233,6 +233,24 @@ impl SparseLdlt {
     /// The pattern this factorization was built for.
     pub fn pattern(&self) -> &SymmetricPattern {
         &self.pattern
+    }
+
+    fn scratch(symbolic: &SymbolicCholesky<usize>, par: Par) -> StackReq {
+        StackReq::any_of(&[
+            symbolic.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(6, par),
+        ])
+    }
+
+    /// Sets the parallelism of the numeric factorizations and solves (`Par::Seq` by default:
+    /// on this project's 2-core machines `Par::rayon(2)` was measured no faster, see the fold
+    /// bench).
+    pub fn set_parallelism(&mut self, par: Par) {
+        self.par = par;
+        let req = Self::scratch(&self.symbolic, par);
+        if req.size_bytes() > self.buffer.len() {
+            self.buffer = MemBuffer::new(req);
+        }
     }
 
     /// True when the last numeric factorization succeeded (solves may use it).
@@ -261,7 +279,7 @@ impl SparseLdlt {
                 a,
                 Side::Lower,
                 LdltRegularization::default(),
-                Par::Seq,
+                self.par,
                 stack,
                 Default::default(),
             )
@@ -316,7 +334,7 @@ impl SparseLdlt {
         }
         let need = self
             .symbolic
-            .solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq);
+            .solve_in_place_scratch::<f64>(rhs.ncols(), self.par);
         if need.size_bytes() > self.buffer.len() {
             self.buffer = MemBuffer::new(need);
         }
@@ -324,7 +342,7 @@ impl SparseLdlt {
         LdltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(
             Conj::No,
             rhs,
-            Par::Seq,
+            self.par,
             stack,
         );
         Ok(())
