@@ -11,7 +11,9 @@
 //! steps are timed per case; `FOLDMAT_BENCH_BENDING=paper|midedge` runs one operator only;
 //! `FOLDMAT_BENCH_REUSE`, `FOLDMAT_BENCH_PREDICTOR`, `FOLDMAT_BENCH_EXACT` (`0` or `1`) override
 //! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian` (to measure
-//! each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`.
+//! each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`;
+//! `FOLDMAT_BENCH_TRAJECTORY=1` also folds each selected case's whole trajectory (default
+//! settings: to 60 deg) and prints its wall and CPU time, modes included.
 
 use std::time::Instant;
 
@@ -118,6 +120,9 @@ pub fn issue_table(homogenize: bool) {
         }
     }
     println!("load average after: {}", uptime());
+    if std::env::var_os("FOLDMAT_BENCH_TRAJECTORY").is_some() {
+        trajectories(&pattern, &edges, only.as_deref());
+    }
     println!("\n### Time split of a fold step (wall s per step)");
     println!(
         "| bending | vertices | step s | factorization s | solves s | assembly s | other s | factorizations/step | modes s (wall / CPU) | modes / step |"
@@ -349,4 +354,45 @@ fn floor(
         );
     }
     (n, ldlt.factor_nnz(), best)
+}
+
+/// Whole trajectories with the default fold settings (to 60 deg), one per selected case.
+fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
+    println!("\n### Whole trajectories (default fold settings), wall / CPU s");
+    println!(
+        "| bending | vertices | steps | reached deg | total s | modes s | mean step s | load before |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for &edge in edges {
+        for bending in [BendingModel::Paper, BendingModel::Midedge] {
+            if only.is_some_and(|o| o != bending.name()) {
+                continue;
+            }
+            let mut settings = RunSettings::default();
+            settings.mesh.edge_length = Some(edge);
+            settings.fold.bending = bending;
+            let mesh = pipeline::mesh(pattern, &settings).unwrap().mesh;
+            let load = uptime();
+            let mut first: Option<(f64, f64)> = None;
+            let t0 = Instant::now();
+            let c0 = process_cpu_seconds();
+            let (out, total) = WallCpu::measure(|| {
+                pipeline::fold(&mesh, &pattern.material, &settings, &mut |_, _| {
+                    first.get_or_insert((t0.elapsed().as_secs_f64(), process_cpu_seconds() - c0));
+                    true
+                })
+                .unwrap()
+            });
+            let (mw, mc) = first.unwrap();
+            let steps = out.steps.len() - 1;
+            println!(
+                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} | {:.3} / {:.3} | {load} |",
+                bending.name(),
+                mesh.vertex_count(),
+                out.last_step().fold_magnitude_deg,
+                (total.wall - mw) / steps as f64,
+                (total.cpu - mc) / steps as f64,
+            );
+        }
+    }
 }

@@ -34,7 +34,7 @@ impl SymmetricPattern {
     /// cost is linear in the entries plus a sort of each column's distinct rows.
     pub fn from_entries(n: usize, entries: &[(u32, u32)]) -> (Self, Vec<u32>) {
         let lower = |&(r, c): &(u32, u32)| if r >= c { (r, c) } else { (c, r) };
-        // Entries by column: bucket[bucket_ptr[c]..bucket_ptr[c + 1]] are their indices.
+        // Entries per column: column c's are bucket[bucket_ptr[c]..bucket_ptr[c + 1]].
         let mut bucket_ptr = vec![0usize; n + 1];
         for e in entries {
             bucket_ptr[lower(e).1 as usize + 1] += 1;
@@ -42,12 +42,13 @@ impl SymmetricPattern {
         for c in 0..n {
             bucket_ptr[c + 1] += bucket_ptr[c];
         }
+        // Each entry's row and index, bucketed by column.
         let mut fill = bucket_ptr.clone();
-        let mut bucket = vec![0u32; entries.len()];
+        let mut bucket = vec![(0u32, 0u32); entries.len()];
         for (k, e) in entries.iter().enumerate() {
-            let c = lower(e).1 as usize;
-            bucket[fill[c]] = k as u32;
-            fill[c] += 1;
+            let (r, c) = lower(e);
+            bucket[fill[c as usize]] = (r, k as u32);
+            fill[c as usize] += 1;
         }
         drop(fill);
         let mut col_ptr = Vec::with_capacity(n + 1);
@@ -61,8 +62,8 @@ impl SymmetricPattern {
         for c in 0..n {
             let bucket = &bucket[bucket_ptr[c]..bucket_ptr[c + 1]];
             rows.clear();
-            for &k in bucket {
-                let r = lower(&entries[k as usize]).0 as usize;
+            for &(r, _) in bucket {
+                let r = r as usize;
                 if marker[r] != c + 1 {
                     marker[r] = c + 1;
                     rows.push(r);
@@ -73,8 +74,8 @@ impl SymmetricPattern {
                 slot_of[r] = row_idx.len() as u32;
                 row_idx.push(r);
             }
-            for &k in bucket {
-                slots[k as usize] = slot_of[lower(&entries[k as usize]).0 as usize];
+            for &(r, k) in bucket {
+                slots[k as usize] = slot_of[r as usize];
             }
             col_ptr.push(row_idx.len());
         }
