@@ -67,6 +67,25 @@ pub fn parse_step_scale(t: &str) -> Result<f64, String> {
 pub fn parse_edge_length(t: &str) -> Result<f64, String> {
     number_in(t, 0.0, f64::MAX, " m")
 }
+/// `--crease-refinement`: in [1, 64].
+pub fn parse_crease_refinement(t: &str) -> Result<f64, String> {
+    closed_range(t, 1.0, foldmat::mesh::sizing::MAX_CREASE_REFINEMENT)
+}
+/// `--grading`: in [0.05, 2].
+pub fn parse_grading(t: &str) -> Result<f64, String> {
+    let (lo, hi) = foldmat::mesh::sizing::GRADING_RANGE;
+    closed_range(t, lo, hi)
+}
+fn closed_range(text: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number"))?;
+    if !(v.is_finite() && (lo..=hi).contains(&v)) {
+        return Err(format!("must be a number in [{lo}, {hi}], got {v}"));
+    }
+    Ok(v)
+}
 /// `--min-angle`: in [0, 34] degrees.
 pub fn parse_min_angle(t: &str) -> Result<f64, String> {
     number_in(t, -f64::MIN_POSITIVE, 34.0, " deg")
@@ -82,6 +101,15 @@ pub struct MeshArgs {
     /// Override the pattern's minimum triangle angle \[deg\].
     #[arg(long, value_name = "DEG", value_parser = parse_min_angle, allow_hyphen_values = true)]
     pub min_angle: Option<f64>,
+    /// Grade the mesh towards the creases: triangles there this many times smaller than the
+    /// edge length, growing away by --grading per unit distance (1 = uniform; overrides the
+    /// pattern's `crease_refinement`).
+    #[arg(long, value_name = "RATIO", value_parser = parse_crease_refinement)]
+    pub crease_refinement: Option<f64>,
+    /// Growth of the graded triangle size per unit distance from a crease (overrides the
+    /// pattern's `grading`).
+    #[arg(long, value_name = "SLOPE", value_parser = parse_grading)]
+    pub grading: Option<f64>,
     /// Most mesh vertices (checked before meshing, from the cell area and edge length, and
     /// before every factorization) [default: 200000; a homogenization of 200k vertices peaks
     /// at about 7 GB].
@@ -94,6 +122,8 @@ impl MeshArgs {
     pub fn fill(&self, s: &mut RunSettings) {
         s.mesh.edge_length = self.edge_length;
         s.mesh.min_angle_deg = self.min_angle;
+        s.mesh.crease_refinement = self.crease_refinement;
+        s.mesh.grading = self.grading;
         s.mesh.max_vertices = self.max_vertices;
     }
 }

@@ -310,6 +310,7 @@ pub fn mesh_settings(lattice: &Lattice) -> MeshSettings {
     MeshSettings {
         target_edge_length: ops::round_sig(h.min(narrow / 4.0), 2),
         min_angle_deg: MIN_ANGLE_DEG,
+        ..MeshSettings::default()
     }
 }
 

@@ -25,6 +25,7 @@ use spade::{
     AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
 };
 
+use super::sizing::{self, SizeField};
 use super::torus::EdgeKey;
 use super::{Corner, CreaseTag, MeshError, PeriodicMesh};
 use crate::pattern::geometry::{self, UV_SNAP};
@@ -368,9 +369,16 @@ fn drop_crowded_samples(
         .collect()
 }
 
-/// Sorted, merged parameters in (0, 1) along one pair of sides, with subdivision points at
-/// spacing `h` (side length `len`) between them; includes 0 and 1.
-fn side_params(mut feats: Vec<f64>, len: f64, h: f64, tol: f64) -> Vec<f64> {
+/// Sorted, merged parameters in (0, 1) along one pair of sides, with subdivision points
+/// spaced by the size field between them (`size(t)` at parameter `t`; side length `len`);
+/// includes 0 and 1.
+fn side_params(
+    mut feats: Vec<f64>,
+    len: f64,
+    tol: f64,
+    field: &SizeField,
+    size: impl Fn(f64) -> f64,
+) -> Vec<f64> {
     feats.retain(|&t| t > 0.0 && t < 1.0);
     feats.sort_by(f64::total_cmp);
     let mut merged: Vec<f64> = vec![0.0];
@@ -385,11 +393,22 @@ fn side_params(mut feats: Vec<f64>, len: f64, h: f64, tol: f64) -> Vec<f64> {
     merged.push(1.0);
     let mut out = vec![0.0];
     for w in merged.windows(2) {
-        let n = (((w[1] - w[0]) * len / h).ceil() as usize).max(1);
-        for k in 1..n {
-            out.push(w[0] + (w[1] - w[0]) * k as f64 / n as f64);
+        let piece = (w[1] - w[0]) * len;
+        if field.is_graded() {
+            let ts = SizeField::subdivide(
+                piece,
+                |t| size(w[0] + (w[1] - w[0]) * t),
+                field.near() / 4.0,
+            );
+            out.extend(ts[1..].iter().map(|t| w[0] + (w[1] - w[0]) * t));
+            *out.last_mut().unwrap() = w[1];
+        } else {
+            let n = ((piece / field.far()).ceil() as usize).max(1);
+            for k in 1..n {
+                out.push(w[0] + (w[1] - w[0]) * k as f64 / n as f64);
+            }
+            out.push(w[1]);
         }
-        out.push(w[1]);
     }
     out
 }
@@ -425,8 +444,15 @@ const VERTICES_PER_AREA: f64 = 1.75;
 /// oversized requests before any meshing.
 pub fn estimate_vertices(pattern: &Pattern) -> usize {
     let h = pattern.mesh.target_edge_length;
+    let m = &pattern.mesh;
     let n = VERTICES_PER_AREA * pattern.lattice.signed_area().abs() / (h * h)
-        + pattern.total_crease_length() / h;
+        + pattern.total_crease_length() / h
+        + sizing::extra_vertices(
+            pattern.total_crease_length(),
+            h,
+            m.crease_refinement,
+            m.grading,
+        );
     // `as` saturates for huge (and maps NaN to 0).
     n.ceil() as usize
 }
@@ -463,15 +489,16 @@ pub fn mesh_pattern_within(
     }
     let lat = pattern.lattice;
     let h = pattern.mesh.target_edge_length;
+    // Spacing along the creases: h, or h / crease_refinement on a graded mesh.
+    let hc = h / pattern.mesh.crease_refinement.max(1.0);
     let tol = crate::pattern::REL_TOL * pattern.cell_scale();
-    let (len_a, len_b) = (lat.a.length(), lat.b.length());
 
     // 1. Wrapped crease pieces.
     let mut nodes = Nodes::new(&lat, tol);
     let mut segs = Vec::new();
     let mut sample_uv = Vec::new();
     for (ci, c) in pattern.creases.iter().enumerate() {
-        let (pts, dev) = geometry::sample_curve_within(&c.curve, h, BEZIER_MAX_DEVIATION * h);
+        let (pts, dev) = geometry::sample_curve_within(&c.curve, hc, BEZIER_MAX_DEVIATION * hc);
         if matches!(c.curve, CreaseCurve::CubicBezier { .. }) {
             for x in &pts[1..pts.len() - 1] {
                 let uv = geometry::reduce_uv(lat.to_lattice(*x));
@@ -498,6 +525,15 @@ pub fn mesh_pattern_within(
     // 2. Crossings and T-junctions, then drop curve samples crowding a feature point.
     let segs = split_at_intersections(&mut nodes, &segs)?;
     let segs = drop_crowded_samples(&nodes, segs, &samples);
+    let field = SizeField::graded(
+        lat,
+        h,
+        pattern.mesh.crease_refinement,
+        pattern.mesh.grading,
+        segs.iter()
+            .map(|s| [nodes.xy(s.a), nodes.xy(s.b)])
+            .collect(),
+    );
 
     // 3. Matched boundary parameters, crease chains between nodes.
     let on = |x: f64| x == 0.0 || x == 1.0;
@@ -517,9 +553,25 @@ pub fn mesh_pattern_within(
             feat_v_sides.push(uv.x);
         }
     }
+    // Matched sides follow the field; it is periodic, so a point and its partner on the
+    // opposite side ask for the same spacing.
+    let fref = &field;
+    let side_size = |at: fn(f64) -> DVec2| move |t: f64| fref.at(lat.from_lattice(at(t)));
     let mut geo = Geometry {
-        pv: side_params(feat_u_sides, len_b, h, tol),
-        pu: side_params(feat_v_sides, len_a, h, tol),
+        pv: side_params(
+            feat_u_sides,
+            lat.b.length(),
+            tol,
+            &field,
+            side_size(|t| DVec2::new(0.0, t)),
+        ),
+        pu: side_params(
+            feat_v_sides,
+            lat.a.length(),
+            tol,
+            &field,
+            side_size(|t| DVec2::new(t, 0.0)),
+        ),
         chains: Vec::new(),
         boundary_creases: Vec::new(),
     };
@@ -528,7 +580,7 @@ pub fn mesh_pattern_within(
     // junction have similar lengths.
     let piece_len = |s: &Seg| {
         let len = (nodes.xy(s.b) - nodes.xy(s.a)).length();
-        len / (len / h).ceil().max(1.0)
+        len / (len / hc).ceil().max(1.0)
     };
     let mut junction: Vec<(usize, f64)> = vec![(0, f64::INFINITY); nodes.uv.len()];
     for s in &segs {
@@ -553,7 +605,7 @@ pub fn mesh_pattern_within(
                 .push((if ua.y == 0.0 { 2 } else { 3 }, ua.x, ub.x, tag));
         } else {
             let len = (lat.from_lattice(ub) - lat.from_lattice(ua)).length();
-            let uv = graded(len, h, local(s.a), local(s.b))
+            let uv = graded(len, hc, local(s.a), local(s.b))
                 .into_iter()
                 .map(|t| ua + (ub - ua) * t)
                 .collect();
@@ -568,14 +620,35 @@ pub fn mesh_pattern_within(
     // 4-5. Triangulate and refine; split constraint edges next to bad triangles and repeat.
     let threshold = pattern.mesh.min_angle_deg - SPLIT_SLACK_DEG;
     let mut round = 0;
+    // Interior points of a graded mesh: centroids of triangles larger than the field asks.
+    let mut extra: Vec<DVec2> = Vec::new();
+    let mut size_rounds = 0;
     loop {
-        let built = build(pattern, &nodes.uv, &used, &geo, max_vertices)?;
+        let built = build(pattern, &nodes.uv, &used, &geo, &extra, max_vertices)?;
+        let oversized = if field.is_graded() && size_rounds < MAX_SIZE_ROUNDS {
+            oversized_centroids(&built.result.0, &field)
+        } else {
+            Vec::new()
+        };
         if std::env::var_os("FOLDMAT_MESH_DEBUG").is_some() {
             eprintln!(
-                "round {round}: min angle {:.2} deg, {} splits",
+                "round {round}/{size_rounds}: {} vertices, min angle {:.2} deg, {} splits, {} oversized",
+                built.result.1.vertices,
                 built.min_angle,
-                built.splits.len()
+                built.splits.len(),
+                oversized.len()
             );
+            if let Some(w) = &built.worst {
+                eprintln!(
+                    "  worst {:.2} deg at {:?} ({:?})",
+                    w.angle_deg, w.at, w.features
+                );
+            }
+        }
+        if !oversized.is_empty() {
+            extra.extend(oversized);
+            size_rounds += 1;
+            continue;
         }
         if built.splits.is_empty() || round >= MAX_SPLIT_ROUNDS || built.min_angle >= threshold {
             let asked = pattern.mesh.min_angle_deg;
@@ -667,6 +740,45 @@ fn graded(len: f64, h: f64, la: Option<f64>, lb: Option<f64>) -> Vec<f64> {
     t
 }
 
+/// At most this many rounds of inserting points where a graded mesh is coarser than its field
+/// (each re-triangulates the cell; each round splits every oversized triangle in three, and
+/// about `2 log_3 (crease_refinement)` + 2 rounds suffice).
+const MAX_SIZE_ROUNDS: usize = 24;
+
+/// Centroids (lattice coordinates in the cell) of the triangles whose size (the edge of the
+/// equilateral triangle of the same area) exceeds the field at their centroid.
+///
+/// Centroids closer than [`CONSTRAINT_CLEARANCE`] times the local size to a crease or to the
+/// cell boundary are left out: those triangles are sized by the constraint's own spacing, and
+/// a point that close would encroach the constraint edge, which refinement may not split
+/// (the boundary must stay matched), leaving a sliver.
+fn oversized_centroids(mesh: &PeriodicMesh, field: &SizeField) -> Vec<DVec2> {
+    let lat = mesh.lattice;
+    let area = lat.signed_area().abs();
+    // Distances between opposite sides: the cell's two heights.
+    let (height_u, height_v) = (area / lat.b.length(), area / lat.a.length());
+    (0..mesh.triangles.len())
+        .filter_map(|t| {
+            let p = mesh.triangles[t].map(|c| mesh.rest_corner(c));
+            let tri_area = 0.5 * (p[1] - p[0]).perp_dot(p[2] - p[0]);
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            let s = field.at(c);
+            if sizing::equilateral_size(tri_area) <= s {
+                return None;
+            }
+            let uv = lat.to_lattice(c);
+            let uv = uv - uv.floor();
+            let to_boundary =
+                (uv.x.min(1.0 - uv.x) * height_u).min(uv.y.min(1.0 - uv.y) * height_v);
+            let clear = CONSTRAINT_CLEARANCE * s;
+            (to_boundary > clear && field.crease_distance(c) > clear).then_some(uv)
+        })
+        .collect()
+}
+
+/// See [`oversized_centroids`].
+const CONSTRAINT_CLEARANCE: f64 = 0.5;
+
 /// Slack \[deg\] below the requested minimum angle that is accepted without splitting
 /// constraint edges further.
 const SPLIT_SLACK_DEG: f64 = 1.0;
@@ -734,6 +846,7 @@ fn build(
     node_uv: &[DVec2],
     used: &[bool],
     geo: &Geometry,
+    extra: &[DVec2],
     max_vertices: usize,
 ) -> Result<Built, MeshingError> {
     let lat = pattern.lattice;
@@ -829,9 +942,24 @@ fn build(
             prev = next;
         }
     }
+    for &uv in extra {
+        let m = masters;
+        masters += 1;
+        point(&mut pts, uv, Corner::new(m, [0, 0]));
+    }
     for (side, ids) in side_ids.iter().enumerate() {
         for (k, w) in ids.windows(2).enumerate() {
             origins.insert((w[0].min(w[1]), w[0].max(w[1])), Origin::Side(side / 2, k));
+        }
+    }
+
+    // Constraint edges at each point (for the graded mesh's splits).
+    let graded = pattern.mesh.is_graded();
+    let mut incident: HashMap<usize, Vec<Origin>> = HashMap::new();
+    if graded {
+        for (&(a, b), &o) in &origins {
+            incident.entry(a).or_default().push(o);
+            incident.entry(b).or_default().push(o);
         }
     }
 
@@ -1027,12 +1155,26 @@ fn build(
             }
         }
         if angle(kmin) < threshold && !input_angle {
+            let before = splits.len();
             for k in 0..3 {
                 if angle(k) <= std::f64::consts::FRAC_PI_2 {
                     continue;
                 }
                 if let Some(o) = is_constraint((k + 1) % 3, (k + 2) % 3) {
                     splits.push(o);
+                }
+            }
+            // On a graded mesh a bad triangle can sit next to a constraint whose edges are
+            // too long for the sizes around it (its circumcentre encroaches an edge that is
+            // not its own, and refinement may not split constraints): split the constraint
+            // edges at its constrained corners.
+            if graded && splits.len() == before {
+                for v in vs {
+                    if let Some(&pi) = handle_point.get(&v.fix().index())
+                        && let Some(os) = incident.get(&pi)
+                    {
+                        splits.extend(os.iter().copied());
+                    }
                 }
             }
         }

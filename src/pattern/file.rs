@@ -319,6 +319,16 @@ pub(crate) fn write_toml(p: &Pattern) -> String {
         "min_angle_deg = {} # [deg]\n",
         num(p.mesh.min_angle_deg)
     ));
+    if p.mesh.is_graded() {
+        o.push_str(&format!(
+            "crease_refinement = {} # h / (size at the creases)\n",
+            num(p.mesh.crease_refinement)
+        ));
+        o.push_str(&format!(
+            "grading = {} # growth of the size per distance from a crease\n",
+            num(p.mesh.grading)
+        ));
+    }
     for c in &p.creases {
         o.push_str("\n[[crease]]\n");
         if let Some(id) = &c.id {

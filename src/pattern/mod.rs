@@ -102,6 +102,31 @@ pub struct MeshSettings {
     pub target_edge_length: f64,
     /// Minimum triangle angle \[deg\] the refinement aims for (at most about 33).
     pub min_angle_deg: f64,
+    /// Crease grading: triangles at a crease are this many times smaller than
+    /// `target_edge_length` (1 = a uniform mesh). The target size grows away from the creases
+    /// as `h(d) = min(h, h / crease_refinement + grading * d)`, `d` the distance to the nearest
+    /// crease; see [`crate::mesh::sizing`]. A ratio, not a length, so that refining the mesh
+    /// (a smaller `target_edge_length`) refines the whole graded family alike.
+    #[serde(default = "default_crease_refinement")]
+    pub crease_refinement: f64,
+    /// Growth of the target size per unit distance from a crease (the slope of `h(d)`).
+    #[serde(default = "default_grading")]
+    pub grading: f64,
+}
+
+fn default_crease_refinement() -> f64 {
+    1.0
+}
+
+fn default_grading() -> f64 {
+    crate::mesh::sizing::DEFAULT_GRADING
+}
+
+impl MeshSettings {
+    /// Whether the mesh is graded towards the creases.
+    pub fn is_graded(&self) -> bool {
+        self.crease_refinement > 1.0
+    }
 }
 
 impl Default for MeshSettings {
@@ -109,6 +134,8 @@ impl Default for MeshSettings {
         Self {
             target_edge_length: 1e-3,
             min_angle_deg: 25.0,
+            crease_refinement: default_crease_refinement(),
+            grading: default_grading(),
         }
     }
 }

@@ -203,6 +203,33 @@ impl Pattern {
                 message: format!("min_angle_deg must lie in [0, 34] degrees, got {ang}"),
             });
         }
+        let (r, g) = (self.mesh.crease_refinement, self.mesh.grading);
+        if !(1.0..=crate::mesh::sizing::MAX_CREASE_REFINEMENT).contains(&r) {
+            return Err(PatternError::MeshSettings {
+                file: file_s(),
+                message: format!(
+                    "crease_refinement must lie in [1, {}] (1 = uniform mesh), got {r}",
+                    crate::mesh::sizing::MAX_CREASE_REFINEMENT
+                ),
+            });
+        }
+        let (glo, ghi) = crate::mesh::sizing::GRADING_RANGE;
+        if !(glo..=ghi).contains(&g) {
+            return Err(PatternError::MeshSettings {
+                file: file_s(),
+                message: format!("grading must lie in [{glo}, {ghi}], got {g}"),
+            });
+        }
+        if h / r < MIN_EDGE_TO_CELL * scale {
+            return Err(PatternError::MeshSettings {
+                file: file_s(),
+                message: format!(
+                    "the crease edge length target_edge_length / crease_refinement = {:e} m is below {MIN_EDGE_TO_CELL:e} of the cell size ({:e} m)",
+                    h / r,
+                    MIN_EDGE_TO_CELL * scale
+                ),
+            });
+        }
         self.check_extent(file)?;
         let tol = REL_TOL * scale;
         let mut polylines = Vec::with_capacity(self.creases.len());

@@ -19,6 +19,10 @@ pub struct MeshOverrides {
     pub edge_length: Option<f64>,
     /// Minimum triangle angle \[deg\] instead of the pattern's `min_angle_deg`.
     pub min_angle_deg: Option<f64>,
+    /// Crease grading ratio instead of the pattern's `crease_refinement` (1 = uniform).
+    pub crease_refinement: Option<f64>,
+    /// Growth of the graded size per distance instead of the pattern's `grading`.
+    pub grading: Option<f64>,
     /// Vertex budget of meshing and of every factorization (patterns and cell states alike);
     /// `None`: [`crate::mesh::DEFAULT_MAX_VERTICES`].
     pub max_vertices: Option<usize>,
@@ -34,6 +38,12 @@ impl MeshOverrides {
         if let Some(a) = self.min_angle_deg {
             p.mesh.min_angle_deg = a;
         }
+        if let Some(r) = self.crease_refinement {
+            p.mesh.crease_refinement = r;
+        }
+        if let Some(g) = self.grading {
+            p.mesh.grading = g;
+        }
         p
     }
 
@@ -46,7 +56,10 @@ impl MeshOverrides {
     /// Whether the pattern's mesh settings are left as they are (no edge length or minimum
     /// angle override; the vertex budget applies to cell states too).
     pub fn is_empty(&self) -> bool {
-        self.edge_length.is_none() && self.min_angle_deg.is_none()
+        self.edge_length.is_none()
+            && self.min_angle_deg.is_none()
+            && self.crease_refinement.is_none()
+            && self.grading.is_none()
     }
 }
 

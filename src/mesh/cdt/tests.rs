@@ -172,6 +172,7 @@ fn sheared(creases: Vec<Crease>) -> Pattern {
         mesh: MeshSettings {
             target_edge_length: 1e-3,
             min_angle_deg: 25.0,
+            ..MeshSettings::default()
         },
     }
 }
@@ -387,4 +388,97 @@ fn bezier_crossing_a_straight_crease() {
     let d = crease_degrees(&mesh);
     assert_eq!(d.iter().filter(|&&k| k == 4).count(), 1);
     assert!(d.iter().all(|&k| k == 0 || k == 2 || k == 4));
+}
+
+/// Crease edges of a graded mesh have about the crease size h / r, every triangle away from
+/// the constraints is no larger than the field asks, the far field keeps the uniform size,
+/// and the mesh passes every check of a uniform one (matched boundary, crease coverage).
+#[test]
+fn graded_mesh_follows_its_size_field() {
+    for (name, r) in [("miura", 4.0), ("curved-pleat", 3.0)] {
+        let mut p = shipped(name);
+        p.mesh.target_edge_length *= 2.0;
+        let uniform = mesh_pattern(&p).unwrap().1;
+        p.mesh.crease_refinement = r;
+        let (mesh, q) = check(&p);
+        let h = p.mesh.target_edge_length;
+        let (mut crease_sum, mut crease_n) = (0.0, 0);
+        for e in mesh.edges.iter().filter(|e| e.crease.is_some()) {
+            crease_sum += (mesh.rest_corner(e.ends[1]) - mesh.rest_corner(e.ends[0])).length();
+            crease_n += 1;
+        }
+        let mean = crease_sum / crease_n as f64;
+        assert!(
+            mean > 0.6 * h / r && mean < 1.1 * h / r,
+            "{name}: mean crease edge {mean:e} vs h/r {:e}",
+            h / r
+        );
+        // The field, rebuilt from the crease edges.
+        let segs = mesh
+            .edges
+            .iter()
+            .filter(|e| e.crease.is_some())
+            .map(|e| {
+                let (a, b) = (mesh.rest_corner(e.ends[0]), mesh.rest_corner(e.ends[1]));
+                let uv = mesh.lattice.to_lattice(a);
+                let shift = mesh.lattice.from_lattice(uv.floor());
+                [a - shift, b - shift]
+            })
+            .collect();
+        let field = SizeField::graded(mesh.lattice, h, r, p.mesh.grading, segs);
+        let mut over = 0;
+        for t in 0..mesh.triangles.len() {
+            let c = mesh.triangles[t].map(|c| mesh.rest_corner(c));
+            let centroid = (c[0] + c[1] + c[2]) / 3.0;
+            let size = sizing::equilateral_size(mesh.rest_area(t));
+            let s = field.at(centroid);
+            assert!(
+                size <= 1.0001 * h,
+                "{name}: triangle {t} of size {size:e} > h"
+            );
+            if size > 1.3 * s {
+                over += 1;
+            }
+        }
+        let frac = over as f64 / mesh.triangles.len() as f64;
+        assert!(frac < 0.05, "{name}: {over} triangles over 1.3 x the field");
+        assert!(
+            q.min_angle_deg >= p.mesh.min_angle_deg - 3.0,
+            "{name}: {q:?}"
+        );
+        assert!(q.vertices > uniform.vertices, "{name}");
+        // The budget estimate is an upper estimate, within a factor 2.
+        let est = estimate_vertices(&p);
+        assert!(
+            est as f64 >= 0.9 * q.vertices as f64 && est < 2 * q.vertices,
+            "{name}: estimate {est} for {} vertices",
+            q.vertices
+        );
+    }
+}
+
+/// `crease_refinement = 1` is the uniform mesher, vertex for vertex (the shipped Miura at
+/// 1 mm has 587 vertices, as in every study before grading existed).
+#[test]
+fn ungraded_mesh_is_unchanged() {
+    let p = shipped("miura");
+    assert!(!p.mesh.is_graded());
+    assert_eq!(mesh_pattern(&p).unwrap().1.vertices, 587);
+}
+
+#[test]
+fn bad_grading_settings_are_refused_with_their_name() {
+    for (r, g, what) in [
+        (0.5, 0.3, "crease_refinement"),
+        (f64::NAN, 0.3, "crease_refinement"),
+        (100.0, 0.3, "crease_refinement"),
+        (4.0, 0.0, "grading"),
+        (4.0, f64::INFINITY, "grading"),
+    ] {
+        let mut p = shipped("miura");
+        p.mesh.crease_refinement = r;
+        p.mesh.grading = g;
+        let e = mesh_pattern(&p).unwrap_err().to_string();
+        assert!(e.contains(what), "{r} {g}: {e}");
+    }
 }
