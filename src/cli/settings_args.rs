@@ -110,6 +110,10 @@ pub struct MeshArgs {
     /// pattern's `grading`).
     #[arg(long, value_name = "SLOPE", value_parser = parse_grading)]
     pub grading: Option<f64>,
+    /// On a graded mesh, refine further at crease vertices (junctions, crease ends): this
+    /// many times smaller than at the creases (overrides the pattern's `vertex_refinement`).
+    #[arg(long, value_name = "RATIO", value_parser = parse_crease_refinement)]
+    pub vertex_refinement: Option<f64>,
     /// Most mesh vertices (checked before meshing, from the cell area and edge length, and
     /// before every factorization) [default: 200000; a homogenization of 200k vertices peaks
     /// at about 7 GB].
@@ -124,6 +128,7 @@ impl MeshArgs {
         s.mesh.min_angle_deg = self.min_angle;
         s.mesh.crease_refinement = self.crease_refinement;
         s.mesh.grading = self.grading;
+        s.mesh.vertex_refinement = self.vertex_refinement;
         s.mesh.max_vertices = self.max_vertices;
     }
 }

@@ -398,7 +398,7 @@ fn side_params(
             let ts = SizeField::subdivide(
                 piece,
                 |t| size(w[0] + (w[1] - w[0]) * t),
-                field.near() / 4.0,
+                field.smallest() / 4.0,
             );
             out.extend(ts[1..].iter().map(|t| w[0] + (w[1] - w[0]) * t));
             *out.last_mut().unwrap() = w[1];
@@ -525,6 +525,18 @@ pub fn mesh_pattern_within(
     // 2. Crossings and T-junctions, then drop curve samples crowding a feature point.
     let segs = split_at_intersections(&mut nodes, &segs)?;
     let segs = drop_crowded_samples(&nodes, segs, &samples);
+    // Crease vertices for the size field: junctions of three or more pieces, and crease ends
+    // inside the cell (a boundary crossing is two nodes of one piece each).
+    let mut degree = vec![0usize; nodes.uv.len()];
+    for s in &segs {
+        degree[s.a] += 1;
+        degree[s.b] += 1;
+    }
+    let inside = |uv: DVec2| uv.x > 0.0 && uv.x < 1.0 && uv.y > 0.0 && uv.y < 1.0;
+    let crease_vertices = (0..nodes.uv.len())
+        .filter(|&n| degree[n] >= 3 || (degree[n] == 1 && inside(nodes.uv[n])))
+        .map(|n| nodes.xy(n))
+        .collect();
     let field = SizeField::graded(
         lat,
         h,
@@ -533,7 +545,8 @@ pub fn mesh_pattern_within(
         segs.iter()
             .map(|s| [nodes.xy(s.a), nodes.xy(s.b)])
             .collect(),
-    );
+    )
+    .with_vertices(crease_vertices, pattern.mesh.vertex_refinement);
 
     // 3. Matched boundary parameters, crease chains between nodes.
     let on = |x: f64| x == 0.0 || x == 1.0;
@@ -605,10 +618,13 @@ pub fn mesh_pattern_within(
                 .push((if ua.y == 0.0 { 2 } else { 3 }, ua.x, ub.x, tag));
         } else {
             let len = (lat.from_lattice(ub) - lat.from_lattice(ua)).length();
-            let uv = graded(len, hc, local(s.a), local(s.b))
-                .into_iter()
-                .map(|t| ua + (ub - ua) * t)
-                .collect();
+            let ts = if field.is_graded() {
+                let at = |t: f64| field.at(lat.from_lattice(ua + (ub - ua) * t));
+                SizeField::subdivide(len, at, field.smallest() / 4.0)
+            } else {
+                graded(len, hc, local(s.a), local(s.b))
+            };
+            let uv = ts.into_iter().map(|t| ua + (ub - ua) * t).collect();
             geo.chains.push(Chain {
                 ends: [s.a, s.b],
                 uv,

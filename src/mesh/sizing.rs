@@ -50,6 +50,10 @@ pub struct SizeField {
     /// Crease pieces inside the cell, physical coordinates.
     segments: Vec<[DVec2; 2]>,
     grid: SegmentGrid,
+    /// Crease vertices (junctions, crease ends) inside the cell, physical coordinates.
+    vertices: Vec<DVec2>,
+    /// Size at a crease vertex `h_v = h_c / vertex_refinement` \[m\].
+    vertex_size: f64,
 }
 
 /// Buckets of a square grid over the cell's bounding box, each listing the (segment, lattice
@@ -73,6 +77,8 @@ impl SizeField {
             grading: DEFAULT_GRADING,
             segments: Vec::new(),
             grid: SegmentGrid::default(),
+            vertices: Vec::new(),
+            vertex_size: h,
         }
     }
 
@@ -130,7 +136,27 @@ impl SizeField {
             grading,
             segments,
             grid,
+            vertices: Vec::new(),
+            vertex_size: near,
         }
+    }
+
+    /// Adds point sources at the crease vertices: `s = min(.., h_v + g |x - v|)` with
+    /// `h_v = h_c / refinement` (no change for `refinement <= 1` or a uniform field). A
+    /// point source costs few vertices (the rings around it grow geometrically: about
+    /// `2 pi / g^2 ln(h_c / h_v)` per vertex), and it resolves the corner fields of the facets
+    /// meeting there.
+    pub fn with_vertices(mut self, vertices: Vec<DVec2>, refinement: f64) -> Self {
+        if self.is_graded() && refinement > 1.0 {
+            self.vertices = vertices;
+            self.vertex_size = self.near / refinement;
+        }
+        self
+    }
+
+    /// The smallest size the field asks anywhere (`h_v`, `h_c` or `h`).
+    pub fn smallest(&self) -> f64 {
+        self.vertex_size.min(self.near).min(self.far)
     }
 
     /// Whether the field varies (a graded mesh).
@@ -150,7 +176,27 @@ impl SizeField {
 
     /// The target size at `x` (physical coordinates, any periodic image).
     pub fn at(&self, x: DVec2) -> f64 {
-        (self.near + self.grading * self.crease_distance(x)).min(self.far)
+        let s = (self.near + self.grading * self.crease_distance(x)).min(self.far);
+        if self.vertices.is_empty() {
+            return s;
+        }
+        s.min(self.vertex_size + self.grading * self.vertex_distance(x))
+    }
+
+    /// Distance from `x` to the nearest crease vertex on the torus (infinite without any).
+    fn vertex_distance(&self, x: DVec2) -> f64 {
+        let uv = self.lattice.to_lattice(x);
+        let x = self.lattice.from_lattice(uv - uv.floor());
+        let mut d2 = f64::INFINITY;
+        for v in &self.vertices {
+            for i in -1..=1 {
+                for j in -1..=1 {
+                    let t = self.lattice.a * i as f64 + self.lattice.b * j as f64;
+                    d2 = d2.min((*v + t - x).length_squared());
+                }
+            }
+        }
+        d2.sqrt()
     }
 
     /// Distance from `x` to the nearest crease on the torus, up to the grading band
@@ -256,6 +302,23 @@ mod tests {
         let (l, r) = (f.at(DVec2::new(0.98, 0.7)), f.at(DVec2::new(-0.02, 0.7)));
         assert!((l - (0.025 + 0.5 * 0.04)).abs() < 1e-12, "{l}");
         assert_eq!(l, r);
+    }
+
+    #[test]
+    fn vertex_sources_refine_around_crease_vertices_only() {
+        let seg = vec![[DVec2::new(0.5, 0.0), DVec2::new(0.5, 1.0)]];
+        let v = vec![DVec2::new(0.5, 0.5)];
+        let f = SizeField::graded(square(), 0.1, 4.0, 0.5, seg).with_vertices(v, 5.0);
+        assert!((f.smallest() - 0.005).abs() < 1e-15);
+        assert!((f.at(DVec2::new(0.5, 0.5)) - 0.005).abs() < 1e-15);
+        // 0.01 from the vertex along the crease: min(0.025, 0.005 + 0.5 * 0.01).
+        assert!((f.at(DVec2::new(0.5, 0.51)) - 0.01).abs() < 1e-12);
+        // Far along the crease the crease size rules; across the boundary the image counts.
+        assert!((f.at(DVec2::new(0.5, 0.1)) - 0.025).abs() < 1e-12);
+        assert!((f.at(DVec2::new(0.5, -0.49)) - 0.01).abs() < 1e-12);
+        // No vertex sources on a uniform field.
+        let u = SizeField::uniform(square(), 0.1).with_vertices(vec![DVec2::ZERO], 5.0);
+        assert_eq!(u.at(DVec2::ZERO), 0.1);
     }
 
     #[test]

@@ -328,6 +328,12 @@ pub(crate) fn write_toml(p: &Pattern) -> String {
             "grading = {} # growth of the size per distance from a crease\n",
             num(p.mesh.grading)
         ));
+        if p.mesh.vertex_refinement > 1.0 {
+            o.push_str(&format!(
+                "vertex_refinement = {} # (size at creases) / (size at crease vertices)\n",
+                num(p.mesh.vertex_refinement)
+            ));
+        }
     }
     for c in &p.creases {
         o.push_str("\n[[crease]]\n");

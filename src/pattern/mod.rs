@@ -112,6 +112,11 @@ pub struct MeshSettings {
     /// Growth of the target size per unit distance from a crease (the slope of `h(d)`).
     #[serde(default = "default_grading")]
     pub grading: f64,
+    /// Further refinement at crease vertices (junctions and crease ends): triangles there this
+    /// many times smaller than at the creases, growing away with the same `grading`
+    /// (1 = none; only on a graded mesh).
+    #[serde(default = "default_crease_refinement")]
+    pub vertex_refinement: f64,
 }
 
 fn default_crease_refinement() -> f64 {
@@ -136,6 +141,7 @@ impl Default for MeshSettings {
             min_angle_deg: 25.0,
             crease_refinement: default_crease_refinement(),
             grading: default_grading(),
+            vertex_refinement: default_crease_refinement(),
         }
     }
 }

@@ -213,6 +213,16 @@ impl Pattern {
                 ),
             });
         }
+        let rv = self.mesh.vertex_refinement;
+        if !(1.0..=crate::mesh::sizing::MAX_CREASE_REFINEMENT).contains(&rv) {
+            return Err(PatternError::MeshSettings {
+                file: file_s(),
+                message: format!(
+                    "vertex_refinement must lie in [1, {}] (1 = none), got {rv}",
+                    crate::mesh::sizing::MAX_CREASE_REFINEMENT
+                ),
+            });
+        }
         let (glo, ghi) = crate::mesh::sizing::GRADING_RANGE;
         if !(glo..=ghi).contains(&g) {
             return Err(PatternError::MeshSettings {

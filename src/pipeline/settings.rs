@@ -23,6 +23,8 @@ pub struct MeshOverrides {
     pub crease_refinement: Option<f64>,
     /// Growth of the graded size per distance instead of the pattern's `grading`.
     pub grading: Option<f64>,
+    /// Crease-vertex refinement instead of the pattern's `vertex_refinement`.
+    pub vertex_refinement: Option<f64>,
     /// Vertex budget of meshing and of every factorization (patterns and cell states alike);
     /// `None`: [`crate::mesh::DEFAULT_MAX_VERTICES`].
     pub max_vertices: Option<usize>,
@@ -44,6 +46,9 @@ impl MeshOverrides {
         if let Some(g) = self.grading {
             p.mesh.grading = g;
         }
+        if let Some(v) = self.vertex_refinement {
+            p.mesh.vertex_refinement = v;
+        }
         p
     }
 
@@ -60,6 +65,7 @@ impl MeshOverrides {
             && self.min_angle_deg.is_none()
             && self.crease_refinement.is_none()
             && self.grading.is_none()
+            && self.vertex_refinement.is_none()
     }
 }
 

@@ -395,11 +395,12 @@ fn bezier_crossing_a_straight_crease() {
 /// and the mesh passes every check of a uniform one (matched boundary, crease coverage).
 #[test]
 fn graded_mesh_follows_its_size_field() {
-    for (name, r) in [("miura", 4.0), ("curved-pleat", 3.0)] {
+    for (name, r, rv) in [("miura", 4.0, 4.0), ("curved-pleat", 3.0, 1.0)] {
         let mut p = shipped(name);
         p.mesh.target_edge_length *= 2.0;
         let uniform = mesh_pattern(&p).unwrap().1;
         p.mesh.crease_refinement = r;
+        p.mesh.vertex_refinement = rv;
         let (mesh, q) = check(&p);
         let h = p.mesh.target_edge_length;
         let (mut crease_sum, mut crease_n) = (0.0, 0);
@@ -425,7 +426,21 @@ fn graded_mesh_follows_its_size_field() {
                 [a - shift, b - shift]
             })
             .collect();
-        let field = SizeField::graded(mesh.lattice, h, r, p.mesh.grading, segs);
+        // Crease vertices: mesh vertices with three or more crease edges.
+        let mut crease_degree = vec![0; mesh.vertex_count()];
+        for e in mesh.edges.iter().filter(|e| e.crease.is_some()) {
+            crease_degree[e.ends[0].vertex as usize] += 1;
+            crease_degree[e.ends[1].vertex as usize] += 1;
+        }
+        let vertices = (0..mesh.vertex_count())
+            .filter(|&v| crease_degree[v] >= 3)
+            .map(|v| mesh.rest_positions[v])
+            .collect::<Vec<_>>();
+        if rv > 1.0 {
+            assert!(!vertices.is_empty(), "{name}");
+        }
+        let field =
+            SizeField::graded(mesh.lattice, h, r, p.mesh.grading, segs).with_vertices(vertices, rv);
         let mut over = 0;
         for t in 0..mesh.triangles.len() {
             let c = mesh.triangles[t].map(|c| mesh.rest_corner(c));
