@@ -8,7 +8,7 @@ use foldmat::pipeline::RunSettings;
 
 use super::input::load_cell;
 use super::report::{Accuracy, stiffness_json, stiffness_text};
-use foldmat::pipeline::estimate::{Cell, edge_length, estimate_error};
+use foldmat::pipeline::estimate::{Cell, Resolution, edge_length, estimate_error};
 
 pub fn run(input: &Path, settings: &RunSettings, as_json: bool) -> anyhow::Result<()> {
     let loaded = load_cell(input, settings)?;
@@ -29,7 +29,10 @@ pub fn run(input: &Path, settings: &RunSettings, as_json: bool) -> anyhow::Resul
                 estimate_error(
                     p,
                     settings,
-                    (edge_length(p, settings), loaded.quality.vertices),
+                    (
+                        edge_length(p, settings),
+                        Resolution::of(&loaded.quality, settings.mesh.apply(p).mesh.is_graded()),
+                    ),
                     &h.stiffness,
                     Cell::Flat,
                 )

@@ -220,6 +220,8 @@ pub struct Level {
     pub edge_length: f64,
     /// Mesh vertices.
     pub vertices: usize,
+    /// What the error estimate measures the mesh's refinement by.
+    pub resolution: super::estimate::Resolution,
     /// Unknowns of the fluctuation system homogenization solves.
     pub unknowns: usize,
     /// Folding magnitude reached \[deg\].
@@ -323,6 +325,10 @@ pub fn study(
         levels.push(Level {
             edge_length: h,
             vertices: meshed.quality.vertices,
+            resolution: super::estimate::Resolution::of(
+                &meshed.quality,
+                meshed.pattern.mesh.is_graded(),
+            ),
             unknowns: h_result.fluctuation_unknowns,
             fold_magnitude_deg: folded.last_step().fold_magnitude_deg,
             fold: fold_t,
@@ -356,8 +362,8 @@ pub fn study(
     for i in 1..n {
         let (c, f) = (&levels[i - 1], &levels[i]);
         let e = super::estimate::estimate_between(
-            (&f.stiffness, f.vertices, f.edge_length),
-            (&c.stiffness, c.vertices, c.edge_length, c.fold),
+            (&f.stiffness, f.resolution, f.edge_length),
+            (&c.stiffness, c.resolution, c.edge_length, c.fold),
             settings.accuracy.assumed_order,
         );
         levels[i].estimated_error = Some(e.relative.k);

@@ -10,10 +10,12 @@
 //! ```
 //!
 //! measured per block as in [`super::convergence::BlockErrors`]. The ratio r is the mesh's
-//! effective one, sqrt(V_h / V_rh) from the two vertex counts (h ~ V^(-1/2) on a 2-D cell),
-//! not the ratio of target edge lengths: on coarse meshes the crease sampling keeps vertices
-//! that the target does not remove, and an estimate with the nominal ratio would call two
-//! nearly equal meshes converged. The order is not measured per
+//! effective one ([`Resolution`]), not the ratio of target edge lengths: on a uniform mesh
+//! sqrt(V_h / V_rh) from the two vertex counts (h ~ V^(-1/2) on a 2-D cell; on coarse meshes
+//! the crease sampling keeps vertices that the target does not remove, and an estimate with
+//! the nominal ratio would call two nearly equal meshes converged); on a crease-graded mesh,
+//! whose error is set by the sizes at the creases and crease vertices, the ratio of crease
+//! edge counts (h_c ~ 1 / crease edges). The order is not measured per
 //! run (that would take a third mesh): [`AccuracySettings::assumed_order`] is a lower bound of
 //! the orders that `foldmat converge` measures, which makes the estimate err on the safe (high)
 //! side when the real order is higher. It is only as good as the mesh pair is asymptotic: when
@@ -81,6 +83,38 @@ impl Default for AccuracySettings {
     }
 }
 
+/// How finely a mesh resolves what controls K's error, for the effective refinement ratio.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Resolution {
+    /// Mesh vertices.
+    pub vertices: usize,
+    /// Crease edges.
+    pub crease_edges: usize,
+    /// Whether the mesh is graded towards the creases.
+    pub graded: bool,
+}
+
+impl Resolution {
+    /// The resolution of a mesh of quality `q`, graded or not.
+    pub fn of(q: &crate::mesh::MeshQuality, graded: bool) -> Self {
+        Self {
+            vertices: q.vertices,
+            crease_edges: q.crease_edges,
+            graded,
+        }
+    }
+
+    /// A linear measure (~ 1 / h): the crease edge count on a graded mesh with creases,
+    /// sqrt(vertices) otherwise.
+    pub fn linear(&self) -> f64 {
+        if self.graded && self.crease_edges > 0 {
+            self.crease_edges as f64
+        } else {
+            (self.vertices as f64).sqrt()
+        }
+    }
+}
+
 /// An estimate of the discretization error of one K.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ErrorEstimate {
@@ -94,7 +128,7 @@ pub struct ErrorEstimate {
     pub coarse_vertices: usize,
     /// The order assumed.
     pub assumed_order: f64,
-    /// The effective refinement ratio sqrt(V_h / V_rh) the estimate used.
+    /// The effective refinement ratio the estimate used ([`effective_refinement`]).
     pub effective_refinement: f64,
     /// What the coarse solve cost.
     pub coarse_time: Timing,
@@ -125,16 +159,17 @@ pub fn estimate_from(
     BlockErrors::between(coarse, fine).scaled(1.0 / (r.powf(p) - 1.0))
 }
 
-/// The effective refinement ratio between meshes of `fine` and `coarse` vertices, at least a
-/// little above 1 (two meshes of equal size estimate nothing: the estimate is then huge).
-pub fn effective_refinement(fine: usize, coarse: usize) -> f64 {
-    (fine as f64 / coarse.max(1) as f64).sqrt().max(1.0 + 1e-3)
+/// The effective refinement ratio between two meshes ([`Resolution::linear`] of the fine one
+/// over the coarse one's), at least a little above 1 (two meshes of equal size estimate
+/// nothing: the estimate is then huge).
+pub fn effective_refinement(fine: Resolution, coarse: Resolution) -> f64 {
+    (fine.linear() / coarse.linear().max(1.0)).max(1.0 + 1e-3)
 }
 
-/// The estimate of `fine` (on `fine_vertices`, edge length `h`) from a coarser solve.
+/// The estimate of `fine` (K, its mesh's resolution, edge length `h`) from a coarser solve.
 pub fn estimate_between(
-    fine: (&PlateStiffness, usize, f64),
-    coarse: (&PlateStiffness, usize, f64, Timing),
+    fine: (&PlateStiffness, Resolution, f64),
+    coarse: (&PlateStiffness, Resolution, f64, Timing),
     p: f64,
 ) -> ErrorEstimate {
     let r = effective_refinement(fine.1, coarse.1);
@@ -142,7 +177,7 @@ pub fn estimate_between(
         relative: estimate_from(fine.0, coarse.0, r, p),
         edge_length: fine.2,
         coarse_edge_length: coarse.2,
-        coarse_vertices: coarse.1,
+        coarse_vertices: coarse.1.vertices,
         assumed_order: p,
         effective_refinement: r,
         coarse_time: coarse.3,
@@ -159,13 +194,13 @@ pub enum Cell {
 }
 
 /// K of `pattern` meshed at edge length `h`, folded (or not) and homogenized with
-/// `settings`, timed; with its vertex count.
+/// `settings`, timed; with its mesh's resolution.
 pub fn k_at(
     pattern: &Pattern,
     settings: &RunSettings,
     h: f64,
     cell: Cell,
-) -> Result<(PlateStiffness, usize, Timing), PipelineError> {
+) -> Result<(PlateStiffness, Resolution, Timing), PipelineError> {
     let mut s = settings.clone();
     s.mesh.edge_length = Some(h);
     let (r, t) = timed(|| -> Result<_, PipelineError> {
@@ -178,28 +213,28 @@ pub fn k_at(
             Cell::Flat => CellConfig::flat(&m.mesh),
         };
         let k = homogenize(&m.mesh, &material, &state, &s)?.stiffness;
-        Ok((k, m.quality.vertices))
+        Ok((k, Resolution::of(&m.quality, m.pattern.mesh.is_graded())))
     });
     let (k, v) = r?;
     Ok((k, v, t))
 }
 
-/// The error estimate of a K computed on `pattern` at edge length `h` on `vertices`
-/// vertices, from one coarser run (mesh, fold unless `cell` is flat, homogenize at
+/// The error estimate of a K computed on `pattern` at edge length `h` on a mesh of that
+/// resolution, from one coarser run (mesh, fold unless `cell` is flat, homogenize at
 /// `refinement * h` with the same settings).
 pub fn estimate_error(
     pattern: &Pattern,
     settings: &RunSettings,
-    (h, vertices): (f64, usize),
+    (h, resolution): (f64, Resolution),
     k: &PlateStiffness,
     cell: Cell,
 ) -> Result<ErrorEstimate, PipelineError> {
     let a = &settings.accuracy;
     let hc = (h * a.refinement).min(pattern.coarsest_edge_length());
-    let (coarse, coarse_vertices, t) = k_at(pattern, settings, hc, cell)?;
+    let (coarse, coarse_resolution, t) = k_at(pattern, settings, hc, cell)?;
     Ok(estimate_between(
-        (k, vertices, h),
-        (&coarse, coarse_vertices, hc, t),
+        (k, resolution, h),
+        (&coarse, coarse_resolution, hc, t),
         a.assumed_order,
     ))
 }

@@ -356,7 +356,10 @@ pub fn run_accurately(
             let e = estimate::estimate_error(
                 pattern,
                 settings,
-                (h_asked, meshed.quality.vertices),
+                (
+                    h_asked,
+                    estimate::Resolution::of(&meshed.quality, meshed.pattern.mesh.is_graded()),
+                ),
                 &material.homogenized.stiffness,
                 estimate::Cell::Folded,
             )?;
@@ -391,7 +394,12 @@ pub fn run_accurately(
         h_asked * r * r
     }
     .min(coarsest / r);
-    let mut previous: Option<(PlateStiffness, f64, usize, convergence::Timing)> = None;
+    let mut previous: Option<(
+        PlateStiffness,
+        f64,
+        estimate::Resolution,
+        convergence::Timing,
+    )> = None;
     let mut index = 0;
     loop {
         if previous.is_none() {
@@ -399,7 +407,7 @@ pub fn run_accurately(
             let (k, v, t) = estimate::k_at(pattern, settings, h * r, estimate::Cell::Folded)?;
             levels.push(LevelSummary {
                 edge_length: h * r,
-                vertices: v,
+                vertices: v.vertices,
                 estimated_error: None,
                 time: t,
             });
@@ -410,7 +418,11 @@ pub fn run_accurately(
         let (coarse, hc, vc, tc) = previous.take().expect("a coarser level");
         let k = material.homogenized.stiffness;
         let e = estimate::estimate_between(
-            (&k, meshed.quality.vertices, h),
+            (
+                &k,
+                estimate::Resolution::of(&meshed.quality, meshed.pattern.mesh.is_graded()),
+                h,
+            ),
             (&coarse, vc, hc, tc),
             a.assumed_order,
         );
@@ -431,7 +443,8 @@ pub fn run_accurately(
                 levels,
             });
         }
-        previous = Some((k, h, meshed.quality.vertices, t));
+        let res = estimate::Resolution::of(&meshed.quality, meshed.pattern.mesh.is_graded());
+        previous = Some((k, h, res, t));
         h /= r;
         index += 1;
     }

@@ -35,7 +35,7 @@
 //! ```
 //!
 //! and the eigenvalues nearest `sigma` become the largest in magnitude. `sigma` is placed just
-//! *below* the spectrum (default `sigma = -1e-6 * mean(H_ii / M_ii)`): then `A` is positive
+//! *below* the spectrum (default `sigma = -1e-6 * sum |H_ii| / sum M_ii`): then `A` is positive
 //! definite for positive semi-definite `H` (its smallest eigenvalue is `-sigma * min M_ii > 0`
 //! even on an exact null space), every `mu` is positive, and the largest `mu` are exactly the
 //! smallest `lambda`. The sparse LDL^T factorization of `A` reports its inertia; if `A` is not
@@ -94,9 +94,10 @@ use super::{Inertia, SolveError, SparseLdlt, SymmetricPattern};
 pub struct EigenSettings {
     /// How many of the smallest eigenpairs, `k` (1 ..= dimension).
     pub count: usize,
-    /// The first shift `sigma` tried; `None` for `-1e-6 * mean(|H_ii| / M_ii)`. If `H - sigma M`
-    /// is not positive definite, shifts `sigma_a = sigma_0 - d (10^a - 1)`, `a = 1, 2, ..`, with
-    /// `d = max(|sigma_0|, 1e-6 * mean(|H_ii| / M_ii))` are tried in turn.
+    /// The first shift `sigma` tried; `None` for `-1e-6 * sum |H_ii| / sum M_ii` (over the
+    /// unknowns with mass). If `H - sigma M` is not positive definite, shifts
+    /// `sigma_a = sigma_0 - d (10^a - 1)`, `a = 1, 2, ..`, with
+    /// `d = max(|sigma_0|, 1e-6 * sum |H_ii| / sum M_ii)` are tried in turn.
     pub shift: Option<f64>,
     /// How many more shifts to try after the first one fails.
     pub shift_retries: usize,
@@ -292,6 +293,7 @@ pub fn smallest_eigenpairs(
         diag_slots,
         h_norm,
         mass_max: mass.iter().fold(0.0f64, |m, v| m.max(*v)),
+        ratio_scale: 1.0,
         massless: massive < n,
         ldlt,
         shifted: h_values.to_vec(),
@@ -300,14 +302,20 @@ pub fn smallest_eigenpairs(
         h_v: vec![0.0; n],
     };
 
+    // The mass-weighted mean of |H_ii| / M_ii, sum |H_ii| / sum M_ii: on a graded mesh the
+    // plain mean is ruled by the few tiny-mass unknowns at the finest triangles (H_ii / M_ii
+    // ~ 1 / size^2 there), and a shift that far below the spectrum maps all the wanted
+    // eigenvalues onto one cluster of the shift-inverted operator (Lanczos then stalls).
     let ratio_scale = {
-        let s: f64 = (0..n)
+        let (h_sum, m_sum) = (0..n)
             .filter(|&i| mass[i] > 0.0)
-            .map(|i| h_values[op.diag_slots[i]].abs() / mass[i])
-            .sum::<f64>()
-            / massive as f64;
+            .fold((0.0, 0.0), |(h, m), i| {
+                (h + h_values[op.diag_slots[i]].abs(), m + mass[i])
+            });
+        let s = h_sum / m_sum;
         if s > 0.0 && s.is_finite() { s } else { 1.0 }
     };
+    op.ratio_scale = ratio_scale;
     let sigma0 = settings.shift.unwrap_or(-1e-6 * ratio_scale);
     if !sigma0.is_finite() {
         return Err(EigenError::BadInput(format!(
@@ -379,6 +387,8 @@ struct ShiftInvert<'a> {
     diag_slots: Vec<usize>,
     h_norm: f64,
     mass_max: f64,
+    /// Scale of the spectrum, `sum |H_ii| / sum M_ii` over the unknowns with mass.
+    ratio_scale: f64,
     /// Some unknowns carry no mass.
     massless: bool,
     ldlt: SparseLdlt,
@@ -720,11 +730,10 @@ impl<'s> Lanczos<'s> {
 
     /// Sturm count at a gap above the `k`-th found eigenvalue (locked sorted ascending).
     fn sturm(&mut self, op: &mut ShiftInvert<'_>, k: usize) -> Result<SturmOutcome, EigenError> {
-        let scale = op.h_norm
-            / op.mass
-                .iter()
-                .filter(|m| **m > 0.0)
-                .fold(f64::INFINITY, |m, v| m.min(*v));
+        // Absolute floor of a gap (separates clusters of zeros): relative to the spectrum's
+        // scale, not to ||H|| / min M, which on a graded mesh (masses over four decades) is so
+        // large that no gap at the bottom of the spectrum counts and the count grows forever.
+        let scale = op.ratio_scale;
         let mut gap = None;
         for j in k..self.locked.len() {
             let (a, b) = (&self.locked[j - 1], &self.locked[j]);
@@ -1056,6 +1065,21 @@ mod tests {
         assert!(pairs.sturm.is_some());
         assert_eq!(pairs.shift_retries, 0);
         assert!(pairs.shift < 0.0);
+    }
+
+    /// Masses over nine decades, as a strongly graded mesh's lumped masses (a few unknowns at
+    /// the finest triangles): the gap floor of the Sturm check and the default shift follow
+    /// the spectrum's scale, not `||H|| / min M` (which made every gap at the bottom too small
+    /// to count, and the eigensolver ask for ever more pairs).
+    #[test]
+    fn masses_over_many_decades_are_solved() {
+        let (p, h) = laplacian_2d(15, 14);
+        let mut mass = random_mass(210, 4);
+        for i in (0..210).step_by(17) {
+            mass[i] *= 1e-9;
+        }
+        let pairs = solve_and_check(&p, &h, &mass, &EigenSettings::with_count(6));
+        assert!(pairs.sturm.is_some());
     }
 
     #[test]
