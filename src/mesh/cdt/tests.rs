@@ -397,7 +397,9 @@ fn bezier_crossing_a_straight_crease() {
 fn graded_mesh_follows_its_size_field() {
     for (name, r, rv) in [("miura", 4.0, 4.0), ("curved-pleat", 3.0, 1.0)] {
         let mut p = shipped(name);
-        p.mesh.target_edge_length *= 2.0;
+        p.mesh.target_edge_length = 2e-3;
+        p.mesh.crease_refinement = 1.0;
+        p.mesh.vertex_refinement = 1.0;
         let uniform = mesh_pattern(&p).unwrap().1;
         p.mesh.crease_refinement = r;
         p.mesh.vertex_refinement = rv;
@@ -472,11 +474,14 @@ fn graded_mesh_follows_its_size_field() {
     }
 }
 
-/// `crease_refinement = 1` is the uniform mesher, vertex for vertex (the shipped Miura at
-/// 1 mm has 587 vertices, as in every study before grading existed).
+/// `crease_refinement = 1` is the uniform mesher, vertex for vertex (the Miura at 1 mm has
+/// 587 vertices, as in every study before grading existed).
 #[test]
 fn ungraded_mesh_is_unchanged() {
-    let p = shipped("miura");
+    let mut p = shipped("miura");
+    p.mesh.target_edge_length = 1e-3;
+    p.mesh.crease_refinement = 1.0;
+    p.mesh.vertex_refinement = 1.0;
     assert!(!p.mesh.is_graded());
     assert_eq!(mesh_pattern(&p).unwrap().1.vertices, 587);
 }
