@@ -26,12 +26,7 @@ use glam::DVec2;
 
 use crate::pattern::lattice::Lattice;
 
-/// Default growth of the target size per unit distance from a crease.
-pub const DEFAULT_GRADING: f64 = 0.3;
-/// Largest accepted `crease_refinement` (crease edges 64 times finer than the far field).
-pub const MAX_CREASE_REFINEMENT: f64 = 64.0;
-/// Accepted range of `grading`.
-pub const GRADING_RANGE: (f64, f64) = (0.05, 2.0);
+pub use crate::pattern::{DEFAULT_GRADING, GRADING_RANGE, MAX_CREASE_REFINEMENT};
 
 /// The edge of the equilateral triangle of area `area`: `sqrt(4 area / sqrt 3)`.
 pub fn equilateral_size(area: f64) -> f64 {

@@ -93,6 +93,14 @@ pub struct Crease {
     pub stiffness: Option<f64>,
 }
 
+/// Default growth of a graded mesh's target size per unit distance from a crease
+/// (see `mesh::sizing`).
+pub const DEFAULT_GRADING: f64 = 0.3;
+/// Largest accepted `crease_refinement` and `vertex_refinement`.
+pub const MAX_CREASE_REFINEMENT: f64 = 64.0;
+/// Accepted range of `grading`.
+pub const GRADING_RANGE: (f64, f64) = (0.05, 2.0);
+
 /// Settings of the periodic mesher.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -105,7 +113,7 @@ pub struct MeshSettings {
     /// Crease grading: triangles at a crease are this many times smaller than
     /// `target_edge_length` (1 = a uniform mesh). The target size grows away from the creases
     /// as `h(d) = min(h, h / crease_refinement + grading * d)`, `d` the distance to the nearest
-    /// crease; see [`crate::mesh::sizing`]. A ratio, not a length, so that refining the mesh
+    /// crease; see `mesh::sizing`. A ratio, not a length, so that refining the mesh
     /// (a smaller `target_edge_length`) refines the whole graded family alike.
     #[serde(default = "default_crease_refinement")]
     pub crease_refinement: f64,
@@ -124,7 +132,7 @@ fn default_crease_refinement() -> f64 {
 }
 
 fn default_grading() -> f64 {
-    crate::mesh::sizing::DEFAULT_GRADING
+    DEFAULT_GRADING
 }
 
 impl MeshSettings {

@@ -204,26 +204,26 @@ impl Pattern {
             });
         }
         let (r, g) = (self.mesh.crease_refinement, self.mesh.grading);
-        if !(1.0..=crate::mesh::sizing::MAX_CREASE_REFINEMENT).contains(&r) {
+        if !(1.0..=super::MAX_CREASE_REFINEMENT).contains(&r) {
             return Err(PatternError::MeshSettings {
                 file: file_s(),
                 message: format!(
                     "crease_refinement must lie in [1, {}] (1 = uniform mesh), got {r}",
-                    crate::mesh::sizing::MAX_CREASE_REFINEMENT
+                    super::MAX_CREASE_REFINEMENT
                 ),
             });
         }
         let rv = self.mesh.vertex_refinement;
-        if !(1.0..=crate::mesh::sizing::MAX_CREASE_REFINEMENT).contains(&rv) {
+        if !(1.0..=super::MAX_CREASE_REFINEMENT).contains(&rv) {
             return Err(PatternError::MeshSettings {
                 file: file_s(),
                 message: format!(
                     "vertex_refinement must lie in [1, {}] (1 = none), got {rv}",
-                    crate::mesh::sizing::MAX_CREASE_REFINEMENT
+                    super::MAX_CREASE_REFINEMENT
                 ),
             });
         }
-        let (glo, ghi) = crate::mesh::sizing::GRADING_RANGE;
+        let (glo, ghi) = super::GRADING_RANGE;
         if !(glo..=ghi).contains(&g) {
             return Err(PatternError::MeshSettings {
                 file: file_s(),
