@@ -8,6 +8,7 @@
 # there, so patterns can be (re)run one at a time.
 #
 # Usage: scripts/speed-vs-error.sh [PATTERN...]   (default: the four; builds the release binary)
+#        scripts/speed-vs-error.sh --page-only   (rebuilds the page from the sections)
 #   env: FOLDMAT_BIN (a foldmat binary to use instead), LEVELS (default 4),
 #        OPERATORS ("" for the default operators, the default, or "--compare-bending" for both
 #        bending operators), MESH (mesh options; default the graded family
@@ -27,10 +28,12 @@ coarsest="${COARSEST:-0.004}"
 out=docs/results/speed-vs-error
 mkdir -p "$out"
 patterns=("$@")
-if [ ${#patterns[@]} -eq 0 ]; then
+if [ "${1:-}" = "--page-only" ]; then
+    patterns=()
+elif [ ${#patterns[@]} -eq 0 ]; then
     patterns=(miura curved-pleat mitani-tri-wing spiral-3)
 fi
-for name in "${patterns[@]}"; do
+for name in ${patterns[@]+"${patterns[@]}"}; do
     echo "== $name" >&2
     section="$out/$name.md"
     tmp="$section.tmp.$$"
@@ -46,6 +49,9 @@ for name in "${patterns[@]}"; do
             --coarsest-edge "$coarsest" $mesh $operators --quiet -o "$out" | grep -v '^wrote '
         echo '```'
         echo
+        echo "Components per level (change against the level before):"
+        echo
+        python3 scripts/convergence_components.py "$out/$name-convergence.json" | tail -n +2
     } > "$tmp"
     mv "$tmp" "$section"
 done
