@@ -29,6 +29,16 @@ use foldmat::solve::SparseLdlt;
 /// Edge lengths of the Miura cases \[m\] (about 1k, 5k and 20k vertices).
 const MIURA_EDGES: [f64; 3] = [7.8e-4, 3.5e-4, 1.7e-4];
 
+/// Default settings with a uniform mesh of this edge length (the shipped Miura-ori is graded
+/// towards its creases; the table's sizes are uniform meshes, as in the issue).
+fn uniform(edge: f64) -> RunSettings {
+    let mut settings = RunSettings::default();
+    settings.mesh.edge_length = Some(edge);
+    settings.mesh.crease_refinement = Some(1.0);
+    settings.mesh.vertex_refinement = Some(1.0);
+    settings
+}
+
 /// Wall and CPU seconds of a piece of work.
 #[derive(Clone, Copy, Default)]
 struct WallCpu {
@@ -215,8 +225,7 @@ fn print_row(r: &Row, homogenize: bool, header: bool) {
 }
 
 fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog: bool) -> Row {
-    let mut settings = RunSettings::default();
-    settings.mesh.edge_length = Some(edge);
+    let mut settings = uniform(edge);
     settings.fold.bending = bending;
     settings.fold.max_steps = steps;
     settings.homogenize.bending = bending;
@@ -368,8 +377,7 @@ fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
             if only.is_some_and(|o| o != bending.name()) {
                 continue;
             }
-            let mut settings = RunSettings::default();
-            settings.mesh.edge_length = Some(edge);
+            let mut settings = uniform(edge);
             settings.fold.bending = bending;
             let mesh = pipeline::mesh(pattern, &settings).unwrap().mesh;
             let load = uptime();

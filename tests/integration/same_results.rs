@@ -78,7 +78,10 @@ fn run(case: &Case, tighten: f64) -> Record {
     ))
     .unwrap();
     let mut s = RunSettings::default();
+    // Uniform meshes, as the reference was computed on (the shipped Miura-ori is graded now).
     s.mesh.edge_length = Some(case.edge);
+    s.mesh.crease_refinement = Some(1.0);
+    s.mesh.vertex_refinement = Some(1.0);
     s.fold.target_magnitude_deg = case.target_deg;
     s.fold.bending = case.bending;
     s.fold.newton.gradient_tolerance /= tighten;
