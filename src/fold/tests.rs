@@ -18,6 +18,11 @@ fn coarse(name: &str) -> Pattern {
     ))
     .unwrap();
     p.mesh.target_edge_length = 3.5e-3;
+    // Uniform: on the shipped graded meshes (8x finer at the creases) the dense reference
+    // itself is off by ~1e-4 relative on the smallest modes (its error scales with the largest
+    // eigenvalue, at the finest triangles), while the sparse pairs' own error bounds are ~1e-7.
+    p.mesh.crease_refinement = 1.0;
+    p.mesh.vertex_refinement = 1.0;
     p
 }
 
@@ -112,3 +117,4 @@ fn crease_moment_forces_are_the_transpose_of_crease_rates() {
     assert!(scale > 0.0);
     assert!((lhs - rhs).abs() <= 1e-12 * scale, "{lhs} vs {rhs}");
 }
+
