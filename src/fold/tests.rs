@@ -117,4 +117,3 @@ fn crease_moment_forces_are_the_transpose_of_crease_rates() {
     assert!(scale > 0.0);
     assert!((lhs - rhs).abs() <= 1e-12 * scale, "{lhs} vs {rhs}");
 }
-
