@@ -187,8 +187,11 @@ fn check_one_road(stem: &str, edge: &str, reset: PlasticReset) -> String {
     assert!(s.analysis_error.is_none(), "{:?}", s.analysis_error);
     let a = s.analysis_current.clone().unwrap();
     let PlateStiffness { k: k_app } = a.stiffness;
+    // As the sweep above: the app folds and analyses on its worker threads, and on the graded
+    // mesh the round-off between runs, which Newton steps no longer overshoot by orders of
+    // magnitude (modified Newton stops at the tolerance), shows at ~1e-11 in K.
     assert!(
-        scaled_difference(&k_run, &k_app) < 1e-12,
+        scaled_difference(&k_run, &k_app) < 1e-10,
         "{reset:?}: run vs app {:e}",
         scaled_difference(&k_run, &k_app)
     );

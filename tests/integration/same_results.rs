@@ -3,6 +3,14 @@
 //! numerics are those of 913e264: AMD ordering, a factorization per Newton iteration, no
 //! predictor), to the solver tolerance, and the folds still land on their target magnitude.
 //!
+//! The mitani-tri-wing record was recomputed after main changed the eigensolver's default shift
+//! (`-1e-6 sum |H_ii| / sum M_ii` instead of the plain mean of `H_ii / M_ii`): its fold follows
+//! the assignment response `(H - sigma M)^-1 J^T L s`, which depends on the shift, and moved by
+//! 2.3e-5 of the cell (8.9e-4 in the folded K). With the old shift the speed work matched the
+//! 5cf0444 record to 1e-10 (state) and 1e-9 (K). The new record is from this branch with the
+//! speed levers off (no predictor, a factorization per iteration, every refinement step; AMD,
+//! the case being below the nested-dissection threshold).
+//!
 //! `FOLDMAT_WRITE_SAME_RESULTS=1 cargo test --test integration same_results` rewrites
 //! `tests/data/same_results.json` from the code it runs (only for a deliberate change of
 //! results).
