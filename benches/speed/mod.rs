@@ -10,7 +10,8 @@
 //! ~1k, 1: ~5k, 2: ~20k); `FOLDMAT_BENCH_STEPS` (default 3) fold
 //! steps are timed per case; `FOLDMAT_BENCH_BENDING=paper|midedge` runs one operator only;
 //! `FOLDMAT_BENCH_REUSE`, `FOLDMAT_BENCH_PREDICTOR`, `FOLDMAT_BENCH_EXACT` (`0` or `1`) override
-//! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian` (to measure
+//! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian`, and
+//! `FOLDMAT_BENCH_RELAX_REUSE` the homogenization's `relax.reuse_factorization` (to measure
 //! each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`;
 //! `FOLDMAT_BENCH_TRAJECTORY=1` also folds each selected case's whole trajectory (default
 //! settings: to 60 deg) and prints its wall and CPU time, modes included.
@@ -238,6 +239,9 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
     }
     if let Some(on) = flag("FOLDMAT_BENCH_EXACT") {
         settings.fold.exact_penalty_hessian = on;
+    }
+    if let Some(on) = flag("FOLDMAT_BENCH_RELAX_REUSE") {
+        settings.homogenize.relax.reuse_factorization = on;
     }
     let m = pipeline::mesh(pattern, &settings).unwrap();
     let mesh = m.mesh;
