@@ -7,7 +7,8 @@
 //! (`-1e-6 sum |H_ii| / sum M_ii` instead of the plain mean of `H_ii / M_ii`): its fold follows
 //! the assignment response `(H - sigma M)^-1 J^T L s`, which depends on the shift, and moved by
 //! 2.3e-5 of the cell (8.9e-4 in the folded K). With the old shift the speed work matched the
-//! 5cf0444 record to 1e-10 (state) and 1e-9 (K). The new record is from this branch with the
+//! 5cf0444 record within 1e-9 of the cell (state) and 5e-8 (folded K) with the predictor or the
+//! modified Newton on, 7e-12 and 1.5e-10 with both off. The new record is from this branch with the
 //! speed levers off (no predictor, a factorization per iteration, every refinement step; AMD,
 //! the case being below the nested-dissection threshold).
 //!
