@@ -319,9 +319,15 @@ pub fn study(
         let meshed = mesh(pattern, &s)?;
         let m = meshed.pattern.material;
         let (folded, fold_t) = timed(|| fold(&meshed.mesh, &m, &s, &mut |_, _| true));
-        let folded = folded?;
+        let at_level = |e: PipelineError| PipelineError::StudyLevel {
+            level: i,
+            edge_length: h,
+            vertices: meshed.quality.vertices,
+            source: Box::new(e),
+        };
+        let folded = folded.map_err(at_level)?;
         let (h_result, hom_t) = timed(|| homogenize(&meshed.mesh, &m, folded.last_state(), &s));
-        let h_result = h_result?;
+        let h_result = h_result.map_err(at_level)?;
         levels.push(Level {
             edge_length: h,
             vertices: meshed.quality.vertices,

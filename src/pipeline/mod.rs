@@ -70,6 +70,19 @@ pub enum PipelineError {
         /// Refinement ratio asked for.
         refinement: f64,
     },
+    /// One level of a convergence study failed: which mesh, and why.
+    #[error("level {level} (edge length {edge_length:e} m, {vertices} vertices): {source}")]
+    StudyLevel {
+        /// Index of the level, 0 the coarsest.
+        level: usize,
+        /// Its far-field edge length [m].
+        edge_length: f64,
+        /// Its vertex count.
+        vertices: usize,
+        /// What failed.
+        #[source]
+        source: Box<PipelineError>,
+    },
     /// The mesh has more vertices than the vertex budget (checked before every
     /// factorization, for meshes read from files too).
     #[error(
