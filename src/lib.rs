@@ -19,6 +19,7 @@ pub mod log;
 pub mod mesh;
 pub mod pattern;
 pub mod pipeline;
+pub mod sheet;
 pub mod shell;
 pub mod solve;
 pub mod state;

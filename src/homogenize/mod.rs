@@ -162,6 +162,10 @@ pub struct Homogenized {
     /// The relaxed equilibrium K is taken at.
     #[serde(skip)]
     pub relaxed: CellConfig,
+    /// The reset energy (rest data after the plastic reset) K is the Hessian of at `relaxed`:
+    /// what a finite sheet tiled from this cell is made of (`sheet`).
+    #[serde(skip)]
+    pub energy: ShellEnergy,
     /// How far the relaxation moved the vertices (largest displacement) \[m\].
     pub relaxation_max_displacement: f64,
     /// The relaxation's Newton report.
@@ -394,6 +398,7 @@ fn homogenize_with_reset(
 
     // 3. Fluctuation Hessian (tiling fixed, vertex 0 pinned), factorized once.
     let t = Instant::now();
+    let reset_energy = energy.clone();
     let mut system = ShellSystem::new(energy, mesh, Gauge::Fluctuation { pinned: 0 });
     let ndofs = system.dofs().len();
     let mut grad = vec![0.0; ndofs];
@@ -523,6 +528,7 @@ fn homogenize_with_reset(
         reference_plane_z: centroid.z,
         cell_area,
         relaxed,
+        energy: reset_energy,
         relaxation_max_displacement,
         relaxation,
         fluctuation_inertia: inertia,

@@ -9,6 +9,7 @@
 //! analyze(homogenized) -> CellAnalysis    (profiles, symmetry, coupling of K; centrosymmetry
 //!                                          of the relaxed cell)
 //! material(state)      -> StateMaterial   (homogenize + analyze)
+//! sheet(homogenized)   -> Comparison      (native tiles and homogenized plate under a load)
 //! run_pattern(pattern) -> PatternResult   (all of the above)
 //! ```
 //!
@@ -57,6 +58,9 @@ pub enum PipelineError {
     /// The centrosymmetry test could not run.
     #[error("centrosymmetry: {0}")]
     Centrosymmetry(#[from] CentrosymmetryError),
+    /// A finite sheet could not be built or solved.
+    #[error("finite sheet: {0}")]
+    Sheet(#[from] crate::sheet::SheetError),
     /// The observer stopped a fold of a run that needs the whole fold (refinement levels).
     #[error("cancelled")]
     Cancelled,
@@ -252,6 +256,34 @@ pub fn material(
         homogenized,
         analysis,
     })
+}
+
+/// Stage 4: the homogenized cell `h` of `mesh` as a finite `tiles[0] x tiles[1]` sheet under
+/// `load`: the native tiles and/or the homogenized plate (`which`), solved with the settings'
+/// sheet settings and compared (DESIGN §8). `progress` sees each model's start and every load
+/// increment (returning `false` cancels).
+#[allow(clippy::too_many_arguments)]
+pub fn sheet(
+    mesh: &PeriodicMesh,
+    h: &Homogenized,
+    material: &Material,
+    tiles: [usize; 2],
+    load: &crate::sheet::LoadCase,
+    which: crate::sheet::Which,
+    settings: &RunSettings,
+    progress: &mut dyn FnMut(crate::sheet::Progress) -> bool,
+) -> Result<crate::sheet::Comparison, PipelineError> {
+    check_budget(mesh, settings)?;
+    Ok(crate::sheet::compare(
+        mesh,
+        h,
+        *material,
+        tiles,
+        load,
+        which,
+        &settings.sheet,
+        progress,
+    )?)
 }
 
 /// One mesh of a run that refined to a tolerance.

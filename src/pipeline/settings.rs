@@ -67,6 +67,8 @@ pub struct RunSettings {
     pub centrosymmetry: CentrosymmetrySettings,
     /// K's error estimate and the refinement to a tolerance.
     pub accuracy: AccuracySettings,
+    /// Finite sheets (`foldmat sheet`): load increments, regions, plate size, Newton.
+    pub sheet: crate::sheet::SheetSettings,
 }
 
 impl RunSettings {

@@ -161,6 +161,16 @@ impl BendingRest {
         self.area
     }
 
+    /// The same rest data with edge `k` (0, 1, 2) left out of the shape operator: a free
+    /// boundary edge of a finite sheet, whose flap vertex does not exist (DESIGN §4 item 2:
+    /// `theta_k := 0`, never read).
+    pub fn without_edge(self, k: usize) -> Self {
+        let mut r = self;
+        r.active[k] = false;
+        r.rest_angles[k] = 0.0;
+        r
+    }
+
     /// Which edges enter the shape operator.
     pub fn active(&self) -> [bool; 3] {
         self.active

@@ -28,6 +28,9 @@ pub enum Gauge {
         /// The pinned vertex.
         pinned: u32,
     },
+    /// Every vertex free, no tiling unknowns: a finite (non-periodic) sheet whose rigid
+    /// motions are held by its loads (see [`DofMap::plain`]).
+    Free,
 }
 
 /// One contribution to a corner coordinate: `x_corner\[axis\] += coef * q\[dof\]`.
@@ -66,10 +69,23 @@ impl DofMap {
     /// The DOF map of `gauge` with a reduced DOF for every edge-unknown slot marked in `used`
     /// (length 2 x edges, or empty for none).
     pub fn with_edges(mesh: &PeriodicMesh, gauge: Gauge, used: &[bool]) -> Self {
-        let n = mesh.vertex_count();
+        let a = mesh.lattice.a.normalize();
+        Self::build(mesh.vertex_count(), DVec3::new(a.x, a.y, 0.0), gauge, used)
+    }
+
+    /// The DOF map of a plain (non-periodic) mesh of `vertices` vertices, all free
+    /// ([`Gauge::Free`]), with a reduced DOF for every edge-unknown slot marked in `used`. Its
+    /// corners are `(vertex, offset (0, 0))`; no vertex is pinned, so the energy's rigid
+    /// motions must be held by something else (the loads of a finite sheet).
+    pub fn plain(vertices: usize, used: &[bool]) -> Self {
+        Self::build(vertices, DVec3::X, Gauge::Free, used)
+    }
+
+    fn build(n: usize, a_dir: DVec3, gauge: Gauge, used: &[bool]) -> Self {
         let pinned = match gauge {
             Gauge::Folding => 0,
             Gauge::Fluctuation { pinned } => pinned as usize,
+            Gauge::Free => usize::MAX,
         };
         let mut next = 0u32;
         let vertex_base = (0..n)
@@ -88,7 +104,7 @@ impl DofMap {
                 next += 3;
                 (Some(ta), Some(ta + 1))
             }
-            Gauge::Fluctuation { .. } => (None, None),
+            Gauge::Fluctuation { .. } | Gauge::Free => (None, None),
         };
         let edge_slots = used
             .iter()
@@ -99,13 +115,12 @@ impl DofMap {
                 })
             })
             .collect();
-        let a = mesh.lattice.a.normalize();
         Self {
             gauge,
             vertex_base,
             ta_dof,
             tb_base,
-            a_dir: DVec3::new(a.x, a.y, 0.0),
+            a_dir,
             edge_slots,
             len: next as usize,
         }

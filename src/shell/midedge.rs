@@ -116,6 +116,17 @@ impl MidedgeRest {
         self.plate.area()
     }
 
+    /// The same rest data with edge `k` (0, 1, 2) a free boundary edge of a finite sheet: its
+    /// normal is this side's own (`tau_k = phi_k`, as at a crease side), so the edge unknown is
+    /// free and no moment acts across the edge (the natural boundary condition); the missing
+    /// flap vertex is never read.
+    pub fn with_free_edge(self, k: usize) -> Self {
+        let mut r = self;
+        r.plate = r.plate.without_edge(k);
+        r.sign[k] = 1.0;
+        r
+    }
+
     /// Which edges are smooth (read the dihedral angle).
     pub fn smooth(&self) -> [bool; 3] {
         self.plate.active()

@@ -1,0 +1,328 @@
+//! Tests of the finite sheets: the plate kernel through the shared finite-difference checker,
+//! its closed forms, and the flat sheet native against homogenized on every load case.
+
+use glam::{DVec2, DVec3};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+use super::load::{LoadCase, LoadKind};
+use super::plate::{self, PlateRest, PlateSide};
+use super::*;
+use crate::homogenize::{HomogenizeSettings, homogenize};
+use crate::mesh::PeriodicMesh;
+use crate::pattern::lattice::Lattice;
+use crate::shell::fd_check::{FdSettings, check_kernel, min_triangle_height};
+use crate::shell::membrane::{self, MembraneRest};
+use crate::shell::{Order, Projection};
+use crate::stiffness::PlateStiffness;
+
+/// A random symmetric positive definite K with coupling, scaled like a 1 cm polymer sheet.
+fn random_k(rng: &mut StdRng) -> [[f64; 6]; 6] {
+    let scale: [f64; 6] = [4e5, 4e5, 2e5, 1e-3, 1e-3, 5e-4];
+    let mut m = [[0.0; 6]; 6];
+    for r in m.iter_mut() {
+        for v in r.iter_mut() {
+            *v = rng.random_range(-1.0..1.0);
+        }
+    }
+    let mut k = [[0.0; 6]; 6];
+    for i in 0..6 {
+        for j in 0..6 {
+            let s: f64 =
+                (0..6).map(|l| m[i][l] * m[j][l]).sum::<f64>() + if i == j { 2.0 } else { 0.0 };
+            k[i][j] = s * (scale[i] * scale[j]).sqrt();
+        }
+    }
+    k
+}
+
+fn stencil(rng: &mut StdRng, size: f64, amplitude: f64) -> ([DVec2; 3], [DVec3; 6]) {
+    let rest = [
+        DVec2::new(0.0, 0.0),
+        DVec2::new(size, 0.1 * size),
+        DVec2::new(0.3 * size, 0.9 * size),
+    ];
+    // Flaps: each edge's corner mirrored across the edge.
+    let mut x = [DVec3::ZERO; 6];
+    for k in 0..3 {
+        x[k] = rest[k].extend(0.0);
+    }
+    for k in 0..3 {
+        let (a, b) = (rest[(k + 1) % 3], rest[(k + 2) % 3]);
+        let m = 0.5 * (a + b);
+        x[3 + k] = (2.0 * m - rest[k]).extend(0.0);
+    }
+    for p in x.iter_mut() {
+        *p += DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ) * amplitude
+            * size;
+    }
+    (rest, x)
+}
+
+fn check_plate(seed: u64, sides: [PlateSide; 3], size: f64, amplitude: f64) {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let k = random_k(&mut rng);
+    let (rest, x) = stencil(&mut rng, size, amplitude);
+    let r = PlateRest::new(rest, sides).unwrap();
+    let mut q = [0.0; 21];
+    for (i, p) in x.iter().enumerate() {
+        q[3 * i..3 * i + 3].copy_from_slice(&p.to_array());
+    }
+    for v in &mut q[18..] {
+        *v = rng.random_range(-0.3..0.3);
+    }
+    let h = min_triangle_height(x[0], x[1], x[2]);
+    check_kernel(
+        &q,
+        |q, o| {
+            let x: [DVec3; 6] =
+                std::array::from_fn(|i| DVec3::new(q[3 * i], q[3 * i + 1], q[3 * i + 2]));
+            plate::evaluate(&r, &k, &x, &[q[18], q[19], q[20]], o)
+        },
+        &FdSettings::new(h),
+    )
+    .unwrap_or_else(|e| panic!("seed {seed}, sides {sides:?}: {e}"));
+}
+
+const INTERIOR: [PlateSide; 3] = [
+    PlateSide::Interior { sign: 1.0 },
+    PlateSide::Interior { sign: -1.0 },
+    PlateSide::Interior { sign: 1.0 },
+];
+
+#[test]
+fn plate_kernel_passes_the_fd_checker_on_random_states() {
+    for seed in 0..6 {
+        check_plate(seed, INTERIOR, 0.01, 0.15);
+    }
+}
+
+#[test]
+fn plate_kernel_passes_the_fd_checker_with_free_edges() {
+    let sides = [
+        PlateSide::Free,
+        PlateSide::Interior { sign: -1.0 },
+        PlateSide::Free,
+    ];
+    for seed in 10..14 {
+        check_plate(seed, sides, 0.01, 0.15);
+    }
+    check_plate(20, [PlateSide::Free; 3], 0.01, 0.15);
+}
+
+#[test]
+fn plate_kernel_passes_the_fd_checker_near_degenerate_states() {
+    // Nearly flat (tiny perturbation), tiny and huge scales, strongly folded flaps.
+    check_plate(30, INTERIOR, 0.01, 1e-4);
+    check_plate(31, INTERIOR, 1e-6, 0.1);
+    check_plate(32, INTERIOR, 10.0, 0.1);
+    check_plate(33, INTERIOR, 0.01, 0.6);
+}
+
+#[test]
+fn flat_isotropic_plate_membrane_is_the_stvk_membrane() {
+    let m = crate::pattern::material::Material::default();
+    let q = m.plane_stress_matrix();
+    let h = m.thickness;
+    let k = PlateStiffness::from_blocks(
+        q.map(|r| r.map(|v| v * h)),
+        [[0.0; 3]; 3],
+        q.map(|r| r.map(|v| v * h * h * h / 12.0)),
+    );
+    let mut rng = StdRng::seed_from_u64(7);
+    let (rest, mut x) = stencil(&mut rng, 0.01, 0.0);
+    // In-plane stretch and shear plus a rigid rotation: no bending.
+    let rot = glam::DQuat::from_axis_angle(DVec3::new(0.3, -0.5, 0.8).normalize(), 0.7);
+    for p in x.iter_mut() {
+        *p = rot * DVec3::new(1.03 * p.x + 0.02 * p.y, 0.99 * p.y, 0.0);
+    }
+    let r = PlateRest::new(rest, INTERIOR).unwrap();
+    let w = plate::evaluate(&r, &k.k, &x, &[0.0; 3], Order::Energy)
+        .unwrap()
+        .energy;
+    let mr = MembraneRest::new(rest).unwrap();
+    let wm = membrane::evaluate(
+        &mr,
+        &m,
+        &[x[0], x[1], x[2]],
+        Order::Energy,
+        Projection::None,
+    )
+    .unwrap()
+    .energy;
+    assert!((w - wm).abs() <= 1e-12 * wm, "plate {w:e}, membrane {wm:e}");
+}
+
+#[test]
+fn load_strings_parse_and_print() {
+    let l: LoadCase = "bend:90:30".parse().unwrap();
+    assert_eq!(
+        l.kind,
+        LoadKind::Bend {
+            angle: 30f64.to_radians()
+        }
+    );
+    assert!((l.direction - 90f64.to_radians()).abs() < 1e-15);
+    assert_eq!(l.to_string(), "bend:90:30");
+    let t: LoadCase = "twist:30".parse().unwrap();
+    assert_eq!(t.to_string(), "twist:0:30");
+    assert!("stretch:0:0.01".parse::<LoadCase>().is_ok());
+    assert!("pull-corner:0.1".parse::<LoadCase>().is_ok());
+    for bad in [
+        "bend:0",
+        "stretch:0:NaN",
+        "stretch:0:2",
+        "twist:400",
+        "pull:1",
+        "",
+    ] {
+        assert!(bad.parse::<LoadCase>().is_err(), "{bad}");
+    }
+}
+
+/// A flat, uncreased 1 cm cell on a regular 4 x 4 mesh, homogenized (K exact on it).
+fn flat_cell() -> (
+    PeriodicMesh,
+    Homogenized,
+    crate::pattern::material::Material,
+) {
+    let l = 0.01;
+    let mesh = PeriodicMesh::regular(
+        Lattice {
+            a: DVec2::new(l, 0.0),
+            b: DVec2::new(0.0, l),
+        },
+        4,
+        4,
+    )
+    .unwrap();
+    let m = crate::pattern::material::Material::default();
+    let h = homogenize(
+        &mesh,
+        &m,
+        &crate::shell::config::CellConfig::flat(&mesh),
+        &HomogenizeSettings::default(),
+    )
+    .unwrap();
+    (mesh, h, m)
+}
+
+fn small_settings() -> SheetSettings {
+    SheetSettings {
+        load_steps: 3,
+        plate_triangles: 288,
+        ..SheetSettings::default()
+    }
+}
+
+/// The shipped uncreased pattern (2 cm cell) on a coarse Delaunay mesh, homogenized.
+fn flat_delaunay_cell(
+    edge: f64,
+) -> (
+    PeriodicMesh,
+    Homogenized,
+    crate::pattern::material::Material,
+) {
+    let p =
+        crate::pattern::Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/flat.toml"))
+            .unwrap();
+    let mut p = p;
+    p.mesh.target_edge_length = edge;
+    let (mesh, _) = crate::mesh::mesh_pattern(&p).unwrap();
+    let h = homogenize(
+        &mesh,
+        &p.material,
+        &crate::shell::config::CellConfig::flat(&mesh),
+        &HomogenizeSettings::default(),
+    )
+    .unwrap();
+    (mesh, h, p.material)
+}
+
+#[test]
+fn flat_sheet_native_and_homogenized_agree_on_every_load_case() {
+    // The same regular grid in both models: they agree to round-off.
+    agree_on_every_load_case(flat_cell(), 288, 1e-12, 1e-12);
+}
+
+#[test]
+fn flat_delaunay_sheet_and_plate_agree_to_the_discretization_error() {
+    // A Delaunay native mesh against the structured plate: to the discretization error.
+    agree_on_every_load_case(flat_delaunay_cell(3e-3), 648, 2e-3, 0.12);
+}
+
+/// The flat-sheet discrepancy under refinement of both meshes (slow: `--ignored`).
+#[test]
+#[ignore]
+fn flat_delaunay_discrepancy_shrinks_under_refinement() {
+    for (edge, tris) in [(4e-3, 288), (2.8e-3, 648), (2e-3, 1152), (1.4e-3, 2592)] {
+        println!("edge {edge:e} m, plate {tris} triangles");
+        agree_on_every_load_case(flat_delaunay_cell(edge), tris, 1.0, 1.0);
+    }
+}
+
+fn agree_on_every_load_case(
+    cell: (
+        PeriodicMesh,
+        Homogenized,
+        crate::pattern::material::Material,
+    ),
+    plate_triangles: usize,
+    distance_tol: f64,
+    energy_tol: f64,
+) {
+    let (mesh, h, m) = cell;
+    let both = Which {
+        native: true,
+        homogenized: true,
+    };
+    for load in [
+        "stretch:0:0.01",
+        "stretch:90:0.01",
+        "bend:0:40",
+        "bend:90:40",
+        "twist:2",
+        "pull-corner:0.1",
+    ] {
+        let load: LoadCase = load.parse().unwrap();
+        let settings = SheetSettings {
+            plate_triangles,
+            ..small_settings()
+        };
+        let c = compare(&mesh, &h, m, [3, 3], &load, both, &settings, &mut |_| true).unwrap();
+        let (n, p) = (c.native.as_ref().unwrap(), c.homogenized.as_ref().unwrap());
+        let rms = c.rms_distance_over_size.unwrap();
+        let max = c.max_distance_over_size.unwrap();
+        let de = (n.report.energy_j - p.report.energy_j).abs() / n.report.energy_j.abs();
+        println!(
+            "penalty native {:.3e} plate {:.3e}; native {} tri {} verts, plate {} tri",
+            n.report.penalty_energy_j,
+            p.report.penalty_energy_j,
+            n.report.triangles,
+            n.report.vertices,
+            p.report.triangles
+        );
+        println!(
+            "  newton native {} ({:.3} s/step), plate {} ({:.3} s/step)",
+            n.report.newton_steps,
+            n.report.step_time_s,
+            p.report.newton_steps,
+            p.report.step_time_s
+        );
+        println!(
+            "{load}: rms {rms:.2e} max {max:.2e} energy native {:.4e} plate {:.4e} (rel {de:.2e}) k_orth {:.3e} / {:.3e} k_along {:.3e} / {:.3e}",
+            n.report.energy_j,
+            p.report.energy_j,
+            n.report.orthogonal_curvature,
+            p.report.orthogonal_curvature,
+            n.report.along_curvature,
+            p.report.along_curvature
+        );
+        assert!(max < distance_tol, "{load}: max distance / size {max:e}");
+        assert!(de < energy_tol, "{load}: energies differ by {de:e}");
+    }
+}
