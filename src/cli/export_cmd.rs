@@ -23,7 +23,7 @@ pub struct ExportArgs<'a> {
     pub style: &'a str,
 }
 
-fn parse_tiles(s: &str) -> anyhow::Result<[usize; 2]> {
+pub(super) fn parse_tiles(s: &str) -> anyhow::Result<[usize; 2]> {
     let (a, b) = s.split_once(['x', 'X']).unwrap_or((s, s));
     let n: usize = a
         .trim()

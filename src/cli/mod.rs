@@ -15,6 +15,7 @@ mod pattern_cmd;
 mod report;
 mod run_cmd;
 mod settings_args;
+mod sheet_cmd;
 mod summary;
 mod sweep_cmd;
 mod view_cmd;
@@ -216,6 +217,50 @@ enum Command {
         homogenize: HomogenizeArgs,
         #[command(flatten)]
         accuracy: AccuracyArgs,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The homogenized material as a finite plate against native-scale tiles of the folded
+    /// cell under one load (paper Sec. 6.4): solves both (or one), prints the curvature each
+    /// takes, the cell-centroid distance, energy and time per Newton step; `-o DIR` writes
+    /// OBJ/PLY of each, an overlay PNG and the JSON.
+    #[command(allow_negative_numbers = true)]
+    Sheet {
+        /// Pattern file (.toml, folded to --magnitude first) or folded cell state (.json).
+        input: PathBuf,
+        /// Cells along a and b, NxM.
+        #[arg(long, default_value = "3x3")]
+        tiles: String,
+        /// The load: stretch:ANGLE:STRAIN, bend:ANGLE:DEG (the ends along ANGLE rotated by
+        /// +-DEG/2 about the axis at ANGLE + 90 deg), twist:DEG, twist:ANGLE:DEG or
+        /// pull-corner:LIFT (over the sheet size); angles in degrees.
+        #[arg(long, value_name = "SPEC", allow_hyphen_values = true)]
+        load: String,
+        /// Solve the native tiles (with --homogenized: both; neither: both).
+        #[arg(long)]
+        native: bool,
+        /// Solve the homogenized plate.
+        #[arg(long)]
+        homogenized: bool,
+        /// Load increments after the unloaded solve.
+        #[arg(long, default_value_t = RunSettings::default().sheet.load_steps, value_parser = |t: &str| settings_args::count_in(t, 1, 1000))]
+        load_steps: usize,
+        /// Triangles of the homogenized plate (about).
+        #[arg(long, default_value_t = RunSettings::default().sheet.plate_triangles, value_parser = |t: &str| settings_args::count_in(t, 8, 2_000_000))]
+        plate_triangles: usize,
+        /// Target folding magnitude of a pattern: RMS crease angle \[deg\].
+        #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude, allow_hyphen_values = true)]
+        magnitude: f64,
+        #[command(flatten)]
+        fold: FoldArgs,
+        #[command(flatten)]
+        mesh: MeshArgs,
+        #[command(flatten)]
+        homogenize: HomogenizeArgs,
+        /// Output folder for native/homogenized .obj and .ply, overlay.png and sheet.json.
+        #[arg(short = 'o', long = "out")]
+        out: Option<PathBuf>,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -461,6 +506,38 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 "--quality / --tolerance refine a fold: use them with `run`"
             );
             homogenize_cmd::run(&input, &s, json)
+        }
+        Command::Sheet {
+            input,
+            tiles,
+            load,
+            native,
+            homogenized,
+            load_steps,
+            plate_triangles,
+            magnitude,
+            fold,
+            mesh,
+            homogenize,
+            out,
+            json,
+        } => {
+            let mut s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
+            s.sheet.load_steps = load_steps;
+            s.sheet.plate_triangles = plate_triangles;
+            sheet_cmd::run(
+                &sheet_cmd::SheetArgs {
+                    input: &input,
+                    tiles: &tiles,
+                    load: &load,
+                    native,
+                    homogenized,
+                    out: out.as_deref(),
+                    json,
+                    quiet: fold.quiet,
+                },
+                &s,
+            )
         }
         Command::Pattern {
             name,

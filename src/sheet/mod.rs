@@ -16,7 +16,9 @@ pub mod load;
 pub mod metrics;
 pub mod model;
 pub mod native;
+pub mod output;
 pub mod plate;
+pub mod render;
 pub mod solve;
 #[cfg(test)]
 mod tests;
@@ -141,8 +143,10 @@ pub struct ModelReport {
     /// Wall time of the load increments \[s\].
     pub load_time_s: f64,
     /// Elastic energy at the full load \[J\].
+    #[serde(rename = "energy_J")]
     pub energy_j: f64,
     /// Constraint (penalty) energy at the full load \[J\].
+    #[serde(rename = "penalty_energy_J")]
     pub penalty_energy_j: f64,
     /// Vertices and triangles of the model's mesh.
     pub vertices: usize,

@@ -15,4 +15,5 @@ mod library;
 mod log;
 mod pipeline_road;
 mod robustness;
+mod sheet;
 mod symmetry_laws;
