@@ -43,6 +43,8 @@ pub enum Command {
         /// Its new value.
         value: f64,
     },
+    /// A sheet-scene action (issue 15, [`super::sheet`]).
+    Sheet(super::sheet::SheetCommand),
     /// Starts dragging a point or a lattice handle (the drag is one undo step).
     BeginDrag(DragTarget),
     /// Moves the dragged thing to a position \[m\].

@@ -26,6 +26,7 @@ pub mod params;
 pub mod refine;
 pub mod scene;
 pub mod session;
+pub mod sheet;
 pub mod state;
 pub mod worker;
 

@@ -157,3 +157,57 @@ pub fn build_scene(
         field_range,
     }
 }
+
+/// Colour of the homogenized plate in the sheet scene (the light blue of the paper's Fig. 8).
+pub const PLATE: [f32; 3] = [0.55, 0.76, 0.95];
+
+/// One layer of the sheet scene: positions \[m\], triangles, front colour.
+pub type SheetLayer<'a> = (&'a [DVec3], &'a [[u32; 3]], [f32; 3]);
+
+/// The sheet scene: each layer (positions \[m\], triangles, front colour) flat shaded, the back
+/// darker; the loaded regions' outline is not drawn. Centred at the layers' common box centre.
+pub fn sheet_scene(layers: &[SheetLayer], wireframe: bool) -> Scene {
+    let (lo, hi) = layers.iter().flat_map(|l| l.0.iter()).fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), &p| (lo.min(p), hi.max(p)),
+    );
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Scene::default();
+    }
+    let centre = 0.5 * (lo + hi);
+    let p32 = |p: DVec3| {
+        let q = p - centre;
+        [q.x as f32, q.y as f32, q.z as f32]
+    };
+    let mut triangles = Vec::new();
+    let mut lines = Vec::new();
+    for (positions, tris, front) in layers {
+        let back = front.map(|x| 0.6 * x);
+        for t in tris.iter() {
+            let [a, b, c] = t.map(|v| positions[v as usize]);
+            let n = (b - a).cross(c - a).normalize_or_zero();
+            let n = [n.x as f32, n.y as f32, n.z as f32];
+            for p in [a, b, c] {
+                let q = p32(p);
+                triangles.push([
+                    q[0], q[1], q[2], n[0], n[1], n[2], front[0], front[1], front[2], back[0],
+                    back[1], back[2],
+                ]);
+            }
+            if wireframe {
+                for k in 0..3 {
+                    for p in [t[k], t[(k + 1) % 3]] {
+                        let q = p32(positions[p as usize]);
+                        lines.push([q[0], q[1], q[2], WIRE[0], WIRE[1], WIRE[2]]);
+                    }
+                }
+            }
+        }
+    }
+    Scene {
+        triangles,
+        lines,
+        radius: (0.5 * (hi - lo).length()) as f32,
+        field_range: None,
+    }
+}

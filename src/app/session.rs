@@ -68,6 +68,8 @@ pub struct Session {
     pub pending_screenshot: Option<PathBuf>,
     /// Parameters of the pattern family, when the pattern came from one.
     pub family: Option<FamilyParams>,
+    /// The sheet scene (a plate of the shown step's material, the native tiles on request).
+    pub sheet: super::sheet::SheetSession,
     /// The family and its values before each edit, beside `state.history.undo`.
     family_undo: Vec<FamilySnapshot>,
     /// The family and its values of each undone edit, beside `state.history.redo`.
@@ -108,6 +110,7 @@ impl Session {
             last_autosave_path: None,
             pending_screenshot: None,
             family: None,
+            sheet: Default::default(),
             family_undo: Vec::new(),
             family_redo: Vec::new(),
         };
@@ -153,6 +156,15 @@ impl Session {
     /// message; the return value says whether the command took effect.
     pub fn apply(&mut self, cmd: Command) -> bool {
         match cmd {
+            Command::Sheet(c) => {
+                let settings = self.state.run_settings();
+                let ctx = self.sheet_context(&settings);
+                let ok = self.sheet.apply(c, &ctx);
+                if let (false, Some(s)) = (ok, self.sheet.status.clone()) {
+                    self.state.error(s);
+                }
+                ok
+            }
             Command::AddCrease(c) => {
                 let new = edit::add_crease(&self.state.pattern, c);
                 self.edit(new, "crease added")
@@ -867,7 +879,7 @@ impl Session {
     /// Takes what the workers sent and runs the timed autosave; returns whether anything
     /// changed (so the window repaints).
     pub fn poll(&mut self) -> bool {
-        let mut changed = self.poll_refinement();
+        let mut changed = self.poll_refinement() | self.poll_sheet();
         // Fold events.
         let mut finished = None;
         if let Some(job) = &self.fold_job {
@@ -976,9 +988,45 @@ impl Session {
         changed
     }
 
+    /// What the sheet scene needs of the shown step: its cell and, once analysed, its K.
+    pub fn sheet_context<'a>(
+        &self,
+        settings: &'a crate::pipeline::RunSettings,
+    ) -> super::sheet::SheetContext<'a> {
+        let key = (self.state.mesh_generation, self.state.selected_step);
+        let stiffness = self
+            .analysis_current
+            .as_ref()
+            .filter(|a| a.key.generation == key.0 && a.key.step == key.1)
+            .map(|a| a.stiffness);
+        super::sheet::SheetContext {
+            key,
+            mesh: self.state.mesh.clone(),
+            material: self.state.pattern.material,
+            config: self.state.selected_config(),
+            stiffness,
+            settings,
+        }
+    }
+
+    /// Rebuilds and solves the shown sheet when the shown step's K arrived or changed.
+    fn poll_sheet(&mut self) -> bool {
+        let mut changed = self.sheet.poll();
+        if self.sheet.controls.shown {
+            let settings = self.state.run_settings();
+            let ctx = self.sheet_context(&settings);
+            if ctx.stiffness.is_some() && self.sheet.plate_key() != Some(ctx.key) {
+                self.sheet.update(&ctx);
+                changed = true;
+            }
+        }
+        changed
+    }
+
     /// Whether a worker is busy (the window keeps repainting while one is).
     pub fn is_working(&self) -> bool {
-        self.fold_job.is_some()
+        self.sheet.is_working()
+            || self.fold_job.is_some()
             || self.modes_job.is_some()
             || self.refine_job.is_some()
             || self.analysis.is_working()

@@ -975,3 +975,28 @@ fn exports_of_the_exchange_formats_write_files_that_read_back() {
     assert!(s.state.dirty);
     assert_eq!(s.state.pattern_path, Some(d.join("p.toml")));
 }
+
+/// The sheet scene through the session: shown once the step's K is there, bent by its handle.
+#[test]
+fn sheet_scene_shows_a_plate_of_the_shown_step_and_follows_the_handle() {
+    let mut s = session(pleat());
+    assert!(
+        s.wait_until(Duration::from_secs(60), |s| s.analysis_current.is_some()),
+        "no analysis of the flat step"
+    );
+    use crate::app::sheet::{SheetCommand, SheetPreset};
+    s.apply(Command::Sheet(SheetCommand::SetTiles([3, 3])));
+    assert!(s.apply(Command::Sheet(SheetCommand::Show(true))));
+    assert!(s.sheet.plate_mesh().is_some());
+    assert!(s.apply(Command::Sheet(SheetCommand::SetPreset(SheetPreset::Twist))));
+    assert!(s.apply(Command::Sheet(SheetCommand::SetAmount(10.0))));
+    let (x, t) = s.sheet.plate_mesh().unwrap();
+    assert!(t.len() > 100);
+    assert!(x.iter().any(|p| p.z.abs() > 1e-5), "twisted out of plane");
+    assert!(
+        s.state
+            .message
+            .as_ref()
+            .is_none_or(|m| m.level != super::state::Level::Error)
+    );
+}

@@ -38,6 +38,12 @@ const NULLABLE_KEYS: &[&str] = &[
     "estimated_error",
     "tolerance",
     "meets_tolerance",
+    // `sheet --json`: a model not asked for, and the comparisons that need both.
+    "native",
+    "homogenized",
+    "rms_distance_over_size",
+    "max_distance_over_size",
+    "step_time_ratio",
 ];
 
 /// Arrays whose elements may be `null`: a crease without a stiffness of its own (the

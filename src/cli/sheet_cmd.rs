@@ -28,14 +28,25 @@ pub struct SheetArgs<'a> {
     pub quiet: bool,
 }
 
-/// The folded (for a pattern) or given (for a state) cell, homogenized.
+/// The folded (for a creased pattern) or given (for a state, or an uncreased pattern: the flat
+/// sheet) cell, homogenized.
 fn homogenized_cell(
     a: &SheetArgs,
     settings: &RunSettings,
 ) -> anyhow::Result<(Loaded, Homogenized)> {
     let path = a.input;
-    let loaded = if path.extension().and_then(|e| e.to_str()) == Some("toml") {
-        let mut loaded = load_pattern(path, settings)?;
+    let is_pattern = path.extension().and_then(|e| e.to_str()) == Some("toml");
+    let mut loaded = if is_pattern {
+        load_pattern(path, settings)?
+    } else {
+        load_cell(path, settings)?
+    };
+    let creased = loaded
+        .state
+        .pattern
+        .as_ref()
+        .is_some_and(|p| !p.creases.is_empty());
+    if is_pattern && creased {
         let bar = fold_bar(settings, a.quiet);
         let s = &loaded.state;
         let outcome = pipeline::fold(&s.mesh, &s.material, settings, &mut |step, _| {
@@ -45,10 +56,7 @@ fn homogenized_cell(
         bar.finish_and_clear();
         let outcome = outcome.with_context(|| format!("{}: folding failed", path.display()))?;
         loaded.state.config = outcome.last_state().clone();
-        loaded
-    } else {
-        load_cell(path, settings)?
-    };
+    }
     let s = &loaded.state;
     let h = pipeline::homogenize(&s.mesh, &s.material, &s.config, settings)
         .with_context(|| format!("{}: homogenization failed", path.display()))?;
@@ -111,7 +119,12 @@ pub fn run(a: &SheetArgs, settings: &RunSettings) -> anyhow::Result<()> {
     let v = comparison_json(&c, a.input, wall, cpu);
     if let Some(dir) = a.out {
         for p in write_outputs(dir, &c, &v)? {
-            echoln!("wrote {}", p.display());
+            // Standard output stays one JSON object with --json.
+            if a.json {
+                eprintln!("wrote {}", p.display());
+            } else {
+                echoln!("wrote {}", p.display());
+            }
         }
     }
     if a.json {

@@ -35,6 +35,10 @@ pub struct ViewArgs {
     /// Log frame times to stderr once a second.
     #[arg(long)]
     pub frame_log: bool,
+    /// Scripted runs: show the sheet scene under this load (bend:ANGLE:DEG, stretch:ANGLE:STRAIN,
+    /// twist:DEG, pull-corner:LIFT) once the analysis is shown, before the screenshot.
+    #[arg(long, value_name = "LOAD")]
+    pub sheet: Option<String>,
     /// Window size in points, e.g. 1600x1000.
     #[arg(long, value_name = "WxH", default_value = "1600x1000")]
     pub size: String,
@@ -53,6 +57,7 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
         frame_log: args.frame_log || args.screenshot.is_some(),
         size,
         family: args.family.clone(),
+        sheet: args.sheet.as_deref().map(str::parse).transpose()?,
     })
     .map_err(anyhow::Error::msg)
 }

@@ -199,8 +199,8 @@ pub fn outline(mesh: &PeriodicMesh, h: &Homogenized, tiles: [usize; 2]) -> (DVec
 
 /// Largest membrane stiffness `max(A_11, A_22)` of K \[N/m\] (the scale of the penalty and of
 /// Newton's tolerance).
-fn membrane_scale(h: &Homogenized) -> f64 {
-    let a = h.stiffness.a();
+pub fn membrane_scale(k: &crate::stiffness::PlateStiffness) -> f64 {
+    let a = k.a();
     a[0][0].max(a[1][1]).max(f64::MIN_POSITIVE)
 }
 
@@ -266,7 +266,7 @@ pub fn compare(
     }
     let (origin, sides) = outline(mesh, h, tiles);
     let frame = SheetFrame::new(origin, sides, load.direction, settings.region_fraction);
-    let a = membrane_scale(h);
+    let a = membrane_scale(&h.stiffness);
     let stiffness = settings.penalty * a;
     let force = a * frame.size;
     // The native sheet's tile centroids at the reference are the sample points of both models.

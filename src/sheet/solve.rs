@@ -329,3 +329,40 @@ pub fn solve_load<M: SheetModel>(
         constraints: ncons,
     })
 }
+
+/// One Newton solve of `model` under `load` at fraction `f`, started from `start` (a warm
+/// start: the interactive sheet of the app re-solves from its last state when a handle moves).
+/// Returns the state and its Newton iterations.
+#[allow(clippy::too_many_arguments)]
+pub fn solve_from<M: SheetModel>(
+    model: &M,
+    load: &LoadCase,
+    frame: &SheetFrame,
+    settings: &SheetSettings,
+    stiffness: f64,
+    force_scale: f64,
+    f: f64,
+    start: CellConfig,
+) -> Result<(CellConfig, usize), SheetError> {
+    let reference = model.reference();
+    let cs = constraints(
+        load,
+        frame,
+        &reference.positions,
+        model.vertex_weights(),
+        settings.max_patch_vertices,
+    )?;
+    let mut system = SheetSystem::new(model, cs, stiffness);
+    system.set_fraction(load, frame, f);
+    let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
+    let mut newton_settings = settings.newton;
+    newton_settings.gradient_tolerance *= force_scale;
+    let (state, report) =
+        newton(&mut system, start, &mut ldlt, &newton_settings).map_err(|source| {
+            SheetError::Newton {
+                fraction: f,
+                source,
+            }
+        })?;
+    Ok((state, report.iterations))
+}

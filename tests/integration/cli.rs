@@ -240,3 +240,105 @@ fn sweep_rerun_flag_without_the_feature_warns_and_sweeps() {
     assert!(stderr.contains("--features rerun"), "{stderr}");
     assert!(wrote, "no CSV");
 }
+
+/// `foldmat sheet` on the uncreased pattern (no fold): both models, JSON keys of issue 15, and
+/// the files of `-o`.
+#[test]
+fn sheet_command_writes_meshes_overlay_and_json() {
+    let dir = std::env::temp_dir().join(format!("foldmat-sheet-cli-{}", std::process::id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_foldmat"))
+        .args([
+            "sheet",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/flat.toml"),
+        ])
+        .args([
+            "--edge-length",
+            "4e-3",
+            "--tiles",
+            "2x2",
+            "--load",
+            "bend:0:20",
+        ])
+        .args([
+            "--load-steps",
+            "2",
+            "--plate-triangles",
+            "200",
+            "--json",
+            "--quiet",
+            "-o",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for model in ["native", "homogenized"] {
+        for key in [
+            "orthogonal_curvature",
+            "step_time_s",
+            "newton_steps",
+            "energy_J",
+        ] {
+            assert!(v[model][key].is_number(), "{model}.{key}: {v}");
+        }
+    }
+    assert!(v["rms_distance_over_size"].as_f64().unwrap() < 1e-2);
+    assert_eq!(v["tiles"], "2x2");
+    assert_eq!(v["load"], "bend:0:20");
+    for f in [
+        "native.obj",
+        "native.ply",
+        "homogenized.obj",
+        "homogenized.ply",
+        "overlay.png",
+        "sheet.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    // One model only: the other and the comparison are null; a bad load is refused.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_foldmat"))
+        .args([
+            "sheet",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/flat.toml"),
+        ])
+        .args([
+            "--edge-length",
+            "4e-3",
+            "--tiles",
+            "2x2",
+            "--load",
+            "stretch:0:0.01",
+        ])
+        .args([
+            "--homogenized",
+            "--plate-triangles",
+            "200",
+            "--json",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["native"].is_null() && v["rms_distance_over_size"].is_null());
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_foldmat"))
+        .args([
+            "sheet",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/flat.toml"),
+        ])
+        .args(["--load", "bend:0"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bend:ANGLE:DEG"));
+}

@@ -44,6 +44,9 @@ pub struct ViewOptions {
     pub size: [f32; 2],
     /// Open on the default pattern of this library family, its sliders shown.
     pub family: Option<String>,
+    /// Scripted runs: show the sheet scene under this load (`bend:0:40`, ...) before the
+    /// screenshot.
+    pub sheet: Option<crate::sheet::LoadCase>,
 }
 
 /// Color32 of an f32 RGB colour, scaled.
@@ -353,6 +356,92 @@ impl FoldmatApp {
                 cmds.push(Command::ResetCamera);
             }
         });
+        self.sheet_controls(ui, cmds);
+    }
+
+    /// The sheet scene's row: show, preset, direction, the load handle, tiles, native tiles.
+    fn sheet_controls(&self, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
+        use crate::app::sheet::{SheetCommand as S, SheetPreset};
+        let sh = &self.session.sheet;
+        let c = sh.controls;
+        ui.horizontal_wrapped(|ui| {
+            let mut shown = c.shown;
+            if ui
+                .checkbox(&mut shown, "sheet")
+                .on_hover_text("a sheet of the shown step's homogenized material")
+                .changed()
+            {
+                cmds.push(Command::Sheet(S::Show(shown)));
+            }
+            if !c.shown {
+                return;
+            }
+            egui::ComboBox::from_id_salt("sheet-preset")
+                .selected_text(c.preset.label())
+                .show_ui(ui, |ui| {
+                    for p in SheetPreset::ALL {
+                        if ui.selectable_label(p == c.preset, p.label()).clicked() {
+                            cmds.push(Command::Sheet(S::SetPreset(p)));
+                        }
+                    }
+                });
+            let (lo, hi) = c.preset.range();
+            let mut a = c.amount;
+            if ui
+                .add(egui::Slider::new(&mut a, lo..=hi).suffix(format!(" {}", c.preset.unit())))
+                .changed()
+            {
+                cmds.push(Command::Sheet(S::SetAmount(a)));
+            }
+            ui.label("along");
+            let mut d = c.direction_deg;
+            if ui
+                .add(
+                    egui::DragValue::new(&mut d)
+                        .range(-180.0..=180.0)
+                        .suffix(" deg"),
+                )
+                .changed()
+            {
+                cmds.push(Command::Sheet(S::SetDirection(d)));
+            }
+            let mut t = c.tiles;
+            let a0 = ui.add(egui::DragValue::new(&mut t[0]).range(1..=30));
+            ui.label("x");
+            let b0 = ui.add(egui::DragValue::new(&mut t[1]).range(1..=30));
+            if a0.changed() || b0.changed() {
+                cmds.push(Command::Sheet(S::SetTiles(t)));
+            }
+            match sh.native_progress() {
+                Some((done, total)) => {
+                    ui.add(
+                        egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                            .desired_width(90.0)
+                            .text(format!("native {done}/{total}")),
+                    );
+                    if ui.button("cancel").clicked() {
+                        cmds.push(Command::Sheet(S::CancelNative));
+                    }
+                }
+                None => {
+                    if ui
+                        .button("native tiles")
+                        .on_hover_text(
+                            "solve the folded cell tiled at native scale under this load",
+                        )
+                        .clicked()
+                    {
+                        cmds.push(Command::Sheet(S::SolveNative));
+                    }
+                }
+            }
+            if let Some((its, t)) = sh.last_solve {
+                ui.label(format!("plate: {its} Newton its, {:.0} ms", 1e3 * t));
+            }
+            if let Some(m) = &sh.status {
+                ui.label(m);
+            }
+        });
     }
 
     fn family_panel(&mut self, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
@@ -478,7 +567,26 @@ impl FoldmatApp {
                     .as_ref()
                     .is_some_and(|a| a.key.step == s.state.selected_step);
                 let settled = (shown || s.state.mesh.is_none() || timed_out) && !s.is_working();
-                if settled && frames >= 5 {
+                let sheet_pending = self.opts.sheet.is_some() && !s.sheet.controls.shown;
+                if settled && frames >= 5 && sheet_pending {
+                    // Show the sheet and drag its handle to the scripted load.
+                    use crate::app::sheet::{SheetCommand as C, SheetPreset as P};
+                    use crate::sheet::LoadKind as K;
+                    let load = self.opts.sheet.expect("checked");
+                    let (preset, amount) = match load.kind {
+                        K::Bend { angle } => (P::Bend, angle.to_degrees()),
+                        K::Twist { angle } => (P::Twist, angle.to_degrees()),
+                        K::Stretch { strain } => (P::Stretch, 100.0 * strain),
+                        K::PullCorner { lift } => (P::PullCorner, 100.0 * lift),
+                    };
+                    cmds.push(Command::Sheet(C::Show(true)));
+                    cmds.push(Command::Sheet(C::SetPreset(preset)));
+                    cmds.push(Command::Sheet(C::SetDirection(load.direction.to_degrees())));
+                    for k in 1..=4 {
+                        cmds.push(Command::Sheet(C::SetAmount(amount * k as f64 / 4.0)));
+                    }
+                    Script::WaitAnalysis(0)
+                } else if settled && frames >= 5 {
                     match &self.opts.screenshot {
                         Some(p) => {
                             cmds.push(Command::Screenshot(p.clone()));

@@ -318,6 +318,8 @@ struct SceneKey {
     color_mode: crate::app::state::ColorMode,
     wireframe: bool,
     show_creases: bool,
+    /// The sheet scene's version when it is shown.
+    sheet: Option<u64>,
 }
 
 impl View3d {
@@ -337,20 +339,43 @@ impl View3d {
             color_mode: st.view.color_mode,
             wireframe: st.view.wireframe,
             show_creases: st.view.show_creases,
+            sheet: session
+                .sheet
+                .controls
+                .shown
+                .then_some(session.sheet.version),
         };
         if self.key != Some(key) {
             let t = std::time::Instant::now();
             self.key = Some(key);
             let field = session.field();
             let st = &session.state;
-            self.scene = match (st.mesh.as_deref(), st.selected_config()) {
-                (Some(mesh), Some(config)) => Some(Arc::new(crate::app::scene::build_scene(
-                    mesh,
-                    &config,
-                    &st.view,
-                    field.as_deref(),
-                ))),
-                _ => None,
+            let sh = &session.sheet;
+            self.scene = if sh.controls.shown {
+                // The plate, and the native tiles when they were solved under this load.
+                let load = sh
+                    .controls
+                    .preset
+                    .load(sh.controls.amount, sh.controls.direction_deg);
+                let mut layers = Vec::new();
+                if let Some(n) = sh.native_result.as_ref().filter(|n| n.load == load) {
+                    layers.push((&n.positions[..], &n.triangles[..], crate::app::scene::FRONT));
+                }
+                if let Some((x, t)) = sh.plate_mesh() {
+                    layers.push((x, t, crate::app::scene::PLATE));
+                }
+                (!layers.is_empty())
+                    .then(|| Arc::new(crate::app::scene::sheet_scene(&layers, st.view.wireframe)))
+            } else {
+                match (st.mesh.as_deref(), st.selected_config()) {
+                    (Some(mesh), Some(config)) => Some(Arc::new(crate::app::scene::build_scene(
+                        mesh,
+                        &config,
+                        &st.view,
+                        field.as_deref(),
+                    ))),
+                    _ => None,
+                }
             };
             self.version += 1;
             self.rebuild_s = t.elapsed().as_secs_f64();
@@ -359,7 +384,17 @@ impl View3d {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::drag());
         ui.painter()
             .rect_filled(rect, 0.0, egui::Color32::from_rgb(248, 248, 250));
-        if response.dragged() {
+        let sheet_drag = session.sheet.controls.shown && ui.input(|i| i.modifiers.ctrl);
+        if response.dragged() && sheet_drag {
+            // Ctrl + drag: the load handle; up increases the preset's amount.
+            let c = &session.sheet.controls;
+            let (lo, hi) = c.preset.range();
+            let per_px = (hi - lo) / rect.height().max(1.0) as f64;
+            let a = c.amount - response.drag_delta().y as f64 * per_px;
+            cmds.push(Command::Sheet(crate::app::sheet::SheetCommand::SetAmount(
+                a,
+            )));
+        } else if response.dragged() {
             let d = response.drag_delta();
             let d = Vec2::new(d.x, d.y);
             let pan = response.dragged_by(egui::PointerButton::Secondary)
@@ -448,7 +483,11 @@ impl View3d {
         painter.text(
             egui::pos2(rect.left() + 8.0, rect.bottom() - 8.0),
             egui::Align2::LEFT_BOTTOM,
-            "drag: orbit | right drag / shift: pan | wheel: zoom | double click: reset",
+            if session.sheet.controls.shown {
+                "ctrl + drag up/down: load handle | drag: orbit | right drag / shift: pan | wheel: zoom"
+            } else {
+                "drag: orbit | right drag / shift: pan | wheel: zoom | double click: reset"
+            },
             egui::FontId::proportional(11.0),
             egui::Color32::from_gray(120),
         );
