@@ -14,7 +14,9 @@
 #   env: FOLDMAT_BIN (default: cargo run --release), DISPLAY_NUM (default 99),
 #        WGPU_BACKEND (e.g. gl; default: let wgpu choose, Vulkan on lavapipe),
 #        REFINE (preview|standard|fine: the background refinement the screenshot waits for;
-#        "off": the preview plots only; default standard)
+#        "off": the preview plots only; default standard),
+#        SHEET (a load, e.g. bend:0:40: show the sheet scene of the last step's material under
+#        it, its handle dragged there, before the screenshot)
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
@@ -51,6 +53,9 @@ case "${REFINE:-standard}" in
 esac
 if [ -n "$edge" ]; then
     args+=(--edge-length "$edge")
+fi
+if [ -n "${SHEET:-}" ]; then
+    args+=(--sheet "$SHEET")
 fi
 log="${out%.png}.log"
 if [ -n "${FOLDMAT_BIN:-}" ]; then

@@ -157,9 +157,14 @@ impl Session {
     pub fn apply(&mut self, cmd: Command) -> bool {
         match cmd {
             Command::Sheet(c) => {
+                use super::sheet::SheetCommand as S;
+                let reframe = matches!(c, S::Show(_) | S::SetTiles(_));
                 let settings = self.state.run_settings();
                 let ctx = self.sheet_context(&settings);
                 let ok = self.sheet.apply(c, &ctx);
+                if reframe {
+                    self.apply(Command::ResetCamera);
+                }
                 if let (false, Some(s)) = (ok, self.sheet.status.clone()) {
                     self.state.error(s);
                 }
@@ -376,7 +381,13 @@ impl Session {
                 true
             }
             Command::ResetCamera => {
-                let (l, t) = (self.state.pattern.lattice, self.state.view.tiles);
+                let l = self.state.pattern.lattice;
+                // The sheet scene frames its own tiles.
+                let t = if self.sheet.controls.shown {
+                    self.sheet.controls.tiles
+                } else {
+                    self.state.view.tiles
+                };
                 self.state.view.camera = Default::default();
                 self.state.view.camera.frame_cell(&l, t);
                 true

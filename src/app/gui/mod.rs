@@ -585,6 +585,9 @@ impl FoldmatApp {
                     for k in 1..=4 {
                         cmds.push(Command::Sheet(C::SetAmount(amount * k as f64 / 4.0)));
                     }
+                    // The native tiles too: the screenshot waits for them (the session is
+                    // working until they are in).
+                    cmds.push(Command::Sheet(C::SolveNative));
                     Script::WaitAnalysis(0)
                 } else if settled && frames >= 5 {
                     match &self.opts.screenshot {

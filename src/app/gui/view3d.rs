@@ -456,28 +456,54 @@ impl View3d {
             y += 16.0;
         };
         let step = st.trajectory.steps.get(st.selected_step);
-        line(
-            format!(
-                "step {} | folding magnitude {:.1} deg | {} x {} tiles",
-                st.selected_step,
-                step.map_or(0.0, |s| s.fold_magnitude_deg),
-                st.view.tiles[0],
-                st.view.tiles[1]
-            ),
-            egui::Color32::from_gray(40),
-        );
-        match (st.view.color_mode, scene.field_range) {
-            (crate::app::state::ColorMode::MembraneStrain, Some((_, max))) => line(
-                format!("colour: membrane strain 0 .. {max:.2e}"),
+        let sh = &session.sheet;
+        if sh.controls.shown {
+            let c = sh.controls;
+            line(
+                format!(
+                    "sheet of step {} | {} x {} tiles | plate {} triangles | {}",
+                    st.selected_step,
+                    c.tiles[0],
+                    c.tiles[1],
+                    sh.plate_mesh().map_or(0, |m| m.1.len()),
+                    c.preset.load(c.amount, c.direction_deg)
+                ),
                 egui::Color32::from_gray(40),
-            ),
-            (crate::app::state::ColorMode::BendingEnergy, Some((_, max))) => line(
-                format!("colour: bending energy 0 .. {max:.2e} J/m\u{b2}"),
+            );
+            line(
+                "homogenized plate".into(),
+                super::color(crate::app::scene::PLATE, 0.8),
+            );
+            if sh.native_result.is_some() {
+                line(
+                    "native tiles".into(),
+                    super::color(crate::app::scene::FRONT, 0.8),
+                );
+            }
+        } else {
+            line(
+                format!(
+                    "step {} | folding magnitude {:.1} deg | {} x {} tiles",
+                    st.selected_step,
+                    step.map_or(0.0, |s| s.fold_magnitude_deg),
+                    st.view.tiles[0],
+                    st.view.tiles[1]
+                ),
                 egui::Color32::from_gray(40),
-            ),
-            _ => {
-                line("front".into(), super::color(crate::app::scene::FRONT, 0.8));
-                line("back".into(), super::color(crate::app::scene::BACK, 0.9));
+            );
+            match (st.view.color_mode, scene.field_range) {
+                (crate::app::state::ColorMode::MembraneStrain, Some((_, max))) => line(
+                    format!("colour: membrane strain 0 .. {max:.2e}"),
+                    egui::Color32::from_gray(40),
+                ),
+                (crate::app::state::ColorMode::BendingEnergy, Some((_, max))) => line(
+                    format!("colour: bending energy 0 .. {max:.2e} J/m\u{b2}"),
+                    egui::Color32::from_gray(40),
+                ),
+                _ => {
+                    line("front".into(), super::color(crate::app::scene::FRONT, 0.8));
+                    line("back".into(), super::color(crate::app::scene::BACK, 0.9));
+                }
             }
         }
         painter.text(
