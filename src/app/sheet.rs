@@ -532,6 +532,39 @@ mod tests {
         assert!(s.native_result.is_some());
     }
 
+    /// Cost of one handle move (a 1 deg drag step re-solved from the last state) on a plate of
+    /// about 1000 triangles: what a frame of the sheet scene waits for while dragging (slow
+    /// timing study: `--ignored --nocapture`).
+    #[test]
+    #[ignore]
+    fn handle_move_cost_at_1k_triangles() {
+        let (mesh, config, k, m) = flat();
+        let settings = RunSettings::default();
+        let ctx = SheetContext {
+            key: (1, 0),
+            mesh: Some(mesh),
+            material: m,
+            config: Some(config),
+            stiffness: Some(k),
+            settings: &settings,
+        };
+        let mut s = SheetSession::default();
+        s.apply(SheetCommand::Show(true), &ctx);
+        let t = Instant::now();
+        let mut its = 0;
+        for a in 1..=40 {
+            s.apply(SheetCommand::SetAmount(a as f64), &ctx);
+            its += s.last_solve.unwrap().0;
+        }
+        let dt = t.elapsed().as_secs_f64() / 40.0;
+        println!(
+            "plate {} triangles: {:.1} ms per 1 deg handle move, {:.1} Newton its per move",
+            s.plate_mesh().unwrap().1.len(),
+            1e3 * dt,
+            its as f64 / 40.0
+        );
+    }
+
     #[test]
     fn without_k_the_sheet_waits_for_the_analysis() {
         let settings = RunSettings::default();
