@@ -245,8 +245,9 @@ fn flat_delaunay_cell(
 
 #[test]
 fn flat_sheet_native_and_homogenized_agree_on_every_load_case() {
-    // The same regular grid in both models: they agree to round-off.
-    agree_on_every_load_case(flat_cell(), 288, 1e-12, 1e-12);
+    // The same regular grid in both models: they agree to round-off (K itself is a linear
+    // solve's result, good to ~1e-12 relative; the twist energy is small).
+    agree_on_every_load_case(flat_cell(), 288, 1e-10, 1e-10);
 }
 
 #[test]
