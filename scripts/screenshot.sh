@@ -16,7 +16,8 @@
 #        REFINE (preview|standard|fine: the background refinement the screenshot waits for;
 #        "off": the preview plots only; default standard),
 #        SHEET (a load, e.g. bend:0:40: show the sheet scene of the last step's material under
-#        it, its handle dragged there, before the screenshot)
+#        it, its handle dragged there one move per frame, before the screenshot; the native
+#        tiles are solved too unless SHEET_NATIVE=0)
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
@@ -56,6 +57,9 @@ if [ -n "$edge" ]; then
 fi
 if [ -n "${SHEET:-}" ]; then
     args+=(--sheet "$SHEET")
+    if [ "${SHEET_NATIVE:-1}" = 0 ]; then
+        args+=(--sheet-plate-only)
+    fi
 fi
 log="${out%.png}.log"
 if [ -n "${FOLDMAT_BIN:-}" ]; then

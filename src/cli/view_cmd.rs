@@ -39,6 +39,9 @@ pub struct ViewArgs {
     /// twist:DEG, pull-corner:LIFT) once the analysis is shown, before the screenshot.
     #[arg(long, value_name = "LOAD")]
     pub sheet: Option<String>,
+    /// Scripted runs with --sheet: the plate only, without solving the native tiles.
+    #[arg(long, requires = "sheet")]
+    pub sheet_plate_only: bool,
     /// Window size in points, e.g. 1600x1000.
     #[arg(long, value_name = "WxH", default_value = "1600x1000")]
     pub size: String,
@@ -58,6 +61,7 @@ pub fn run(args: &ViewArgs) -> anyhow::Result<()> {
         size,
         family: args.family.clone(),
         sheet: args.sheet.as_deref().map(str::parse).transpose()?,
+        sheet_native: !args.sheet_plate_only,
     })
     .map_err(anyhow::Error::msg)
 }

@@ -47,7 +47,12 @@ pub struct ViewOptions {
     /// Scripted runs: show the sheet scene under this load (`bend:0:40`, ...) before the
     /// screenshot.
     pub sheet: Option<crate::sheet::LoadCase>,
+    /// Scripted runs: solve the native tiles of the sheet too (the screenshot waits for them).
+    pub sheet_native: bool,
 }
+
+/// Handle moves of a scripted sheet drag, one per frame (the frame log times them).
+const SCRIPT_DRAG_MOVES: usize = 30;
 
 /// Color32 of an f32 RGB colour, scaled.
 pub(crate) fn color(c: [f32; 3], k: f32) -> Color32 {
@@ -178,6 +183,9 @@ enum Script {
     WaitModes,
     Folding,
     WaitAnalysis(usize),
+    /// The sheet's handle is dragged to the scripted load, one move per frame (move k of
+    /// [`SCRIPT_DRAG_MOVES`]).
+    Dragging(usize),
     WaitShot,
     Done,
 }
@@ -529,6 +537,20 @@ impl FoldmatApp {
                     st.mesh_quality.map_or(0, |q| q.vertices),
                     st.view.tiles[0] * st.view.tiles[1],
                 );
+                let sh = &self.session.sheet;
+                if let (true, Some((_, tris))) = (sh.controls.shown, sh.plate_mesh()) {
+                    let (its, solve_s) = sh.last_solve.unwrap_or((0, 0.0));
+                    eprintln!(
+                        "frame-times: sheet scene {}x{} tiles, plate {} triangles, native {} triangles, amount {:.2} {}, last plate solve {:.1} ms ({its} Newton its)",
+                        sh.controls.tiles[0],
+                        sh.controls.tiles[1],
+                        tris.len(),
+                        sh.native_result.as_ref().map_or(0, |n| n.triangles.len()),
+                        sh.controls.amount,
+                        sh.controls.preset.unit(),
+                        1e3 * solve_s,
+                    );
+                }
             }
             c.intervals.clear();
             c.ui.clear();
@@ -569,26 +591,14 @@ impl FoldmatApp {
                 let settled = (shown || s.state.mesh.is_none() || timed_out) && !s.is_working();
                 let sheet_pending = self.opts.sheet.is_some() && !s.sheet.controls.shown;
                 if settled && frames >= 5 && sheet_pending {
-                    // Show the sheet and drag its handle to the scripted load.
-                    use crate::app::sheet::{SheetCommand as C, SheetPreset as P};
-                    use crate::sheet::LoadKind as K;
-                    let load = self.opts.sheet.expect("checked");
-                    let (preset, amount) = match load.kind {
-                        K::Bend { angle } => (P::Bend, angle.to_degrees()),
-                        K::Twist { angle } => (P::Twist, angle.to_degrees()),
-                        K::Stretch { strain } => (P::Stretch, 100.0 * strain),
-                        K::PullCorner { lift } => (P::PullCorner, 100.0 * lift),
-                    };
+                    // Show the sheet at no load, then drag its handle (Dragging).
+                    use crate::app::sheet::SheetCommand as C;
+                    let (preset, _) = script_sheet_amount(self.opts.sheet.expect("checked"));
                     cmds.push(Command::Sheet(C::Show(true)));
                     cmds.push(Command::Sheet(C::SetPreset(preset)));
-                    cmds.push(Command::Sheet(C::SetDirection(load.direction.to_degrees())));
-                    for k in 1..=4 {
-                        cmds.push(Command::Sheet(C::SetAmount(amount * k as f64 / 4.0)));
-                    }
-                    // The native tiles too: the screenshot waits for them (the session is
-                    // working until they are in).
-                    cmds.push(Command::Sheet(C::SolveNative));
-                    Script::WaitAnalysis(0)
+                    let direction = self.opts.sheet.expect("checked").direction;
+                    cmds.push(Command::Sheet(C::SetDirection(direction.to_degrees())));
+                    Script::Dragging(0)
                 } else if settled && frames >= 5 {
                     match &self.opts.screenshot {
                         Some(p) => {
@@ -600,6 +610,22 @@ impl FoldmatApp {
                 } else if settled {
                     Script::WaitAnalysis(frames + 1)
                 } else {
+                    Script::WaitAnalysis(0)
+                }
+            }
+            Script::Dragging(k) => {
+                use crate::app::sheet::SheetCommand as C;
+                let (_, amount) = script_sheet_amount(self.opts.sheet.expect("dragging a sheet"));
+                if k < SCRIPT_DRAG_MOVES {
+                    let f = (k + 1) as f64 / SCRIPT_DRAG_MOVES as f64;
+                    cmds.push(Command::Sheet(C::SetAmount(amount * f)));
+                    Script::Dragging(k + 1)
+                } else {
+                    if self.opts.sheet_native {
+                        // The screenshot waits for them (the session is working until they
+                        // are in).
+                        cmds.push(Command::Sheet(C::SolveNative));
+                    }
                     Script::WaitAnalysis(0)
                 }
             }
@@ -637,6 +663,18 @@ impl FoldmatApp {
             done.store(true, Ordering::SeqCst);
             repaint.request_repaint();
         });
+    }
+}
+
+/// The sheet scene's preset and handle amount (in the preset's unit) of a scripted load.
+fn script_sheet_amount(load: crate::sheet::LoadCase) -> (crate::app::sheet::SheetPreset, f64) {
+    use crate::app::sheet::SheetPreset as P;
+    use crate::sheet::LoadKind as K;
+    match load.kind {
+        K::Bend { angle } => (P::Bend, angle.to_degrees()),
+        K::Twist { angle } => (P::Twist, angle.to_degrees()),
+        K::Stretch { strain } => (P::Stretch, 100.0 * strain),
+        K::PullCorner { lift } => (P::PullCorner, 100.0 * lift),
     }
 }
 
