@@ -10,8 +10,11 @@ use foldmat::sheet::{LoadCase, Which};
 fn miura_bends_anticlastically_native_and_homogenized() {
     let p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
     let mut s = RunSettings::default();
-    // A coarse mesh and a moderate fold keep the test fast.
+    // A coarse uniform mesh (89 vertices; the shipped pattern is graded, 941) and a moderate
+    // fold keep the test fast.
     s.mesh.edge_length = Some(2.5e-3);
+    s.mesh.crease_refinement = Some(1.0);
+    s.mesh.vertex_refinement = Some(1.0);
     s.fold.target_magnitude_deg = 40.0;
     s.sheet.load_steps = 4;
     s.sheet.plate_triangles = 400;
