@@ -274,6 +274,18 @@ pub fn sheet(
     progress: &mut dyn FnMut(crate::sheet::Progress) -> bool,
 ) -> Result<crate::sheet::Comparison, PipelineError> {
     check_budget(mesh, settings)?;
+    if which.native {
+        // The native tiles are factorized whole: their vertex count (at most the cell's times
+        // the tiles) is held to the same budget, before anything is allocated.
+        let vertices = mesh
+            .vertex_count()
+            .saturating_mul(tiles[0])
+            .saturating_mul(tiles[1]);
+        let limit = settings.mesh.vertex_budget();
+        if vertices > limit {
+            return Err(PipelineError::VertexBudget { vertices, limit });
+        }
+    }
     Ok(crate::sheet::compare(
         mesh,
         h,
