@@ -7,10 +7,10 @@ markdown table row per run (the table of docs/results/sheets.md):
 
     python3 scripts/sheets.py [--bin target/debug/foldmat] [--out out/sheets]
         [--tiles 3x3,4x4,6x6] [--loads bend:0:30,bend:90:30,stretch:0:0.01,stretch:90:0.01]
-        [--edge-length M] PATTERN...
+        [--edge-length M] [--plate-triangles N] PATTERN...
 
 Each run's OBJ/PLY, overlay.png and sheet.json go to OUT/NAME-TILES-LOAD/. Wall time is the
-whole command (homogenization of the state included); the load average is `os.getloadavg()`
+whole command (homogenization of the state included), cpu the process's CPU seconds; the load average is `os.getloadavg()`
 when the run ended (a shared machine: compare the time ratios, not the absolute times).
 """
 import argparse
@@ -37,22 +37,25 @@ def main():
     ap.add_argument("--tiles", default="3x3")
     ap.add_argument("--loads", default="bend:0:30,bend:90:30,stretch:0:0.01,stretch:90:0.01")
     ap.add_argument("--edge-length", default=None)
+    ap.add_argument("--plate-triangles", default=None)
     ap.add_argument("patterns", nargs="+")
     a = ap.parse_args()
     extra = ["--edge-length", a.edge_length] if a.edge_length else []
     print("| pattern | tiles | load | native tri | plate tri | k_orth native [1/m] | k_orth plate [1/m]"
           " | k_along native / plate [1/m] | kind native / plate | energy native / plate [J]"
           " | rms / max dist / size | Newton native / plate | s/step native / plate | ratio"
-          " | wall [s] | load avg |")
+          " | wall / cpu [s] | load avg |")
     print("|" + "---|" * 16)
     for p in a.patterns:
         name, state = fold(a.bin, p, a.out, extra)
         for tiles in a.tiles.split(","):
             for load in a.loads.split(","):
-                d = os.path.join(a.out, f"{name}-{tiles}-{load.replace(':', '_')}")
+                plate = ["--plate-triangles", a.plate_triangles] if a.plate_triangles else []
+                tag = f"-plate{a.plate_triangles}" if a.plate_triangles else ""
+                d = os.path.join(a.out, f"{name}-{tiles}-{load.replace(':', '_')}{tag}")
                 t = time.time()
                 r = subprocess.run([a.bin, "sheet", state, "--tiles", tiles, "--load", load,
-                                    "--json", "--quiet", "-o", d],
+                                    "--json", "--quiet", "-o", d] + plate,
                                    capture_output=True, text=True)
                 wall = time.time() - t
                 if r.returncode != 0:
@@ -69,7 +72,7 @@ def main():
                       f" | {j['rms_distance_over_size']:.2e} / {j['max_distance_over_size']:.2e}"
                       f" | {n['newton_steps']} / {h['newton_steps']}"
                       f" | {n['step_time_s']:.3f} / {h['step_time_s']:.4f} | {j['step_time_ratio']:.0f}x"
-                      f" | {wall:.0f} | {os.getloadavg()[0]:.1f} |")
+                      f" | {wall:.0f} / {j['cpu_s']:.0f} | {os.getloadavg()[0]:.1f} |")
                 sys.stdout.flush()
 
 
