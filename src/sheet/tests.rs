@@ -327,36 +327,3 @@ fn agree_on_every_load_case(
         assert!(de < energy_tol, "{load}: energies differ by {de:e}");
     }
 }
-
-#[test]
-fn native_tiles_over_the_vertex_budget_are_refused_before_anything_is_built() {
-    let (mesh, h, m) = flat_cell();
-    let load: LoadCase = "bend:0:30".parse().unwrap();
-    let mut settings = crate::pipeline::RunSettings::default();
-    settings.mesh.max_vertices = Some(10_000);
-    let both = Which {
-        native: true,
-        homogenized: true,
-    };
-    // 16 cell vertices x 200 x 200 tiles: 640 000, over the budget.
-    let r = crate::pipeline::sheet(
-        &mesh,
-        &h,
-        &m,
-        [200, 200],
-        &load,
-        both,
-        &settings,
-        &mut |_| true,
-    );
-    let Err(e) = r else {
-        panic!("a 200 x 200 native sheet was accepted");
-    };
-    assert!(
-        matches!(
-            e,
-            crate::pipeline::PipelineError::VertexBudget { limit: 10_000, .. }
-        ),
-        "{e}"
-    );
-}

@@ -62,3 +62,53 @@ fn miura_bends_anticlastically_native_and_homogenized() {
         "the plate follows the native mid-surface: rms {rms:e}"
     );
 }
+
+/// Native tiles over the vertex budget are refused before anything is built (200 x 200 tiles
+/// of a shipped cell would be tens of millions of vertices).
+#[test]
+fn native_tiles_over_the_vertex_budget_are_refused_before_anything_is_built() {
+    use foldmat::mesh::PeriodicMesh;
+    use foldmat::pattern::lattice::Lattice;
+    use foldmat::pattern::material::Material;
+    use foldmat::shell::config::CellConfig;
+    use glam::DVec2;
+    let mesh = PeriodicMesh::regular(
+        Lattice {
+            a: DVec2::new(0.01, 0.0),
+            b: DVec2::new(0.0, 0.01),
+        },
+        4,
+        4,
+    )
+    .unwrap();
+    let m = Material::default();
+    let mut settings = RunSettings::default();
+    settings.mesh.max_vertices = Some(10_000);
+    let h = pipeline::homogenize(&mesh, &m, &CellConfig::flat(&mesh), &settings).unwrap();
+    let load: LoadCase = "bend:0:30".parse().unwrap();
+    let both = Which {
+        native: true,
+        homogenized: true,
+    };
+    // 16 cell vertices x 200 x 200 tiles: 640 000, over the budget.
+    let r = pipeline::sheet(
+        &mesh,
+        &h,
+        &m,
+        [200, 200],
+        &load,
+        both,
+        &settings,
+        &mut |_| true,
+    );
+    let Err(e) = r else {
+        panic!("a 200 x 200 native sheet was accepted");
+    };
+    assert!(
+        matches!(
+            e,
+            pipeline::PipelineError::VertexBudget { limit: 10_000, .. }
+        ),
+        "{e}"
+    );
+}
