@@ -24,7 +24,7 @@ use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
 use crate::solve::{NewtonError, NewtonSettings, SparseLdlt, newton};
 pub use metrics::{StrainStats, folding_magnitude_deg};
-pub use modes::{CreaseMode, ModeError, crease_modes};
+pub use modes::{CreaseMode, ModeError, crease_modes, crease_modes_with};
 use objective::{StepObjective, crease_functional};
 
 /// How the fold is driven.
@@ -82,6 +82,13 @@ pub struct FoldSettings {
     pub max_step_halvings: usize,
     /// Refine the last step so the fold lands on the target magnitude (within 0.05 deg).
     pub land_on_target: bool,
+    /// Start each step's Newton iteration from the secant predictor
+    /// x_n + (s / s_prev) (x_n - x_{n-1}) instead of x_n (from the second step on).
+    pub predictor: bool,
+    /// Newton on the crease-mode step includes the penalty's curvature term w r Hess(Phi)
+    /// (exact Newton, quadratic convergence; indefinite parts are shifted away) instead of the
+    /// Gauss-Newton Hessian.
+    pub exact_penalty_hessian: bool,
 }
 
 impl Default for FoldSettings {
@@ -102,10 +109,14 @@ impl Default for FoldSettings {
                 gradient_tolerance: 1e-9,
                 max_iterations: 60,
                 min_shift: 1e-9,
+                reuse_factorization: true,
+                refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()
             },
             max_step_halvings: 6,
             land_on_target: true,
+            predictor: true,
+            exact_penalty_hessian: false,
         }
     }
 }
@@ -164,6 +175,14 @@ pub struct FoldOutcome {
     pub linear_solve_s: f64,
     /// Numeric factorizations done.
     pub factorizations: usize,
+    /// Seconds spent in the steps' numeric factorizations (part of `linear_solve_s`).
+    pub factorize_s: f64,
+    /// Seconds spent in the steps' triangular solves (part of `linear_solve_s`).
+    pub solve_s: f64,
+    /// Seconds spent assembling the steps' gradients and Hessians.
+    pub assembly_s: f64,
+    /// Seconds from the start to the flat step 0: crease modes and the fold system's setup.
+    pub modes_s: f64,
 }
 
 impl FoldOutcome {
@@ -296,7 +315,13 @@ pub fn fold(
     let flat = CellConfig::flat(mesh);
     let free = ShellEnergy::free_creases_with(mesh, *material, s.bending)?;
     let mut free_system = ShellSystem::new(free, mesh, Gauge::Folding);
-    let modes = crease_modes(mesh, &mut free_system, &flat, s.mode_count)?;
+    if free_system.crease_edges().is_empty() {
+        return Err(ModeError::NoCreases.into());
+    }
+    // One symbolic factorization for the modes and (when the patterns agree, as they do for
+    // free creases) for every step.
+    let mut ldlt = SparseLdlt::new(free_system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    let modes = crease_modes_with(mesh, &mut free_system, &flat, s.mode_count, &mut ldlt)?;
     let mode = modes.get(s.mode).ok_or(FoldError::NoSuchMode {
         requested: s.mode,
         available: modes.len(),
@@ -324,7 +349,9 @@ pub fn fold(
     energy.projection = s.projection;
     let membrane_rest = energy.membrane_rest().to_vec();
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
-    let mut ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    if system.pattern().raw() != ldlt.pattern().raw() {
+        ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    }
     let edges = system.crease_edges().to_vec();
     let lengths: Vec<f64> = edges
         .iter()
@@ -363,9 +390,15 @@ pub fn fold(
         time_s: 0.0,
         linear_solve_s: 0.0,
         factorizations: 0,
+        factorize_s: 0.0,
+        solve_s: 0.0,
+        assembly_s: 0.0,
+        modes_s: t_total.elapsed().as_secs_f64(),
     };
     observer(&outcome.steps[0], &flat);
     let mut x = flat;
+    // The state before `x` and the step scale that led from it to `x` (for the predictor).
+    let mut previous: Option<(CellConfig, f64)> = None;
     // The baselines' target parameter (growing by s mrad per step).
     let mut target_t = 0.0;
     for step in 1..=s.max_steps {
@@ -376,14 +409,22 @@ pub fn fold(
         let mut newton_iterations = 0;
         let mut landing_tries = 0;
         let (x_new, penalty_energy, m_new, scale_used) = loop {
-            // One try of this step with step scale `scale`.
+            // One try of this step with step scale `scale`, from the predicted state.
+            let start = match &previous {
+                Some((xp, sp)) if s.predictor => {
+                    let p = x.extrapolate(xp, scale / sp);
+                    if p.is_finite() { p } else { x.clone() }
+                }
+                _ => x.clone(),
+            };
             let attempt = match s.method {
                 FoldMethod::CreaseMode => {
                     let phi_n = crease_functional(&system, &x, &c)
                         .map_err(|e| step_failed(step, 0, e.into(), &outcome))?;
                     let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
                     let mut obj = StepObjective::new(&mut system, &c, weight, target);
-                    newton(&mut obj, x.clone(), &mut ldlt, &newton_settings).map(|(xn, rep)| {
+                    obj.exact_penalty_hessian = s.exact_penalty_hessian;
+                    newton(&mut obj, start, &mut ldlt, &newton_settings).map(|(xn, rep)| {
                         let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN) - target;
                         (xn, rep, 0.5 * weight * r * r)
                     })
@@ -401,7 +442,7 @@ pub fn fold(
                     let mut obj = ShellObjective {
                         system: &mut system,
                     };
-                    let r = newton(&mut obj, x.clone(), &mut ldlt, &newton_settings);
+                    let r = newton(&mut obj, start, &mut ldlt, &newton_settings);
                     r.map(|(xn, rep)| {
                         let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
                         (xn, rep, crease)
@@ -413,6 +454,9 @@ pub fn fold(
                     newton_iterations += rep.iterations;
                     outcome.linear_solve_s += rep.linear_solve_s;
                     outcome.factorizations += rep.factorizations;
+                    outcome.factorize_s += rep.factorize_s;
+                    outcome.solve_s += rep.solve_s;
+                    outcome.assembly_s += rep.assembly_s;
                     let angles = crease_angles(&system, &xn)
                         .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
                     let m = folding_magnitude_deg(&lengths, &angles);
@@ -464,7 +508,7 @@ pub fn fold(
             step_scale: scale_used,
             time_s: t_step.elapsed().as_secs_f64(),
         };
-        x = x_new;
+        previous = Some((std::mem::replace(&mut x, x_new), scale_used));
         outcome.steps.push(record);
         outcome.states.push(x.clone());
         if !observer(&record, &x) {

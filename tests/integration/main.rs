@@ -15,5 +15,6 @@ mod library;
 mod log;
 mod pipeline_road;
 mod robustness;
+mod same_results;
 mod sheet;
 mod symmetry_laws;
