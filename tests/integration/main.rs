@@ -16,4 +16,5 @@ mod log;
 mod pipeline_road;
 mod robustness;
 mod same_results;
+mod sheet;
 mod symmetry_laws;
