@@ -104,14 +104,9 @@ impl Resolution {
         }
     }
 
-    /// A linear measure (~ 1 / h): the crease edge count on a graded mesh with creases,
-    /// sqrt(vertices) otherwise.
+    /// A linear measure of a uniform mesh (~ 1 / h): sqrt(vertices).
     pub fn linear(&self) -> f64 {
-        if self.graded && self.crease_edges > 0 {
-            self.crease_edges as f64
-        } else {
-            (self.vertices as f64).sqrt()
-        }
+        (self.vertices as f64).sqrt()
     }
 }
 
@@ -159,11 +154,31 @@ pub fn estimate_from(
     BlockErrors::between(coarse, fine).scaled(1.0 / (r.powf(p) - 1.0))
 }
 
-/// The effective refinement ratio between two meshes ([`Resolution::linear`] of the fine one
-/// over the coarse one's), at least a little above 1 (two meshes of equal size estimate
-/// nothing: the estimate is then huge).
+/// Crease-edge ratios below this do not count as a refinement of the creases (curve
+/// sampling sets the crease edges of coarse graded meshes, so two of them can have the same).
+pub const MIN_CREASE_REFINEMENT: f64 = 1.05;
+
+/// The effective refinement ratio between two meshes: r_v = sqrt(V_fine / V_coarse) on
+/// uniform meshes. On graded meshes (with creases) also the ratio of crease edges r_c, where
+/// the error is made, and the smaller of the two, r = min(r_c, r_v) (the estimate errs high);
+/// r_v alone when r_c < [`MIN_CREASE_REFINEMENT`]: the curve sampling quantizes crease edges
+/// (the curved pleat has 128 crease edges at both 736 and 1,069 vertices), and r_c = 1 would
+/// blow the estimate up (1566 % measured before this guard). At least a little above 1 (two
+/// meshes of equal size estimate nothing: the estimate is then huge).
 pub fn effective_refinement(fine: Resolution, coarse: Resolution) -> f64 {
-    (fine.linear() / coarse.linear().max(1.0)).max(1.0 + 1e-3)
+    let r_v = fine.linear() / coarse.linear().max(1.0);
+    let graded = fine.graded && coarse.graded && fine.crease_edges > 0 && coarse.crease_edges > 0;
+    let r = if graded {
+        let r_c = fine.crease_edges as f64 / coarse.crease_edges as f64;
+        if r_c >= MIN_CREASE_REFINEMENT {
+            r_c.min(r_v)
+        } else {
+            r_v
+        }
+    } else {
+        r_v
+    };
+    r.max(1.0 + 1e-3)
 }
 
 /// The estimate of `fine` (K, its mesh's resolution, edge length `h`) from a coarser solve.
@@ -276,5 +291,29 @@ mod tests {
         let e = estimate_from(&at(0.1), &at(0.1 * r), r, 1.0);
         let actual = BlockErrors::between(&at(0.1), &exact);
         assert!((e.k / actual.k - 1.0).abs() < 0.03, "{e:?} vs {actual:?}");
+    }
+
+    #[test]
+    fn graded_meshes_refine_by_the_smaller_of_crease_and_vertex_ratios() {
+        let res = |vertices, crease_edges, graded| Resolution {
+            vertices,
+            crease_edges,
+            graded,
+        };
+        // Uniform: sqrt of the vertex ratio, whatever the crease edges do.
+        let r = effective_refinement(res(4000, 300, false), res(1000, 100, false));
+        assert!((r - 2.0).abs() < 1e-12, "{r}");
+        // Graded, creases refined less than the vertices: the crease ratio.
+        let r = effective_refinement(res(4000, 150, true), res(1000, 100, true));
+        assert!((r - 1.5).abs() < 1e-12, "{r}");
+        // Graded, crease edges jumped by the curve sampling: the vertex ratio.
+        let r = effective_refinement(res(1623, 192, true), res(1069, 128, true));
+        assert!((r - (1623.0f64 / 1069.0).sqrt()).abs() < 1e-12, "{r}");
+        // Graded, the same crease edges (curve sampling): the vertex ratio, not ~1.
+        let r = effective_refinement(res(1069, 128, true), res(736, 128, true));
+        assert!((r - (1069.0f64 / 736.0).sqrt()).abs() < 1e-12, "{r}");
+        // Equal meshes: just above 1, never 1 (no division by zero).
+        let r = effective_refinement(res(1000, 100, true), res(1000, 100, true));
+        assert!(r > 1.0 && r < 1.01, "{r}");
     }
 }
