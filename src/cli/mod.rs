@@ -238,6 +238,10 @@ enum Command {
         /// egg-box surface, depth 0.3 x side) as a cell state to homogenize.
         #[arg(long, value_name = "FILE.json")]
         pressed_state: Option<PathBuf>,
+        /// Detect and print the symmetry of a pattern file (rotations and (glide) mirrors
+        /// modulo the lattice that map creases onto creases with M/V kept).
+        #[arg(long, value_name = "FILE.toml")]
+        symmetry: Option<PathBuf>,
     },
     /// Open the desktop app: edit creases, watch the fold, live polar plots.
     View(view_cmd::ViewArgs),
@@ -468,6 +472,25 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             output,
             list,
             pressed_state,
+            symmetry: Some(file),
+        } => {
+            anyhow::ensure!(
+                name.is_none()
+                    && params.is_empty()
+                    && output.is_none()
+                    && !list
+                    && pressed_state.is_none(),
+                "--symmetry takes a pattern file and nothing else"
+            );
+            pattern_cmd::symmetry(&file)
+        }
+        Command::Pattern {
+            name,
+            params,
+            output,
+            list,
+            pressed_state,
+            symmetry: None,
         } => pattern_cmd::run(
             name.as_deref(),
             &params,

@@ -43,6 +43,41 @@ fn list() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The lines that describe a detected symmetry (also used by `run`).
+pub fn symmetry_lines(pattern: &foldmat::pattern::Pattern) -> Vec<String> {
+    use foldmat::pattern::symmetry::{DETECT_REL_TOL, detect};
+    let d = detect(pattern, DETECT_REL_TOL);
+    let mut lines = vec![format!(
+        "symmetry: {} (group of order {} modulo the lattice; creases matched within {:.1e} m = {:e} of the cell size plus curve sampling)",
+        d.symmetry,
+        d.group.order(),
+        d.tolerance,
+        d.rel_tol
+    )];
+    for e in &d.group.elements[1..] {
+        if let Some(op) = d.group.describe(e) {
+            lines.push(format!("  {op}"));
+        }
+    }
+    for t in d.group.translations() {
+        lines.push(format!(
+            "  translation by ({:.6}, {:.6}) m: the cell is not the smallest period",
+            t.x, t.y
+        ));
+    }
+    lines
+}
+
+/// `foldmat pattern --symmetry FILE`.
+pub fn symmetry(file: &Path) -> anyhow::Result<()> {
+    let pattern = foldmat::pattern::Pattern::load(file)?;
+    outln!("{}:", file.display());
+    for l in symmetry_lines(&pattern) {
+        outln!("{l}");
+    }
+    Ok(())
+}
+
 pub fn run(
     name: Option<&str>,
     params: &[String],

@@ -7,73 +7,7 @@ use glam::{DMat2, DVec2};
 use crate::pattern::lattice::Lattice;
 use crate::pattern::{Assignment, Crease, CreaseCurve};
 
-/// An affine map of the plane, p -> m p + t (an isometry when m is orthogonal).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Affine {
-    /// Linear part.
-    pub m: DMat2,
-    /// Translation \[m\].
-    pub t: DVec2,
-}
-
-impl Affine {
-    /// The identity.
-    pub const IDENTITY: Affine = Affine {
-        m: DMat2::IDENTITY,
-        t: DVec2::ZERO,
-    };
-
-    /// Rotation by `angle` \[rad\] (counter-clockwise) about `center`.
-    pub fn rotation(center: DVec2, angle: f64) -> Self {
-        let m = DMat2::from_angle(angle);
-        Affine {
-            m,
-            t: center - m * center,
-        }
-    }
-
-    /// Reflection in the line through `point` at `angle_deg` to the x axis, followed by a
-    /// translation of `glide` \[m\] along that line (a glide reflection when non-zero).
-    pub fn mirror(point: DVec2, angle_deg: f64, glide: f64) -> Self {
-        let th = angle_deg.to_radians();
-        let (s, c) = (2.0 * th).sin_cos();
-        let m = DMat2::from_cols(DVec2::new(c, s), DVec2::new(s, -c));
-        let dir = DVec2::new(th.cos(), th.sin());
-        Affine {
-            m,
-            t: point - m * point + glide * dir,
-        }
-    }
-
-    /// Translation by `v`.
-    pub fn translation(v: DVec2) -> Self {
-        Affine {
-            m: DMat2::IDENTITY,
-            t: v,
-        }
-    }
-
-    /// Shear x' = x + k (y - y0), y' = y.
-    pub fn shear_x(k: f64, y0: f64) -> Self {
-        Affine {
-            m: DMat2::from_cols(DVec2::X, DVec2::new(k, 1.0)),
-            t: DVec2::new(-k * y0, 0.0),
-        }
-    }
-
-    /// The image of a point.
-    pub fn apply(&self, p: DVec2) -> DVec2 {
-        self.m * p + self.t
-    }
-
-    /// `self` after `first`: p -> self(first(p)).
-    pub fn after(&self, first: &Affine) -> Affine {
-        Affine {
-            m: self.m * first.m,
-            t: self.m * first.t + self.t,
-        }
-    }
-}
+pub use crate::pattern::symmetry::Affine;
 
 /// The image of a curve under an affine map (control points mapped: exact for Beziers).
 pub fn map_curve(c: &CreaseCurve, f: &Affine) -> CreaseCurve {

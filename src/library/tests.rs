@@ -376,3 +376,38 @@ fn regenerate_pattern_files() {
         p.save(patterns_dir().join(format!("{stem}.toml"))).unwrap();
     }
 }
+
+/// Detection on the generated patterns finds at least the group the generator records (the
+/// recorded operations are generators; detection may find more, e.g. mirrors), and nothing on
+/// the sheared curved Miura.
+#[test]
+fn detected_symmetry_contains_the_recorded_one() {
+    use crate::pattern::symmetry::{DETECT_REL_TOL, detect};
+    for f in families() {
+        let (pat, sym) = f.generate_with_symmetry(&f.defaults()).unwrap();
+        let recorded = sym.group(&pat.lattice).unwrap();
+        let found = detect(&pat, DETECT_REL_TOL);
+        println!(
+            "{:28} recorded order {:2}, detected order {:2}: {}",
+            f.name,
+            recorded.order(),
+            found.group.order(),
+            found.symmetry
+        );
+        for e in &recorded.elements {
+            assert!(
+                found.group.index_of(e).is_some(),
+                "{}: recorded {:?} not detected",
+                f.name,
+                recorded.describe(e)
+            );
+        }
+        // Everything detected holds at the library's tight tolerance.
+        check_symmetry(&pat, &found.symmetry, SYM_TOL)
+            .unwrap_or_else(|e| panic!("{}: detected {e}", f.name));
+    }
+    let f = family("sheared-curved-miura").unwrap();
+    let pat = f.generate(&f.defaults()).unwrap();
+    assert_eq!(detect(&pat, DETECT_REL_TOL).group.order(), 1);
+}
+

@@ -12,6 +12,7 @@ pub mod file;
 pub mod geometry;
 pub mod lattice;
 pub mod material;
+pub mod symmetry;
 mod validate;
 
 use std::path::Path;
