@@ -7,6 +7,7 @@
 pub mod cdt;
 pub mod obj;
 pub mod record;
+pub mod symmetric;
 pub mod torus;
 
 pub use cdt::{

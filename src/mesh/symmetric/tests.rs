@@ -1,0 +1,128 @@
+//! The symmetric mesher: invariance of the mesh under every element on the library's
+//! symmetric families, quality against the Delaunay mesher.
+
+use super::*;
+use crate::library::family;
+use crate::pattern::symmetry::{DETECT_REL_TOL, detect};
+
+fn check_family(name: &str) -> (usize, f64) {
+    let f = family(name).unwrap();
+    let p = f.generate(&f.defaults()).unwrap();
+    let d = detect(&p, DETECT_REL_TOL);
+    let (mesh, q, info) = mesh_pattern_symmetric(&p, &d.group, 200_000)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let maps = vertex_maps(&mesh, &d.group).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert_eq!(maps.len(), d.group.order());
+    // Every map is a permutation.
+    for m in &maps {
+        let mut seen = vec![false; m.len()];
+        for &w in m {
+            assert!(!seen[w as usize], "{name}: not a permutation");
+            seen[w as usize] = true;
+        }
+    }
+    // Every crease is covered: crease edge length against the crease length in the cell.
+    let crease_len: f64 = mesh
+        .edges
+        .iter()
+        .filter(|e| e.crease.is_some())
+        .map(|e| (mesh.rest_corner(e.ends[1]) - mesh.rest_corner(e.ends[0])).length())
+        .sum();
+    let expected = p.total_crease_length();
+    assert!(
+        (crease_len - expected).abs() < 0.02 * expected,
+        "{name}: crease edges {crease_len} m, creases {expected} m"
+    );
+    let (_, dq) = crate::mesh::mesh_pattern(&p).unwrap();
+    println!(
+        "{name:24} order {:2}: {} vertices (Delaunay {}), min angle {:.1} deg (Delaunay {:.1}), max edge {:.2e} (Delaunay {:.2e}), domain {} vertices",
+        info.order,
+        q.vertices,
+        dq.vertices,
+        q.min_angle_deg,
+        dq.min_angle_deg,
+        q.max_edge_length,
+        dq.max_edge_length,
+        info.domain.len()
+    );
+    (q.vertices, q.min_angle_deg)
+}
+
+#[test]
+fn symmetric_meshes_are_invariant_spiral_3() {
+    check_family("spiral-3");
+}
+
+#[test]
+fn symmetric_meshes_are_invariant_spiral_4() {
+    check_family("spiral-4");
+}
+
+#[test]
+fn symmetric_meshes_are_invariant_curved_squares() {
+    check_family("curved-squares");
+}
+
+#[test]
+fn symmetric_meshes_are_invariant_tri_wing() {
+    check_family("mitani-tri-wing");
+}
+
+#[test]
+fn symmetric_meshes_are_invariant_miura() {
+    check_family("miura-ori");
+}
+
+#[test]
+fn a_trivial_group_is_refused() {
+    let f = family("sheared-curved-miura").unwrap();
+    let p = f.generate(&f.defaults()).unwrap();
+    let g = SymmetryGroup::trivial(&p.lattice);
+    assert!(matches!(
+        mesh_pattern_symmetric(&p, &g, 200_000),
+        Err(SymmetricMeshError::Trivial)
+    ));
+}
+
+/// Every shipped pattern file with a symmetry meshes symmetrically, invariant under its group,
+/// with a minimum angle within 3 degrees of what it asks.
+#[test]
+fn every_shipped_symmetric_pattern_meshes_invariantly() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("patterns");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    names.sort();
+    let mut meshed = 0;
+    for path in names {
+        let p = Pattern::load(&path).unwrap();
+        let d = detect(&p, DETECT_REL_TOL);
+        if d.group.order() <= 1 {
+            continue;
+        }
+        let (mesh, q, _) = mesh_pattern_symmetric(&p, &d.group, 200_000)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        vertex_maps(&mesh, &d.group).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let (_, dq) = crate::mesh::mesh_pattern(&p).unwrap();
+        println!(
+            "{:40} order {:2}: {:5} vertices, min angle {:.1} deg (Delaunay: {} vertices, {:.1} deg)",
+            path.file_name().unwrap().to_string_lossy(),
+            d.group.order(),
+            q.vertices,
+            q.min_angle_deg,
+            dq.vertices,
+            dq.min_angle_deg
+        );
+        // Input angles (between creases) bound both meshers.
+        assert!(
+            q.min_angle_deg > (p.mesh.min_angle_deg - 3.0).min(dq.min_angle_deg - 1.0),
+            "{}: min angle {}",
+            path.display(),
+            q.min_angle_deg
+        );
+        meshed += 1;
+    }
+    assert!(meshed >= 20, "{meshed}");
+}
