@@ -1216,6 +1216,7 @@ impl Session {
             time_s: self.state.trajectory.steps.iter().map(|s| s.time_s).sum(),
             linear_solve_s: 0.0,
             factorizations: 0,
+            bifurcations: Vec::new(),
         };
         match trajectory::write(
             path,

@@ -185,8 +185,12 @@ pub fn print_summary(outcome: &FoldOutcome) -> anyhow::Result<()> {
         } else {
             ' '
         };
+        let sym = m
+            .symmetric_fraction
+            .map(|f| format!(", {:.1} % symmetric", 100.0 * f))
+            .unwrap_or_default();
         outln!(
-            " {mark} mode {}: eigenvalue {:.3e}, agreement {:+.3}, creases {}",
+            " {mark} mode {}: eigenvalue {:.3e}, agreement {:+.3}, creases {}{sym}",
             m.rank,
             m.eigenvalue,
             m.agreement,

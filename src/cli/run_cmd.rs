@@ -95,6 +95,7 @@ fn run_logged(
         quality: run.meshed.quality,
         mesh_s: run.meshed.time_s,
     };
+    let symmetry_line = run.meshed.symmetry.summary();
     let outcome = run.fold;
     let m = run.material;
     let s = &loaded.state;
@@ -169,6 +170,10 @@ fn run_logged(
                 "factorizations": outcome.factorizations,
             },
             "settings": settings,
+            "pattern_symmetry": symmetry_line,
+            "asymmetry_m": outcome.steps.iter().filter_map(|s| s.asymmetry.map(|a| json!([s.step, s.fold_magnitude_deg, a]))).collect::<Vec<_>>(),
+            "bifurcations": outcome.bifurcations.iter().map(|b| json!({"step": b.step, "from_deg": b.from_deg, "to_deg": b.to_deg, "negative": b.negative, "symmetric_fraction": b.symmetric_fraction.unwrap_or(-1.0)})).collect::<Vec<_>>(),
+            "negative_eigenvalues": outcome.steps.iter().filter_map(|s| s.negative_eigenvalues.map(|n| json!([s.step, s.fold_magnitude_deg, n]))).collect::<Vec<_>>(),
             "stiffness": stiffness_json(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy),
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         });
@@ -180,6 +185,7 @@ fn run_logged(
         super::out::json(&v)?;
     } else {
         echoln!("{}", path.display());
+        outln!("{symmetry_line}");
         print_summary(&outcome)?;
         outln!(
             "folded: {:.2} deg RMS crease angle in {} steps ({:.2} s); max membrane strain {:.3e}, RMS {:.3e}; facet non-planarity {:.2e}",
@@ -196,6 +202,33 @@ fn run_logged(
             energy.bending,
             energy.crease
         );
+        if let Some(a) = step.asymmetry {
+            outln!(
+                "path symmetry: the last state is {:.2e} m ({:.1e} of the cell size) from its images under the group{}",
+                a,
+                a / s.mesh.lattice.a.length().max(s.mesh.lattice.b.length()),
+                if settings.fold.branch == foldmat::fold::Branch::Symmetric {
+                    " before its projection (symmetric branch)"
+                } else {
+                    ""
+                }
+            );
+        }
+        for b in &outcome.bifurcations {
+            outln!(
+                "bifurcation: negative eigenvalues of the constrained Hessian {} -> {} between {:.2} and {:.2} deg (step {}); critical mode {}",
+                b.negative[0],
+                b.negative[1],
+                b.from_deg,
+                b.to_deg,
+                b.step,
+                match b.symmetric_fraction {
+                    Some(f) if f > 0.5 => format!("symmetric ({:.0} % in the symmetric subspace)", 100.0 * f),
+                    Some(f) => format!("symmetry-breaking ({:.1} % in the symmetric subspace)", 100.0 * f),
+                    None => "of unknown symmetry".into(),
+                }
+            );
+        }
         out!(
             "{}",
             stiffness_text(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy)

@@ -87,6 +87,11 @@ pub struct MeshArgs {
     /// at about 7 GB].
     #[arg(long, value_name = "N", value_parser = parse_vertex_budget)]
     pub max_vertices: Option<usize>,
+    /// Mesh the whole cell with the Delaunay mesher even when the pattern has a symmetry (by
+    /// default one fundamental domain is meshed and replicated, so that the mesh has the
+    /// pattern's symmetry exactly).
+    #[arg(long)]
+    pub no_symmetric_mesh: bool,
 }
 
 impl MeshArgs {
@@ -95,6 +100,7 @@ impl MeshArgs {
         s.mesh.edge_length = self.edge_length;
         s.mesh.min_angle_deg = self.min_angle;
         s.mesh.max_vertices = self.max_vertices;
+        s.mesh.no_symmetric_mesh = self.no_symmetric_mesh;
     }
 }
 
@@ -121,6 +127,15 @@ pub struct FoldArgs {
     /// any mesh) or `paper` (the paper's eq. 2).
     #[arg(long, value_enum, default_value_t = FoldSettings::default().bending)]
     pub fold_bending: BendingModel,
+    /// Branch on a symmetric mesh: `free` (whatever Newton finds) or `symmetric` (average the
+    /// crease mode over the symmetry group and project every step onto the symmetric states;
+    /// watches stability too).
+    #[arg(long, value_enum, default_value_t = FoldSettings::default().branch)]
+    pub branch: foldmat::fold::Branch,
+    /// Count the negative eigenvalues of the constrained step Hessian after every step and
+    /// report where the count rises (a bifurcation), with the critical mode's symmetry.
+    #[arg(long)]
+    pub watch_stability: bool,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -137,6 +152,8 @@ impl FoldArgs {
         f.method = self.method;
         f.step_scale = self.step_scale;
         f.bending = self.fold_bending;
+        f.branch = self.branch;
+        f.watch_stability = self.watch_stability;
     }
 }
 

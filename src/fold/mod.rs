@@ -5,6 +5,8 @@
 pub mod metrics;
 pub mod modes;
 pub mod objective;
+pub mod stability;
+pub mod symmetric;
 pub mod trajectory;
 
 use std::time::Instant;
@@ -38,6 +40,23 @@ pub enum FoldMethod {
     TargetAngles,
     /// Baseline (b): every crease pulled to its own target taken from the crease mode.
     ModalTargets,
+}
+
+/// A crease mode at least this symmetric (fraction in the symmetric subspace) is projected onto
+/// it on a symmetric mesh before folding.
+pub const NEARLY_SYMMETRIC_MODE: f64 = 0.99;
+
+/// Which branch a fold on a symmetric mesh follows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Branch {
+    /// Whatever Newton finds from the previous state (on a symmetric mesh a symmetric path
+    /// stays symmetric until round-off grows along an unstable direction).
+    #[default]
+    Free,
+    /// Keep the path symmetric: the crease mode is averaged over the group and every
+    /// accepted state is projected onto the symmetric states ([`symmetric::StateSymmetry`]).
+    Symmetric,
 }
 
 /// Settings of a fold.
@@ -82,6 +101,12 @@ pub struct FoldSettings {
     pub max_step_halvings: usize,
     /// Refine the last step so the fold lands on the target magnitude (within 0.05 deg).
     pub land_on_target: bool,
+    /// Branch on a symmetric mesh (ignored on other meshes, except that `Symmetric` is an
+    /// error there).
+    pub branch: Branch,
+    /// Count the negative eigenvalues of the step's constrained Hessian after every step (a
+    /// Sturm count from one more factorization; on by itself with `Branch::Symmetric`).
+    pub watch_stability: bool,
 }
 
 impl Default for FoldSettings {
@@ -106,6 +131,8 @@ impl Default for FoldSettings {
             },
             max_step_halvings: 6,
             land_on_target: true,
+            branch: Branch::Free,
+            watch_stability: false,
         }
     }
 }
@@ -131,6 +158,14 @@ pub struct FoldStep {
     pub step_scale: f64,
     /// Wall time of the step \[s\].
     pub time_s: f64,
+    /// On a symmetric mesh, the largest distance between the state and its image under a
+    /// group element, before any projection \[m\] (`None` on other meshes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub asymmetry: Option<f64>,
+    /// Negative eigenvalues of the constrained step Hessian `H + k_p (J^T c)(J^T c)^T` at the
+    /// accepted state (with `watch_stability`): a change marks a bifurcation (or a limit point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub negative_eigenvalues: Option<usize>,
 }
 
 /// Why a fold stopped.
@@ -164,6 +199,26 @@ pub struct FoldOutcome {
     pub linear_solve_s: f64,
     /// Numeric factorizations done.
     pub factorizations: usize,
+    /// Where the count of negative eigenvalues of the constrained Hessian rose along the path
+    /// (with `watch_stability`).
+    pub bifurcations: Vec<Bifurcation>,
+}
+
+/// A rise of the negative-eigenvalue count of the constrained step Hessian between two steps.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bifurcation {
+    /// The first step with the higher count.
+    pub step: usize,
+    /// Folding magnitude of the step before \[deg\].
+    pub from_deg: f64,
+    /// Folding magnitude of that step \[deg\].
+    pub to_deg: f64,
+    /// Negative eigenvalues before and after.
+    pub negative: [usize; 2],
+    /// The fraction of the critical mode (the eigenvector nearest zero, by inverse iteration)
+    /// in the symmetric subspace: near 1 a symmetric mode (a limit point of the symmetric
+    /// path), near 0 a symmetry-breaking one (`None` without a symmetric mesh).
+    pub symmetric_fraction: Option<f64>,
 }
 
 impl FoldOutcome {
@@ -211,6 +266,10 @@ pub enum FoldError {
     /// The crease modes could not be computed.
     #[error(transparent)]
     Modes(#[from] ModeError),
+    /// The symmetric branch was asked on a mesh without symmetry, or the mesh's symmetry does
+    /// not act on its states (a bug).
+    #[error("{0}")]
+    NotSymmetric(String),
     /// The requested mode rank does not exist.
     #[error("mode {requested} requested, only {available} crease modes were found")]
     NoSuchMode {
@@ -301,7 +360,7 @@ pub fn fold(
         requested: s.mode,
         available: modes.len(),
     })?;
-    let c = mode.c.clone();
+    let mut c = mode.c.clone();
 
     // The energy the fold runs on.
     let l_cell = mesh.lattice.signed_area().abs().sqrt();
@@ -326,6 +385,35 @@ pub fn fold(
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
     let mut ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
     let edges = system.crease_edges().to_vec();
+    let state_symmetry = match &mesh.symmetry {
+        Some(g) => Some(
+            symmetric::StateSymmetry::new(mesh, g, &edges).map_err(FoldError::NotSymmetric)?,
+        ),
+        None => None,
+    };
+    if s.branch == Branch::Symmetric && state_symmetry.is_none() {
+        return Err(FoldError::NotSymmetric(
+            "the symmetric branch needs a symmetric mesh (the pattern has no symmetry, or --no-symmetric-mesh)".into(),
+        ));
+    }
+    // On a symmetric mesh a mode that is symmetric but for the eigensolver's shift (the pinned
+    // gauge vertex makes (H - sigma M)^-1 see it: measured 99.9 % symmetric) is made exactly
+    // symmetric, so that only round-off or an instability can break the symmetry; the
+    // symmetric branch averages whatever mode it is given.
+    if let Some(sym) = &state_symmetry
+        && (s.branch == Branch::Symmetric
+            || sym.symmetric_fraction(&c) > NEARLY_SYMMETRIC_MODE)
+    {
+        c = sym.symmetrize_crease(&c);
+    }
+    let mut modes = modes;
+    if let Some(sym) = &state_symmetry {
+        for m in &mut modes {
+            m.symmetric_fraction = Some(sym.symmetric_fraction(&m.c));
+        }
+    }
+    let watch = s.watch_stability || s.branch == Branch::Symmetric;
+    let mut last_negative: Option<usize> = None;
     let lengths: Vec<f64> = edges
         .iter()
         .map(|&e| {
@@ -363,6 +451,7 @@ pub fn fold(
         time_s: 0.0,
         linear_solve_s: 0.0,
         factorizations: 0,
+        bifurcations: Vec::new(),
     };
     observer(&outcome.steps[0], &flat);
     let mut x = flat;
@@ -438,6 +527,43 @@ pub fn fold(
         if driving_hinges {
             target_t += scale_used * 1e-3;
         }
+        let asymmetry = state_symmetry.as_ref().map(|sym| sym.asymmetry(&x_new));
+        let x_new = match (&state_symmetry, s.branch) {
+            (Some(sym), Branch::Symmetric) => sym.symmetrize(&x_new),
+            _ => x_new,
+        };
+        let negative_eigenvalues = if watch && s.method == FoldMethod::CreaseMode {
+            let phi_n = crease_functional(&system, &x_new, &c).unwrap_or(0.0);
+            let mut obj = StepObjective::new(&mut system, &c, weight, phi_n);
+            match stability::constrained_inertia(&mut obj, &x_new, &mut ldlt) {
+                Ok(st) => {
+                    outcome.factorizations += 1;
+                    if let Some(prev) = last_negative
+                        && st.negative > prev
+                    {
+                        let fraction = state_symmetry
+                            .as_ref()
+                            .and_then(|sym| {
+                                stability::critical_mode(&mut obj, &x_new, &mut ldlt).ok().map(
+                                    |dq| stability::mode_symmetric_fraction(sym, &obj, &x_new, &dq),
+                                )
+                            });
+                        outcome.bifurcations.push(Bifurcation {
+                            step,
+                            from_deg: m_prev,
+                            to_deg: m_new,
+                            negative: [prev, st.negative],
+                            symmetric_fraction: fraction,
+                        });
+                    }
+                    last_negative = Some(st.negative);
+                    Some(st.negative)
+                }
+                Err(_) => None,
+            }
+        } else {
+            None
+        };
         let split = elastic(&mut system, &x_new)
             .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
         // The baselines' hinges are the driving springs: report their energy as penalty.
@@ -463,6 +589,8 @@ pub fn fold(
             newton_iterations,
             step_scale: scale_used,
             time_s: t_step.elapsed().as_secs_f64(),
+            asymmetry,
+            negative_eigenvalues,
         };
         x = x_new;
         outcome.steps.push(record);

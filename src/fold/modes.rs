@@ -61,6 +61,10 @@ pub struct CreaseMode {
     /// Crease angle rates c = J v per crease edge (in `ShellSystem::crease_edges` order),
     /// oriented to agree with the assignment and scaled to an RMS of 1 mrad.
     pub c: Vec<f64>,
+    /// On a symmetric mesh, the fraction of `c` in the symmetric subspace (1: the mode has the
+    /// pattern's symmetry; near 0: it breaks it); `None` elsewhere.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub symmetric_fraction: Option<f64>,
     /// A one-line picture: per pattern crease, its assignment letter when it moves as assigned
     /// (upper case), lower case when it moves against it, '.' when it barely moves.
     pub picture: String,
@@ -333,6 +337,7 @@ pub fn crease_modes(
             picture,
             combined_from,
             source,
+            symmetric_fraction: None,
         });
     }
     if modes.is_empty() {

@@ -821,6 +821,7 @@ fn mesh_with_domain(
     }
     mesh.crease_stiffness = pattern.creases.iter().map(|c| c.stiffness).collect();
     vertex_maps(&mesh, group).map_err(SymmetricMeshError::NotInvariant)?;
+    mesh.symmetry = Some(group.clone());
     let q = MeshQuality::of(&mesh);
     Ok((
         mesh,

@@ -114,6 +114,10 @@ pub struct PeriodicMesh {
     /// means the material's.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub crease_stiffness: Vec<Option<f64>>,
+    /// The symmetry group (modulo the lattice) the mesh is invariant under, set by the
+    /// symmetric mesher ([`crate::mesh::symmetric`]); not written to files.
+    #[serde(skip)]
+    pub symmetry: Option<crate::pattern::symmetry::SymmetryGroup>,
 }
 
 /// Key of an undirected torus edge: lower vertex first, the other end's offset relative to it.
@@ -159,6 +163,7 @@ impl PeriodicMesh {
             edges: vec![],
             triangle_edges: vec![],
             crease_stiffness: vec![],
+            symmetry: None,
         };
         mesh.rebuild_topology()?;
         let index = mesh.edge_index_map();

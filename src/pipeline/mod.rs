@@ -119,6 +119,48 @@ fn check_budget(mesh: &PeriodicMesh, settings: &RunSettings) -> Result<(), Pipel
     Ok(())
 }
 
+/// The pattern's symmetry as the mesh stage found it, and which mesher ran.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshSymmetry {
+    /// The detected symmetry (generators) of the pattern.
+    pub symmetry: crate::pattern::symmetry::Symmetry,
+    /// Its group modulo the lattice.
+    pub group: crate::pattern::symmetry::SymmetryGroup,
+    /// The absolute tolerance creases were matched to \[m\].
+    pub tolerance: f64,
+    /// Whether the mesh was built by the symmetric mesher (invariant under `group`).
+    pub symmetric_mesh: bool,
+    /// Why the symmetric mesher was not used (off by setting, trivial group, or its error:
+    /// the Delaunay mesher ran instead).
+    pub note: Option<String>,
+}
+
+impl MeshSymmetry {
+    /// One line for reports.
+    pub fn summary(&self) -> String {
+        let mesher = if self.symmetric_mesh {
+            format!(
+                "symmetric mesh (one fundamental domain replicated {} times)",
+                self.group.order()
+            )
+        } else {
+            format!(
+                "Delaunay mesh of the whole cell{}",
+                self.note
+                    .as_ref()
+                    .map(|n| format!(" ({n})"))
+                    .unwrap_or_default()
+            )
+        };
+        format!(
+            "pattern symmetry: {} (group order {} modulo the lattice, creases matched within {:.1e} m); {mesher}",
+            self.symmetry,
+            self.group.order(),
+            self.tolerance
+        )
+    }
+}
+
 /// A meshed pattern.
 #[derive(Clone, Debug)]
 pub struct Meshed {
@@ -130,6 +172,48 @@ pub struct Meshed {
     pub quality: MeshQuality,
     /// Wall time of meshing \[s\].
     pub time_s: f64,
+    /// The pattern's symmetry and which mesher ran.
+    pub symmetry: MeshSymmetry,
+}
+
+/// Meshes `pattern` (overrides applied) symmetrically when it has a symmetry and the settings
+/// allow it, else with the Delaunay mesher; a failure of the symmetric mesher falls back to the
+/// Delaunay mesher (the note says why).
+fn mesh_any(
+    pattern: &Pattern,
+    settings: &RunSettings,
+) -> Result<(PeriodicMesh, MeshQuality, MeshSymmetry), PipelineError> {
+    use crate::mesh::symmetric::{SymmetricMeshError, mesh_pattern_symmetric};
+    use crate::pattern::symmetry::{DETECT_REL_TOL, detect};
+    let budget = settings.mesh.vertex_budget();
+    let d = detect(pattern, DETECT_REL_TOL);
+    let mut sym = MeshSymmetry {
+        symmetry: d.symmetry,
+        group: d.group,
+        tolerance: d.tolerance,
+        symmetric_mesh: false,
+        note: None,
+    };
+    if settings.mesh.no_symmetric_mesh {
+        sym.note = Some("--no-symmetric-mesh".into());
+    } else if sym.group.order() <= 1 {
+        sym.note = Some("no symmetry".into());
+    } else {
+        match mesh_pattern_symmetric(pattern, &sym.group, budget) {
+            Ok((mesh, quality, _)) => {
+                sym.symmetric_mesh = true;
+                return Ok((mesh, quality, sym));
+            }
+            // Errors of the pattern itself are the same for both meshers: report them.
+            Err(SymmetricMeshError::Meshing(e @ MeshingError::Pattern(_)))
+            | Err(SymmetricMeshError::Meshing(e @ MeshingError::VertexBudget { .. })) => {
+                return Err(e.into());
+            }
+            Err(e) => sym.note = Some(format!("the symmetric mesher failed: {e}")),
+        }
+    }
+    let (mesh, quality) = mesh_pattern_within(pattern, budget)?;
+    Ok((mesh, quality, sym))
 }
 
 /// Stage 1: meshes a copy of `pattern` with the settings' mesh overrides (validated with the
@@ -137,12 +221,13 @@ pub struct Meshed {
 pub fn mesh(pattern: &Pattern, settings: &RunSettings) -> Result<Meshed, PipelineError> {
     let t = Instant::now();
     let pattern = settings.mesh.apply(pattern);
-    let (mesh, quality) = mesh_pattern_within(&pattern, settings.mesh.vertex_budget())?;
+    let (mesh, quality, symmetry) = mesh_any(&pattern, settings)?;
     Ok(Meshed {
         pattern,
         mesh,
         quality,
         time_s: t.elapsed().as_secs_f64(),
+        symmetry,
     })
 }
 

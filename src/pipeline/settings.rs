@@ -22,6 +22,10 @@ pub struct MeshOverrides {
     /// Vertex budget of meshing and of every factorization (patterns and cell states alike);
     /// `None`: [`crate::mesh::DEFAULT_MAX_VERTICES`].
     pub max_vertices: Option<usize>,
+    /// Mesh with the Delaunay mesher of the whole cell even when the pattern has a symmetry
+    /// (by default a pattern with a symmetry is meshed symmetrically:
+    /// [`crate::mesh::symmetric`]).
+    pub no_symmetric_mesh: bool,
 }
 
 impl MeshOverrides {
