@@ -10,7 +10,7 @@ usage: scripts/symmetry_study.py OUT.csv [MAGNITUDES...] [-- extra foldmat run f
 """
 import csv, glob, json, os, subprocess, sys, time
 
-exe = os.path.join(os.path.dirname(__file__), "..", "target", "debug", "foldmat")
+exe = os.environ.get("FOLDMAT") or os.path.join(os.path.dirname(__file__), "..", "target", "debug", "foldmat")
 args = sys.argv[1:]
 extra = []
 if "--" in args:

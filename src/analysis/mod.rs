@@ -39,6 +39,12 @@ pub struct AnalysisSettings {
     /// sheet's D a measured 0.7 % deviation from isotropy on the Delaunay mesh of
     /// patterns/flat.toml), so a tighter default would class every D anisotropic.
     pub symmetry_tolerance: f64,
+    /// The symmetry tolerance used instead (when smaller) for a cell meshed by the symmetric
+    /// mesher: there the discretization has the pattern's symmetry exactly, so a folded state
+    /// on the symmetric branch has the material symmetry to round-off (measured 1e-14 to
+    /// 1e-9, see docs/results/symmetry-30-60deg.csv) and only the Newton tolerances of the
+    /// fold and the relaxation remain. Default 1e-6.
+    pub symmetric_mesh_tolerance: f64,
     /// B is reported as vanishing when `|B| / sqrt(|A| |D|)` is below this. Default 2e-2: the
     /// folded Miura-ori, centrosymmetric to 1e-13, shows mesh-induced ratios of 5e-4 to 7e-3.
     pub coupling_tolerance: f64,
@@ -52,6 +58,7 @@ impl Default for AnalysisSettings {
         Self {
             angle_step_deg: 1.0,
             symmetry_tolerance: 2e-2,
+            symmetric_mesh_tolerance: 1e-6,
             coupling_tolerance: 2e-2,
             singular_tolerance: crate::stiffness::SINGULAR_TOLERANCE,
         }
@@ -249,6 +256,7 @@ pub fn analyze_stiffness(
     settings: &AnalysisSettings,
 ) -> Result<StiffnessAnalysis, AnalysisError> {
     check_tolerance("symmetry_tolerance", settings.symmetry_tolerance)?;
+    check_tolerance("symmetric_mesh_tolerance", settings.symmetric_mesh_tolerance)?;
     check_tolerance("coupling_tolerance", settings.coupling_tolerance)?;
     check_tolerance("singular_tolerance", settings.singular_tolerance)?;
     if k.k.iter().flatten().any(|v| !v.is_finite()) {

@@ -1217,6 +1217,7 @@ impl Session {
             linear_solve_s: 0.0,
             factorizations: 0,
             bifurcations: Vec::new(),
+            renewals: Vec::new(),
         };
         match trajectory::write(
             path,

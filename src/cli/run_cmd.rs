@@ -173,6 +173,7 @@ fn run_logged(
             "pattern_symmetry": symmetry_line,
             "asymmetry_m": outcome.steps.iter().filter_map(|s| s.asymmetry.map(|a| json!([s.step, s.fold_magnitude_deg, a]))).collect::<Vec<_>>(),
             "bifurcations": outcome.bifurcations.iter().map(|b| json!({"step": b.step, "from_deg": b.from_deg, "to_deg": b.to_deg, "negative": b.negative, "symmetric_fraction": b.symmetric_fraction.unwrap_or(-1.0)})).collect::<Vec<_>>(),
+            "renewals": outcome.renewals.iter().map(|r| json!({"step": r.step, "magnitude_deg": r.magnitude_deg, "overlap": r.overlap, "rank": r.rank})).collect::<Vec<_>>(),
             "negative_eigenvalues": outcome.steps.iter().filter_map(|s| s.negative_eigenvalues.map(|n| json!([s.step, s.fold_magnitude_deg, n]))).collect::<Vec<_>>(),
             "stiffness": stiffness_json(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy),
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
@@ -212,6 +213,17 @@ fn run_logged(
                 } else {
                     ""
                 }
+            );
+        }
+        if !outcome.renewals.is_empty() {
+            let o: Vec<String> = outcome
+                .renewals
+                .iter()
+                .map(|r| format!("{:.1} deg: {:.3}", r.magnitude_deg, r.overlap))
+                .collect();
+            outln!(
+                "mode renewals (magnitude: overlap with the previous mode): {}",
+                o.join(", ")
             );
         }
         for b in &outcome.bifurcations {

@@ -136,6 +136,10 @@ pub struct FoldArgs {
     /// report where the count rises (a bifurcation), with the critical mode's symmetry.
     #[arg(long)]
     pub watch_stability: bool,
+    /// Renew the crease mode every N steps (0: never; the renewed mode is the one with the
+    /// largest overlap with the previous, same sign).
+    #[arg(long, value_name = "N", default_value_t = FoldSettings::default().renew_every)]
+    pub renew_every: usize,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -154,6 +158,7 @@ impl FoldArgs {
         f.bending = self.fold_bending;
         f.branch = self.branch;
         f.watch_stability = self.watch_stability;
+        f.renew_every = self.renew_every;
     }
 }
 

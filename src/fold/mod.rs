@@ -104,6 +104,10 @@ pub struct FoldSettings {
     /// Branch on a symmetric mesh (ignored on other meshes, except that `Symmetric` is an
     /// error there).
     pub branch: Branch,
+    /// Renew the crease mode every this many steps (0: never, the flat-state mode throughout;
+    /// DESIGN §5.1): the crease modes at the current state, free creases, and the one with the
+    /// largest overlap with the mode followed so far, oriented to the same sign.
+    pub renew_every: usize,
     /// Count the negative eigenvalues of the step's constrained Hessian after every step (a
     /// Sturm count from one more factorization; on by itself with `Branch::Symmetric`).
     pub watch_stability: bool,
@@ -132,6 +136,7 @@ impl Default for FoldSettings {
             max_step_halvings: 6,
             land_on_target: true,
             branch: Branch::Free,
+            renew_every: 0,
             watch_stability: false,
         }
     }
@@ -202,6 +207,21 @@ pub struct FoldOutcome {
     /// Where the count of negative eigenvalues of the constrained Hessian rose along the path
     /// (with `watch_stability`).
     pub bifurcations: Vec<Bifurcation>,
+    /// Mode renewals (with `renew_every`).
+    pub renewals: Vec<Renewal>,
+}
+
+/// One renewal of the crease mode along the path.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Renewal {
+    /// The step that starts with the renewed mode.
+    pub step: usize,
+    /// Folding magnitude there \[deg\].
+    pub magnitude_deg: f64,
+    /// Cosine (length-weighted) between the renewed and the previous mode.
+    pub overlap: f64,
+    /// Index of the eigenpair it came from (as ranked at that state).
+    pub rank: usize,
 }
 
 /// A rise of the negative-eigenvalue count of the constrained step Hessian between two steps.
@@ -428,9 +448,9 @@ pub fn fold(
         .iter()
         .map(|&e| mesh.edges[e as usize].crease.unwrap().assignment.sign())
         .collect();
-    let c2: f64 = c.iter().map(|x| x * x).sum();
+    let mut c2: f64 = c.iter().map(|x| x * x).sum();
     let k_ref = 1e-4 * energy_scale(mesh, material);
-    let weight = s.penalty * k_ref / (c2 * c2);
+    let mut weight = s.penalty * k_ref / (c2 * c2);
     let newton_settings = NewtonSettings {
         gradient_tolerance: s.newton.gradient_tolerance * force_scale(mesh, material),
         ..s.newton
@@ -452,6 +472,7 @@ pub fn fold(
         linear_solve_s: 0.0,
         factorizations: 0,
         bifurcations: Vec::new(),
+        renewals: Vec::new(),
     };
     observer(&outcome.steps[0], &flat);
     let mut x = flat;
@@ -460,6 +481,50 @@ pub fn fold(
     for step in 1..=s.max_steps {
         let t_step = Instant::now();
         let m_prev = outcome.last_step().fold_magnitude_deg;
+        if s.method == FoldMethod::CreaseMode
+            && s.renew_every > 0
+            && step > 1
+            && (step - 1) % s.renew_every == 0
+        {
+            let renewed = crease_modes(mesh, &mut free_system, &x, s.mode_count)
+                .map_err(FoldError::Modes)?;
+            let dot = |a: &[f64], b: &[f64]| -> f64 {
+                a.iter().zip(b).zip(&lengths).map(|((x, y), l)| x * y * l).sum()
+            };
+            let norm = |a: &[f64]| dot(a, a).sqrt();
+            let best = renewed
+                .iter()
+                .map(|m| {
+                    let mut cm = m.c.clone();
+                    if let Some(sym) = &state_symmetry
+                        && (s.branch == Branch::Symmetric
+                            || sym.symmetric_fraction(&cm) > NEARLY_SYMMETRIC_MODE)
+                    {
+                        cm = sym.symmetrize_crease(&cm);
+                    }
+                    let o = dot(&cm, &c) / (norm(&cm) * norm(&c)).max(f64::MIN_POSITIVE);
+                    (o, m.rank, cm)
+                })
+                .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()));
+            if let Some((o, rank, mut cm)) = best {
+                if o < 0.0 {
+                    for v in cm.iter_mut() {
+                        *v = -*v;
+                    }
+                }
+                // Keep the RMS of the previous mode, so the step size means the same.
+                let scale = norm(&c) / norm(&cm).max(f64::MIN_POSITIVE);
+                c = cm.into_iter().map(|v| v * scale).collect();
+                c2 = c.iter().map(|x| x * x).sum();
+                weight = s.penalty * k_ref / (c2 * c2);
+                outcome.renewals.push(Renewal {
+                    step,
+                    magnitude_deg: m_prev,
+                    overlap: o.abs(),
+                    rank,
+                });
+            }
+        }
         let mut scale = s.step_scale;
         let mut halvings = 0;
         let mut newton_iterations = 0;

@@ -247,3 +247,6 @@ impl StateSymmetry {
         p.iter().map(|x| x * x).sum::<f64>().sqrt() / n
     }
 }
+
+#[cfg(test)]
+mod tests;

@@ -315,7 +315,17 @@ pub fn analyze(
     homogenized: &Homogenized,
     settings: &RunSettings,
 ) -> Result<CellAnalysis, PipelineError> {
-    let stiffness = analyze_k(&homogenized.stiffness, settings)?;
+    // A symmetric mesh needs no tolerance for discretization anisotropy.
+    let stiffness = if mesh.symmetry.is_some() {
+        let mut s = settings.clone();
+        s.analysis.symmetry_tolerance = s
+            .analysis
+            .symmetry_tolerance
+            .min(s.analysis.symmetric_mesh_tolerance);
+        analyze_k(&homogenized.stiffness, &s)?
+    } else {
+        analyze_k(&homogenized.stiffness, settings)?
+    };
     let r = &homogenized.relaxed;
     Ok(CellAnalysis {
         stiffness,

@@ -1,0 +1,79 @@
+//! The projection onto symmetric states and the symmetric branch, on a coarse spiral-3.
+
+use glam::DVec3;
+
+use super::*;
+use crate::fold::{Branch, FoldSettings, fold};
+use crate::mesh::symmetric::mesh_pattern_symmetric;
+use crate::pattern::Pattern;
+use crate::pattern::symmetry::{DETECT_REL_TOL, detect};
+
+fn coarse_spiral() -> (Pattern, PeriodicMesh) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/spiral-3.toml");
+    let mut p = Pattern::load(path).unwrap();
+    p.mesh.target_edge_length *= 2.0;
+    let d = detect(&p, DETECT_REL_TOL);
+    let (mesh, _, _) = mesh_pattern_symmetric(&p, &d.group, 100_000).unwrap();
+    (p, mesh)
+}
+
+#[test]
+fn projection_is_symmetric_idempotent_and_keeps_symmetric_states() {
+    let (_, mesh) = coarse_spiral();
+    let sym = StateSymmetry::new(&mesh, mesh.symmetry.as_ref().unwrap(), &mesh.crease_edges())
+        .unwrap();
+    assert_eq!(sym.order(), 3);
+    let flat = CellConfig::flat(&mesh);
+    let l = mesh.lattice.a.length();
+    assert!(sym.asymmetry(&flat) < 1e-12 * l);
+    // A state pushed off symmetry by a smooth non-symmetric bump.
+    let mut x = flat.clone();
+    for (p, r) in x.positions.iter_mut().zip(&mesh.rest_positions) {
+        p.z += 1e-3 * l * (40.0 * r.x / l).sin();
+        *p += DVec3::new(1e-4 * l * (13.0 * r.y / l).cos(), 0.0, 0.0);
+    }
+    assert!(sym.asymmetry(&x) > 1e-5 * l);
+    let y = sym.symmetrize(&x);
+    assert!(sym.asymmetry(&y) < 1e-12 * l, "{}", sym.asymmetry(&y));
+    let z = sym.symmetrize(&y);
+    let moved = y
+        .positions
+        .iter()
+        .zip(&z.positions)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(moved < 1e-12 * l, "{moved}");
+    // Crease vectors: the average is symmetric, a symmetric vector is kept.
+    let c: Vec<f64> = (0..sym.actions[0].crease_perm.len())
+        .map(|i| (i as f64 * 0.37).sin())
+        .collect();
+    let cs = sym.symmetrize_crease(&c);
+    assert!((sym.symmetric_fraction(&cs) - 1.0).abs() < 1e-12);
+    assert!(sym.symmetric_fraction(&c) < 0.9);
+}
+
+#[test]
+fn the_symmetric_branch_stays_symmetric_and_watches_stability() {
+    let (p, mesh) = coarse_spiral();
+    let settings = FoldSettings {
+        target_magnitude_deg: 8.0,
+        branch: Branch::Symmetric,
+        ..FoldSettings::default()
+    };
+    let out = fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
+    let l = mesh.lattice.a.length();
+    let sym = StateSymmetry::new(&mesh, mesh.symmetry.as_ref().unwrap(), &mesh.crease_edges())
+        .unwrap();
+    for (s, x) in out.steps.iter().zip(&out.states).skip(1) {
+        assert!(s.asymmetry.unwrap() < 1e-8 * l, "{:?}", s.asymmetry);
+        assert!(sym.asymmetry(x) < 1e-12 * l);
+        assert!(s.negative_eigenvalues.is_some());
+    }
+    // Without symmetry the symmetric branch is refused.
+    let mut plain = mesh.clone();
+    plain.symmetry = None;
+    assert!(matches!(
+        fold(&plain, &p.material, &settings, &mut |_, _| true),
+        Err(crate::fold::FoldError::NotSymmetric(_))
+    ));
+}
