@@ -172,7 +172,7 @@ fn run_logged(
             "settings": settings,
             "pattern_symmetry": symmetry_line,
             "asymmetry_m": outcome.steps.iter().filter_map(|s| s.asymmetry.map(|a| json!([s.step, s.fold_magnitude_deg, a]))).collect::<Vec<_>>(),
-            "bifurcations": outcome.bifurcations.iter().map(|b| json!({"step": b.step, "from_deg": b.from_deg, "to_deg": b.to_deg, "negative": b.negative, "symmetric_fraction": b.symmetric_fraction.unwrap_or(-1.0)})).collect::<Vec<_>>(),
+            "bifurcations": outcome.bifurcations.iter().map(|b| json!({"step": b.step, "from_deg": b.from_deg, "to_deg": b.to_deg, "negative": b.negative, "symmetric_fraction": b.symmetric_fraction.unwrap_or(-1.0), "followed": b.followed.unwrap_or(0)})).collect::<Vec<_>>(),
             "renewals": outcome.renewals.iter().map(|r| json!({"step": r.step, "magnitude_deg": r.magnitude_deg, "overlap": r.overlap, "rank": r.rank})).collect::<Vec<_>>(),
             "negative_eigenvalues": outcome.steps.iter().filter_map(|s| s.negative_eigenvalues.map(|n| json!([s.step, s.fold_magnitude_deg, n]))).collect::<Vec<_>>(),
             "stiffness": stiffness_json(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy),
@@ -240,6 +240,12 @@ fn run_logged(
                     None => "of unknown symmetry".into(),
                 }
             );
+            if let Some(sign) = b.followed {
+                outln!(
+                    "  followed the {} side of the symmetry-breaking mode (lower energy)",
+                    if sign > 0 { "+" } else { "-" }
+                );
+            }
         }
         out!(
             "{}",

@@ -24,7 +24,7 @@ use crate::shell::energy::{
 };
 use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
-use crate::solve::{NewtonError, NewtonSettings, SparseLdlt, newton};
+use crate::solve::{NewtonError, NewtonSettings, Objective, SparseLdlt, newton};
 pub use metrics::{StrainStats, folding_magnitude_deg};
 pub use modes::{CreaseMode, ModeError, crease_modes};
 use objective::{StepObjective, crease_functional};
@@ -239,7 +239,15 @@ pub struct Bifurcation {
     /// in the symmetric subspace: near 1 a symmetric mode (a limit point of the symmetric
     /// path), near 0 a symmetry-breaking one (`None` without a symmetric mesh).
     pub symmetric_fraction: Option<f64>,
+    /// On the free branch, the side of the symmetry-breaking mode the fold left to (+1 or
+    /// -1, the lower penalized energy after a kick of [`BRANCH_KICK`] of the cell size);
+    /// `None` when it stayed (symmetric mode, or the symmetric branch).
+    pub followed: Option<i8>,
 }
+
+/// Size of the kick along a symmetry-breaking critical mode on the free branch (largest vertex
+/// displacement over the cell size); the next Newton step settles on the branch.
+pub const BRANCH_KICK: f64 = 1e-3;
 
 impl FoldOutcome {
     /// The last state.
@@ -597,6 +605,7 @@ pub fn fold(
             (Some(sym), Branch::Symmetric) => sym.symmetrize(&x_new),
             _ => x_new,
         };
+        let mut kicked: Option<CellConfig> = None;
         let negative_eigenvalues = if watch && s.method == FoldMethod::CreaseMode {
             let phi_n = crease_functional(&system, &x_new, &c).unwrap_or(0.0);
             let mut obj = StepObjective::new(&mut system, &c, weight, phi_n);
@@ -606,19 +615,40 @@ pub fn fold(
                     if let Some(prev) = last_negative
                         && st.negative > prev
                     {
-                        let fraction = state_symmetry
-                            .as_ref()
-                            .and_then(|sym| {
-                                stability::critical_mode(&mut obj, &x_new, &mut ldlt).ok().map(
-                                    |dq| stability::mode_symmetric_fraction(sym, &obj, &x_new, &dq),
-                                )
-                            });
+                        let mode = stability::critical_mode(&mut obj, &x_new, &mut ldlt).ok();
+                        let fraction = match (&state_symmetry, &mode) {
+                            (Some(sym), Some(dq)) => {
+                                Some(stability::mode_symmetric_fraction(sym, &obj, &x_new, dq))
+                            }
+                            _ => None,
+                        };
+                        // On the free branch, leave a symmetric state along a
+                        // symmetry-breaking critical mode, to the side of lower energy (as a
+                        // real sheet would, pushed by any imperfection).
+                        let mut followed = None;
+                        if s.branch == Branch::Free
+                            && let (Some(f), Some(dq)) = (fraction, &mode)
+                            && f < 0.5
+                        {
+                            let vmax = dq.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+                            let e = BRANCH_KICK * l_cell / vmax.max(f64::MIN_POSITIVE);
+                            let plus = obj.advance(&x_new, dq, e);
+                            let minus = obj.advance(&x_new, dq, -e);
+                            let (vp, vm) = (
+                                obj.value(&plus).unwrap_or(f64::INFINITY),
+                                obj.value(&minus).unwrap_or(f64::INFINITY),
+                            );
+                            let (sign, state) = if vp <= vm { (1, plus) } else { (-1, minus) };
+                            kicked = Some(state);
+                            followed = Some(sign);
+                        }
                         outcome.bifurcations.push(Bifurcation {
                             step,
                             from_deg: m_prev,
                             to_deg: m_new,
                             negative: [prev, st.negative],
                             symmetric_fraction: fraction,
+                            followed,
                         });
                     }
                     last_negative = Some(st.negative);
@@ -629,6 +659,7 @@ pub fn fold(
         } else {
             None
         };
+        let x_new = kicked.unwrap_or(x_new);
         let split = elastic(&mut system, &x_new)
             .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
         // The baselines' hinges are the driving springs: report their energy as penalty.
