@@ -94,6 +94,14 @@ pub struct Crease {
     pub stiffness: Option<f64>,
 }
 
+/// Default growth of a graded mesh's target size per unit distance from a crease
+/// (see `mesh::sizing`).
+pub const DEFAULT_GRADING: f64 = 0.3;
+/// Largest accepted `crease_refinement` and `vertex_refinement`.
+pub const MAX_CREASE_REFINEMENT: f64 = 64.0;
+/// Accepted range of `grading`.
+pub const GRADING_RANGE: (f64, f64) = (0.05, 2.0);
+
 /// Settings of the periodic mesher.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -103,6 +111,36 @@ pub struct MeshSettings {
     pub target_edge_length: f64,
     /// Minimum triangle angle \[deg\] the refinement aims for (at most about 33).
     pub min_angle_deg: f64,
+    /// Crease grading: triangles at a crease are this many times smaller than
+    /// `target_edge_length` (1 = a uniform mesh). The target size grows away from the creases
+    /// as `h(d) = min(h, h / crease_refinement + grading * d)`, `d` the distance to the nearest
+    /// crease; see `mesh::sizing`. A ratio, not a length, so that refining the mesh
+    /// (a smaller `target_edge_length`) refines the whole graded family alike.
+    #[serde(default = "default_crease_refinement")]
+    pub crease_refinement: f64,
+    /// Growth of the target size per unit distance from a crease (the slope of `h(d)`).
+    #[serde(default = "default_grading")]
+    pub grading: f64,
+    /// Further refinement at crease vertices (junctions and crease ends): triangles there this
+    /// many times smaller than at the creases, growing away with the same `grading`
+    /// (1 = none; only on a graded mesh).
+    #[serde(default = "default_crease_refinement")]
+    pub vertex_refinement: f64,
+}
+
+fn default_crease_refinement() -> f64 {
+    1.0
+}
+
+fn default_grading() -> f64 {
+    DEFAULT_GRADING
+}
+
+impl MeshSettings {
+    /// Whether the mesh is graded towards the creases.
+    pub fn is_graded(&self) -> bool {
+        self.crease_refinement > 1.0
+    }
 }
 
 impl Default for MeshSettings {
@@ -110,6 +148,9 @@ impl Default for MeshSettings {
         Self {
             target_edge_length: 1e-3,
             min_angle_deg: 25.0,
+            crease_refinement: default_crease_refinement(),
+            grading: default_grading(),
+            vertex_refinement: default_crease_refinement(),
         }
     }
 }
