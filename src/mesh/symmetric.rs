@@ -29,10 +29,22 @@
 //!    vertex. Triangles of mirrored images are turned to stay counter-clockwise. Crease edges
 //!    are tagged with the crease their midpoint lies on.
 //!
-//! The mesh is checked with [`vertex_maps`] before it is returned. Limitations: the crease
-//! graded sizing of the Delaunay mesher (smaller pieces at junctions) is not applied, and no
-//! constraint splitting rounds are run: the minimum angle asked is what spade reaches with the
-//! domain's boundary as constraints (reported in [`MeshQuality`]).
+//! The mesh is checked with [`vertex_maps`] before it is returned.
+//!
+//! **Graded meshes** (`crease_refinement > 1`): F is meshed to the same size field as the
+//! Delaunay mesher's ([`SizeField`]: `h / crease_refinement` at the creases, growing by
+//! `grading` per distance, finer still at crease vertices by `vertex_refinement`): creases are
+//! sampled at `h_c`, boundary points and crease chains are spaced by the field (on a face, the
+//! smaller of the field at a point and at its image on the partner face, so that a face
+//! through a 2-fold centre stays its own image), and rounds of centroid insertion refine the
+//! triangles of F that are larger than the field. Whatever the field, the mesh is symmetric by
+//! construction: F is meshed once and replicated. The field is built from the pattern's own
+//! crease samples and crease vertices (ends met by one or by three or more crease ends, or
+//! by an end on another crease's interior), which for a symmetric pattern is symmetric to the
+//! sampling's chord error.
+//!
+//! Limitation: no constraint splitting rounds are run: the minimum angle asked is what spade
+//! reaches with the domain's boundary as constraints (reported in [`MeshQuality`]).
 
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -43,6 +55,7 @@ use spade::{
 };
 
 use super::cdt::{BEZIER_MAX_DEVIATION, MeshQuality, MeshingError, estimate_vertices};
+use super::sizing::{self, SizeField};
 use super::torus::EdgeKey;
 use super::{Corner, CreaseTag, MeshError, PeriodicMesh};
 use crate::pattern::geometry::{self, SegmentGrid};
@@ -409,9 +422,12 @@ fn mesh_with_domain(
 ) -> Result<(PeriodicMesh, MeshQuality, SymmetricMeshInfo), SymmetricMeshError> {
     let lat = pattern.lattice;
     let h = pattern.mesh.target_edge_length;
+    // Spacing along the creases: h, or h / crease_refinement on a graded mesh.
+    let hc = h / pattern.mesh.crease_refinement.max(1.0);
+    let field = size_field(pattern, hc);
     let scale = pattern.cell_scale();
     let tol = crate::pattern::REL_TOL * scale;
-    let match_tol = 0.05 * h;
+    let match_tol = 0.05 * hc;
     let mut nodes = Nodes {
         pos: Vec::new(),
         face: Vec::new(),
@@ -435,7 +451,7 @@ fn mesh_with_domain(
     let mut boundary_creases: Vec<(usize, f64, f64)> = Vec::new();
     let mut sampled: Vec<(DVec2, DVec2, u32)> = Vec::new();
     for (ci, c) in pattern.creases.iter().enumerate() {
-        let (pts, _) = geometry::sample_curve_within(&c.curve, h, BEZIER_MAX_DEVIATION * h);
+        let (pts, _) = geometry::sample_curve_within(&c.curve, hc, BEZIER_MAX_DEVIATION * hc);
         let curved = matches!(c.curve, CreaseCurve::CubicBezier { .. });
         let last = pts.len() - 1;
         let uvs: Vec<DVec2> = pts.iter().map(|x| lat.to_lattice(*x)).collect();
@@ -463,7 +479,8 @@ fn mesh_with_domain(
                     });
                     if let Some(k) = along {
                         let f = &dom.faces[k];
-                        let par = |x: DVec2| (x - f.a).dot(f.b - f.a) / (f.b - f.a).length_squared();
+                        let par =
+                            |x: DVec2| (x - f.a).dot(f.b - f.a) / (f.b - f.a).length_squared();
                         boundary_creases.push((k, par(p), par(q)));
                         nodes.add(p, dom);
                         nodes.add(q, dom);
@@ -527,7 +544,13 @@ fn mesh_with_domain(
             let more: Vec<f64> = feats.iter().map(|&s| map_param(k, s).1).collect();
             feats.extend(more);
         }
-        let params = side_params(feats, len, h, match_tol);
+        // The smaller of the field here and at the image on the partner face.
+        let inv = f.gamma.inverse();
+        let at = |t: f64| {
+            let x = f.a + t * (f.b - f.a);
+            field.at(x).min(field.at(inv.apply(x)))
+        };
+        let params = side_params(feats, len, match_tol, &field, at);
         let pts: Vec<DVec2> = params.iter().map(|&s| f.a + s * (f.b - f.a)).collect();
         let inv = f.gamma.inverse();
         let mut own = pts.clone();
@@ -596,9 +619,34 @@ fn mesh_with_domain(
     }
     let mut crease_edges: Vec<(usize, usize)> = Vec::new();
     for chain in chains(&nodes, &pieces) {
-        // Resample the chain at equal arc length, about h apart.
-        let len: f64 = chain.windows(2).map(|w| (nodes.pos[w[1]] - nodes.pos[w[0]]).length()).sum();
-        let n = ((len / h).round() as usize).max(1);
+        // Resample the chain by arc length: about h apart, or spaced by the graded field.
+        let len: f64 = chain
+            .windows(2)
+            .map(|w| (nodes.pos[w[1]] - nodes.pos[w[0]]).length())
+            .sum();
+        let targets: Vec<f64> = if field.is_graded() {
+            let at_arc = |s: f64| {
+                let mut walked = 0.0;
+                for w in chain.windows(2) {
+                    let (x0, x1) = (nodes.pos[w[0]], nodes.pos[w[1]]);
+                    let l = (x1 - x0).length();
+                    if walked + l >= s {
+                        return x0
+                            + ((s - walked) / l.max(f64::MIN_POSITIVE)).clamp(0.0, 1.0)
+                                * (x1 - x0);
+                    }
+                    walked += l;
+                }
+                nodes.pos[chain[chain.len() - 1]]
+            };
+            let ts =
+                SizeField::subdivide(len, |t| field.at(at_arc(t * len)), field.smallest() / 4.0);
+            ts[1..].iter().map(|t| t * len).collect()
+        } else {
+            let n = ((len / h).round() as usize).max(1);
+            (1..=n).map(|k| len * k as f64 / n as f64).collect()
+        };
+        let n = targets.len();
         let (first, last) = (node_point[chain[0]], node_point[chain[chain.len() - 1]]);
         let mut prev = first;
         let (mut seg, mut walked) = (0usize, 0.0f64);
@@ -606,7 +654,7 @@ fn mesh_with_domain(
             let next = if k == n {
                 last
             } else {
-                let target = len * k as f64 / n as f64;
+                let target = targets[k - 1];
                 loop {
                     let l = (nodes.pos[chain[seg + 1]] - nodes.pos[chain[seg]]).length();
                     if walked + l >= target || seg + 2 >= chain.len() {
@@ -653,96 +701,32 @@ fn mesh_with_domain(
         }
     }
 
-    // spade.
+    // spade; on a graded mesh, rounds of centroids where F's triangles are larger than the
+    // field.
     let verts = dom.vertices();
-    let (blo, bhi) = verts.iter().fold(
-        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
-        |(l, hh), v| (l.min(*v), hh.max(*v)),
-    );
-    let margin = (2.0 * h).max(0.05 * (bhi - blo).max_element());
-    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
-        ConstrainedDelaunayTriangulation::new();
-    let tri_err = |e: spade::InsertionError| {
-        SymmetricMeshError::Meshing(MeshingError::Triangulation(format!("{e:?}")))
+    let mut extra: Vec<DVec2> = Vec::new();
+    let mut rounds = 0;
+    let (fpos, ftris) = loop {
+        let (fpos, ftris) = triangulate_domain(
+            pattern,
+            dom,
+            &pts,
+            &extra,
+            &boundary_edges,
+            &crease_edges,
+            max_vertices,
+        )?;
+        let oversized = if field.is_graded() && rounds < MAX_SIZE_ROUNDS {
+            oversized_centroids(dom, &fpos, &ftris, &field)
+        } else {
+            Vec::new()
+        };
+        if oversized.is_empty() {
+            break (fpos, ftris);
+        }
+        extra.extend(oversized);
+        rounds += 1;
     };
-    for c in [
-        DVec2::new(blo.x - margin, blo.y - margin),
-        DVec2::new(bhi.x + margin, blo.y - margin),
-        DVec2::new(bhi.x + margin, bhi.y + margin),
-        DVec2::new(blo.x - margin, bhi.y + margin),
-    ] {
-        cdt.insert(Point2::new(c.x, c.y)).map_err(tri_err)?;
-    }
-    let mut handles = Vec::with_capacity(pts.len());
-    let mut seen: HashMap<usize, usize> = HashMap::new();
-    for (i, p) in pts.iter().enumerate() {
-        let hd = cdt.insert(Point2::new(p.x, p.y)).map_err(tri_err)?;
-        if let Some(&j) = seen.get(&hd.index()) {
-            return Err(SymmetricMeshError::Domain(format!(
-                "mesh points {j} and {i} coincide at ({}, {}) m",
-                p.x, p.y
-            )));
-        }
-        seen.insert(hd.index(), i);
-        handles.push(hd);
-    }
-    for &(i, j) in boundary_edges.iter().chain(&crease_edges) {
-        let (a, b) = (handles[i], handles[j]);
-        if cdt.exists_constraint(a, b) {
-            continue;
-        }
-        if !cdt.can_add_constraint(a, b) {
-            return Err(SymmetricMeshError::Domain(format!(
-                "constraint ({}, {}) - ({}, {}) m crosses another",
-                pts[i].x, pts[i].y, pts[j].x, pts[j].y
-            )));
-        }
-        cdt.add_constraint(a, b);
-    }
-    let box_area = (bhi - blo + 2.0 * margin).element_product();
-    let tri_area = 3f64.sqrt() / 4.0 * h * h;
-    let limit = ((8.0 * box_area / tri_area) as usize + 10 * pts.len() + 1000)
-        .min(max_vertices.saturating_mul(4));
-    let params = RefinementParameters::<f64>::new()
-        .with_angle_limit(AngleLimit::from_deg(pattern.mesh.min_angle_deg))
-        .with_max_allowed_area(tri_area)
-        .with_max_additional_vertices(limit)
-        .keep_constraint_edges();
-    let result = catch_unwind(AssertUnwindSafe(|| cdt.refine(params))).map_err(|e| {
-        let msg = e
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| e.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "panic".into());
-        MeshingError::RefinementPanic(msg)
-    })?;
-    if !result.refinement_complete {
-        return Err(MeshingError::RefinementIncomplete { limit }.into());
-    }
-    // Triangles of F.
-    let mut fverts: HashMap<usize, usize> = HashMap::new();
-    let mut fpos: Vec<DVec2> = Vec::new();
-    let mut ftris: Vec<[usize; 3]> = Vec::new();
-    for face in cdt.inner_faces() {
-        let vs = face.vertices();
-        let xs = vs.map(|v| DVec2::new(v.position().x, v.position().y));
-        let centroid = (xs[0] + xs[1] + xs[2]) / 3.0;
-        if !dom.contains(centroid, 0.0) {
-            continue;
-        }
-        let mut t = [0usize; 3];
-        for k in 0..3 {
-            let idx = vs[k].fix().index();
-            t[k] = *fverts.entry(idx).or_insert_with(|| {
-                fpos.push(xs[k]);
-                fpos.len() - 1
-            });
-        }
-        if (xs[1] - xs[0]).perp_dot(xs[2] - xs[0]) < 0.0 {
-            t.swap(1, 2);
-        }
-        ftris.push(t);
-    }
     // Crease edges of F's mesh, as position pairs.
     let fcrease: Vec<(DVec2, DVec2)> = crease_edges
         .iter()
@@ -834,9 +818,252 @@ fn mesh_with_domain(
     ))
 }
 
-/// Sorted, merged parameters in \[0, 1\] along a face of length `len`, subdivided at spacing
-/// `h` between the features (features closer than `tol` merged to their mean).
-fn side_params(mut feats: Vec<f64>, len: f64, h: f64, tol: f64) -> Vec<f64> {
+/// Triangulates F with spade: the points `pts` and `extra`, the boundary and crease
+/// constraints, refined to the far size `h` and the minimum angle with the constraints kept.
+/// Returns F's vertices and its counter-clockwise triangles (those with their centroid in F).
+#[allow(clippy::type_complexity)]
+fn triangulate_domain(
+    pattern: &Pattern,
+    dom: &Domain,
+    pts: &[DVec2],
+    extra: &[DVec2],
+    boundary_edges: &[(usize, usize)],
+    crease_edges: &[(usize, usize)],
+    max_vertices: usize,
+) -> Result<(Vec<DVec2>, Vec<[usize; 3]>), SymmetricMeshError> {
+    let h = pattern.mesh.target_edge_length;
+    let all: Vec<DVec2> = pts.iter().chain(extra).copied().collect();
+    let pts = &all;
+    let verts = dom.vertices();
+    let (blo, bhi) = verts.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(l, hh), v| (l.min(*v), hh.max(*v)),
+    );
+    let margin = (2.0 * h).max(0.05 * (bhi - blo).max_element());
+    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
+        ConstrainedDelaunayTriangulation::new();
+    let tri_err = |e: spade::InsertionError| {
+        SymmetricMeshError::Meshing(MeshingError::Triangulation(format!("{e:?}")))
+    };
+    for c in [
+        DVec2::new(blo.x - margin, blo.y - margin),
+        DVec2::new(bhi.x + margin, blo.y - margin),
+        DVec2::new(bhi.x + margin, bhi.y + margin),
+        DVec2::new(blo.x - margin, bhi.y + margin),
+    ] {
+        cdt.insert(Point2::new(c.x, c.y)).map_err(tri_err)?;
+    }
+    let mut handles = Vec::with_capacity(pts.len());
+    let mut seen: HashMap<usize, usize> = HashMap::new();
+    for (i, p) in pts.iter().enumerate() {
+        let hd = cdt.insert(Point2::new(p.x, p.y)).map_err(tri_err)?;
+        if let Some(&j) = seen.get(&hd.index()) {
+            return Err(SymmetricMeshError::Domain(format!(
+                "mesh points {j} and {i} coincide at ({}, {}) m",
+                p.x, p.y
+            )));
+        }
+        seen.insert(hd.index(), i);
+        handles.push(hd);
+    }
+    for &(i, j) in boundary_edges.iter().chain(crease_edges) {
+        let (a, b) = (handles[i], handles[j]);
+        if cdt.exists_constraint(a, b) {
+            continue;
+        }
+        if !cdt.can_add_constraint(a, b) {
+            return Err(SymmetricMeshError::Domain(format!(
+                "constraint ({}, {}) - ({}, {}) m crosses another",
+                pts[i].x, pts[i].y, pts[j].x, pts[j].y
+            )));
+        }
+        cdt.add_constraint(a, b);
+    }
+    let box_area = (bhi - blo + 2.0 * margin).element_product();
+    let tri_area = 3f64.sqrt() / 4.0 * h * h;
+    let limit = ((8.0 * box_area / tri_area) as usize + 10 * (pts.len() + extra.len()) + 1000)
+        .min(max_vertices.saturating_mul(4));
+    let params = RefinementParameters::<f64>::new()
+        .with_angle_limit(AngleLimit::from_deg(pattern.mesh.min_angle_deg))
+        .with_max_allowed_area(tri_area)
+        .with_max_additional_vertices(limit)
+        .keep_constraint_edges();
+    let result = catch_unwind(AssertUnwindSafe(|| cdt.refine(params))).map_err(|e| {
+        let msg = e
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| e.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "panic".into());
+        MeshingError::RefinementPanic(msg)
+    })?;
+    if !result.refinement_complete {
+        return Err(MeshingError::RefinementIncomplete { limit }.into());
+    }
+    // Triangles of F.
+    let mut fverts: HashMap<usize, usize> = HashMap::new();
+    let mut fpos: Vec<DVec2> = Vec::new();
+    let mut ftris: Vec<[usize; 3]> = Vec::new();
+    for face in cdt.inner_faces() {
+        let vs = face.vertices();
+        let xs = vs.map(|v| DVec2::new(v.position().x, v.position().y));
+        let centroid = (xs[0] + xs[1] + xs[2]) / 3.0;
+        if !dom.contains(centroid, 0.0) {
+            continue;
+        }
+        let mut t = [0usize; 3];
+        for k in 0..3 {
+            let idx = vs[k].fix().index();
+            t[k] = *fverts.entry(idx).or_insert_with(|| {
+                fpos.push(xs[k]);
+                fpos.len() - 1
+            });
+        }
+        if (xs[1] - xs[0]).perp_dot(xs[2] - xs[0]) < 0.0 {
+            t.swap(1, 2);
+        }
+        ftris.push(t);
+    }
+    Ok((fpos, ftris))
+}
+
+/// At most this many rounds of centroid insertion on a graded mesh (as the Delaunay mesher).
+const MAX_SIZE_ROUNDS: usize = 24;
+
+/// Centroids of F's triangles whose size (the edge of the equilateral triangle of the same
+/// area) exceeds the field at the centroid, leaving out those closer than half the local size
+/// to a face of F or to a crease (the constraint spacing sizes those; a point so close would
+/// encroach a constraint edge that refinement may not split).
+fn oversized_centroids(
+    dom: &Domain,
+    fpos: &[DVec2],
+    ftris: &[[usize; 3]],
+    field: &SizeField,
+) -> Vec<DVec2> {
+    ftris
+        .iter()
+        .filter_map(|t| {
+            let p = t.map(|i| fpos[i]);
+            let area = 0.5 * (p[1] - p[0]).perp_dot(p[2] - p[0]);
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            let s = field.at(c);
+            if sizing::equilateral_size(area) <= s {
+                return None;
+            }
+            let to_face = dom
+                .faces
+                .iter()
+                .map(|f| geometry::point_segment_distance(c, f.a, f.b).0)
+                .fold(f64::INFINITY, f64::min);
+            let clear = 0.5 * s;
+            (to_face > clear && field.crease_distance(c) > clear).then_some(c)
+        })
+        .collect()
+}
+
+/// The mesh size field of `pattern` (uniform `h` unless `crease_refinement > 1`): the
+/// Delaunay mesher's field, built from the creases sampled at `hc` and clipped into the cell,
+/// and from the crease vertices (see the module docs).
+fn size_field(pattern: &Pattern, hc: f64) -> SizeField {
+    let lat = pattern.lattice;
+    let m = &pattern.mesh;
+    let h = m.target_edge_length;
+    if !m.is_graded() {
+        return SizeField::uniform(lat, h);
+    }
+    let tol = crate::pattern::REL_TOL * pattern.cell_scale();
+    let mut segments: Vec<[DVec2; 2]> = Vec::new();
+    let mut samples: Vec<Vec<DVec2>> = Vec::new();
+    for c in &pattern.creases {
+        let (pts, _) = geometry::sample_curve_within(&c.curve, hc, BEZIER_MAX_DEVIATION * hc);
+        for w in pts.windows(2) {
+            let (u0, u1) = (lat.to_lattice(w[0]), lat.to_lattice(w[1]));
+            let (lo, hi) = (u0.min(u1), u0.max(u1));
+            for i in (lo.x.floor() as i32 - 1)..=(hi.x.ceil() as i32) {
+                for j in (lo.y.floor() as i32 - 1)..=(hi.y.ceil() as i32) {
+                    let shift = DVec2::new(i as f64, j as f64);
+                    if let Some((t0, t1)) = clip_unit(u0 - shift, u1 - shift) {
+                        let a = lat.from_lattice(u0 - shift + t0 * (u1 - u0));
+                        let b = lat.from_lattice(u0 - shift + t1 * (u1 - u0));
+                        if (b - a).length() > tol {
+                            segments.push([a, b]);
+                        }
+                    }
+                }
+            }
+        }
+        samples.push(pts);
+    }
+    // Crease ends on the torus, counted; an end on another crease's interior counts two more.
+    let reduce = |x: DVec2| lat.from_lattice(geometry::reduce_uv(lat.to_lattice(x)));
+    let torus_dist = |x: DVec2, y: DVec2| {
+        let d = lat.to_lattice(x - y);
+        lat.from_lattice(d - d.round()).length()
+    };
+    // The image of `x` nearest to `y`, and the 3 x 3 lattice images around it.
+    let near_images = |x: DVec2, y: DVec2| {
+        let x = x - lat.from_lattice(lat.to_lattice(x - y).round());
+        (-1..=1).flat_map(move |i| (-1..=1).map(move |j| x + lat.offset([i, j])))
+    };
+    let on_interior = |x: DVec2, ci: usize| {
+        samples.iter().enumerate().any(|(cj, q)| {
+            cj != ci
+                && torus_dist(x, q[0]) > tol
+                && torus_dist(x, q[q.len() - 1]) > tol
+                && q.windows(2).any(|w| {
+                    near_images(x, w[0])
+                        .any(|z| geometry::point_segment_distance(z, w[0], w[1]).0 <= tol)
+                })
+        })
+    };
+    let mut ends: Vec<(DVec2, usize)> = Vec::new();
+    for (ci, pts) in samples.iter().enumerate() {
+        for x in [pts[0], pts[pts.len() - 1]] {
+            let add = if on_interior(x, ci) { 3 } else { 1 };
+            let x = reduce(x);
+            match ends.iter_mut().find(|(y, _)| torus_dist(*y, x) <= tol) {
+                Some(e) => e.1 += add,
+                None => ends.push((x, add)),
+            }
+        }
+    }
+    let vertices = ends
+        .into_iter()
+        .filter(|&(_, n)| n == 1 || n >= 3)
+        .map(|(x, _)| x)
+        .collect();
+    SizeField::graded(lat, h, m.crease_refinement, m.grading, segments)
+        .with_vertices(vertices, m.vertex_refinement)
+}
+
+/// The parameter range `[t0, t1]` of `u0 -> u1` (lattice coordinates) inside the unit square,
+/// if longer than a point.
+fn clip_unit(u0: DVec2, u1: DVec2) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    let d = u1 - u0;
+    for (p, q) in [(u0.x, d.x), (u0.y, d.y)] {
+        if q == 0.0 {
+            if !(0.0..=1.0).contains(&p) {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((0.0 - p) / q, (1.0 - p) / q);
+        t0 = t0.max(a.min(b));
+        t1 = t1.min(a.max(b));
+    }
+    (t1 > t0).then_some((t0, t1))
+}
+
+/// Sorted, merged parameters in \[0, 1\] along a face of length `len`, subdivided between the
+/// features (features closer than `tol` merged to their mean) at the size `size(t)` of the
+/// field at parameter `t` (uniformly at the field's `h` on a uniform field).
+fn side_params(
+    mut feats: Vec<f64>,
+    len: f64,
+    tol: f64,
+    field: &SizeField,
+    size: impl Fn(f64) -> f64,
+) -> Vec<f64> {
     feats.retain(|&t| t > tol / len && t < 1.0 - tol / len);
     feats.sort_by(f64::total_cmp);
     let mut merged: Vec<f64> = vec![0.0];
@@ -856,9 +1083,19 @@ fn side_params(mut feats: Vec<f64>, len: f64, h: f64, tol: f64) -> Vec<f64> {
     merged.push(1.0);
     let mut out = vec![0.0];
     for w in merged.windows(2) {
-        let n = (((w[1] - w[0]) * len / h).ceil() as usize).max(1);
-        for k in 1..n {
-            out.push(w[0] + (w[1] - w[0]) * k as f64 / n as f64);
+        let piece = (w[1] - w[0]) * len;
+        if field.is_graded() {
+            let ts = SizeField::subdivide(
+                piece,
+                |t| size(w[0] + (w[1] - w[0]) * t),
+                field.smallest() / 4.0,
+            );
+            out.extend(ts[1..ts.len() - 1].iter().map(|t| w[0] + (w[1] - w[0]) * t));
+        } else {
+            let n = ((piece / field.far()).ceil() as usize).max(1);
+            for k in 1..n {
+                out.push(w[0] + (w[1] - w[0]) * k as f64 / n as f64);
+            }
         }
         out.push(w[1]);
     }

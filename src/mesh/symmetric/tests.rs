@@ -9,8 +9,8 @@ fn check_family(name: &str) -> (usize, f64) {
     let f = family(name).unwrap();
     let p = f.generate(&f.defaults()).unwrap();
     let d = detect(&p, DETECT_REL_TOL);
-    let (mesh, q, info) = mesh_pattern_symmetric(&p, &d.group, 200_000)
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let (mesh, q, info) =
+        mesh_pattern_symmetric(&p, &d.group, 200_000).unwrap_or_else(|e| panic!("{name}: {e}"));
     let maps = vertex_maps(&mesh, &d.group).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert_eq!(maps.len(), d.group.order());
     // Every map is a permutation.
@@ -125,4 +125,46 @@ fn every_shipped_symmetric_pattern_meshes_invariantly() {
         meshed += 1;
     }
     assert!(meshed >= 20, "{meshed}");
+}
+
+/// A graded symmetric mesh follows the size field as the Delaunay mesher's does (crease
+/// edges at about `h / crease_refinement`, a similar vertex count) and stays invariant.
+#[test]
+fn graded_symmetric_meshes_follow_the_size_field() {
+    let f = family("spiral-3").unwrap();
+    let mut p = f.generate(&f.defaults()).unwrap();
+    p.mesh.crease_refinement = 4.0;
+    p.mesh.vertex_refinement = 2.0;
+    let h = p.mesh.target_edge_length;
+    let d = detect(&p, DETECT_REL_TOL);
+    let (mesh, q, _) = mesh_pattern_symmetric(&p, &d.group, 200_000).unwrap();
+    vertex_maps(&mesh, &d.group).unwrap();
+    let (_, dq) = crate::mesh::mesh_pattern(&p).unwrap();
+    let crease: Vec<f64> = mesh
+        .edges
+        .iter()
+        .filter(|e| e.crease.is_some())
+        .map(|e| (mesh.rest_corner(e.ends[1]) - mesh.rest_corner(e.ends[0])).length())
+        .collect();
+    let mean = crease.iter().sum::<f64>() / crease.len() as f64;
+    println!(
+        "graded spiral-3: {} vertices (Delaunay {}), min angle {:.1} deg, crease edges {:.3} h",
+        q.vertices,
+        dq.vertices,
+        q.min_angle_deg,
+        mean / h
+    );
+    assert!(mean < 0.35 * h, "crease edges {} h", mean / h);
+    let ratio = q.vertices as f64 / dq.vertices as f64;
+    assert!(
+        (0.75..1.33).contains(&ratio),
+        "{} against {}",
+        q.vertices,
+        dq.vertices
+    );
+    assert!(
+        q.min_angle_deg > p.mesh.min_angle_deg - 3.0,
+        "{}",
+        q.min_angle_deg
+    );
 }
