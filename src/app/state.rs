@@ -557,9 +557,13 @@ impl State {
 
     /// Parses a state written by [`State::to_json`].
     pub fn from_json(text: &str) -> Result<Self, String> {
-        let s: State = serde_json::from_str(text).map_err(|e| e.to_string())?;
+        let mut s: State = serde_json::from_str(text).map_err(|e| e.to_string())?;
         if s.format != APP_STATE_FORMAT {
             return Err(format!("not a foldmat app state (format {:?})", s.format));
+        }
+        // The mesh's symmetry is not written; a symmetric mesh gets it back.
+        if let Some(m) = s.mesh.as_mut() {
+            crate::mesh::symmetric::restore_symmetry(Arc::make_mut(m), &s.pattern);
         }
         Ok(s)
     }

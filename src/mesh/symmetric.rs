@@ -1345,6 +1345,17 @@ impl<'a> CreaseLookup<'a> {
     }
 }
 
+/// Restores the symmetry of a mesh read back from a file (files do not record it): the
+/// group detected on `pattern` (the pattern the mesh was made from), kept only when the mesh
+/// is invariant under it ([`vertex_maps`]). Returns whether the mesh is now marked symmetric.
+pub fn restore_symmetry(mesh: &mut PeriodicMesh, pattern: &Pattern) -> bool {
+    use crate::pattern::symmetry::{DETECT_REL_TOL, detect};
+    let group = detect(pattern, DETECT_REL_TOL).group;
+    let invariant = group.order() > 1 && vertex_maps(mesh, &group).is_ok();
+    mesh.symmetry = invariant.then_some(group);
+    invariant
+}
+
 /// For every element of `group`, the vertex permutation it induces on `mesh`
 /// (`maps[e][v]` = the vertex at the image of vertex `v`), after checking that it maps every
 /// triangle onto a triangle (corners and lattice offsets) and every crease edge onto a crease
