@@ -414,9 +414,9 @@ pub fn fold(
     let mut ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
     let edges = system.crease_edges().to_vec();
     let state_symmetry = match &mesh.symmetry {
-        Some(g) => Some(
-            symmetric::StateSymmetry::new(mesh, g, &edges).map_err(FoldError::NotSymmetric)?,
-        ),
+        Some(g) => {
+            Some(symmetric::StateSymmetry::new(mesh, g, &edges).map_err(FoldError::NotSymmetric)?)
+        }
         None => None,
     };
     if s.branch == Branch::Symmetric && state_symmetry.is_none() {
@@ -429,8 +429,7 @@ pub fn fold(
     // symmetric, so that only round-off or an instability can break the symmetry; the
     // symmetric branch averages whatever mode it is given.
     if let Some(sym) = &state_symmetry
-        && (s.branch == Branch::Symmetric
-            || sym.symmetric_fraction(&c) > NEARLY_SYMMETRIC_MODE)
+        && (s.branch == Branch::Symmetric || sym.symmetric_fraction(&c) > NEARLY_SYMMETRIC_MODE)
     {
         c = sym.symmetrize_crease(&c);
     }
@@ -494,10 +493,14 @@ pub fn fold(
             && step > 1
             && (step - 1) % s.renew_every == 0
         {
-            let renewed = crease_modes(mesh, &mut free_system, &x, s.mode_count)
-                .map_err(FoldError::Modes)?;
+            let renewed =
+                crease_modes(mesh, &mut free_system, &x, s.mode_count).map_err(FoldError::Modes)?;
             let dot = |a: &[f64], b: &[f64]| -> f64 {
-                a.iter().zip(b).zip(&lengths).map(|((x, y), l)| x * y * l).sum()
+                a.iter()
+                    .zip(b)
+                    .zip(&lengths)
+                    .map(|((x, y), l)| x * y * l)
+                    .sum()
             };
             let norm = |a: &[f64]| dot(a, a).sqrt();
             let best = renewed

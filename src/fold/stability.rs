@@ -51,7 +51,9 @@ pub fn constrained_inertia(
     let mut hess = vec![0.0; obj.pattern().nnz()];
     obj.derivatives(x, &mut grad, &mut hess)?;
     let inertia = ldlt.factorize(&hess)?;
-    let (u, w) = obj.rank_one().expect("the step objective has its rank-one part");
+    let (u, w) = obj
+        .rank_one()
+        .expect("the step objective has its rank-one part");
     let mut z = u.to_vec();
     ldlt.solve_vec(&mut z)?;
     let s = 1.0 + w * u.iter().zip(&z).map(|(a, b)| a * b).sum::<f64>();
@@ -71,13 +73,17 @@ pub fn critical_mode(
     ldlt: &mut SparseLdlt,
 ) -> Result<Vec<f64>, StabilityError> {
     let n = obj.pattern().dim();
-    let (u, w) = obj.rank_one().expect("the step objective has its rank-one part");
+    let (u, w) = obj
+        .rank_one()
+        .expect("the step objective has its rank-one part");
     let u = u.to_vec();
     let mut hu = u.clone();
     ldlt.solve_vec(&mut hu)?;
     let denom = 1.0 + w * u.iter().zip(&hu).map(|(a, b)| a * b).sum::<f64>();
     // A deterministic start with every component present.
-    let mut v: Vec<f64> = (0..n).map(|i| ((i as f64) * 0.618_033_988_7).fract() - 0.5).collect();
+    let mut v: Vec<f64> = (0..n)
+        .map(|i| ((i as f64) * 0.618_033_988_7).fract() - 0.5)
+        .collect();
     for _ in 0..30 {
         let mut y = v.clone();
         ldlt.solve_vec(&mut y)?;

@@ -150,9 +150,7 @@ impl StateSymmetry {
         let mut d = DVec3::ZERO;
         for v in 0..nv {
             let o = act.offsets[v];
-            let img = x.positions[act.perm[v] as usize]
-                + o[0] as f64 * x.ta
-                + o[1] as f64 * x.tb;
+            let img = x.positions[act.perm[v] as usize] + o[0] as f64 * x.ta + o[1] as f64 * x.tb;
             d += img - q3 * x.positions[v];
         }
         (q3, d / nv as f64, q)
@@ -169,9 +167,8 @@ impl StateSymmetry {
             let qi = q3.transpose();
             for (v, p) in pos.iter_mut().enumerate() {
                 let o = act.offsets[v];
-                let img = x.positions[act.perm[v] as usize]
-                    + o[0] as f64 * x.ta
-                    + o[1] as f64 * x.tb;
+                let img =
+                    x.positions[act.perm[v] as usize] + o[0] as f64 * x.ta + o[1] as f64 * x.tb;
                 *p += qi * (img - d);
             }
             // Q^-1 T N.
@@ -187,7 +184,10 @@ impl StateSymmetry {
             edges: Vec::new(),
         };
         // Gauge: t_a along a (a rotation about z), vertex 0 at its flat position.
-        let ang = self.a_dir.perp_dot(out.ta.truncate()).atan2(self.a_dir.dot(out.ta.truncate()));
+        let ang = self
+            .a_dir
+            .perp_dot(out.ta.truncate())
+            .atan2(self.a_dir.dot(out.ta.truncate()));
         let r = lift(DMat2::from_angle(-ang));
         for p in &mut out.positions {
             *p = r * *p;
@@ -212,9 +212,8 @@ impl StateSymmetry {
             let (q3, d, _) = self.isometry(k, x);
             for v in 0..x.positions.len() {
                 let o = act.offsets[v];
-                let img = x.positions[act.perm[v] as usize]
-                    + o[0] as f64 * x.ta
-                    + o[1] as f64 * x.tb;
+                let img =
+                    x.positions[act.perm[v] as usize] + o[0] as f64 * x.ta + o[1] as f64 * x.tb;
                 worst = worst.max((img - (q3 * x.positions[v] + d)).length());
             }
             let (n1, n2) = (act.n.x_axis, act.n.y_axis);
@@ -232,7 +231,13 @@ impl StateSymmetry {
     pub fn symmetrize_crease(&self, c: &[f64]) -> Vec<f64> {
         let w = 1.0 / self.actions.len() as f64;
         (0..c.len())
-            .map(|e| w * self.actions.iter().map(|a| c[a.crease_perm[e]]).sum::<f64>())
+            .map(|e| {
+                w * self
+                    .actions
+                    .iter()
+                    .map(|a| c[a.crease_perm[e]])
+                    .sum::<f64>()
+            })
             .collect()
     }
 

@@ -410,4 +410,3 @@ fn detected_symmetry_contains_the_recorded_one() {
     let pat = f.generate(&f.defaults()).unwrap();
     assert_eq!(detect(&pat, DETECT_REL_TOL).group.order(), 1);
 }
-

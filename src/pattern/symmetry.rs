@@ -549,8 +549,7 @@ impl SymmetryGroup {
                 .elements
                 .iter()
                 .find(|e| !e.reverses() && (rotation_angle(&e.m) - step).abs() < 1e-6);
-            if let Some(SymmetryOp::Rotation { center, order }) =
-                rot.and_then(|e| self.describe(e))
+            if let Some(SymmetryOp::Rotation { center, order }) = rot.and_then(|e| self.describe(e))
             {
                 s = s.rotation(center, order);
             }

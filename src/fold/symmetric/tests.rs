@@ -20,8 +20,8 @@ fn coarse_spiral() -> (Pattern, PeriodicMesh) {
 #[test]
 fn projection_is_symmetric_idempotent_and_keeps_symmetric_states() {
     let (_, mesh) = coarse_spiral();
-    let sym = StateSymmetry::new(&mesh, mesh.symmetry.as_ref().unwrap(), &mesh.crease_edges())
-        .unwrap();
+    let sym =
+        StateSymmetry::new(&mesh, mesh.symmetry.as_ref().unwrap(), &mesh.crease_edges()).unwrap();
     assert_eq!(sym.order(), 3);
     let flat = CellConfig::flat(&mesh);
     let l = mesh.lattice.a.length();
@@ -62,8 +62,8 @@ fn the_symmetric_branch_stays_symmetric_and_watches_stability() {
     };
     let out = fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
     let l = mesh.lattice.a.length();
-    let sym = StateSymmetry::new(&mesh, mesh.symmetry.as_ref().unwrap(), &mesh.crease_edges())
-        .unwrap();
+    let sym =
+        StateSymmetry::new(&mesh, mesh.symmetry.as_ref().unwrap(), &mesh.crease_edges()).unwrap();
     for (s, x) in out.steps.iter().zip(&out.states).skip(1) {
         assert!(s.asymmetry.unwrap() < 1e-8 * l, "{:?}", s.asymmetry);
         assert!(sym.asymmetry(x) < 1e-12 * l);

@@ -67,8 +67,8 @@ fn incompatible_operations_are_refused_and_sub_periods_kept() {
     ));
     // A glide by a third of the cell along x squares to a translation by 2/3: the cell is
     // three times the period, and the group holds the translations by 1/3 and 2/3.
-    let g = SymmetryGroup::generate(&square(), &[Affine::mirror(DVec2::ZERO, 0.0, 1.0 / 3.0)])
-        .unwrap();
+    let g =
+        SymmetryGroup::generate(&square(), &[Affine::mirror(DVec2::ZERO, 0.0, 1.0 / 3.0)]).unwrap();
     assert_eq!(g.order(), 6);
     assert_eq!(g.translations().len(), 2);
 }
@@ -89,4 +89,3 @@ fn described_operations_regenerate_the_group() {
         assert!(again.index_of(e).is_some());
     }
 }
-
