@@ -1,13 +1,19 @@
-//! The symmetric mesher: invariance of the mesh under every element on the library's
-//! symmetric families, quality against the Delaunay mesher.
+//! The symmetric mesher: invariance of the mesh under every element on the shipped
+//! symmetric patterns, quality against the Delaunay mesher.
 
 use super::*;
-use crate::library::family;
 use crate::pattern::symmetry::{DETECT_REL_TOL, detect};
 
+/// A shipped pattern file (the library's defaults; the mesh layer may not use the library).
+fn shipped(name: &str) -> Pattern {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("patterns")
+        .join(format!("{name}.toml"));
+    Pattern::load(&path).unwrap()
+}
+
 fn check_family(name: &str) -> (usize, f64) {
-    let f = family(name).unwrap();
-    let p = f.generate(&f.defaults()).unwrap();
+    let p = shipped(name);
     let d = detect(&p, DETECT_REL_TOL);
     let (mesh, q, info) =
         mesh_pattern_symmetric(&p, &d.group, 200_000).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -75,8 +81,7 @@ fn symmetric_meshes_are_invariant_miura() {
 
 #[test]
 fn a_trivial_group_is_refused() {
-    let f = family("sheared-curved-miura").unwrap();
-    let p = f.generate(&f.defaults()).unwrap();
+    let p = shipped("sheared-curved-miura");
     let g = SymmetryGroup::trivial(&p.lattice);
     assert!(matches!(
         mesh_pattern_symmetric(&p, &g, 200_000),
@@ -131,8 +136,7 @@ fn every_shipped_symmetric_pattern_meshes_invariantly() {
 /// edges at about `h / crease_refinement`, a similar vertex count) and stays invariant.
 #[test]
 fn graded_symmetric_meshes_follow_the_size_field() {
-    let f = family("spiral-3").unwrap();
-    let mut p = f.generate(&f.defaults()).unwrap();
+    let mut p = shipped("spiral-3");
     p.mesh.crease_refinement = 4.0;
     p.mesh.vertex_refinement = 2.0;
     let h = p.mesh.target_edge_length;
