@@ -41,9 +41,11 @@ pub struct AnalysisSettings {
     pub symmetry_tolerance: f64,
     /// The symmetry tolerance used instead (when smaller) for a cell meshed by the symmetric
     /// mesher: there the discretization has the pattern's symmetry exactly, so a folded state
-    /// on the symmetric branch has the material symmetry to round-off (measured 1e-14 to
-    /// 1e-9, see docs/results/symmetry-30-60deg.csv) and only the Newton tolerances of the
-    /// fold and the relaxation remain. Default 1e-6.
+    /// on the symmetric branch has the material symmetry to round-off (measured 3e-14 to
+    /// 2e-12 at 30 and 60 deg, docs/results/issue-18/symmetry-deviations.csv) and only the
+    /// Newton tolerances of the fold and the relaxation remain. Default 1e-6: it also covers
+    /// the free branch while it stays symmetric, whose round-off grows along the path (state
+    /// asymmetry up to 7e-10 m, about 3e-8 of the cell, measured on spiral-3 at 60 deg).
     pub symmetric_mesh_tolerance: f64,
     /// B is reported as vanishing when `|B| / sqrt(|A| |D|)` is below this. Default 2e-2: the
     /// folded Miura-ori, centrosymmetric to 1e-13, shows mesh-induced ratios of 5e-4 to 7e-3.
@@ -256,7 +258,10 @@ pub fn analyze_stiffness(
     settings: &AnalysisSettings,
 ) -> Result<StiffnessAnalysis, AnalysisError> {
     check_tolerance("symmetry_tolerance", settings.symmetry_tolerance)?;
-    check_tolerance("symmetric_mesh_tolerance", settings.symmetric_mesh_tolerance)?;
+    check_tolerance(
+        "symmetric_mesh_tolerance",
+        settings.symmetric_mesh_tolerance,
+    )?;
     check_tolerance("coupling_tolerance", settings.coupling_tolerance)?;
     check_tolerance("singular_tolerance", settings.singular_tolerance)?;
     if k.k.iter().flatten().any(|v| !v.is_finite()) {

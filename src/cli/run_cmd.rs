@@ -164,7 +164,7 @@ fn run_logged(
                 "steps": outcome.steps.len() - 1,
                 "stop": outcome.stop,
                 "energy": { "membrane": energy.membrane, "bending": energy.bending, "crease": energy.crease, "total": energy.total() },
-                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture, "source": m.source})),
+                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture, "source": m.source, "symmetric_fraction": m.symmetric_fraction})),
                 "time_s": outcome.time_s,
                 "linear_solve_s": outcome.linear_solve_s,
                 "factorizations": outcome.factorizations,
@@ -235,8 +235,12 @@ fn run_logged(
                 b.to_deg,
                 b.step,
                 match b.symmetric_fraction {
-                    Some(f) if f > 0.5 => format!("symmetric ({:.0} % in the symmetric subspace)", 100.0 * f),
-                    Some(f) => format!("symmetry-breaking ({:.1} % in the symmetric subspace)", 100.0 * f),
+                    Some(f) if f > 0.5 =>
+                        format!("symmetric ({:.0} % in the symmetric subspace)", 100.0 * f),
+                    Some(f) => format!(
+                        "symmetry-breaking ({:.1} % in the symmetric subspace)",
+                        100.0 * f
+                    ),
                     None => "of unknown symmetry".into(),
                 }
             );
