@@ -169,8 +169,8 @@ impl fmt::Display for SymmetryOp {
             SymmetryOp::Mirror {
                 point,
                 angle_deg,
-                glide,
-            } if glide == 0.0 => write!(
+                glide: 0.0,
+            } => write!(
                 f,
                 "mirror at {angle_deg:.4} deg through ({:.6}, {:.6}) m",
                 point.x, point.y
@@ -338,7 +338,7 @@ pub fn preserves_lattice(lat: &Lattice, m: &DMat2) -> bool {
 
 fn reduce01(x: f64) -> f64 {
     let f = x - x.floor();
-    if f < ELEMENT_TOL || f > 1.0 - ELEMENT_TOL {
+    if !(ELEMENT_TOL..=1.0 - ELEMENT_TOL).contains(&f) {
         0.0
     } else {
         f
