@@ -14,7 +14,10 @@
 #   env: FOLDMAT_BIN (default: cargo run --release), DISPLAY_NUM (default 99),
 #        WGPU_BACKEND (e.g. gl; default: let wgpu choose, Vulkan on lavapipe),
 #        REFINE (preview|standard|fine: the background refinement the screenshot waits for;
-#        "off": the preview plots only; default standard)
+#        "off": the preview plots only; default standard),
+#        SHEET (a load, e.g. bend:0:40: show the sheet scene of the last step's material under
+#        it, its handle dragged there one move per frame, before the screenshot; the native
+#        tiles are solved too unless SHEET_NATIVE=0)
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
@@ -51,6 +54,12 @@ case "${REFINE:-standard}" in
 esac
 if [ -n "$edge" ]; then
     args+=(--edge-length "$edge")
+fi
+if [ -n "${SHEET:-}" ]; then
+    args+=(--sheet "$SHEET")
+    if [ "${SHEET_NATIVE:-1}" = 0 ]; then
+        args+=(--sheet-plate-only)
+    fi
 fi
 log="${out%.png}.log"
 if [ -n "${FOLDMAT_BIN:-}" ]; then

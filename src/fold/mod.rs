@@ -26,7 +26,7 @@ use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
 use crate::solve::{NewtonError, NewtonSettings, Objective, SparseLdlt, newton};
 pub use metrics::{StrainStats, folding_magnitude_deg};
-pub use modes::{CreaseMode, ModeError, crease_modes};
+pub use modes::{CreaseMode, ModeError, crease_modes, crease_modes_with};
 use objective::{StepObjective, crease_functional};
 
 /// How the fold is driven.
@@ -111,6 +111,13 @@ pub struct FoldSettings {
     /// Count the negative eigenvalues of the step's constrained Hessian after every step (a
     /// Sturm count from one more factorization; on by itself with `Branch::Symmetric`).
     pub watch_stability: bool,
+    /// Start each step's Newton iteration from the secant predictor
+    /// x_n + (s / s_prev) (x_n - x_{n-1}) instead of x_n (from the second step on).
+    pub predictor: bool,
+    /// Newton on the crease-mode step includes the penalty's curvature term w r Hess(Phi)
+    /// (exact Newton, quadratic convergence; indefinite parts are shifted away) instead of the
+    /// Gauss-Newton Hessian.
+    pub exact_penalty_hessian: bool,
 }
 
 impl Default for FoldSettings {
@@ -131,6 +138,8 @@ impl Default for FoldSettings {
                 gradient_tolerance: 1e-9,
                 max_iterations: 60,
                 min_shift: 1e-9,
+                reuse_factorization: true,
+                refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()
             },
             max_step_halvings: 6,
@@ -138,6 +147,8 @@ impl Default for FoldSettings {
             branch: Branch::Free,
             renew_every: 0,
             watch_stability: false,
+            predictor: true,
+            exact_penalty_hessian: false,
         }
     }
 }
@@ -209,6 +220,14 @@ pub struct FoldOutcome {
     pub bifurcations: Vec<Bifurcation>,
     /// Mode renewals (with `renew_every`).
     pub renewals: Vec<Renewal>,
+    /// Seconds spent in the steps' numeric factorizations (part of `linear_solve_s`).
+    pub factorize_s: f64,
+    /// Seconds spent in the steps' triangular solves (part of `linear_solve_s`).
+    pub solve_s: f64,
+    /// Seconds spent assembling the steps' gradients and Hessians.
+    pub assembly_s: f64,
+    /// Seconds from the start to the flat step 0: crease modes and the fold system's setup.
+    pub modes_s: f64,
 }
 
 /// One renewal of the crease mode along the path.
@@ -383,7 +402,13 @@ pub fn fold(
     let flat = CellConfig::flat(mesh);
     let free = ShellEnergy::free_creases_with(mesh, *material, s.bending)?;
     let mut free_system = ShellSystem::new(free, mesh, Gauge::Folding);
-    let modes = crease_modes(mesh, &mut free_system, &flat, s.mode_count)?;
+    if free_system.crease_edges().is_empty() {
+        return Err(ModeError::NoCreases.into());
+    }
+    // One symbolic factorization for the modes and (when the patterns agree, as they do for
+    // free creases) for every step.
+    let mut ldlt = SparseLdlt::new(free_system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    let modes = crease_modes_with(mesh, &mut free_system, &flat, s.mode_count, &mut ldlt)?;
     let mode = modes.get(s.mode).ok_or(FoldError::NoSuchMode {
         requested: s.mode,
         available: modes.len(),
@@ -411,7 +436,9 @@ pub fn fold(
     energy.projection = s.projection;
     let membrane_rest = energy.membrane_rest().to_vec();
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
-    let mut ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    if system.pattern().raw() != ldlt.pattern().raw() {
+        ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    }
     let edges = system.crease_edges().to_vec();
     let state_symmetry = match &mesh.symmetry {
         Some(g) => {
@@ -480,9 +507,15 @@ pub fn fold(
         factorizations: 0,
         bifurcations: Vec::new(),
         renewals: Vec::new(),
+        factorize_s: 0.0,
+        solve_s: 0.0,
+        assembly_s: 0.0,
+        modes_s: t_total.elapsed().as_secs_f64(),
     };
     observer(&outcome.steps[0], &flat);
     let mut x = flat;
+    // The state before `x` and the step scale that led from it to `x` (for the predictor).
+    let mut previous: Option<(CellConfig, f64)> = None;
     // The baselines' target parameter (growing by s mrad per step).
     let mut target_t = 0.0;
     for step in 1..=s.max_steps {
@@ -541,14 +574,22 @@ pub fn fold(
         let mut newton_iterations = 0;
         let mut landing_tries = 0;
         let (x_new, penalty_energy, m_new, scale_used) = loop {
-            // One try of this step with step scale `scale`.
+            // One try of this step with step scale `scale`, from the predicted state.
+            let start = match &previous {
+                Some((xp, sp)) if s.predictor => {
+                    let p = x.extrapolate(xp, scale / sp);
+                    if p.is_finite() { p } else { x.clone() }
+                }
+                _ => x.clone(),
+            };
             let attempt = match s.method {
                 FoldMethod::CreaseMode => {
                     let phi_n = crease_functional(&system, &x, &c)
                         .map_err(|e| step_failed(step, 0, e.into(), &outcome))?;
                     let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
                     let mut obj = StepObjective::new(&mut system, &c, weight, target);
-                    newton(&mut obj, x.clone(), &mut ldlt, &newton_settings).map(|(xn, rep)| {
+                    obj.exact_penalty_hessian = s.exact_penalty_hessian;
+                    newton(&mut obj, start, &mut ldlt, &newton_settings).map(|(xn, rep)| {
                         let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN) - target;
                         (xn, rep, 0.5 * weight * r * r)
                     })
@@ -566,7 +607,7 @@ pub fn fold(
                     let mut obj = ShellObjective {
                         system: &mut system,
                     };
-                    let r = newton(&mut obj, x.clone(), &mut ldlt, &newton_settings);
+                    let r = newton(&mut obj, start, &mut ldlt, &newton_settings);
                     r.map(|(xn, rep)| {
                         let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
                         (xn, rep, crease)
@@ -578,6 +619,9 @@ pub fn fold(
                     newton_iterations += rep.iterations;
                     outcome.linear_solve_s += rep.linear_solve_s;
                     outcome.factorizations += rep.factorizations;
+                    outcome.factorize_s += rep.factorize_s;
+                    outcome.solve_s += rep.solve_s;
+                    outcome.assembly_s += rep.assembly_s;
                     let angles = crease_angles(&system, &xn)
                         .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
                     let m = folding_magnitude_deg(&lengths, &angles);
@@ -691,7 +735,7 @@ pub fn fold(
             asymmetry,
             negative_eigenvalues,
         };
-        x = x_new;
+        previous = Some((std::mem::replace(&mut x, x_new), scale_used));
         outcome.steps.push(record);
         outcome.states.push(x.clone());
         if !observer(&record, &x) {

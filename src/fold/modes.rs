@@ -9,7 +9,7 @@ use crate::shell::Order;
 use crate::shell::config::CellConfig;
 use crate::shell::dihedral;
 use crate::shell::energy::ShellSystem;
-use crate::solve::{EigenError, EigenSettings, SparseLdlt, smallest_eigenpairs};
+use crate::solve::{EigenError, EigenSettings, SolveError, SparseLdlt, smallest_eigenpairs_with};
 
 /// Lumped (diagonal) mass in the reduced unknowns of a system: each vertex carries a third of
 /// the area of its triangles divided by the cell area (so the sheet has unit mass), each of the
@@ -38,6 +38,20 @@ pub fn lumped_mass(mesh: &PeriodicMesh, system: &ShellSystem) -> Vec<f64> {
         }
     }
     m
+}
+
+/// Crease moments `L_e s_e` that follow the assignment (edge length times M/V sign), in
+/// `ShellSystem::crease_edges` order.
+fn assignment_moments(mesh: &PeriodicMesh, system: &ShellSystem) -> Vec<f64> {
+    system
+        .crease_edges()
+        .iter()
+        .map(|&e| {
+            let ed = mesh.edges[e as usize];
+            let l = (mesh.rest_corner(ed.ends[1]) - mesh.rest_corner(ed.ends[0])).length();
+            l * ed.crease.expect("crease edge").assignment.sign()
+        })
+        .collect()
 }
 
 /// One crease mode.
@@ -139,32 +153,14 @@ pub fn crease_moment_forces(
     Ok(forces)
 }
 
-/// The response `(H - sigma M)^{-1} f` and its Rayleigh quotient `v^T H v / v^T M v`; `None`
-/// when the shifted matrix does not factor as positive definite.
-fn shifted_response(
-    system: &ShellSystem,
-    hess: &[f64],
-    mass: &[f64],
-    sigma: f64,
-    f: &[f64],
-) -> Option<(Vec<f64>, f64)> {
-    let pattern = system.pattern();
-    let mut shifted = hess.to_vec();
-    for (i, m) in mass.iter().enumerate() {
-        shifted[pattern.slot(i, i)?] -= sigma * m;
-    }
-    let mut ldlt = SparseLdlt::new(pattern.clone()).ok()?;
-    if !ldlt.factorize(&shifted).ok()?.is_positive_definite() {
-        return None;
-    }
-    let mut v = f.to_vec();
-    ldlt.solve_vec(&mut v).ok()?;
+/// The Rayleigh quotient `v^T H v / v^T M v` of a response `v` (`None` when not finite).
+fn rayleigh_quotient(system: &ShellSystem, hess: &[f64], mass: &[f64], v: &[f64]) -> Option<f64> {
     let mut hv = vec![0.0; v.len()];
-    pattern.mul_vec(hess, &v, &mut hv);
+    system.pattern().mul_vec(hess, v, &mut hv);
     let vhv: f64 = v.iter().zip(&hv).map(|(a, b)| a * b).sum();
     let vmv: f64 = v.iter().zip(mass).map(|(a, m)| a * a * m).sum();
     let q = vhv / vmv;
-    q.is_finite().then_some((v, q))
+    q.is_finite().then_some(q)
 }
 
 /// A crease-angle direction before orientation, scaling and ranking.
@@ -191,6 +187,9 @@ pub enum ModeError {
     /// The eigensolver failed.
     #[error("crease-mode eigensolver: {0}")]
     Eigen(#[from] EigenError),
+    /// The symbolic factorization of the system failed.
+    #[error("crease-mode factorization: {0}")]
+    Symbolic(#[from] SolveError),
     /// No mode moves the creases.
     #[error("none of the {0} smallest modes moves the creases")]
     NoCreaseMotion(usize),
@@ -207,17 +206,40 @@ pub fn crease_modes(
     if system.crease_edges().is_empty() {
         return Err(ModeError::NoCreases);
     }
+    let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
+    crease_modes_with(mesh, system, config, count, &mut ldlt)
+}
+
+/// As [`crease_modes`], with the symbolic factorization `ldlt` of `system.pattern()` (built
+/// once, e.g. shared with the fold steps); it is left holding a numeric factorization.
+pub fn crease_modes_with(
+    mesh: &PeriodicMesh,
+    system: &mut ShellSystem,
+    config: &CellConfig,
+    count: usize,
+    ldlt: &mut SparseLdlt,
+) -> Result<Vec<CreaseMode>, ModeError> {
+    if system.crease_edges().is_empty() {
+        return Err(ModeError::NoCreases);
+    }
     let n = system.dofs().len();
     let mut grad = vec![0.0; n];
     let mut hess = vec![0.0; system.pattern().nnz()];
     system.evaluate(config, Order::Hessian, &mut grad, Some(&mut hess))?;
     let mass = lumped_mass(mesh, system);
-    let pairs = smallest_eigenpairs(
-        system.pattern(),
+    // The assignment response (H - sigma M)^-1 J^T L s is solved with the eigensolver's own
+    // factorization at its shift sigma.
+    let moments = assignment_moments(mesh, system);
+    let forces = crease_moment_forces(system, config, &moments)?;
+    let mut extra = [forces];
+    let pairs = smallest_eigenpairs_with(
+        ldlt,
         &hess,
         &mass,
         &EigenSettings::with_count(count.min(n)),
+        &mut extra,
     )?;
+    let [response] = extra;
     let edges: Vec<_> = system
         .crease_edges()
         .iter()
@@ -294,10 +316,8 @@ pub fn crease_modes(
             });
         }
     }
-    let moments: Vec<f64> = lengths.iter().zip(&signs).map(|(l, s)| l * s).collect();
-    let forces = crease_moment_forces(system, config, &moments)?;
-    if let Some((v, quotient)) = shifted_response(system, &hess, &mass, pairs.shift, &forces) {
-        let c = crease_rates(system, config, &v)?;
+    if let Some(quotient) = rayleigh_quotient(system, &hess, &mass, &response) {
+        let c = crease_rates(system, config, &response)?;
         candidates.push(Candidate {
             eigen_index: 0,
             eigenvalue: quotient,

@@ -44,7 +44,15 @@ pub struct ViewOptions {
     pub size: [f32; 2],
     /// Open on the default pattern of this library family, its sliders shown.
     pub family: Option<String>,
+    /// Scripted runs: show the sheet scene under this load (`bend:0:40`, ...) before the
+    /// screenshot.
+    pub sheet: Option<crate::sheet::LoadCase>,
+    /// Scripted runs: solve the native tiles of the sheet too (the screenshot waits for them).
+    pub sheet_native: bool,
 }
+
+/// Handle moves of a scripted sheet drag, one per frame (the frame log times them).
+const SCRIPT_DRAG_MOVES: usize = 30;
 
 /// Color32 of an f32 RGB colour, scaled.
 pub(crate) fn color(c: [f32; 3], k: f32) -> Color32 {
@@ -175,6 +183,9 @@ enum Script {
     WaitModes,
     Folding,
     WaitAnalysis(usize),
+    /// The sheet's handle is dragged to the scripted load, one move per frame (move k of
+    /// [`SCRIPT_DRAG_MOVES`]).
+    Dragging(usize),
     WaitShot,
     Done,
 }
@@ -353,6 +364,92 @@ impl FoldmatApp {
                 cmds.push(Command::ResetCamera);
             }
         });
+        self.sheet_controls(ui, cmds);
+    }
+
+    /// The sheet scene's row: show, preset, direction, the load handle, tiles, native tiles.
+    fn sheet_controls(&self, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
+        use crate::app::sheet::{SheetCommand as S, SheetPreset};
+        let sh = &self.session.sheet;
+        let c = sh.controls;
+        ui.horizontal_wrapped(|ui| {
+            let mut shown = c.shown;
+            if ui
+                .checkbox(&mut shown, "sheet")
+                .on_hover_text("a sheet of the shown step's homogenized material")
+                .changed()
+            {
+                cmds.push(Command::Sheet(S::Show(shown)));
+            }
+            if !c.shown {
+                return;
+            }
+            egui::ComboBox::from_id_salt("sheet-preset")
+                .selected_text(c.preset.label())
+                .show_ui(ui, |ui| {
+                    for p in SheetPreset::ALL {
+                        if ui.selectable_label(p == c.preset, p.label()).clicked() {
+                            cmds.push(Command::Sheet(S::SetPreset(p)));
+                        }
+                    }
+                });
+            let (lo, hi) = c.preset.range();
+            let mut a = c.amount;
+            if ui
+                .add(egui::Slider::new(&mut a, lo..=hi).suffix(format!(" {}", c.preset.unit())))
+                .changed()
+            {
+                cmds.push(Command::Sheet(S::SetAmount(a)));
+            }
+            ui.label("along");
+            let mut d = c.direction_deg;
+            if ui
+                .add(
+                    egui::DragValue::new(&mut d)
+                        .range(-180.0..=180.0)
+                        .suffix(" deg"),
+                )
+                .changed()
+            {
+                cmds.push(Command::Sheet(S::SetDirection(d)));
+            }
+            let mut t = c.tiles;
+            let a0 = ui.add(egui::DragValue::new(&mut t[0]).range(1..=30));
+            ui.label("x");
+            let b0 = ui.add(egui::DragValue::new(&mut t[1]).range(1..=30));
+            if a0.changed() || b0.changed() {
+                cmds.push(Command::Sheet(S::SetTiles(t)));
+            }
+            match sh.native_progress() {
+                Some((done, total)) => {
+                    ui.add(
+                        egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                            .desired_width(90.0)
+                            .text(format!("native {done}/{total}")),
+                    );
+                    if ui.button("cancel").clicked() {
+                        cmds.push(Command::Sheet(S::CancelNative));
+                    }
+                }
+                None => {
+                    if ui
+                        .button("native tiles")
+                        .on_hover_text(
+                            "solve the folded cell tiled at native scale under this load",
+                        )
+                        .clicked()
+                    {
+                        cmds.push(Command::Sheet(S::SolveNative));
+                    }
+                }
+            }
+            if let Some((its, t)) = sh.last_solve {
+                ui.label(format!("plate: {its} Newton its, {:.0} ms", 1e3 * t));
+            }
+            if let Some(m) = &sh.status {
+                ui.label(m);
+            }
+        });
     }
 
     fn family_panel(&mut self, ui: &mut egui::Ui, cmds: &mut Vec<Command>) {
@@ -440,6 +537,20 @@ impl FoldmatApp {
                     st.mesh_quality.map_or(0, |q| q.vertices),
                     st.view.tiles[0] * st.view.tiles[1],
                 );
+                let sh = &self.session.sheet;
+                if let (true, Some((_, tris))) = (sh.controls.shown, sh.plate_mesh()) {
+                    let (its, solve_s) = sh.last_solve.unwrap_or((0, 0.0));
+                    eprintln!(
+                        "frame-times: sheet scene {}x{} tiles, plate {} triangles, native {} triangles, amount {:.2} {}, last plate solve {:.1} ms ({its} Newton its)",
+                        sh.controls.tiles[0],
+                        sh.controls.tiles[1],
+                        tris.len(),
+                        sh.native_result.as_ref().map_or(0, |n| n.triangles.len()),
+                        sh.controls.amount,
+                        sh.controls.preset.unit(),
+                        1e3 * solve_s,
+                    );
+                }
             }
             c.intervals.clear();
             c.ui.clear();
@@ -478,7 +589,17 @@ impl FoldmatApp {
                     .as_ref()
                     .is_some_and(|a| a.key.step == s.state.selected_step);
                 let settled = (shown || s.state.mesh.is_none() || timed_out) && !s.is_working();
-                if settled && frames >= 5 {
+                let sheet_pending = self.opts.sheet.is_some() && !s.sheet.controls.shown;
+                if settled && frames >= 5 && sheet_pending {
+                    // Show the sheet at no load, then drag its handle (Dragging).
+                    use crate::app::sheet::SheetCommand as C;
+                    let (preset, _) = script_sheet_amount(self.opts.sheet.expect("checked"));
+                    cmds.push(Command::Sheet(C::Show(true)));
+                    cmds.push(Command::Sheet(C::SetPreset(preset)));
+                    let direction = self.opts.sheet.expect("checked").direction;
+                    cmds.push(Command::Sheet(C::SetDirection(direction.to_degrees())));
+                    Script::Dragging(0)
+                } else if settled && frames >= 5 {
                     match &self.opts.screenshot {
                         Some(p) => {
                             cmds.push(Command::Screenshot(p.clone()));
@@ -489,6 +610,22 @@ impl FoldmatApp {
                 } else if settled {
                     Script::WaitAnalysis(frames + 1)
                 } else {
+                    Script::WaitAnalysis(0)
+                }
+            }
+            Script::Dragging(k) => {
+                use crate::app::sheet::SheetCommand as C;
+                let (_, amount) = script_sheet_amount(self.opts.sheet.expect("dragging a sheet"));
+                if k < SCRIPT_DRAG_MOVES {
+                    let f = (k + 1) as f64 / SCRIPT_DRAG_MOVES as f64;
+                    cmds.push(Command::Sheet(C::SetAmount(amount * f)));
+                    Script::Dragging(k + 1)
+                } else {
+                    if self.opts.sheet_native {
+                        // The screenshot waits for them (the session is working until they
+                        // are in).
+                        cmds.push(Command::Sheet(C::SolveNative));
+                    }
                     Script::WaitAnalysis(0)
                 }
             }
@@ -526,6 +663,18 @@ impl FoldmatApp {
             done.store(true, Ordering::SeqCst);
             repaint.request_repaint();
         });
+    }
+}
+
+/// The sheet scene's preset and handle amount (in the preset's unit) of a scripted load.
+fn script_sheet_amount(load: crate::sheet::LoadCase) -> (crate::app::sheet::SheetPreset, f64) {
+    use crate::app::sheet::SheetPreset as P;
+    use crate::sheet::LoadKind as K;
+    match load.kind {
+        K::Bend { angle } => (P::Bend, angle.to_degrees()),
+        K::Twist { angle } => (P::Twist, angle.to_degrees()),
+        K::Stretch { strain } => (P::Stretch, 100.0 * strain),
+        K::PullCorner { lift } => (P::PullCorner, 100.0 * lift),
     }
 }
 

@@ -318,6 +318,8 @@ struct SceneKey {
     color_mode: crate::app::state::ColorMode,
     wireframe: bool,
     show_creases: bool,
+    /// The sheet scene's version when it is shown.
+    sheet: Option<u64>,
 }
 
 impl View3d {
@@ -337,20 +339,43 @@ impl View3d {
             color_mode: st.view.color_mode,
             wireframe: st.view.wireframe,
             show_creases: st.view.show_creases,
+            sheet: session
+                .sheet
+                .controls
+                .shown
+                .then_some(session.sheet.version),
         };
         if self.key != Some(key) {
             let t = std::time::Instant::now();
             self.key = Some(key);
             let field = session.field();
             let st = &session.state;
-            self.scene = match (st.mesh.as_deref(), st.selected_config()) {
-                (Some(mesh), Some(config)) => Some(Arc::new(crate::app::scene::build_scene(
-                    mesh,
-                    &config,
-                    &st.view,
-                    field.as_deref(),
-                ))),
-                _ => None,
+            let sh = &session.sheet;
+            self.scene = if sh.controls.shown {
+                // The plate, and the native tiles when they were solved under this load.
+                let load = sh
+                    .controls
+                    .preset
+                    .load(sh.controls.amount, sh.controls.direction_deg);
+                let mut layers = Vec::new();
+                if let Some(n) = sh.native_result.as_ref().filter(|n| n.load == load) {
+                    layers.push((&n.positions[..], &n.triangles[..], crate::app::scene::FRONT));
+                }
+                if let Some((x, t)) = sh.plate_mesh() {
+                    layers.push((x, t, crate::app::scene::PLATE));
+                }
+                (!layers.is_empty())
+                    .then(|| Arc::new(crate::app::scene::sheet_scene(&layers, st.view.wireframe)))
+            } else {
+                match (st.mesh.as_deref(), st.selected_config()) {
+                    (Some(mesh), Some(config)) => Some(Arc::new(crate::app::scene::build_scene(
+                        mesh,
+                        &config,
+                        &st.view,
+                        field.as_deref(),
+                    ))),
+                    _ => None,
+                }
             };
             self.version += 1;
             self.rebuild_s = t.elapsed().as_secs_f64();
@@ -359,7 +384,17 @@ impl View3d {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::drag());
         ui.painter()
             .rect_filled(rect, 0.0, egui::Color32::from_rgb(248, 248, 250));
-        if response.dragged() {
+        let sheet_drag = session.sheet.controls.shown && ui.input(|i| i.modifiers.ctrl);
+        if response.dragged() && sheet_drag {
+            // Ctrl + drag: the load handle; up increases the preset's amount.
+            let c = &session.sheet.controls;
+            let (lo, hi) = c.preset.range();
+            let per_px = (hi - lo) / rect.height().max(1.0) as f64;
+            let a = c.amount - response.drag_delta().y as f64 * per_px;
+            cmds.push(Command::Sheet(crate::app::sheet::SheetCommand::SetAmount(
+                a,
+            )));
+        } else if response.dragged() {
             let d = response.drag_delta();
             let d = Vec2::new(d.x, d.y);
             let pan = response.dragged_by(egui::PointerButton::Secondary)
@@ -421,34 +456,64 @@ impl View3d {
             y += 16.0;
         };
         let step = st.trajectory.steps.get(st.selected_step);
-        line(
-            format!(
-                "step {} | folding magnitude {:.1} deg | {} x {} tiles",
-                st.selected_step,
-                step.map_or(0.0, |s| s.fold_magnitude_deg),
-                st.view.tiles[0],
-                st.view.tiles[1]
-            ),
-            egui::Color32::from_gray(40),
-        );
-        match (st.view.color_mode, scene.field_range) {
-            (crate::app::state::ColorMode::MembraneStrain, Some((_, max))) => line(
-                format!("colour: membrane strain 0 .. {max:.2e}"),
+        let sh = &session.sheet;
+        if sh.controls.shown {
+            let c = sh.controls;
+            line(
+                format!(
+                    "sheet of step {} | {} x {} tiles | plate {} triangles | {}",
+                    st.selected_step,
+                    c.tiles[0],
+                    c.tiles[1],
+                    sh.plate_mesh().map_or(0, |m| m.1.len()),
+                    c.preset.load(c.amount, c.direction_deg)
+                ),
                 egui::Color32::from_gray(40),
-            ),
-            (crate::app::state::ColorMode::BendingEnergy, Some((_, max))) => line(
-                format!("colour: bending energy 0 .. {max:.2e} J/m\u{b2}"),
+            );
+            line(
+                "homogenized plate".into(),
+                super::color(crate::app::scene::PLATE, 0.8),
+            );
+            if sh.native_result.is_some() {
+                line(
+                    "native tiles".into(),
+                    super::color(crate::app::scene::FRONT, 0.8),
+                );
+            }
+        } else {
+            line(
+                format!(
+                    "step {} | folding magnitude {:.1} deg | {} x {} tiles",
+                    st.selected_step,
+                    step.map_or(0.0, |s| s.fold_magnitude_deg),
+                    st.view.tiles[0],
+                    st.view.tiles[1]
+                ),
                 egui::Color32::from_gray(40),
-            ),
-            _ => {
-                line("front".into(), super::color(crate::app::scene::FRONT, 0.8));
-                line("back".into(), super::color(crate::app::scene::BACK, 0.9));
+            );
+            match (st.view.color_mode, scene.field_range) {
+                (crate::app::state::ColorMode::MembraneStrain, Some((_, max))) => line(
+                    format!("colour: membrane strain 0 .. {max:.2e}"),
+                    egui::Color32::from_gray(40),
+                ),
+                (crate::app::state::ColorMode::BendingEnergy, Some((_, max))) => line(
+                    format!("colour: bending energy 0 .. {max:.2e} J/m\u{b2}"),
+                    egui::Color32::from_gray(40),
+                ),
+                _ => {
+                    line("front".into(), super::color(crate::app::scene::FRONT, 0.8));
+                    line("back".into(), super::color(crate::app::scene::BACK, 0.9));
+                }
             }
         }
         painter.text(
             egui::pos2(rect.left() + 8.0, rect.bottom() - 8.0),
             egui::Align2::LEFT_BOTTOM,
-            "drag: orbit | right drag / shift: pan | wheel: zoom | double click: reset",
+            if session.sheet.controls.shown {
+                "ctrl + drag up/down: load handle | drag: orbit | right drag / shift: pan | wheel: zoom"
+            } else {
+                "drag: orbit | right drag / shift: pan | wheel: zoom | double click: reset"
+            },
             egui::FontId::proportional(11.0),
             egui::Color32::from_gray(120),
         );

@@ -1,0 +1,410 @@
+//! The speed table of issue 14, shared by `benches/fold.rs` and `benches/homogenize.rs`: Miura-ori
+//! cells at ~1k, ~5k and ~20k vertices with each bending operator; per case the unknowns and
+//! nnz(L) of the fold system, homogenization of the flat and of the folded state, the mean fold
+//! step with its Newton iterations and factorizations, its ratio to the floor (one numeric
+//! factorization + one solve of the same Hessian, best of 3), the step's time split
+//! (factorization, solves, assembly, other) and the crease-mode computation against a step.
+//! Wall and CPU seconds (`getrusage`, all threads) side by side; `uptime` before and after.
+//!
+//! Environment: `FOLDMAT_BENCH_QUICK=1` skips ~20k; `FOLDMAT_BENCH_SIZES=0,2` picks sizes (0:
+//! ~1k, 1: ~5k, 2: ~20k); `FOLDMAT_BENCH_STEPS` (default 3) fold
+//! steps are timed per case; `FOLDMAT_BENCH_BENDING=paper|midedge` runs one operator only;
+//! `FOLDMAT_BENCH_REUSE`, `FOLDMAT_BENCH_PREDICTOR`, `FOLDMAT_BENCH_EXACT` (`0` or `1`) override
+//! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian`, and
+//! `FOLDMAT_BENCH_RELAX_REUSE` the homogenization's `relax.reuse_factorization` (to measure
+//! each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`;
+//! `FOLDMAT_BENCH_TRAJECTORY=1` also folds each selected case's whole trajectory (default
+//! settings: to 60 deg) and prints its wall and CPU time, modes included.
+
+use std::time::Instant;
+
+use foldmat::pattern::Pattern;
+use foldmat::pipeline::convergence::process_cpu_seconds;
+use foldmat::pipeline::{self, RunSettings};
+use foldmat::shell::Order;
+use foldmat::shell::config::CellConfig;
+use foldmat::shell::dofs::Gauge;
+use foldmat::shell::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
+use foldmat::solve::SparseLdlt;
+
+/// Edge lengths of the Miura cases \[m\] (about 1k, 5k and 20k vertices).
+const MIURA_EDGES: [f64; 3] = [7.8e-4, 3.5e-4, 1.7e-4];
+
+/// Default settings with a uniform mesh of this edge length (the shipped Miura-ori is graded
+/// towards its creases; the table's sizes are uniform meshes, as in the issue).
+fn uniform(edge: f64) -> RunSettings {
+    let mut settings = RunSettings::default();
+    settings.mesh.edge_length = Some(edge);
+    settings.mesh.crease_refinement = Some(1.0);
+    settings.mesh.vertex_refinement = Some(1.0);
+    settings
+}
+
+/// Wall and CPU seconds of a piece of work.
+#[derive(Clone, Copy, Default)]
+struct WallCpu {
+    wall: f64,
+    cpu: f64,
+}
+
+impl WallCpu {
+    fn measure<T>(f: impl FnOnce() -> T) -> (T, Self) {
+        let (w, c) = (Instant::now(), process_cpu_seconds());
+        let out = f();
+        let t = WallCpu {
+            wall: w.elapsed().as_secs_f64(),
+            cpu: process_cpu_seconds() - c,
+        };
+        (out, t)
+    }
+}
+
+impl std::fmt::Display for WallCpu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:.3} / {:.3}", self.wall, self.cpu)
+    }
+}
+
+/// One row of the table.
+struct Row {
+    bending: BendingModel,
+    vertices: usize,
+    unknowns: usize,
+    factor_nnz: usize,
+    homogenize_flat: WallCpu,
+    homogenize_folded: WallCpu,
+    folded_deg: f64,
+    step: WallCpu,
+    its: f64,
+    factorizations: f64,
+    floor: f64,
+    factorize: f64,
+    solves: f64,
+    assembly: f64,
+    modes: WallCpu,
+    /// Stage timings of the folded-state homogenization and whether it fell back to the full
+    /// reset.
+    homogenize_split: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
+}
+
+fn uptime() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_default()
+}
+
+/// Runs and prints the table; `homogenize` adds the homogenization columns.
+pub fn issue_table(homogenize: bool) {
+    let quick = std::env::var_os("FOLDMAT_BENCH_QUICK").is_some();
+    let steps: usize = std::env::var("FOLDMAT_BENCH_STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let only = std::env::var("FOLDMAT_BENCH_BENDING").ok();
+    let pattern = Pattern::load(format!(
+        "{}/patterns/miura.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    println!(
+        "## Issue 14 speed table: patterns/miura.toml, {steps} fold steps per case, wall / CPU s"
+    );
+    println!("load average before: {}", uptime());
+    let sizes: Option<Vec<usize>> = std::env::var("FOLDMAT_BENCH_SIZES")
+        .ok()
+        .map(|s| s.split(',').filter_map(|t| t.trim().parse().ok()).collect());
+    let edges: Vec<f64> = MIURA_EDGES
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| sizes.as_ref().map_or(!quick || *i < 2, |s| s.contains(i)))
+        .map(|(_, e)| *e)
+        .collect();
+    let mut rows = Vec::new();
+    for &edge in &edges {
+        for bending in [BendingModel::Paper, BendingModel::Midedge] {
+            if only.as_deref().is_some_and(|o| o != bending.name()) {
+                continue;
+            }
+            let row = case(&pattern, edge, bending, steps, homogenize);
+            print_row(&row, homogenize, rows.is_empty());
+            rows.push(row);
+        }
+    }
+    println!("load average after: {}", uptime());
+    if std::env::var_os("FOLDMAT_BENCH_TRAJECTORY").is_some() {
+        trajectories(&pattern, &edges, only.as_deref());
+    }
+    println!("\n### Time split of a fold step (wall s per step)");
+    println!(
+        "| bending | vertices | step s | factorization s | solves s | assembly s | other s | factorizations/step | modes s (wall / CPU) | modes / step |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let other = r.step.wall - r.factorize - r.solves - r.assembly;
+        println!(
+            "| {} | {} | {:.3} | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.2} | {} | {:.2} |",
+            r.bending.name(),
+            r.vertices,
+            r.step.wall,
+            r.factorize,
+            100.0 * r.factorize / r.step.wall,
+            r.solves,
+            100.0 * r.solves / r.step.wall,
+            r.assembly,
+            100.0 * r.assembly / r.step.wall,
+            other,
+            100.0 * other / r.step.wall,
+            r.factorizations,
+            r.modes,
+            r.modes.wall / r.step.wall,
+        );
+    }
+    if !homogenize {
+        return;
+    }
+    println!("\n### Homogenization of the folded state: stages (wall s)");
+    println!(
+        "| bending | vertices | total | reset | relax | assemble | symbolic | factorize | solves | integrate | fell back to full reset |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        if let Some((t, fallback)) = &r.homogenize_split {
+            println!(
+                "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
+                r.bending.name(),
+                r.vertices,
+                t.total,
+                t.reset,
+                t.relax,
+                t.assemble,
+                t.symbolic,
+                t.factorize,
+                t.solve,
+                t.integrate,
+                if *fallback { "yes" } else { "no" }
+            );
+        }
+    }
+}
+
+fn print_row(r: &Row, homogenize: bool, header: bool) {
+    if header {
+        if homogenize {
+            println!(
+                "| bending | vertices | unknowns | nnz(L) | homogenize flat s | homogenize folded s | folded at deg | fold step s | Newton its/step | floor s | step / (1 factorization + 1 solve) |"
+            );
+            println!("|---|---|---|---|---|---|---|---|---|---|---|");
+        } else {
+            println!(
+                "| bending | vertices | unknowns | nnz(L) | fold step s | Newton its/step | floor s | step / (1 factorization + 1 solve) |"
+            );
+            println!("|---|---|---|---|---|---|---|---|");
+        }
+    }
+    let common = format!(
+        "| {} | {} | {} | {:.2}M |",
+        r.bending.name(),
+        r.vertices,
+        r.unknowns,
+        r.factor_nnz as f64 / 1e6
+    );
+    let fold = format!(
+        " {} | {:.2} | {:.3} | {:.2} |",
+        r.step,
+        r.its,
+        r.floor,
+        r.step.wall / r.floor
+    );
+    if homogenize {
+        println!(
+            "{common} {} | {} | {:.1} |{fold}",
+            r.homogenize_flat, r.homogenize_folded, r.folded_deg
+        );
+    } else {
+        println!("{common}{fold}");
+    }
+}
+
+fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog: bool) -> Row {
+    let mut settings = uniform(edge);
+    settings.fold.bending = bending;
+    settings.fold.max_steps = steps;
+    settings.homogenize.bending = bending;
+    let flag = |name: &str| std::env::var(name).ok().map(|v| v == "1");
+    if let Some(on) = flag("FOLDMAT_BENCH_REUSE") {
+        settings.fold.newton.reuse_factorization = on;
+    }
+    if let Some(on) = flag("FOLDMAT_BENCH_PREDICTOR") {
+        settings.fold.predictor = on;
+    }
+    if let Some(on) = flag("FOLDMAT_BENCH_EXACT") {
+        settings.fold.exact_penalty_hessian = on;
+    }
+    if let Some(on) = flag("FOLDMAT_BENCH_RELAX_REUSE") {
+        settings.homogenize.relax.reuse_factorization = on;
+    }
+    let m = pipeline::mesh(pattern, &settings).unwrap();
+    let mesh = m.mesh;
+    // CPU seconds at the start and at each observed step (step 0 comes after the modes).
+    let mut marks: Vec<(f64, f64)> = Vec::new();
+    let t0 = Instant::now();
+    let c0 = process_cpu_seconds();
+    let out = pipeline::fold(&mesh, &pattern.material, &settings, &mut |_, _| {
+        marks.push((t0.elapsed().as_secs_f64(), process_cpu_seconds() - c0));
+        true
+    })
+    .unwrap();
+    let n_steps = out.steps.len() - 1;
+    let (w0, cpu0) = marks[0];
+    let (w1, cpu1) = *marks.last().unwrap();
+    let per = |x: f64| x / n_steps as f64;
+    let step = WallCpu {
+        wall: per(w1 - w0),
+        cpu: per(cpu1 - cpu0),
+    };
+    let modes = WallCpu {
+        wall: w0,
+        cpu: cpu0,
+    };
+    let its = per(out.steps[1..]
+        .iter()
+        .map(|s| s.newton_iterations as f64)
+        .sum());
+    let (unknowns, factor_nnz, floor) = floor(&mesh, pattern, bending, out.last_state());
+    let mut homogenize_split = None;
+    let (homogenize_flat, homogenize_folded) = if homog {
+        let h = |state: &CellConfig| {
+            WallCpu::measure(|| {
+                pipeline::homogenize(&mesh, &pattern.material, state, &settings).unwrap()
+            })
+        };
+        let flat = h(&CellConfig::flat(&mesh)).1;
+        let (folded, t) = h(out.last_state());
+        homogenize_split = Some((folded.timings, folded.reset_fallback.is_some()));
+        (flat, t)
+    } else {
+        Default::default()
+    };
+    Row {
+        bending,
+        vertices: mesh.vertex_count(),
+        unknowns,
+        factor_nnz,
+        homogenize_flat,
+        homogenize_folded,
+        folded_deg: out.last_step().fold_magnitude_deg,
+        step,
+        its,
+        factorizations: per(out.factorizations as f64),
+        floor,
+        factorize: per(out.factorize_s),
+        solves: per(out.solve_s),
+        assembly: per(out.assembly_s),
+        modes,
+        homogenize_split,
+    }
+}
+
+/// Unknowns, nnz(L) and the floor (one numeric factorization + one solve of the fold Hessian at
+/// `state`, best of 3, wall s) of the fold system.
+fn floor(
+    mesh: &foldmat::mesh::PeriodicMesh,
+    pattern: &Pattern,
+    bending: BendingModel,
+    state: &CellConfig,
+) -> (usize, usize, f64) {
+    let energy = ShellEnergy::with_bending(
+        mesh,
+        pattern.material,
+        CreaseModel::Hinge { stiffness: 0.0 },
+        bending,
+        None,
+    )
+    .unwrap();
+    let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
+    let n = system.dofs().len();
+    let mut g = vec![0.0; n];
+    let mut h = vec![0.0; system.pattern().nnz()];
+    system
+        .evaluate(state, Order::Hessian, &mut g, Some(&mut h))
+        .unwrap();
+    let diag: Vec<usize> = (0..n)
+        .map(|i| system.pattern().slot(i, i).unwrap())
+        .collect();
+    let scale = diag.iter().fold(0.0f64, |m, &k| m.max(h[k]));
+    for &k in &diag {
+        h[k] += 1e-9 * scale;
+    }
+    let mut ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
+    let mut best = f64::INFINITY;
+    let mut best_par = (f64::INFINITY, f64::INFINITY);
+    let mut best_seq_cpu = f64::INFINITY;
+    let par = std::env::var_os("FOLDMAT_BENCH_PAR").is_some();
+    for _ in 0..3 {
+        ldlt.set_parallelism(faer::Par::Seq);
+        let (_, t) = WallCpu::measure(|| {
+            let _ = ldlt.factorize(&h);
+            let mut b = g.clone();
+            ldlt.solve_vec(&mut b).unwrap();
+        });
+        best = best.min(t.wall);
+        best_seq_cpu = best_seq_cpu.min(t.cpu);
+        if par {
+            // The same with faer's parallel factorization and solves on 2 threads.
+            ldlt.set_parallelism(faer::Par::rayon(2));
+            let (_, t) = WallCpu::measure(|| {
+                let _ = ldlt.factorize(&h);
+                let mut b = g.clone();
+                ldlt.solve_vec(&mut b).unwrap();
+            });
+            best_par = (best_par.0.min(t.wall), best_par.1.min(t.cpu));
+        }
+    }
+    if par {
+        println!(
+            "floor (best of 3, wall / CPU s): Par::Seq {best:.3} / {best_seq_cpu:.3}, Par::rayon(2) {:.3} / {:.3}",
+            best_par.0, best_par.1
+        );
+    }
+    (n, ldlt.factor_nnz(), best)
+}
+
+/// Whole trajectories with the default fold settings (to 60 deg), one per selected case.
+fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
+    println!("\n### Whole trajectories (default fold settings), wall / CPU s");
+    println!(
+        "| bending | vertices | steps | reached deg | total s | modes s | mean step s | load before |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for &edge in edges {
+        for bending in [BendingModel::Paper, BendingModel::Midedge] {
+            if only.is_some_and(|o| o != bending.name()) {
+                continue;
+            }
+            let mut settings = uniform(edge);
+            settings.fold.bending = bending;
+            let mesh = pipeline::mesh(pattern, &settings).unwrap().mesh;
+            let load = uptime();
+            let mut first: Option<(f64, f64)> = None;
+            let t0 = Instant::now();
+            let c0 = process_cpu_seconds();
+            let (out, total) = WallCpu::measure(|| {
+                pipeline::fold(&mesh, &pattern.material, &settings, &mut |_, _| {
+                    first.get_or_insert((t0.elapsed().as_secs_f64(), process_cpu_seconds() - c0));
+                    true
+                })
+                .unwrap()
+            });
+            let (mw, mc) = first.unwrap();
+            let steps = out.steps.len() - 1;
+            println!(
+                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} | {:.3} / {:.3} | {load} |",
+                bending.name(),
+                mesh.vertex_count(),
+                out.last_step().fold_magnitude_deg,
+                (total.wall - mw) / steps as f64,
+                (total.cpu - mc) / steps as f64,
+            );
+        }
+    }
+}
