@@ -164,7 +164,7 @@ fn run_logged(
                 "steps": outcome.steps.len() - 1,
                 "stop": outcome.stop,
                 "energy": { "membrane": energy.membrane, "bending": energy.bending, "crease": energy.crease, "total": energy.total() },
-                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture, "source": m.source, "symmetric_fraction": m.symmetric_fraction})),
+                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture, "source": m.source, "symmetric_fraction": m.symmetric_fraction.unwrap_or(-1.0)})),
                 "time_s": outcome.time_s,
                 "linear_solve_s": outcome.linear_solve_s,
                 "factorizations": outcome.factorizations,
