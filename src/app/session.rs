@@ -1275,6 +1275,8 @@ impl Session {
             time_s: self.state.trajectory.steps.iter().map(|s| s.time_s).sum(),
             linear_solve_s: 0.0,
             factorizations: 0,
+            bifurcations: Vec::new(),
+            renewals: Vec::new(),
             factorize_s: 0.0,
             solve_s: 0.0,
             assembly_s: 0.0,

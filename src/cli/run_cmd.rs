@@ -95,6 +95,7 @@ fn run_logged(
         quality: run.meshed.quality,
         mesh_s: run.meshed.time_s,
     };
+    let symmetry_line = run.meshed.symmetry.summary();
     let outcome = run.fold;
     let m = run.material;
     let s = &loaded.state;
@@ -163,12 +164,17 @@ fn run_logged(
                 "steps": outcome.steps.len() - 1,
                 "stop": outcome.stop,
                 "energy": { "membrane": energy.membrane, "bending": energy.bending, "crease": energy.crease, "total": energy.total() },
-                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture, "source": m.source})),
+                "mode": outcome.modes.get(outcome.chosen_mode).map(|m| json!({"rank": m.rank, "eigenvalue": m.eigenvalue, "agreement": m.agreement, "picture": m.picture, "source": m.source, "symmetric_fraction": m.symmetric_fraction.unwrap_or(-1.0)})),
                 "time_s": outcome.time_s,
                 "linear_solve_s": outcome.linear_solve_s,
                 "factorizations": outcome.factorizations,
             },
             "settings": settings,
+            "pattern_symmetry": symmetry_line,
+            "asymmetry_m": outcome.steps.iter().filter_map(|s| s.asymmetry.map(|a| json!([s.step, s.fold_magnitude_deg, a]))).collect::<Vec<_>>(),
+            "bifurcations": outcome.bifurcations.iter().map(|b| json!({"step": b.step, "from_deg": b.from_deg, "to_deg": b.to_deg, "negative": b.negative, "symmetric_fraction": b.symmetric_fraction.unwrap_or(-1.0), "followed": b.followed.unwrap_or(0)})).collect::<Vec<_>>(),
+            "renewals": outcome.renewals.iter().map(|r| json!({"step": r.step, "magnitude_deg": r.magnitude_deg, "overlap": r.overlap, "rank": r.rank})).collect::<Vec<_>>(),
+            "negative_eigenvalues": outcome.steps.iter().filter_map(|s| s.negative_eigenvalues.map(|n| json!([s.step, s.fold_magnitude_deg, n]))).collect::<Vec<_>>(),
             "stiffness": stiffness_json(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy),
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         });
@@ -180,6 +186,7 @@ fn run_logged(
         super::out::json(&v)?;
     } else {
         echoln!("{}", path.display());
+        outln!("{symmetry_line}");
         print_summary(&outcome)?;
         outln!(
             "folded: {:.2} deg RMS crease angle in {} steps ({:.2} s); max membrane strain {:.3e}, RMS {:.3e}; facet non-planarity {:.2e}",
@@ -196,6 +203,54 @@ fn run_logged(
             energy.bending,
             energy.crease
         );
+        if let Some(a) = step.asymmetry {
+            outln!(
+                "path symmetry: the last state is {:.2e} m ({:.1e} of the cell size) from its images under the group{}",
+                a,
+                a / s.mesh.lattice.a.length().max(s.mesh.lattice.b.length()),
+                if settings.fold.branch == foldmat::fold::Branch::Symmetric {
+                    " before its projection (symmetric branch)"
+                } else {
+                    ""
+                }
+            );
+        }
+        if !outcome.renewals.is_empty() {
+            let o: Vec<String> = outcome
+                .renewals
+                .iter()
+                .map(|r| format!("{:.1} deg: {:.3}", r.magnitude_deg, r.overlap))
+                .collect();
+            outln!(
+                "mode renewals (magnitude: overlap with the previous mode): {}",
+                o.join(", ")
+            );
+        }
+        for b in &outcome.bifurcations {
+            outln!(
+                "bifurcation: negative eigenvalues of the constrained Hessian {} -> {} between {:.2} and {:.2} deg (step {}); critical mode {}",
+                b.negative[0],
+                b.negative[1],
+                b.from_deg,
+                b.to_deg,
+                b.step,
+                match b.symmetric_fraction {
+                    Some(f) if f > 0.5 =>
+                        format!("symmetric ({:.0} % in the symmetric subspace)", 100.0 * f),
+                    Some(f) => format!(
+                        "symmetry-breaking ({:.1} % in the symmetric subspace)",
+                        100.0 * f
+                    ),
+                    None => "of unknown symmetry".into(),
+                }
+            );
+            if let Some(sign) = b.followed {
+                outln!(
+                    "  followed the {} side of the symmetry-breaking mode (lower energy)",
+                    if sign > 0 { "+" } else { "-" }
+                );
+            }
+        }
         out!(
             "{}",
             stiffness_text(h, &s.material, &loaded.quality, loaded.mesh_s, &accuracy)

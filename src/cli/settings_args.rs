@@ -119,6 +119,11 @@ pub struct MeshArgs {
     /// at about 7 GB].
     #[arg(long, value_name = "N", value_parser = parse_vertex_budget)]
     pub max_vertices: Option<usize>,
+    /// Mesh the whole cell with the Delaunay mesher even when the pattern has a symmetry (by
+    /// default one fundamental domain is meshed and replicated, so that the mesh has the
+    /// pattern's symmetry exactly).
+    #[arg(long)]
+    pub no_symmetric_mesh: bool,
 }
 
 impl MeshArgs {
@@ -130,6 +135,7 @@ impl MeshArgs {
         s.mesh.grading = self.grading;
         s.mesh.vertex_refinement = self.vertex_refinement;
         s.mesh.max_vertices = self.max_vertices;
+        s.mesh.no_symmetric_mesh = self.no_symmetric_mesh;
     }
 }
 
@@ -156,6 +162,19 @@ pub struct FoldArgs {
     /// any mesh) or `paper` (the paper's eq. 2).
     #[arg(long, value_enum, default_value_t = FoldSettings::default().bending)]
     pub fold_bending: BendingModel,
+    /// Branch on a symmetric mesh: `free` (whatever Newton finds) or `symmetric` (average the
+    /// crease mode over the symmetry group and project every step onto the symmetric states;
+    /// watches stability too).
+    #[arg(long, value_enum, default_value_t = FoldSettings::default().branch)]
+    pub branch: foldmat::fold::Branch,
+    /// Count the negative eigenvalues of the constrained step Hessian after every step and
+    /// report where the count rises (a bifurcation), with the critical mode's symmetry.
+    #[arg(long)]
+    pub watch_stability: bool,
+    /// Renew the crease mode every N steps (0: never; the renewed mode is the one with the
+    /// largest overlap with the previous, same sign).
+    #[arg(long, value_name = "N", default_value_t = FoldSettings::default().renew_every)]
+    pub renew_every: usize,
     /// Hide the progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -172,6 +191,9 @@ impl FoldArgs {
         f.method = self.method;
         f.step_scale = self.step_scale;
         f.bending = self.fold_bending;
+        f.branch = self.branch;
+        f.watch_stability = self.watch_stability;
+        f.renew_every = self.renew_every;
     }
 }
 

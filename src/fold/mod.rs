@@ -5,6 +5,8 @@
 pub mod metrics;
 pub mod modes;
 pub mod objective;
+pub mod stability;
+pub mod symmetric;
 pub mod trajectory;
 
 use std::time::Instant;
@@ -22,7 +24,7 @@ use crate::shell::energy::{
 };
 use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
-use crate::solve::{NewtonError, NewtonSettings, SparseLdlt, newton};
+use crate::solve::{NewtonError, NewtonSettings, Objective, SparseLdlt, newton};
 pub use metrics::{StrainStats, folding_magnitude_deg};
 pub use modes::{CreaseMode, ModeError, crease_modes, crease_modes_with};
 use objective::{StepObjective, crease_functional};
@@ -38,6 +40,23 @@ pub enum FoldMethod {
     TargetAngles,
     /// Baseline (b): every crease pulled to its own target taken from the crease mode.
     ModalTargets,
+}
+
+/// A crease mode at least this symmetric (fraction in the symmetric subspace) is projected onto
+/// it on a symmetric mesh before folding.
+pub const NEARLY_SYMMETRIC_MODE: f64 = 0.99;
+
+/// Which branch a fold on a symmetric mesh follows.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Branch {
+    /// Whatever Newton finds from the previous state (on a symmetric mesh a symmetric path
+    /// stays symmetric until round-off grows along an unstable direction).
+    #[default]
+    Free,
+    /// Keep the path symmetric: the crease mode is averaged over the group and every
+    /// accepted state is projected onto the symmetric states ([`symmetric::StateSymmetry`]).
+    Symmetric,
 }
 
 /// Settings of a fold.
@@ -82,6 +101,16 @@ pub struct FoldSettings {
     pub max_step_halvings: usize,
     /// Refine the last step so the fold lands on the target magnitude (within 0.05 deg).
     pub land_on_target: bool,
+    /// Branch on a symmetric mesh (ignored on other meshes, except that `Symmetric` is an
+    /// error there).
+    pub branch: Branch,
+    /// Renew the crease mode every this many steps (0: never, the flat-state mode throughout;
+    /// DESIGN §5.1): the crease modes at the current state, free creases, and the one with the
+    /// largest overlap with the mode followed so far, oriented to the same sign.
+    pub renew_every: usize,
+    /// Count the negative eigenvalues of the step's constrained Hessian after every step (a
+    /// Sturm count from one more factorization; on by itself with `Branch::Symmetric`).
+    pub watch_stability: bool,
     /// Start each step's Newton iteration from the secant predictor
     /// x_n + (s / s_prev) (x_n - x_{n-1}) instead of x_n (from the second step on).
     pub predictor: bool,
@@ -115,6 +144,9 @@ impl Default for FoldSettings {
             },
             max_step_halvings: 6,
             land_on_target: true,
+            branch: Branch::Free,
+            renew_every: 0,
+            watch_stability: false,
             predictor: true,
             exact_penalty_hessian: false,
         }
@@ -142,6 +174,14 @@ pub struct FoldStep {
     pub step_scale: f64,
     /// Wall time of the step \[s\].
     pub time_s: f64,
+    /// On a symmetric mesh, the largest distance between the state and its image under a
+    /// group element, before any projection \[m\] (`None` on other meshes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub asymmetry: Option<f64>,
+    /// Negative eigenvalues of the constrained step Hessian `H + k_p (J^T c)(J^T c)^T` at the
+    /// accepted state (with `watch_stability`): a change marks a bifurcation (or a limit point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub negative_eigenvalues: Option<usize>,
 }
 
 /// Why a fold stopped.
@@ -175,6 +215,11 @@ pub struct FoldOutcome {
     pub linear_solve_s: f64,
     /// Numeric factorizations done.
     pub factorizations: usize,
+    /// Where the count of negative eigenvalues of the constrained Hessian rose along the path
+    /// (with `watch_stability`).
+    pub bifurcations: Vec<Bifurcation>,
+    /// Mode renewals (with `renew_every`).
+    pub renewals: Vec<Renewal>,
     /// Seconds spent in the steps' numeric factorizations (part of `linear_solve_s`).
     pub factorize_s: f64,
     /// Seconds spent in the steps' triangular solves (part of `linear_solve_s`).
@@ -184,6 +229,44 @@ pub struct FoldOutcome {
     /// Seconds from the start to the flat step 0: crease modes and the fold system's setup.
     pub modes_s: f64,
 }
+
+/// One renewal of the crease mode along the path.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Renewal {
+    /// The step that starts with the renewed mode.
+    pub step: usize,
+    /// Folding magnitude there \[deg\].
+    pub magnitude_deg: f64,
+    /// Cosine (length-weighted) between the renewed and the previous mode.
+    pub overlap: f64,
+    /// Index of the eigenpair it came from (as ranked at that state).
+    pub rank: usize,
+}
+
+/// A rise of the negative-eigenvalue count of the constrained step Hessian between two steps.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Bifurcation {
+    /// The first step with the higher count.
+    pub step: usize,
+    /// Folding magnitude of the step before \[deg\].
+    pub from_deg: f64,
+    /// Folding magnitude of that step \[deg\].
+    pub to_deg: f64,
+    /// Negative eigenvalues before and after.
+    pub negative: [usize; 2],
+    /// The fraction of the critical mode (the eigenvector nearest zero, by inverse iteration)
+    /// in the symmetric subspace: near 1 a symmetric mode (a limit point of the symmetric
+    /// path), near 0 a symmetry-breaking one (`None` without a symmetric mesh).
+    pub symmetric_fraction: Option<f64>,
+    /// On the free branch, the side of the symmetry-breaking mode the fold left to (+1 or
+    /// -1, the lower penalized energy after a kick of [`BRANCH_KICK`] of the cell size);
+    /// `None` when it stayed (symmetric mode, or the symmetric branch).
+    pub followed: Option<i8>,
+}
+
+/// Size of the kick along a symmetry-breaking critical mode on the free branch (largest vertex
+/// displacement over the cell size); the next Newton step settles on the branch.
+pub const BRANCH_KICK: f64 = 1e-3;
 
 impl FoldOutcome {
     /// The last state.
@@ -230,6 +313,10 @@ pub enum FoldError {
     /// The crease modes could not be computed.
     #[error(transparent)]
     Modes(#[from] ModeError),
+    /// The symmetric branch was asked on a mesh without symmetry, or the mesh's symmetry does
+    /// not act on its states (a bug).
+    #[error("{0}")]
+    NotSymmetric(String),
     /// The requested mode rank does not exist.
     #[error("mode {requested} requested, only {available} crease modes were found")]
     NoSuchMode {
@@ -326,7 +413,7 @@ pub fn fold(
         requested: s.mode,
         available: modes.len(),
     })?;
-    let c = mode.c.clone();
+    let mut c = mode.c.clone();
 
     // The energy the fold runs on.
     let l_cell = mesh.lattice.signed_area().abs().sqrt();
@@ -353,6 +440,34 @@ pub fn fold(
         ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
     }
     let edges = system.crease_edges().to_vec();
+    let state_symmetry = match &mesh.symmetry {
+        Some(g) => {
+            Some(symmetric::StateSymmetry::new(mesh, g, &edges).map_err(FoldError::NotSymmetric)?)
+        }
+        None => None,
+    };
+    if s.branch == Branch::Symmetric && state_symmetry.is_none() {
+        return Err(FoldError::NotSymmetric(
+            "the symmetric branch needs a symmetric mesh (the pattern has no symmetry, or --no-symmetric-mesh)".into(),
+        ));
+    }
+    // On a symmetric mesh a mode that is symmetric but for the eigensolver's shift (the pinned
+    // gauge vertex makes (H - sigma M)^-1 see it: measured 99.9 % symmetric) is made exactly
+    // symmetric, so that only round-off or an instability can break the symmetry; the
+    // symmetric branch averages whatever mode it is given.
+    if let Some(sym) = &state_symmetry
+        && (s.branch == Branch::Symmetric || sym.symmetric_fraction(&c) > NEARLY_SYMMETRIC_MODE)
+    {
+        c = sym.symmetrize_crease(&c);
+    }
+    let mut modes = modes;
+    if let Some(sym) = &state_symmetry {
+        for m in &mut modes {
+            m.symmetric_fraction = Some(sym.symmetric_fraction(&m.c));
+        }
+    }
+    let watch = s.watch_stability || s.branch == Branch::Symmetric;
+    let mut last_negative: Option<usize> = None;
     let lengths: Vec<f64> = edges
         .iter()
         .map(|&e| {
@@ -367,9 +482,9 @@ pub fn fold(
         .iter()
         .map(|&e| mesh.edges[e as usize].crease.unwrap().assignment.sign())
         .collect();
-    let c2: f64 = c.iter().map(|x| x * x).sum();
+    let mut c2: f64 = c.iter().map(|x| x * x).sum();
     let k_ref = 1e-4 * energy_scale(mesh, material);
-    let weight = s.penalty * k_ref / (c2 * c2);
+    let mut weight = s.penalty * k_ref / (c2 * c2);
     let newton_settings = NewtonSettings {
         gradient_tolerance: s.newton.gradient_tolerance * force_scale(mesh, material),
         ..s.newton
@@ -390,6 +505,8 @@ pub fn fold(
         time_s: 0.0,
         linear_solve_s: 0.0,
         factorizations: 0,
+        bifurcations: Vec::new(),
+        renewals: Vec::new(),
         factorize_s: 0.0,
         solve_s: 0.0,
         assembly_s: 0.0,
@@ -404,6 +521,54 @@ pub fn fold(
     for step in 1..=s.max_steps {
         let t_step = Instant::now();
         let m_prev = outcome.last_step().fold_magnitude_deg;
+        if s.method == FoldMethod::CreaseMode
+            && s.renew_every > 0
+            && step > 1
+            && (step - 1) % s.renew_every == 0
+        {
+            let renewed =
+                crease_modes(mesh, &mut free_system, &x, s.mode_count).map_err(FoldError::Modes)?;
+            let dot = |a: &[f64], b: &[f64]| -> f64 {
+                a.iter()
+                    .zip(b)
+                    .zip(&lengths)
+                    .map(|((x, y), l)| x * y * l)
+                    .sum()
+            };
+            let norm = |a: &[f64]| dot(a, a).sqrt();
+            let best = renewed
+                .iter()
+                .map(|m| {
+                    let mut cm = m.c.clone();
+                    if let Some(sym) = &state_symmetry
+                        && (s.branch == Branch::Symmetric
+                            || sym.symmetric_fraction(&cm) > NEARLY_SYMMETRIC_MODE)
+                    {
+                        cm = sym.symmetrize_crease(&cm);
+                    }
+                    let o = dot(&cm, &c) / (norm(&cm) * norm(&c)).max(f64::MIN_POSITIVE);
+                    (o, m.rank, cm)
+                })
+                .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()));
+            if let Some((o, rank, mut cm)) = best {
+                if o < 0.0 {
+                    for v in cm.iter_mut() {
+                        *v = -*v;
+                    }
+                }
+                // Keep the RMS of the previous mode, so the step size means the same.
+                let scale = norm(&c) / norm(&cm).max(f64::MIN_POSITIVE);
+                c = cm.into_iter().map(|v| v * scale).collect();
+                c2 = c.iter().map(|x| x * x).sum();
+                weight = s.penalty * k_ref / (c2 * c2);
+                outcome.renewals.push(Renewal {
+                    step,
+                    magnitude_deg: m_prev,
+                    overlap: o.abs(),
+                    rank,
+                });
+            }
+        }
         let mut scale = s.step_scale;
         let mut halvings = 0;
         let mut newton_iterations = 0;
@@ -482,6 +647,66 @@ pub fn fold(
         if driving_hinges {
             target_t += scale_used * 1e-3;
         }
+        let asymmetry = state_symmetry.as_ref().map(|sym| sym.asymmetry(&x_new));
+        let x_new = match (&state_symmetry, s.branch) {
+            (Some(sym), Branch::Symmetric) => sym.symmetrize(&x_new),
+            _ => x_new,
+        };
+        let mut kicked: Option<CellConfig> = None;
+        let negative_eigenvalues = if watch && s.method == FoldMethod::CreaseMode {
+            let phi_n = crease_functional(&system, &x_new, &c).unwrap_or(0.0);
+            let mut obj = StepObjective::new(&mut system, &c, weight, phi_n);
+            match stability::constrained_inertia(&mut obj, &x_new, &mut ldlt) {
+                Ok(st) => {
+                    outcome.factorizations += 1;
+                    if let Some(prev) = last_negative
+                        && st.negative > prev
+                    {
+                        let mode = stability::critical_mode(&mut obj, &x_new, &mut ldlt).ok();
+                        let fraction = match (&state_symmetry, &mode) {
+                            (Some(sym), Some(dq)) => {
+                                Some(stability::mode_symmetric_fraction(sym, &obj, &x_new, dq))
+                            }
+                            _ => None,
+                        };
+                        // On the free branch, leave a symmetric state along a
+                        // symmetry-breaking critical mode, to the side of lower energy (as a
+                        // real sheet would, pushed by any imperfection).
+                        let mut followed = None;
+                        if s.branch == Branch::Free
+                            && let (Some(f), Some(dq)) = (fraction, &mode)
+                            && f < 0.5
+                        {
+                            let vmax = dq.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+                            let e = BRANCH_KICK * l_cell / vmax.max(f64::MIN_POSITIVE);
+                            let plus = obj.advance(&x_new, dq, e);
+                            let minus = obj.advance(&x_new, dq, -e);
+                            let (vp, vm) = (
+                                obj.value(&plus).unwrap_or(f64::INFINITY),
+                                obj.value(&minus).unwrap_or(f64::INFINITY),
+                            );
+                            let (sign, state) = if vp <= vm { (1, plus) } else { (-1, minus) };
+                            kicked = Some(state);
+                            followed = Some(sign);
+                        }
+                        outcome.bifurcations.push(Bifurcation {
+                            step,
+                            from_deg: m_prev,
+                            to_deg: m_new,
+                            negative: [prev, st.negative],
+                            symmetric_fraction: fraction,
+                            followed,
+                        });
+                    }
+                    last_negative = Some(st.negative);
+                    Some(st.negative)
+                }
+                Err(_) => None,
+            }
+        } else {
+            None
+        };
+        let x_new = kicked.unwrap_or(x_new);
         let split = elastic(&mut system, &x_new)
             .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
         // The baselines' hinges are the driving springs: report their energy as penalty.
@@ -507,6 +732,8 @@ pub fn fold(
             newton_iterations,
             step_scale: scale_used,
             time_s: t_step.elapsed().as_secs_f64(),
+            asymmetry,
+            negative_eigenvalues,
         };
         previous = Some((std::mem::replace(&mut x, x_new), scale_used));
         outcome.steps.push(record);

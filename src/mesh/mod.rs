@@ -8,6 +8,7 @@ pub mod cdt;
 pub mod obj;
 pub mod record;
 pub mod sizing;
+pub mod symmetric;
 pub mod torus;
 
 pub use cdt::{
