@@ -610,7 +610,7 @@ pub fn check(
         area_sum += a;
         moment += a * (t[0] + t[1] + t[2]) / 3.0;
     }
-    let mut x0 = if area_sum > 0.0 {
+    let centroid = if area_sum > 0.0 {
         moment / area_sum
     } else {
         positions.iter().copied().sum::<DVec3>() / positions.len() as f64
@@ -619,32 +619,52 @@ pub fn check(
     let surface = PeriodicSurface::new(tris, t_a, t_b);
     let tol = settings.convergence_tolerance * l;
     let max_step = 0.25 * t_a.length().min(t_b.length());
-    let mut e = evaluate(&surface, positions, x0);
-    let mut iterations = 0;
-    let mut converged = e.u_avg.length() < tol;
-    while !converged && iterations < settings.max_iterations {
-        let mut step = gauss_newton_step(&e);
-        if step.length() > max_step {
-            step *= max_step / step.length();
-        }
-        let mut accepted = None;
-        for _ in 0..30 {
-            let x_new = x0 + step;
-            let e_new = evaluate(&surface, positions, x_new);
-            if e_new.f <= e.f * (1.0 + 1e-12) {
-                accepted = Some((x_new, e_new));
-                break;
+    let search = |start: DVec3| {
+        let mut x0 = start;
+        let mut e = evaluate(&surface, positions, x0);
+        let mut iterations = 0;
+        let mut converged = e.u_avg.length() < tol;
+        while !converged && iterations < settings.max_iterations {
+            let mut step = gauss_newton_step(&e);
+            if step.length() > max_step {
+                step *= max_step / step.length();
             }
-            step *= 0.5;
-        }
-        iterations += 1;
-        match accepted {
-            Some((x_new, e_new)) => {
-                x0 = x_new;
-                e = e_new;
-                converged = e.u_avg.length() < tol;
+            let mut accepted = None;
+            for _ in 0..30 {
+                let x_new = x0 + step;
+                let e_new = evaluate(&surface, positions, x_new);
+                if e_new.f <= e.f * (1.0 + 1e-12) {
+                    accepted = Some((x_new, e_new));
+                    break;
+                }
+                step *= 0.5;
             }
-            None => break,
+            iterations += 1;
+            match accepted {
+                Some((x_new, e_new)) => {
+                    x0 = x_new;
+                    e = e_new;
+                    converged = e.u_avg.length() < tol;
+                }
+                None => break,
+            }
+        }
+        (x0, e, iterations, converged)
+    };
+    let (mut x0, mut e, mut iterations, mut converged) = search(centroid);
+    // On a mesh with the pattern's symmetry the centroid can be a stationary point of
+    // sum d_i^2 that is no inversion centre (the mirrors cancel u_avg there exactly): when
+    // the first search does not find a centre, start again from points a quarter of the
+    // lattice away (inversion centres repeat with half the lattice), nudged off any symmetric
+    // point, and keep the best.
+    if e.d_avg / l >= settings.strict_threshold {
+        let nudge = 1e-3 * l * DVec3::new(0.318, 0.577, 0.241);
+        for (i, j) in [(0.0, 0.0), (0.25, 0.0), (0.0, 0.25), (0.25, 0.25)] {
+            let (x, ei, it, c) = search(centroid + i * t_a + j * t_b + nudge);
+            iterations += it;
+            if ei.d_avg < e.d_avg {
+                (x0, e, converged) = (x, ei, c);
+            }
         }
     }
 
