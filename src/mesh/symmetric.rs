@@ -749,6 +749,13 @@ fn mesh_with_domain(
             if g.reverses() {
                 c.swap(1, 2);
             }
+            // The same triangle shifted by a lattice vector, so that its smallest offset per
+            // axis is 0 as on the Delaunay mesher's meshes: tilings (the finite sheet, tiled
+            // OBJs) place a triangle in the tile of its corners' offsets, and an image with
+            // all corners at offset (-1, 0) fell off the sheet's first column of tiles.
+            let lowest = [0, 1].map(|a| c.iter().map(|k| k.offset[a]).min().unwrap_or(0));
+            let c = c
+                .map(|k| Corner::new(k.vertex, [k.offset[0] - lowest[0], k.offset[1] - lowest[1]]));
             triangles.push(c);
         }
     }

@@ -91,6 +91,8 @@ fn run(case: &Case, tighten: f64) -> Record {
     s.mesh.edge_length = Some(case.edge);
     s.mesh.crease_refinement = Some(1.0);
     s.mesh.vertex_refinement = Some(1.0);
+    // The records were computed on the Delaunay mesher's meshes (before symmetric meshes).
+    s.mesh.no_symmetric_mesh = true;
     s.fold.target_magnitude_deg = case.target_deg;
     s.fold.bending = case.bending;
     s.fold.newton.gradient_tolerance /= tighten;
