@@ -658,7 +658,7 @@ pub fn check(
     // lattice away (inversion centres repeat with half the lattice), nudged off any symmetric
     // point, and keep the best.
     if e.d_avg / l >= settings.strict_threshold {
-        let nudge = 1e-3 * l * DVec3::new(0.318, 0.577, 0.241);
+        let nudge = 1e-3 * l * DVec3::new(0.37, 0.577, 0.241);
         for (i, j) in [(0.0, 0.0), (0.25, 0.0), (0.0, 0.25), (0.25, 0.25)] {
             let (x, ei, it, c) = search(centroid + i * t_a + j * t_b + nudge);
             iterations += it;
