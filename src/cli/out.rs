@@ -38,6 +38,8 @@ const NULLABLE_KEYS: &[&str] = &[
     "estimated_error",
     "tolerance",
     "meets_tolerance",
+    // A crease mode's symmetric fraction: none on a mesh without the pattern's symmetry.
+    "symmetric_fraction",
     // `sheet --json`: a model not asked for, and the comparisons that need both.
     "native",
     "homogenized",
