@@ -165,6 +165,9 @@ struct Plate {
     stiffness: f64,
     force: f64,
     state: CellConfig,
+    /// The last re-solve's factorization (its symbolic analysis is reused while the loaded
+    /// regions keep the sparsity pattern).
+    ldlt: Option<crate::solve::SparseLdlt>,
 }
 
 /// The native solve on its worker thread.
@@ -270,6 +273,7 @@ impl SheetSession {
                         stiffness: ctx.settings.sheet.penalty * a,
                         force: a * size,
                         state,
+                        ldlt: None,
                     });
                 }
                 Err(e) => {
@@ -298,6 +302,7 @@ impl SheetSession {
             plate.force,
             1.0,
             plate.state.clone(),
+            &mut plate.ldlt,
         );
         let solved = match warm {
             Ok(r) => Ok(r),

@@ -1062,19 +1062,7 @@ fn build(
     } else {
         (limit, false)
     };
-    let params = RefinementParameters::<f64>::new()
-        .with_angle_limit(AngleLimit::from_deg(pattern.mesh.min_angle_deg))
-        .with_max_allowed_area(tri_area)
-        .with_max_additional_vertices(limit)
-        .keep_constraint_edges();
-    let result = catch_unwind(AssertUnwindSafe(|| cdt.refine(params))).map_err(|e| {
-        let msg = e
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| e.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "panic".into());
-        MeshingError::RefinementPanic(msg)
-    })?;
+    let result = refine_guarded(&mut cdt, pattern.mesh.min_angle_deg, tri_area, limit)?;
     if !result.refinement_complete {
         if budget_bound {
             return Err(over_budget(max_vertices));
@@ -1236,6 +1224,30 @@ fn build(
         min_angle: q.min_angle_deg,
         result: (mesh, q),
         splits,
+    })
+}
+
+/// spade's Ruppert refinement of `cdt` to a minimum angle and a largest triangle area, with at
+/// most `limit` new vertices, constraint edges kept; a panic inside spade (degenerate input)
+/// becomes [`MeshingError::RefinementPanic`]. Shared by the Delaunay and the symmetric mesher.
+pub(crate) fn refine_guarded(
+    cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
+    min_angle_deg: f64,
+    max_area: f64,
+    limit: usize,
+) -> Result<spade::RefinementResult, MeshingError> {
+    let params = RefinementParameters::<f64>::new()
+        .with_angle_limit(AngleLimit::from_deg(min_angle_deg))
+        .with_max_allowed_area(max_area)
+        .with_max_additional_vertices(limit)
+        .keep_constraint_edges();
+    catch_unwind(AssertUnwindSafe(|| cdt.refine(params))).map_err(|e| {
+        let msg = e
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| e.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "panic".into());
+        MeshingError::RefinementPanic(msg)
     })
 }
 

@@ -47,12 +47,9 @@
 //! reaches with the domain's boundary as constraints (reported in [`MeshQuality`]).
 
 use std::collections::HashMap;
-use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use glam::DVec2;
-use spade::{
-    AngleLimit, ConstrainedDelaunayTriangulation, Point2, RefinementParameters, Triangulation,
-};
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use super::cdt::{BEZIER_MAX_DEVIATION, MeshQuality, MeshingError, estimate_vertices};
 use super::sizing::{self, SizeField};
@@ -890,19 +887,7 @@ fn triangulate_domain(
     let tri_area = 3f64.sqrt() / 4.0 * h * h;
     let limit = ((8.0 * box_area / tri_area) as usize + 10 * (pts.len() + extra.len()) + 1000)
         .min(max_vertices.saturating_mul(4));
-    let params = RefinementParameters::<f64>::new()
-        .with_angle_limit(AngleLimit::from_deg(pattern.mesh.min_angle_deg))
-        .with_max_allowed_area(tri_area)
-        .with_max_additional_vertices(limit)
-        .keep_constraint_edges();
-    let result = catch_unwind(AssertUnwindSafe(|| cdt.refine(params))).map_err(|e| {
-        let msg = e
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| e.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "panic".into());
-        MeshingError::RefinementPanic(msg)
-    })?;
+    let result = super::cdt::refine_guarded(&mut cdt, pattern.mesh.min_angle_deg, tri_area, limit)?;
     if !result.refinement_complete {
         return Err(MeshingError::RefinementIncomplete { limit }.into());
     }

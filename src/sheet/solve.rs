@@ -332,7 +332,9 @@ pub fn solve_load<M: SheetModel>(
 
 /// One Newton solve of `model` under `load` at fraction `f`, started from `start` (a warm
 /// start: the interactive sheet of the app re-solves from its last state when a handle moves).
-/// Returns the state and its Newton iterations.
+/// `ldlt` keeps the factorization between calls: its symbolic analysis is reused while the
+/// system's sparsity pattern (set by the loaded regions) stays the same, so a handle move
+/// costs numeric factorizations only. Returns the state and its Newton iterations.
 #[allow(clippy::too_many_arguments)]
 pub fn solve_from<M: SheetModel>(
     model: &M,
@@ -343,6 +345,7 @@ pub fn solve_from<M: SheetModel>(
     force_scale: f64,
     f: f64,
     start: CellConfig,
+    ldlt: &mut Option<SparseLdlt>,
 ) -> Result<(CellConfig, usize), SheetError> {
     let reference = model.reference();
     let cs = constraints(
@@ -354,15 +357,20 @@ pub fn solve_from<M: SheetModel>(
     )?;
     let mut system = SheetSystem::new(model, cs, stiffness);
     system.set_fraction(load, frame, f);
-    let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
+    if ldlt
+        .as_ref()
+        .is_none_or(|l| l.pattern() != system.pattern())
+    {
+        *ldlt = Some(SparseLdlt::new(system.pattern().clone())?);
+    }
+    let ldlt = ldlt.as_mut().expect("set above");
     let mut newton_settings = settings.newton;
     newton_settings.gradient_tolerance *= force_scale;
-    let (state, report) =
-        newton(&mut system, start, &mut ldlt, &newton_settings).map_err(|source| {
-            SheetError::Newton {
-                fraction: f,
-                source,
-            }
-        })?;
+    let (state, report) = newton(&mut system, start, ldlt, &newton_settings).map_err(|source| {
+        SheetError::Newton {
+            fraction: f,
+            source,
+        }
+    })?;
     Ok((state, report.iterations))
 }

@@ -17,7 +17,7 @@ use super::SolveError;
 use super::ordering::{NESTED_DISSECTION_MIN_DIM, OrderingMethod, nested_dissection};
 
 /// The lower triangle (row >= column) of a symmetric sparsity pattern in compressed columns.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SymmetricPattern {
     n: usize,
     col_ptr: Vec<usize>,
