@@ -901,8 +901,12 @@ fn a_finished_fold_is_refined_in_the_background_with_an_error_estimate() {
     assert_eq!(r.analysis.key.generation, s.state.mesh_generation);
     let e = r.estimate.expect("an error estimate");
     assert!(e.relative.k.is_finite() && e.relative.k > 0.0, "{e:?}");
-    assert_eq!(r.meets_tolerance, Some(e.relative.k <= 0.10));
-    assert!(r.levels.len() >= 2, "{:?}", r.levels);
+    // Met: below the target on three meshes whose observed order is asymptotic.
+    assert_eq!(
+        r.meets_tolerance,
+        Some(e.relative.k <= 0.10 && crate::pipeline::estimate::is_asymptotic(e.observed_order))
+    );
+    assert!(r.levels.len() >= 3, "{:?}", r.levels);
     // Folded to the magnitude the preview reached.
     let m = s.state.trajectory.steps[last].fold_magnitude_deg;
     assert!(

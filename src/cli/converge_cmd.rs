@@ -51,14 +51,14 @@ pub fn run(
     bar.finish_and_clear();
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut csv = String::from(
-        "series,level,edge_length_m,vertices,unknowns,fold_magnitude_deg,fold_wall_s,fold_cpu_s,homogenize_wall_s,homogenize_cpu_s,err_A,err_B,err_D,err_K,est_err_K,err_k_mem_max,err_k_mem_min,err_k_bend_max,err_k_bend_min,err_nu_mem_min,err_nu_mem_max,err_nu_bend_min,err_nu_bend_max,observed_order,extrapolated\n",
+        "series,level,edge_length_m,vertices,unknowns,fold_magnitude_deg,fold_wall_s,fold_cpu_s,homogenize_wall_s,homogenize_cpu_s,err_A,err_B,err_D,err_K,est_err_K,est3_err_K,err_k_mem_max,err_k_mem_min,err_k_bend_max,err_k_bend_min,err_nu_mem_min,err_nu_mem_max,err_nu_bend_min,err_nu_bend_max,observed_order,extrapolated\n",
     );
     for (label, s) in &studies {
         println!("{}", table(&stem, label, s));
         for (i, l) in s.levels.iter().enumerate() {
             let e = &l.readings_error;
             csv += &format!(
-                "{label},{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{label},{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 l.edge_length,
                 l.vertices,
                 l.unknowns,
@@ -72,6 +72,7 @@ pub fn run(
                 l.error.d,
                 l.error.k,
                 l.estimated_error.unwrap_or(f64::NAN),
+                l.estimated_error_three.unwrap_or(f64::NAN),
                 e.k_mem_max,
                 e.k_mem_min,
                 e.k_bend_max,
@@ -126,11 +127,11 @@ pub fn table(stem: &str, label: &str, s: &Study) -> String {
         },
         r.observed_order
     );
-    out += "level | edge [mm] | vertices | unknowns | fold wall/cpu [s] | homog. wall/cpu [s] | err A    | err B    | err D    | err K    | est. K   | k_mem max/min   | k_bend max/min  | nu_mem min/max  | nu_bend min/max\n";
+    out += "level | edge [mm] | vertices | unknowns | fold wall/cpu [s] | homog. wall/cpu [s] | err A    | err B    | err D    | err K    | est. K   | est3 K   | k_mem max/min   | k_bend max/min  | nu_mem min/max  | nu_bend min/max\n";
     for (i, l) in s.levels.iter().enumerate() {
         let e = &l.readings_error;
         out += &format!(
-            "{i:5} | {:9.4} | {:8} | {:8} | {:7.2} / {:7.2} | {:7.3} / {:7.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:8} | {:.1e}/{:.1e} | {:.1e}/{:.1e} | {:.1e}/{:.1e} | {:.1e}/{:.1e}\n",
+            "{i:5} | {:9.4} | {:8} | {:8} | {:7.2} / {:7.2} | {:7.3} / {:7.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:8} | {:8} | {:.1e}/{:.1e} | {:.1e}/{:.1e} | {:.1e}/{:.1e} | {:.1e}/{:.1e}\n",
             l.edge_length * 1e3,
             l.vertices,
             l.unknowns,
@@ -144,6 +145,8 @@ pub fn table(stem: &str, label: &str, s: &Study) -> String {
             l.error.k,
             l.estimated_error
                 .map_or("-".to_string(), |x| format!("{x:.2e}")),
+            l.estimated_error_three
+                .map_or("-".to_string(), |x| format!("{x:.2e}")),
             e.k_mem_max,
             e.k_mem_min,
             e.k_bend_max,
@@ -154,6 +157,6 @@ pub fn table(stem: &str, label: &str, s: &Study) -> String {
             e.nu_bend_max,
         );
     }
-    out += "(est. K: the error a run on that mesh estimates from the level before it; k errors relative, nu errors absolute)\n";
+    out += "(est. K: the error a run on that mesh estimates from the level before it (assumed order); est3 K: from the two levels before it with their observed order, as --quality does; k errors relative, nu errors absolute)\n";
     out
 }

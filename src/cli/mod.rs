@@ -190,6 +190,9 @@ enum Command {
         #[arg(long, default_value_t = StudySettings::default().levels)]
         levels: usize,
         /// Edge length of the coarsest mesh \[m\] (default: the pattern's, or --edge-length).
+        /// Every level is a member of the pattern's mesh family: on a graded mesh the grading
+        /// slope scales with the edge length (the pattern's slope belongs to its edge length),
+        /// so the whole size field refines by sqrt 2 per level.
         #[arg(long, value_name = "METRES")]
         coarsest_edge: Option<f64>,
         /// Run the study twice, with the mid-edge and with the paper's bending operator (each

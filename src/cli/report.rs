@@ -36,7 +36,12 @@ impl Accuracy<'_> {
             None => Value::Null,
             Some(e) => json!({
                 "relative": { "A": e.relative.a, "B": e.relative.b, "D": e.relative.d, "K": e.relative.k },
-                "method": "one coarser solve (Richardson): |K_h - K_rh| / (r^p - 1) per block, relative Frobenius norms, B against sqrt(|A||D|)",
+                "method": if e.observed_order.is_some() {
+                    "three meshes (grid convergence index): 1.25 |K_h - K_rh| / (r^p - 1) per block with the observed order p clamped to [0.5, 2], relative Frobenius norms, B against sqrt(|A||D|)"
+                } else {
+                    "one coarser solve (Richardson): |K_h - K_rh| / (r^p - 1) per block with the assumed order p, relative Frobenius norms, B against sqrt(|A||D|)"
+                },
+                "observed_order": e.observed_order.filter(|p| p.is_finite()),
                 "edge_length_m": e.edge_length,
                 "coarse_edge_length_m": e.coarse_edge_length,
                 "coarse_vertices": e.coarse_vertices,
@@ -62,22 +67,38 @@ impl Accuracy<'_> {
             return "error estimate: none (one mesh only; K printed to 6 digits)\n".into();
         };
         let pct = |v: f64| format!("{:.2} %", 100.0 * v);
+        let order = match e.observed_order {
+            Some(p) => format!(
+                "order {:.2} observed on three meshes, {:.2} used, safety factor 1.25",
+                p, e.assumed_order
+            ),
+            None => format!("assumed order {}", e.assumed_order),
+        };
         let mut s = format!(
-            "estimated error of K: A {}, B {}, D {} (from one coarser solve at edge {:.3e} m, {} vertices, mesh ratio {:.3}, assumed order {}): {} significant digits shown\n",
+            "estimated error of K: A {}, B {}, D {} (from a coarser solve at edge {:.3e} m, {} vertices, mesh ratio {:.3}, {order}): {} significant digits shown\n",
             pct(e.relative.a),
             pct(e.relative.b),
             pct(e.relative.d),
             e.coarse_edge_length,
             e.coarse_vertices,
             e.effective_refinement,
-            e.assumed_order,
             e.significant_digits()
         );
         if let (Some(tol), Some(met)) = (self.tolerance, self.meets_tolerance) {
             s += &format!(
                 "tolerance {}: {} after {} meshes ({})\n",
                 pct(tol),
-                if met { "met" } else { "NOT met" },
+                if met {
+                    "met".to_string()
+                } else if e.relative.k <= tol {
+                    format!(
+                        "NOT met (the estimate is below it, but the last meshes are not asymptotic: observed order {})",
+                        e.observed_order
+                            .map_or("none (two meshes)".into(), |p| format!("{p:.2}"))
+                    )
+                } else {
+                    "NOT met".to_string()
+                },
                 self.levels.len(),
                 self.levels
                     .iter()

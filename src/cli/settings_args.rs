@@ -71,7 +71,7 @@ pub fn parse_edge_length(t: &str) -> Result<f64, String> {
 pub fn parse_crease_refinement(t: &str) -> Result<f64, String> {
     closed_range(t, 1.0, foldmat::mesh::sizing::MAX_CREASE_REFINEMENT)
 }
-/// `--grading`: in [0.05, 2].
+/// `--grading`: in [0.02, 2].
 pub fn parse_grading(t: &str) -> Result<f64, String> {
     let (lo, hi) = foldmat::mesh::sizing::GRADING_RANGE;
     closed_range(t, lo, hi)

@@ -100,7 +100,7 @@ pub const DEFAULT_GRADING: f64 = 0.3;
 /// Largest accepted `crease_refinement` and `vertex_refinement`.
 pub const MAX_CREASE_REFINEMENT: f64 = 64.0;
 /// Accepted range of `grading`.
-pub const GRADING_RANGE: (f64, f64) = (0.05, 2.0);
+pub const GRADING_RANGE: (f64, f64) = (0.02, 2.0);
 
 /// Settings of the periodic mesher.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

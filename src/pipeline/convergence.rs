@@ -239,6 +239,10 @@ pub struct Level {
     /// What a run on this mesh would estimate as its error (from the level before it, as
     /// [`super::estimate`] does; `None` on the coarsest level): compare with `error.k`.
     pub estimated_error: Option<f64>,
+    /// What a run refining to a tolerance estimates on this mesh from the two levels before it,
+    /// with their observed order ([`super::estimate::estimate_from_three`]; `None` on the two
+    /// coarsest levels).
+    pub estimated_error_three: Option<f64>,
     /// Errors of the readings against the reference's.
     pub readings_error: Readings,
 }
@@ -269,6 +273,22 @@ pub struct Study {
     pub reference: Reference,
 }
 
+/// Observed convergence order from three solutions at ratio `r` (coarse to fine):
+/// p = ln(|K1 - K2| / |K2 - K3|) / ln r, both differences measured in the finest level's
+/// norms (so their ratio is that of the differences; the max over the blocks, as
+/// [`BlockErrors`]). NaN or infinite when a difference vanishes; negative when the differences
+/// grow (not asymptotic).
+pub fn observed_order(
+    k1: &PlateStiffness,
+    k2: &PlateStiffness,
+    k3: &PlateStiffness,
+    r: f64,
+) -> f64 {
+    let d12 = BlockErrors::scaled_by(k1, k2, k3).k;
+    let d23 = BlockErrors::scaled_by(k2, k3, k3).k;
+    (d12 / d23).ln() / r.ln()
+}
+
 /// Observed order and extrapolated K from three solutions at ratio `r` (coarse to fine).
 pub fn richardson(
     k1: &PlateStiffness,
@@ -276,10 +296,7 @@ pub fn richardson(
     k3: &PlateStiffness,
     r: f64,
 ) -> (f64, Option<PlateStiffness>) {
-    // Both differences in the same (finest) norms, so their ratio is that of the differences.
-    let d12 = BlockErrors::scaled_by(k1, k2, k3).k;
-    let d23 = BlockErrors::scaled_by(k2, k3, k3).k;
-    let p = (d12 / d23).ln() / r.ln();
+    let p = observed_order(k1, k2, k3, r);
     if !(p.is_finite() && p >= ORDER_RANGE.0 && p <= ORDER_RANGE.1) {
         return (p, None);
     }
@@ -315,7 +332,7 @@ pub fn study(
     for i in 0..study.levels {
         let mut s = settings.clone();
         let h = h0 / study.refinement.powi(i as i32);
-        s.mesh.edge_length = Some(h);
+        s.mesh = settings.mesh.at_edge_length(pattern, h);
         let meshed = mesh(pattern, &s)?;
         let m = meshed.pattern.material;
         let (folded, fold_t) = timed(|| fold(&meshed.mesh, &m, &s, &mut |_, _| true));
@@ -343,6 +360,7 @@ pub fn study(
             readings: Readings::of(&h_result.stiffness, &s),
             error: BlockErrors::default(),
             estimated_error: None,
+            estimated_error_three: None,
             readings_error: Readings::default(),
         });
         progress(i);
@@ -372,7 +390,18 @@ pub fn study(
             (&c.stiffness, c.resolution, c.edge_length, c.fold),
             settings.accuracy.assumed_order,
         );
+        let e3 = (i >= 2).then(|| {
+            super::estimate::estimate_from_three(
+                (&f.stiffness, f.resolution, f.edge_length),
+                (&c.stiffness, c.resolution, c.edge_length, c.fold),
+                &levels[i - 2].stiffness,
+                settings.accuracy.assumed_order,
+            )
+            .relative
+            .k
+        });
         levels[i].estimated_error = Some(e.relative.k);
+        levels[i].estimated_error_three = e3;
     }
     Ok(Study {
         pattern: pattern.name.clone(),

@@ -121,8 +121,11 @@ pub struct ErrorEstimate {
     pub coarse_edge_length: f64,
     /// Its vertices.
     pub coarse_vertices: usize,
-    /// The order assumed.
+    /// The order the estimate used: the assumed one, or the observed one when three meshes
+    /// measured a lower order ([`order_for_estimate`]).
     pub assumed_order: f64,
+    /// The order observed on the last three meshes (`None` with only two: a plain run).
+    pub observed_order: Option<f64>,
     /// The effective refinement ratio the estimate used ([`effective_refinement`]).
     pub effective_refinement: f64,
     /// What the coarse solve cost.
@@ -194,9 +197,68 @@ pub fn estimate_between(
         coarse_edge_length: coarse.2,
         coarse_vertices: coarse.1.vertices,
         assumed_order: p,
+        observed_order: None,
         effective_refinement: r,
         coarse_time: coarse.3,
     }
+}
+
+/// Observed orders below this say the meshes are not in their asymptotic range: no estimate
+/// from them is trusted to meet a tolerance (the refinement goes on).
+pub const MIN_OBSERVED_ORDER: f64 = 0.5;
+
+/// The highest order an estimate takes from an observation: the energy (and with it K)
+/// converges at most like h^2 with linear membrane triangles, so a higher observed order is a
+/// lucky cancellation, not a rate to extrapolate with.
+pub const MAX_ORDER: f64 = 2.0;
+
+/// Safety factor on a three-mesh estimate with the observed order: Roache's grid
+/// convergence index uses 1.25 when the order is observed on three or more meshes (Roache,
+/// "Perspective: a method for uniform reporting of grid refinement studies", J. Fluids Eng.
+/// 116, 1994; ASME V&V 20-2009).
+pub const THREE_MESH_SAFETY: f64 = 1.25;
+
+/// The order an estimate uses when the last three meshes observed the order `observed`:
+/// the observed order clamped to [[`MIN_OBSERVED_ORDER`], [`MAX_ORDER`]]; `assumed` when
+/// nothing was observed or the observation is not a number (two equal meshes).
+pub fn order_for_estimate(assumed: f64, observed: Option<f64>) -> f64 {
+    match observed {
+        Some(p) if p.is_finite() => p.clamp(MIN_OBSERVED_ORDER, MAX_ORDER),
+        _ => assumed,
+    }
+}
+
+/// Whether an observed order says the meshes are asymptotic enough for an estimate to be
+/// trusted: at least [`MIN_OBSERVED_ORDER`] (a growing difference, a NaN, or an order that low
+/// is not).
+pub fn is_asymptotic(observed: Option<f64>) -> bool {
+    observed.is_some_and(|p| p.is_finite() && p >= MIN_OBSERVED_ORDER)
+}
+
+/// The estimate of `fine` from `coarse` with the order observed on three meshes (`coarser`,
+/// `coarse`, `fine`), as the grid convergence index does it:
+///
+/// ```text
+/// p   = ln(|K_coarser - K_coarse| / |K_coarse - K_fine|) / ln r   (clamped, order_for_estimate)
+/// err = 1.25 |K_coarse - K_fine| / (r^p - 1)
+/// ```
+///
+/// With two meshes only ([`estimate_between`] with the assumed p = 1) an observed p above 1
+/// made the estimate 1.4-1.75x high on the tri-wing; below 1 the assumed order makes it low by
+/// (r - 1) / (r^p - 1) (2.2x at p = 0.5, r = sqrt 2), which this corrects.
+pub fn estimate_from_three(
+    fine: (&PlateStiffness, Resolution, f64),
+    coarse: (&PlateStiffness, Resolution, f64, Timing),
+    coarser: &PlateStiffness,
+    assumed: f64,
+) -> ErrorEstimate {
+    let r = effective_refinement(fine.1, coarse.1);
+    let observed = super::convergence::observed_order(coarser, coarse.0, fine.0, r);
+    let p = order_for_estimate(assumed, Some(observed));
+    let mut e = estimate_between(fine, coarse, p);
+    e.relative = e.relative.scaled(THREE_MESH_SAFETY);
+    e.observed_order = Some(observed);
+    e
 }
 
 /// Whether K is of the folded cell or of the flat sheet.
@@ -217,7 +279,7 @@ pub fn k_at(
     cell: Cell,
 ) -> Result<(PlateStiffness, Resolution, Timing), PipelineError> {
     let mut s = settings.clone();
-    s.mesh.edge_length = Some(h);
+    s.mesh = settings.mesh.at_edge_length(pattern, h);
     let (r, t) = timed(|| -> Result<_, PipelineError> {
         let m = mesh(pattern, &s)?;
         let material = m.pattern.material;
@@ -315,5 +377,64 @@ mod tests {
         // Equal meshes: just above 1, never 1 (no division by zero).
         let r = effective_refinement(res(1000, 100, true), res(1000, 100, true));
         assert!(r > 1.0 && r < 1.01, "{r}");
+    }
+
+    /// K(h) = K* (1 + c h^p) on uniform meshes refined by sqrt 2: for p = 0.6, 1, 1.7 and 2
+    /// the three-mesh estimate is within [1, 1.3] of the actual error (1.25 the safety factor,
+    /// the rest the ratio's rounding from vertex counts), where the two-mesh p = 1 estimate is
+    /// 1.8x low at p = 0.6. At p = 0.3 the meshes are not asymptotic.
+    #[test]
+    fn three_meshes_estimate_with_the_observed_order() {
+        let exact = PlateStiffness::from_blocks(
+            [[1e5, 3e4, 0.0], [3e4, 1e5, 0.0], [0.0, 0.0, 3.5e4]],
+            [[0.0; 3]; 3],
+            [[1e-3, 3e-4, 0.0], [3e-4, 1e-3, 0.0], [0.0, 0.0, 3.5e-4]],
+        );
+        let r = std::f64::consts::SQRT_2;
+        // Vertex counts of a uniform family: V ~ h^-2 (1000 at h = 1).
+        let res = |h: f64| Resolution {
+            vertices: (1000.0 / (h * h)).round() as usize,
+            crease_edges: 0,
+            graded: false,
+        };
+        for p in [0.6, 1.0, 1.7, 2.0, 0.3] {
+            let at = |h: f64| PlateStiffness {
+                k: exact.k.map(|row| row.map(|v| v * (1.0 + 0.05 * h.powf(p)))),
+            };
+            let h = 0.25;
+            let (k2, k1, k0) = (at(h), at(h * r), at(h * r * r));
+            let t = Timing::default();
+            let e = estimate_from_three((&k2, res(h), h), (&k1, res(h * r), h * r, t), &k0, 1.0);
+            let actual = BlockErrors::between(&k2, &exact).k;
+            let observed = e.observed_order.unwrap();
+            if p < MIN_OBSERVED_ORDER {
+                assert!(
+                    !is_asymptotic(e.observed_order),
+                    "p {p}: observed {observed}"
+                );
+                continue;
+            }
+            assert!(
+                is_asymptotic(e.observed_order),
+                "p {p}: observed {observed}"
+            );
+            assert!(
+                (observed - p).abs() < 0.02 * p.max(1.0),
+                "p {p}: observed {observed}"
+            );
+            let ratio = e.relative.k / actual;
+            assert!(
+                (1.0..1.3).contains(&ratio),
+                "p {p}: estimate / actual = {ratio}"
+            );
+            let two = estimate_between((&k2, res(h), h), (&k1, res(h * r), h * r, t), 1.0);
+            if p == 0.6 {
+                let low = two.relative.k / actual;
+                assert!(
+                    low < 0.6,
+                    "p = 0.6: the p = 1 estimate is {low} of the error"
+                );
+            }
+        }
     }
 }

@@ -461,7 +461,7 @@ fn one_level(
     progress: &mut dyn FnMut(Progress) -> bool,
 ) -> Result<(Meshed, FoldOutcome, StateMaterial, convergence::Timing), PipelineError> {
     let mut s = settings.clone();
-    s.mesh.edge_length = Some(h);
+    s.mesh = settings.mesh.at_edge_length(pattern, h);
     let (r, t) = convergence::timed(|| -> Result<_, PipelineError> {
         let meshed = mesh(pattern, &s)?;
         progress(Progress::Level {
@@ -483,8 +483,13 @@ fn one_level(
 /// Runs mesh -> fold -> homogenize -> analyse and says how accurate K is
 /// (`settings.accuracy`): without a tolerance, on the pattern's mesh (or the override) plus one
 /// coarser solve for the estimate; with a tolerance, from a mesh `refinement^2` coarser than
-/// that, refining by `refinement` until the estimate (each level from the one before) meets it
-/// or `max_refinements` is spent. An analysis failure is kept in the result (K is reported).
+/// that, refining by `refinement` until the estimate meets it or `max_refinements` (or the
+/// vertex budget: the next mesh would exceed it) is spent. Each level's estimate is from the
+/// one before it, with the order observed on the last three meshes from the third level on
+/// ([`estimate::estimate_from_three`]); it meets the tolerance only when that order says the
+/// meshes are asymptotic. Every level is a member of one self-similar mesh family
+/// ([`settings::MeshOverrides::at_edge_length`]). An analysis failure is kept in the result (K
+/// is reported).
 pub fn run_accurately(
     pattern: &Pattern,
     settings: &RunSettings,
@@ -552,6 +557,7 @@ pub fn run_accurately(
         estimate::Resolution,
         convergence::Timing,
     )> = None;
+    let mut coarser: Option<PlateStiffness> = None;
     let mut index = 0;
     loop {
         if previous.is_none() {
@@ -569,23 +575,33 @@ pub fn run_accurately(
         let (meshed, fold, material, t) = one_level(pattern, settings, h, index, progress)?;
         let (coarse, hc, vc, tc) = previous.take().expect("a coarser level");
         let k = material.homogenized.stiffness;
-        let e = estimate::estimate_between(
-            (
-                &k,
-                estimate::Resolution::of(&meshed.quality, meshed.pattern.mesh.is_graded()),
-                h,
+        let res = estimate::Resolution::of(&meshed.quality, meshed.pattern.mesh.is_graded());
+        let e = match &coarser {
+            Some(k0) => estimate::estimate_from_three(
+                (&k, res, h),
+                (&coarse, vc, hc, tc),
+                k0,
+                a.assumed_order,
             ),
-            (&coarse, vc, hc, tc),
-            a.assumed_order,
-        );
+            None => {
+                estimate::estimate_between((&k, res, h), (&coarse, vc, hc, tc), a.assumed_order)
+            }
+        };
         levels.push(LevelSummary {
             edge_length: h,
             vertices: meshed.quality.vertices,
             estimated_error: Some(e.relative.k),
             time: t,
         });
-        let met = e.relative.k <= tolerance;
-        if met || index > a.max_refinements {
+        // Met only on three meshes whose observed order says they are asymptotic: two
+        // meshes can agree by chance (a coarse mesh on another branch, a pre-asymptotic
+        // plateau), three measure the rate the estimate extrapolates with.
+        let met = e.relative.k <= tolerance && estimate::is_asymptotic(e.observed_order);
+        // The next mesh grows by the ratio the last one grew by; stop before the budget.
+        let growth = meshed.quality.vertices as f64 / vc.vertices.max(1) as f64;
+        let over_budget =
+            meshed.quality.vertices as f64 * growth.max(1.0) > settings.mesh.vertex_budget() as f64;
+        if met || index > a.max_refinements || over_budget {
             return Ok(AccurateRun {
                 meshed,
                 fold,
@@ -595,7 +611,7 @@ pub fn run_accurately(
                 levels,
             });
         }
-        let res = estimate::Resolution::of(&meshed.quality, meshed.pattern.mesh.is_graded());
+        coarser = Some(coarse);
         previous = Some((k, h, res, t));
         h /= r;
         index += 1;
