@@ -4,7 +4,8 @@
 # self-similar mesh family (far edge length / sqrt 2 per level, and on a graded mesh the grading
 # slope with it, so that the whole size field scales: pipeline::settings::MeshOverrides::
 # at_edge_length). The Miura and the curved pleat run their shipped graded meshes; the tri-wing
-# and spiral-3 (uniform in their generated files) a graded family from 4 mm with crease
+# and spiral-3 (uniform in their generated files) a graded family from 4 mm (the family
+# anchored there: slope 0.3 at 4 mm, --edge-length) with crease
 # refinement 16, spiral-3 on its symmetric branch (its free fold changes branch with the mesh).
 #
 # Each pattern's study goes to docs/results/speed-vs-error/NAME.md; the page is every section
@@ -28,8 +29,8 @@ defaults() {
     case "$1" in
         miura) echo "5 0.004" ;;
         curved-pleat) echo "5 0.004" ;;
-        mitani-tri-wing) echo "4 0.004 --crease-refinement 16 --vertex-refinement 1" ;;
-        spiral-3) echo "4 0.004 --crease-refinement 16 --vertex-refinement 1 --branch symmetric" ;;
+        mitani-tri-wing) echo "4 0.004 --edge-length 0.004 --crease-refinement 16 --vertex-refinement 1" ;;
+        spiral-3) echo "4 0.004 --edge-length 0.004 --crease-refinement 16 --vertex-refinement 1 --branch symmetric" ;;
         *) echo "4 0.004" ;;
     esac
 }
@@ -81,7 +82,7 @@ tmp="$md.tmp.$$"
     echo "over A, B, D. Times are wall / CPU seconds of the fold (modes and steps) and of the"
     echo "homogenization. est. K is what a plain run on that mesh estimates from the level before it"
     echo "(assumed p = 1); est3 K what \`--quality\` estimates there from the two levels before it"
-    echo "(observed order clamped to [0.5, 2], safety factor 1.25)."
+    echo "(observed order clamped to [0.5, 2], the assumed order when above 3; safety factor 1.25)."
     echo "Plots: error against wall time, \`speed-vs-error/NAME-convergence.png\`."
     echo
     for name in miura curved-pleat mitani-tri-wing spiral-3; do

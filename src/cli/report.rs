@@ -37,7 +37,7 @@ impl Accuracy<'_> {
             Some(e) => json!({
                 "relative": { "A": e.relative.a, "B": e.relative.b, "D": e.relative.d, "K": e.relative.k },
                 "method": if e.observed_order.is_some() {
-                    "three meshes (grid convergence index): 1.25 |K_h - K_rh| / (r^p - 1) per block with the observed order p clamped to [0.5, 2], relative Frobenius norms, B against sqrt(|A||D|)"
+                    "three meshes (grid convergence index): 1.25 |K_h - K_rh| / (r^p - 1) per block with the observed order p clamped to [0.5, 2] (the assumed order above 3), relative Frobenius norms, B against sqrt(|A||D|)"
                 } else {
                     "one coarser solve (Richardson): |K_h - K_rh| / (r^p - 1) per block with the assumed order p, relative Frobenius norms, B against sqrt(|A||D|)"
                 },

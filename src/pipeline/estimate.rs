@@ -218,12 +218,22 @@ pub const MAX_ORDER: f64 = 2.0;
 /// 116, 1994; ASME V&V 20-2009).
 pub const THREE_MESH_SAFETY: f64 = 1.25;
 
+/// Observed orders above this are not a rate but a lucky small difference (an oscillating
+/// sequence: the curved pleat's D11 changed by -3.33, -0.63, -1.73, -0.26 % over four
+/// refinements, observing 4.8 on the first three): the estimate then falls back to the
+/// assumed order. With p clamped to 2 instead, its estimate on the third mesh was 0.68 %
+/// against an error of 1.41 %.
+pub const MAX_TRUSTED_ORDER: f64 = 3.0;
+
 /// The order an estimate uses when the last three meshes observed the order `observed`:
 /// the observed order clamped to [[`MIN_OBSERVED_ORDER`], [`MAX_ORDER`]]; `assumed` when
-/// nothing was observed or the observation is not a number (two equal meshes).
+/// nothing was observed, the observation is not a number (two equal meshes), or it is above
+/// [`MAX_TRUSTED_ORDER`].
 pub fn order_for_estimate(assumed: f64, observed: Option<f64>) -> f64 {
     match observed {
-        Some(p) if p.is_finite() => p.clamp(MIN_OBSERVED_ORDER, MAX_ORDER),
+        Some(p) if p.is_finite() && p <= MAX_TRUSTED_ORDER => {
+            p.clamp(MIN_OBSERVED_ORDER, MAX_ORDER)
+        }
         _ => assumed,
     }
 }
@@ -239,7 +249,7 @@ pub fn is_asymptotic(observed: Option<f64>) -> bool {
 /// `coarse`, `fine`), as the grid convergence index does it:
 ///
 /// ```text
-/// p   = ln(|K_coarser - K_coarse| / |K_coarse - K_fine|) / ln r   (clamped, order_for_estimate)
+/// p   = ln(|K_coarser - K_coarse| / |K_coarse - K_fine|) / ln r   (order_for_estimate)
 /// err = 1.25 |K_coarse - K_fine| / (r^p - 1)
 /// ```
 ///
@@ -380,7 +390,8 @@ mod tests {
     }
 
     /// K(h) = K* (1 + c h^p) on uniform meshes refined by sqrt 2: for p = 0.6, 1, 1.7 and 2
-    /// the three-mesh estimate is within [1, 1.3] of the actual error (1.25 the safety factor,
+    /// the three-mesh estimate is within [1, 1.3] of the actual error (at p = 3.5, above the
+    /// trusted orders, high; 1.25 the safety factor,
     /// the rest the ratio's rounding from vertex counts), where the two-mesh p = 1 estimate is
     /// 1.8x low at p = 0.6. At p = 0.3 the meshes are not asymptotic.
     #[test]
@@ -397,7 +408,7 @@ mod tests {
             crease_edges: 0,
             graded: false,
         };
-        for p in [0.6, 1.0, 1.7, 2.0, 0.3] {
+        for p in [0.6, 1.0, 1.7, 2.0, 3.5, 0.3] {
             let at = |h: f64| PlateStiffness {
                 k: exact.k.map(|row| row.map(|v| v * (1.0 + 0.05 * h.powf(p)))),
             };
@@ -423,6 +434,14 @@ mod tests {
                 "p {p}: observed {observed}"
             );
             let ratio = e.relative.k / actual;
+            if p > MAX_TRUSTED_ORDER {
+                // Not trusted: the assumed p = 1, safe (high), and still bounded.
+                assert!(
+                    (1.0..10.0).contains(&ratio),
+                    "p {p}: estimate / actual = {ratio}"
+                );
+                continue;
+            }
             assert!(
                 (1.0..1.3).contains(&ratio),
                 "p {p}: estimate / actual = {ratio}"
