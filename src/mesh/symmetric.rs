@@ -1242,7 +1242,11 @@ impl TorusPoints {
         Self {
             lattice: *lattice,
             tol,
-            cells: 64,
+            // Fine buckets (a sparse map): the tolerance is ~1e-9 of the cell, so a bucket of
+            // 1/4096 of it still holds every match in its 3 x 3 neighbourhood, and a graded
+            // mesh's clusters at the creases stay a few points per bucket (64 buckets put
+            // hundreds in each near a crease: 67 % of a 16k-vertex symmetric mesh's time).
+            cells: 4096,
             grid: HashMap::new(),
         }
     }
