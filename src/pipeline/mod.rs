@@ -597,10 +597,13 @@ pub fn run_accurately(
         // meshes can agree by chance (a coarse mesh on another branch, a pre-asymptotic
         // plateau), three measure the rate the estimate extrapolates with.
         let met = e.relative.k <= tolerance && estimate::is_asymptotic(e.observed_order);
-        // The next mesh grows by the ratio the last one grew by; stop before the budget.
+        // Stop before the budget: the next mesh grows by the ratio the last one grew by, and
+        // the mesher refuses a pattern whose vertex estimate is over it (before meshing).
         let growth = meshed.quality.vertices as f64 / vc.vertices.max(1) as f64;
-        let over_budget =
-            meshed.quality.vertices as f64 * growth.max(1.0) > settings.mesh.vertex_budget() as f64;
+        let budget = settings.mesh.vertex_budget();
+        let next = settings.mesh.at_edge_length(pattern, h / r).apply(pattern);
+        let over_budget = meshed.quality.vertices as f64 * growth.max(1.0) > budget as f64
+            || crate::mesh::estimate_vertices(&next) > budget;
         if met || index > a.max_refinements || over_budget {
             return Ok(AccurateRun {
                 meshed,

@@ -204,3 +204,26 @@ fn the_miura_folds_to_170_degrees() {
     let m = v["fold"]["fold_magnitude_deg"].as_f64().unwrap();
     assert!((m - 170.0).abs() < 1.0, "{m}");
 }
+
+/// A tolerance that no mesh within the vertex budget reaches: the ladder stops before the mesh
+/// the mesher would refuse and reports the target NOT met, with K and the meshes it made (it
+/// used to fail with the mesher's budget error at the next level).
+#[test]
+fn a_ladder_that_reaches_the_vertex_budget_stops_not_met() {
+    let pattern = Pattern::from_toml_str(&shipped("pleat"), "pleat.toml").unwrap();
+    let mut settings = RunSettings::default();
+    settings.fold.target_magnitude_deg = 10.0;
+    settings.accuracy.tolerance = Some(1e-9);
+    settings.mesh.max_vertices = Some(3_000);
+    let run = pipeline::run_accurately(&pattern, &settings, &mut |_| true)
+        .expect("a ladder within the budget is no error");
+    assert_eq!(run.meets_tolerance, Some(false));
+    assert!(run.levels.len() >= 3, "{:?}", run.levels);
+    assert!(
+        run.levels.iter().all(|l| l.vertices <= 3_000),
+        "{:?}",
+        run.levels
+    );
+    let e = run.estimate.expect("an estimate");
+    assert!(e.relative.k.is_finite() && e.relative.k > 1e-9, "{e:?}");
+}
