@@ -451,10 +451,10 @@ pub fn fold(
             "the symmetric branch needs a symmetric mesh (the pattern has no symmetry, or --no-symmetric-mesh)".into(),
         ));
     }
-    // On a symmetric mesh a mode that is symmetric but for the eigensolver's shift (the pinned
-    // gauge vertex makes (H - sigma M)^-1 see it: measured 99.9 % symmetric) is made exactly
-    // symmetric, so that only round-off or an instability can break the symmetry; the
-    // symmetric branch averages whatever mode it is given.
+    // On a symmetric mesh a mode that is symmetric but for round-off or the eigensolver's shift
+    // (a mechanism's shifted assignment response sees the gauge-fixed mass, which breaks the
+    // group) is made exactly symmetric, so that only round-off or an instability can break the
+    // symmetry; the symmetric branch averages whatever mode it is given.
     if let Some(sym) = &state_symmetry
         && (s.branch == Branch::Symmetric || sym.symmetric_fraction(&c) > NEARLY_SYMMETRIC_MODE)
     {

@@ -93,12 +93,13 @@ pub enum ModeSource {
     /// The combination within a cluster of (near-)equal eigenvalues that best matches the
     /// assignment.
     Cluster,
-    /// The linear response `v = (H - sigma M)^{-1} J^T L s` to folding moments that follow the
-    /// assignment (`L` the crease edge lengths, `s` the signs, `sigma` the eigensolver's small
-    /// negative shift): every mode enters weighted by its overlap with the assignment over its
-    /// stiffness, so a symmetric pattern gets a symmetric direction even when its softest
-    /// modes come in degenerate pairs that break the symmetry one by one; for a mechanism (a
-    /// zero eigenvalue) it is that mechanism's best-matching direction.
+    /// The linear response `v = H^{-1} J^T L s` to folding moments that follow the assignment
+    /// (`L` the crease edge lengths, `s` the signs): every mode enters weighted by its overlap
+    /// with the assignment over its stiffness, so a symmetric pattern gets a symmetric
+    /// direction even when its softest modes come in degenerate pairs that break the symmetry
+    /// one by one. Where `H` has a mechanism (a zero eigenvalue) or is indefinite it is
+    /// `(H - sigma M)^{-1} J^T L s` with the eigensolver's small negative shift `sigma`: the
+    /// mechanism's best-matching direction.
     AssignmentResponse,
 }
 
@@ -151,6 +152,40 @@ pub fn crease_moment_forces(
     let mut forces = vec![0.0; system.dofs().len()];
     for_each_jacobian_entry(system, config, |i, dof, j| forces[dof] += j * w[i])?;
     Ok(forces)
+}
+
+/// Below this fraction of the eigensolver's shift `|sigma|` the smallest eigenvalue counts as
+/// a mechanism (round-off zero), and the assignment response keeps the shift.
+const MECHANISM_EIGENVALUE: f64 = 1e-2;
+
+/// The static assignment response `H^-1 J^T L s` (`forces`) where `H` has no mechanism: its
+/// smallest eigenvalue is above [`MECHANISM_EIGENVALUE`] `|sigma|` and `H` factors positive
+/// definite. `None` otherwise (a mechanism, or `H` indefinite at a folded state): the caller
+/// keeps the shifted response `(H - sigma M)^-1 J^T L s`.
+///
+/// The shifted response depends on the gauge: `M` is a mass in the gauge-fixed unknowns
+/// (vertex 0 pinned, `t_a` along `a`, the tiling unknowns with the cell's mass each), which no
+/// symmetry of the pattern maps onto itself once the rigid motion that restores the gauge is
+/// composed in, so `sigma M` breaks the group (on the symmetric spiral-4 mesh the shifted
+/// response was 97.2 % symmetric at the shipped edge, 99.91 % at twice it). At the rest state
+/// `H` and `J^T L s` are invariant under rigid motions, so `H^-1 J^T L s` moves the creases
+/// the same in every gauge, and on a symmetric mesh it is symmetric to round-off.
+fn static_response(
+    ldlt: &mut SparseLdlt,
+    hess: &[f64],
+    pairs: &crate::solve::EigenPairs,
+    mut forces: Vec<f64>,
+) -> Option<Vec<f64>> {
+    let lowest = *pairs.values.first()?;
+    if !(pairs.shift < 0.0 && lowest > MECHANISM_EIGENVALUE * pairs.shift.abs()) {
+        return None;
+    }
+    let inertia = ldlt.factorize(hess).ok()?;
+    if !inertia.is_positive_definite() {
+        return None;
+    }
+    ldlt.solve_vec(&mut forces).ok()?;
+    forces.iter().all(|x| x.is_finite()).then_some(forces)
 }
 
 /// The Rayleigh quotient `v^T H v / v^T M v` of a response `v` (`None` when not finite).
@@ -231,7 +266,7 @@ pub fn crease_modes_with(
     // factorization at its shift sigma.
     let moments = assignment_moments(mesh, system);
     let forces = crease_moment_forces(system, config, &moments)?;
-    let mut extra = [forces];
+    let mut extra = [forces.clone()];
     let pairs = smallest_eigenpairs_with(
         ldlt,
         &hess,
@@ -239,7 +274,8 @@ pub fn crease_modes_with(
         &EigenSettings::with_count(count.min(n)),
         &mut extra,
     )?;
-    let [response] = extra;
+    let [shifted_response] = extra;
+    let response = static_response(ldlt, &hess, &pairs, forces).unwrap_or(shifted_response);
     let edges: Vec<_> = system
         .crease_edges()
         .iter()

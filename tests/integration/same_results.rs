@@ -10,7 +10,10 @@
 //! 5cf0444 record within 1e-9 of the cell (state) and 5e-8 (folded K) with the predictor or the
 //! modified Newton on, 7e-12 and 1.5e-10 with both off. The new record is from this branch with the
 //! speed levers off (no predictor, a factorization per iteration, every refinement step; AMD,
-//! the case being below the nested-dissection threshold).
+//! the case being below the nested-dissection threshold). Issue 18 made the assignment response
+//! the static `H^-1 J^T L s` where `H` has no mechanism (the shifted one depends on the gauge);
+//! the tri-wing's fold moved by 2.0e-5 of the cell (7.0e-4 in the folded K), and its record was
+//! rewritten with the default settings (the other four records are unchanged).
 //!
 //! `FOLDMAT_WRITE_SAME_RESULTS=1 cargo test --test integration same_results` rewrites
 //! `tests/data/same_results.json` from the code it runs (only for a deliberate change of

@@ -77,3 +77,35 @@ fn the_symmetric_branch_stays_symmetric_and_watches_stability() {
         Err(crate::fold::FoldError::NotSymmetric(_))
     ));
 }
+
+/// On a symmetric mesh the assignment response is symmetric to round-off: it is the static
+/// response `H^-1 J^T L s`, which no gauge sees (the eigensolver's shifted
+/// `(H - sigma M)^-1 J^T L s` was 99.91 % symmetric here: the gauge-fixed mass breaks the group).
+#[test]
+fn the_assignment_response_is_symmetric_on_a_symmetric_mesh() {
+    use crate::fold::modes::{ModeSource, crease_modes};
+    use crate::shell::dofs::Gauge;
+    use crate::shell::energy::{ShellEnergy, ShellSystem};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/spiral-4.toml");
+    let mut p = Pattern::load(path).unwrap();
+    p.mesh.target_edge_length *= 2.0;
+    let d = detect(&p, DETECT_REL_TOL);
+    let (mesh, _, _) = mesh_pattern_symmetric(&p, &d.group, 100_000).unwrap();
+    let free = ShellEnergy::free_creases(&mesh, p.material).unwrap();
+    let mut system = ShellSystem::new(free, &mesh, Gauge::Folding);
+    let sym = StateSymmetry::new(
+        &mesh,
+        mesh.symmetry.as_ref().unwrap(),
+        system.crease_edges(),
+    )
+    .unwrap();
+    assert_eq!(sym.order(), 4);
+    let modes = crease_modes(&mesh, &mut system, &CellConfig::flat(&mesh), 6).unwrap();
+    let response = modes
+        .iter()
+        .find(|m| m.source == ModeSource::AssignmentResponse)
+        .unwrap();
+    let f = sym.symmetric_fraction(&response.c);
+    assert!(f > 1.0 - 1e-9, "{f}");
+    assert!(response.agreement > 0.8, "{}", response.agreement);
+}
