@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """Issue 18 studies: bifurcations of the symmetric path and mode renewal.
 
-branches: for each pattern and mesh (the file's edge length h, and h / sqrt 2), folds to the
-magnitude on the symmetric branch and on the free branch (stability watched on both) and
-records energy (and its membrane / bending split), peak strain, the negative-eigenvalue counts,
+branches: for each pattern and mesh (the file's edge length h, and h / sqrt 2; EDGE_FACTORS=1,0.5
+picks other multiples of h), folds to the magnitude on the symmetric branch and on the free
+branch (stability watched on both) and records energy (and its membrane / bending split), peak strain, the negative-eigenvalue counts,
 bifurcations, A and D (the matrices, their Voigt entries, k_mem and k_bend extremes with their
 directions), wall and CPU time and the load. Rows are written as they finish.
 renewal: for each pattern and magnitude, folds with the flat-state mode and with the mode
@@ -93,7 +93,8 @@ if mode == "branches":
     mag = sys.argv[3]
     for name in sys.argv[4:]:
         h = edge(name)
-        for hh in [h, h / math.sqrt(2)]:
+        factors = [float(x) for x in os.environ.get("EDGE_FACTORS", "1,%r" % (1 / math.sqrt(2))).split(",")]
+        for hh in [h * f for f in factors]:
             for branch in ["symmetric", "free"]:
                 row = run(name, ["--magnitude", mag, "--edge-length", "%.6g" % hh, "--branch", branch, "--watch-stability"])
                 row["branch"] = branch
