@@ -3,9 +3,10 @@
 
 branches: for each pattern and mesh (the file's edge length h, and h / sqrt 2; EDGE_FACTORS=1,0.5
 picks other multiples of h), folds to the magnitude on the symmetric branch and on the free
-branch (stability watched on both) and records energy (and its membrane / bending split), peak strain, the negative-eigenvalue counts,
-bifurcations, A and D (the matrices, their Voigt entries, k_mem and k_bend extremes with their
-directions), wall and CPU time and the load. Rows are written as they finish.
+branch (stability watched on both) and records energy (and its membrane / bending split), peak
+strain, the negative-eigenvalue counts, bifurcations, A and D (the matrices, their Voigt entries,
+k_mem and k_bend extremes with their directions), wall and CPU time and the load. Rows are
+written as they finish.
 renewal: for each pattern and magnitude, folds with the flat-state mode and with the mode
 renewed every N steps.
 
