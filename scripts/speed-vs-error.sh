@@ -19,7 +19,7 @@
 #        coarsest far-field edge [m] for every pattern instead of each one's defaults)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ -z "${FOLDMAT_BIN:-}" ]; then
+if [ -z "${FOLDMAT_BIN:-}" ] && [ "${1:-}" != "--page-only" ]; then
     cargo build --release --quiet
     FOLDMAT_BIN=target/release/foldmat
 fi
