@@ -7,11 +7,12 @@ markdown table row per run (the table of docs/results/sheets.md):
 
     python3 scripts/sheets.py [--bin target/debug/foldmat] [--out out/sheets]
         [--tiles 3x3,4x4,6x6] [--loads bend:0:30,bend:90:30,stretch:0:0.01,stretch:90:0.01]
-        [--edge-length M] [--plate-triangles N] PATTERN...
+        [--edge-length M] [--plate-triangles N] [--load-steps N] [--timeout S] PATTERN...
 
 Each run's OBJ/PLY, overlay.png and sheet.json go to OUT/NAME-TILES-LOAD/. Wall time is the
 whole command (homogenization of the state included), cpu the process's CPU seconds; the load average is `os.getloadavg()`
 when the run ended (a shared machine: compare the time ratios, not the absolute times).
+`--timeout S` stops a run after S seconds of wall time and prints it as skipped.
 """
 import argparse
 import json
@@ -38,6 +39,8 @@ def main():
     ap.add_argument("--loads", default="bend:0:30,bend:90:30,stretch:0:0.01,stretch:90:0.01")
     ap.add_argument("--edge-length", default=None)
     ap.add_argument("--plate-triangles", default=None)
+    ap.add_argument("--load-steps", default=None)
+    ap.add_argument("--timeout", type=float, default=None)
     ap.add_argument("patterns", nargs="+")
     a = ap.parse_args()
     extra = ["--edge-length", a.edge_length] if a.edge_length else []
@@ -52,11 +55,20 @@ def main():
             for load in a.loads.split(","):
                 plate = ["--plate-triangles", a.plate_triangles] if a.plate_triangles else []
                 tag = f"-plate{a.plate_triangles}" if a.plate_triangles else ""
+                if a.load_steps:
+                    plate += ["--load-steps", a.load_steps]
+                    tag += f"-steps{a.load_steps}"
                 d = os.path.join(a.out, f"{name}-{tiles}-{load.replace(':', '_')}{tag}")
                 t = time.time()
-                r = subprocess.run([a.bin, "sheet", state, "--tiles", tiles, "--load", load,
-                                    "--json", "--quiet", "-o", d] + plate,
-                                   capture_output=True, text=True)
+                try:
+                    r = subprocess.run([a.bin, "sheet", state, "--tiles", tiles, "--load", load,
+                                        "--json", "--quiet", "-o", d] + plate,
+                                       capture_output=True, text=True, timeout=a.timeout)
+                except subprocess.TimeoutExpired:
+                    print(f"| {name} | {tiles} | {load} | skipped: still running after"
+                          f" {a.timeout:.0f} s (load avg {os.getloadavg()[0]:.1f}) |")
+                    sys.stdout.flush()
+                    continue
                 wall = time.time() - t
                 if r.returncode != 0:
                     print(f"| {name} | {tiles} | {load} | failed: {r.stderr.strip().splitlines()[-1]} |")
