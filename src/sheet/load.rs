@@ -27,8 +27,10 @@
 //!   (positive Kirchhoff curvature `k_dd = -w_dd` of DESIGN §2).
 //! - `twist:DEG` (or `twist:ANGLE:DEG`): the ends rotate about `d` through their middles by
 //!   `+-f DEG/2` (the +u end by +DEG/2, right-handed about d).
-//! - `pull-corner:LIFT`: the outline's four corners (squares of side `w`) have their means held
-//!   in x, y, z; the (+u, +v) corner is lifted by `f LIFT size` along +z.
+//! - `pull-corner:LIFT`: the outline's four corners have their means held in x, y, z; the
+//!   corner farthest along `d + e` (the (+u, +v) one) is lifted by `f LIFT size` along +z. A
+//!   corner region is the parallelogram of sides `w` along the outline's two sides at that
+//!   corner (a square on a rectangular outline), so it lies inside any parallelogram outline.
 
 use std::fmt;
 use std::str::FromStr;
@@ -166,6 +168,9 @@ pub struct SheetFrame {
     pub width: f64,
     /// Sheet size: the longer side of the outline \[m\].
     pub size: f64,
+    /// The outline's corners `origin`, `origin + sides[0]`, `origin + sides[0] + sides[1]`,
+    /// `origin + sides[1]` \[m\].
+    pub corners: [DVec3; 4],
 }
 
 impl SheetFrame {
@@ -199,6 +204,7 @@ impl SheetFrame {
             v,
             width: region_fraction * (u[1] - u[0]),
             size: sides[0].length().max(sides[1].length()),
+            corners,
         }
     }
 
@@ -295,14 +301,39 @@ pub fn constraints(
     let mut out = Vec::new();
     match load.kind {
         LoadKind::PullCorner { .. } => {
-            let (u, v) = (frame.u, frame.v);
-            for (su, sv) in [(1, 1), (-1, 1), (-1, -1), (1, -1)] {
+            // Each corner's region: the parallelogram of sides w along the outline's two sides
+            // from that corner (the corners of the (u, v) bounding box lie outside a
+            // non-rectangular outline).
+            let c = &frame.corners;
+            let sides = [c[1] - c[0], c[3] - c[0]];
+            let det = sides[0].truncate().perp_dot(sides[1].truncate());
+            // Parallelogram coordinates (s, t) in [0, 1]^2 of a point.
+            let st = |p: DVec3| {
+                let q = (p - c[0]).truncate();
+                (
+                    q.perp_dot(sides[1].truncate()) / det,
+                    sides[0].truncate().perp_dot(q) / det,
+                )
+            };
+            let (ws, wt) = (
+                w / sides[0].length().max(f64::MIN_POSITIVE),
+                w / sides[1].length().max(f64::MIN_POSITIVE),
+            );
+            let lifted = (0..4)
+                .max_by(|&i, &j| {
+                    let key = |k: usize| (c[k] - frame.centre).dot(frame.d + frame.e);
+                    key(i).total_cmp(&key(j))
+                })
+                .unwrap_or(2);
+            for (k, (cs, ct)) in [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+                .into_iter()
+                .enumerate()
+            {
                 let region = select("corner", &|a, b| {
-                    let ua = if su > 0 { a > u[1] - w } else { a < u[0] + w };
-                    let vb = if sv > 0 { b > v[1] - w } else { b < v[0] + w };
-                    ua && vb
+                    let (s, t) = st(frame.centre + a * frame.d + b * frame.e);
+                    (s - cs).abs() < ws && (t - ct).abs() < wt
                 })?;
-                let anchor = if (su, sv) == (1, 1) {
+                let anchor = if k == lifted {
                     Anchor::Lifted
                 } else {
                     Anchor::Fixed

@@ -184,6 +184,50 @@ fn load_strings_parse_and_print() {
     }
 }
 
+/// Pull-corner on a 60 degree rhombus outline (the tri-wing's lattice): every corner region
+/// holds vertices of the outline and lies at its corner, and the (+u, +v) corner is the lifted
+/// one. (The corners of the (u, v) bounding box, used before, lie outside such an outline.)
+#[test]
+fn pull_corner_regions_sit_in_the_corners_of_a_rhombus() {
+    use super::load::{Anchor, SheetFrame, constraints};
+    let (l, n) = (0.06, 30);
+    let sides = [
+        DVec3::new(l, 0.0, 0.0),
+        DVec3::new(0.5 * l, 0.75f64.sqrt() * l, 0.0),
+    ];
+    let origin = DVec3::new(0.01, -0.02, 0.003);
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (s, t) = (i as f64 / n as f64, j as f64 / n as f64);
+            positions.push(origin + s * sides[0] + t * sides[1]);
+        }
+    }
+    let weights = vec![1.0; positions.len()];
+    let load: LoadCase = "pull-corner:0.1".parse().unwrap();
+    let frame = SheetFrame::new(origin, sides, load.direction, 0.15);
+    let cs = constraints(&load, &frame, &positions, &weights, 300).unwrap();
+    assert_eq!(cs.len(), 12);
+    let mut lifted = 0;
+    for (k, corner) in frame.corners.iter().enumerate() {
+        let c = &cs[3 * k];
+        assert!(!c.vertices.is_empty());
+        // Every vertex of the region within w of its corner along both sides.
+        for &v in &c.vertices {
+            let q = positions[v as usize] - *corner;
+            assert!(q.length() < 2.0 * frame.width, "corner {k}: {q}");
+        }
+        if c.anchor == Anchor::Lifted {
+            lifted += 1;
+            assert_eq!(
+                k, 2,
+                "the (+u, +v) corner of this rhombus is origin + sides[0] + sides[1]"
+            );
+        }
+    }
+    assert_eq!(lifted, 1);
+}
+
 /// A flat, uncreased 1 cm cell on a regular 4 x 4 mesh, homogenized (K exact on it).
 fn flat_cell() -> (
     PeriodicMesh,
