@@ -1276,6 +1276,7 @@ impl Session {
             linear_solve_s: 0.0,
             factorizations: 0,
             bifurcations: Vec::new(),
+            departures: Vec::new(),
             renewals: Vec::new(),
             factorize_s: 0.0,
             solve_s: 0.0,

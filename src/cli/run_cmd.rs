@@ -172,6 +172,7 @@ fn run_logged(
             "settings": settings,
             "pattern_symmetry": symmetry_line,
             "asymmetry_m": outcome.steps.iter().filter_map(|s| s.asymmetry.map(|a| json!([s.step, s.fold_magnitude_deg, a]))).collect::<Vec<_>>(),
+            "departures": outcome.departures.iter().map(|d| json!({"step": d.step, "from_deg": d.from_deg, "to_deg": d.to_deg, "asymmetry": d.asymmetry})).collect::<Vec<_>>(),
             "bifurcations": outcome.bifurcations.iter().map(|b| json!({"step": b.step, "from_deg": b.from_deg, "to_deg": b.to_deg, "negative": b.negative, "symmetric_fraction": b.symmetric_fraction.filter(|f| f.is_finite()), "followed": b.followed.unwrap_or(0)})).collect::<Vec<_>>(),
             "renewals": outcome.renewals.iter().map(|r| json!({"step": r.step, "magnitude_deg": r.magnitude_deg, "overlap": r.overlap, "rank": r.rank})).collect::<Vec<_>>(),
             "negative_eigenvalues": outcome.steps.iter().filter_map(|s| s.negative_eigenvalues.map(|n| json!([s.step, s.fold_magnitude_deg, n]))).collect::<Vec<_>>(),
@@ -224,6 +225,15 @@ fn run_logged(
             outln!(
                 "mode renewals (magnitude: overlap with the previous mode): {}",
                 o.join(", ")
+            );
+        }
+        for d in &outcome.departures {
+            outln!(
+                "departure: the free branch left the symmetric states between {:.2} and {:.2} deg (step {}; {:.1e} of the cell size from its images)",
+                d.from_deg,
+                d.to_deg,
+                d.step,
+                d.asymmetry
             );
         }
         for b in &outcome.bifurcations {

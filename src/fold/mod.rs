@@ -218,6 +218,10 @@ pub struct FoldOutcome {
     /// Where the count of negative eigenvalues of the constrained Hessian rose along the path
     /// (with `watch_stability`).
     pub bifurcations: Vec<Bifurcation>,
+    /// Where the free branch left the symmetric states (on a symmetric mesh): a departure
+    /// need not show as a rise of the negative-eigenvalue count at the accepted states (the
+    /// path can cross the bifurcation inside one step and land on the stable branch).
+    pub departures: Vec<Departure>,
     /// Mode renewals (with `renew_every`).
     pub renewals: Vec<Renewal>,
     /// Seconds spent in the steps' numeric factorizations (part of `linear_solve_s`).
@@ -263,6 +267,28 @@ pub struct Bifurcation {
     /// `None` when it stayed (symmetric mode, or the symmetric branch).
     pub followed: Option<i8>,
 }
+
+/// Where a fold on the free branch left the symmetric states: the first accepted state whose
+/// distance to its images under the group exceeds [`DEPARTURE_ASYMMETRY`] of the cell size,
+/// after one within it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Departure {
+    /// The first step off the symmetric states.
+    pub step: usize,
+    /// Folding magnitude of the step before \[deg\].
+    pub from_deg: f64,
+    /// Folding magnitude of that step \[deg\].
+    pub to_deg: f64,
+    /// Its largest vertex distance to its images under the group over the cell size
+    /// (sqrt of the cell area) \[-\].
+    pub asymmetry: f64,
+}
+
+/// A state farther than this (over the cell size) from its images under the group is off the
+/// symmetric states: symmetric folds on symmetric meshes stay within about 1e-8 (round-off
+/// grown over a trajectory: the Miura's 60 deg state 3.9e-8 at 15,508 vertices), a departed
+/// one is off by a visible fraction of the cell.
+pub const DEPARTURE_ASYMMETRY: f64 = 1e-5;
 
 /// Size of the kick along a symmetry-breaking critical mode on the free branch (largest vertex
 /// displacement over the cell size); the next Newton step settles on the branch.
@@ -506,6 +532,7 @@ pub fn fold(
         linear_solve_s: 0.0,
         factorizations: 0,
         bifurcations: Vec::new(),
+        departures: Vec::new(),
         renewals: Vec::new(),
         factorize_s: 0.0,
         solve_s: 0.0,
@@ -648,6 +675,23 @@ pub fn fold(
             target_t += scale_used * 1e-3;
         }
         let asymmetry = state_symmetry.as_ref().map(|sym| sym.asymmetry(&x_new));
+        if s.branch == Branch::Free
+            && let Some(a) = asymmetry
+        {
+            let before = outcome
+                .steps
+                .last()
+                .and_then(|r| r.asymmetry)
+                .unwrap_or(0.0);
+            if a > DEPARTURE_ASYMMETRY * l_cell && before <= DEPARTURE_ASYMMETRY * l_cell {
+                outcome.departures.push(Departure {
+                    step,
+                    from_deg: m_prev,
+                    to_deg: m_new,
+                    asymmetry: a / l_cell,
+                });
+            }
+        }
         let x_new = match (&state_symmetry, s.branch) {
             (Some(sym), Branch::Symmetric) => sym.symmetrize(&x_new),
             _ => x_new,
