@@ -177,3 +177,27 @@ fn poisson_ratios_of_miura_and_straight_pleats() {
     assert!(off_axis(s.membrane_poisson_max.alpha_deg) < 1.0);
     assert!(s.membrane_poisson_min.value < -1.0, "{s:?}");
 }
+
+/// spiral-4 on its symmetric mesh at h = 0.41 mm: the free fold leaves the symmetric states
+/// inside the step from 3.46 to 5.25 deg (where the symmetric branch's negative-eigenvalue
+/// count rises, issue 18's two-mesh study), and the fold says so; the symmetric branch stays
+/// and records no departure.
+#[test]
+fn the_free_branch_reports_where_it_leaves_the_symmetric_states() {
+    let p = Pattern::load(format!(
+        "{}/patterns/spiral-4.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let mut s = RunSettings::default();
+    s.mesh.edge_length = Some(4.1e-4);
+    s.fold.target_magnitude_deg = 6.0;
+    let m = foldmat::pipeline::mesh(&p, &s).unwrap();
+    let free = foldmat::pipeline::fold(&m.mesh, &m.pattern.material, &s, &mut |_, _| true).unwrap();
+    let d = free.departures.first().expect("the free branch departs");
+    assert!(d.from_deg < 5.3 && d.to_deg > 3.4, "{d:?}");
+    assert!(d.asymmetry > foldmat::fold::DEPARTURE_ASYMMETRY, "{d:?}");
+    s.fold.branch = foldmat::fold::Branch::Symmetric;
+    let sym = foldmat::pipeline::fold(&m.mesh, &m.pattern.material, &s, &mut |_, _| true).unwrap();
+    assert!(sym.departures.is_empty(), "{:?}", sym.departures);
+}
