@@ -119,8 +119,13 @@ impl Default for HomogenizeSettings {
         Self {
             crease_model: ResetCreaseModel::Hinge,
             bending: BendingModel::Midedge,
+            // The fold's tolerance (1e-9 E h L): the relaxation removes the force the fold's
+            // penalty held, and where that is below the fold's own tolerance (an isometric
+            // fold) there is nothing to relax; 1e-10 cost one more Newton iteration (pattern,
+            // ordering, factorization) there for a change of K of 3e-6 (the 5k-vertex
+            // uniform Miura's homogenization: 1.6 -> 0.85 s, dev profile).
             relax: NewtonSettings {
-                gradient_tolerance: 1e-10,
+                gradient_tolerance: 1e-9,
                 reuse_factorization: true,
                 refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()
@@ -192,6 +197,11 @@ pub struct Homogenized {
 /// Residual energy per `E h |cell|` below which a reset cell counts as stress free (an RMS
 /// strain of about 1e-6): [`PlasticReset::Auto`] keeps the creases-only reset there.
 pub const STRESS_FREE_ENERGY: f64 = 1e-12;
+
+/// The creases-only attempt stops relaxing once its quadratic model puts the relaxed energy
+/// above this many stress limits (even at twice the predicted decrease): a margin of three
+/// decades against a model that is off near a non-convex state.
+pub const STRESSED_MARGIN: f64 = 1e3;
 
 /// Why a homogenization failed.
 #[derive(Debug, thiserror::Error)]
@@ -315,7 +325,7 @@ pub fn homogenize(
             let scale = energy_scale(mesh, material);
             let reason = match once(PlasticReset::CreasesOnly, Some(STRESS_FREE_ENERGY * scale)) {
                 Ok(Attempt::Stressed(energy)) => format!(
-                    "the facets keep stress (residual elastic energy {energy:.3e} J = {:.1e} E h |cell|), which makes the creases-only K depend on the cell",
+                    "the facets keep stress (residual elastic energy about {energy:.3e} J = {:.1e} E h |cell|), which makes the creases-only K depend on the cell",
                     energy / scale
                 ),
                 Ok(Attempt::Done(h)) => match h.stiffness.check_positive_definite() {
@@ -338,8 +348,9 @@ pub fn homogenize(
 enum Attempt {
     /// K was computed.
     Done(Box<Homogenized>),
-    /// The relaxed, reset cell holds this much elastic energy [J], above the limit given: it
-    /// was abandoned before the factorization.
+    /// The relaxed, reset cell holds this much elastic energy [J] (or the relaxation's
+    /// quadratic model says it would: [`STRESSED_MARGIN`]), above the limit given: it was
+    /// abandoned before the fluctuation factorization.
     Stressed(f64),
 }
 
@@ -400,7 +411,19 @@ fn homogenize_with_reset(
     let (relaxed, relaxation, energy) = if settings.skip_relaxation {
         (config.clone(), NewtonReport::default(), energy)
     } else {
-        relax_with(mesh, energy, config.clone(), &settings.relax, &mut cache.0)?
+        // With a stress limit, stop relaxing once the minimum is sure to stay far above it
+        // (the curved pleat's creases-only attempt relaxed 9.5e-4 -> 5.8e-4 J over 11 Newton
+        // iterations, against a limit of 1.8e-10 J, before being abandoned).
+        let relax_settings = NewtonSettings {
+            abandon_above: stress_limit.map(|l| STRESSED_MARGIN * l),
+            ..settings.relax
+        };
+        match relax_with(mesh, energy, config.clone(), &relax_settings, &mut cache.0) {
+            Err(crate::solve::NewtonError::StaysAbove { model_minimum, .. }) => {
+                return Ok(Attempt::Stressed(model_minimum));
+            }
+            r => r?,
+        }
     };
     timings.relax = t.elapsed().as_secs_f64();
     let relaxation_max_displacement = relaxed

@@ -72,6 +72,13 @@ pub struct NewtonSettings {
     /// (largest entries); 0 always does every refinement step.
     #[serde(default)]
     pub refinement_tolerance: f64,
+    /// Give up ([`NewtonError::StaysAbove`]) as soon as the quadratic model says the minimum
+    /// stays above this value: `value + g . dq > abandon_above`, i.e. even twice the model's
+    /// predicted decrease (`-g . dq / 2` for a Newton step) leaves the value above it. For a
+    /// caller that only needs to know whether the minimum is below a threshold (the
+    /// homogenization's stress-free test); `None`: never.
+    #[serde(default)]
+    pub abandon_above: Option<f64>,
 }
 
 fn default_reuse_contraction() -> f64 {
@@ -97,6 +104,7 @@ impl Default for NewtonSettings {
             reuse_contraction: default_reuse_contraction(),
             reuse_refinement_steps: default_reuse_refinement_steps(),
             refinement_tolerance: 0.0,
+            abandon_above: None,
         }
     }
 }
@@ -139,6 +147,18 @@ pub enum NewtonError {
         iteration: usize,
         /// g . dq of the failed direction.
         slope: f64,
+    },
+    /// The quadratic model's minimum stays above [`NewtonSettings::abandon_above`].
+    #[error(
+        "Newton iteration {iteration}: the minimum stays above the threshold (value {value:e}, model minimum {model_minimum:e})"
+    )]
+    StaysAbove {
+        /// Iteration.
+        iteration: usize,
+        /// Objective value there.
+        value: f64,
+        /// The quadratic model's minimum `value + g . dq / 2`.
+        model_minimum: f64,
     },
     /// The objective could not be evaluated (e.g. a degenerate element).
     #[error("Newton iteration {iteration}: {source}")]
@@ -387,6 +407,13 @@ pub fn newton<O: Objective>(
             }
             return Err(NewtonError::LineSearch { iteration, slope });
         }
+        if settings.abandon_above.is_some_and(|t| value + slope > t) {
+            return Err(NewtonError::StaysAbove {
+                iteration,
+                value,
+                model_minimum: value + 0.5 * slope,
+            });
+        }
         let mut step = 1.0;
         let mut accepted = None;
         // Near the minimum the predicted decrease drops below the round-off of the objective
@@ -441,4 +468,87 @@ pub fn newton<O: Objective>(
         iterations: report.iterations,
         gradient: report.gradient,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// f(x) = 1 + sum_i a_i (x_i - 1)^2 / 2 on a diagonal pattern: minimum 1 at x = 1.
+    struct Bowl {
+        pattern: SymmetricPattern,
+        a: Vec<f64>,
+    }
+
+    impl Bowl {
+        fn new(a: Vec<f64>) -> Self {
+            let n = a.len();
+            let entries: Vec<(u32, u32)> = (0..n as u32).map(|i| (i, i)).collect();
+            Self {
+                pattern: SymmetricPattern::from_entries(n, &entries).0,
+                a,
+            }
+        }
+    }
+
+    impl Objective for Bowl {
+        type State = Vec<f64>;
+        type Error = std::convert::Infallible;
+        fn pattern(&self) -> &SymmetricPattern {
+            &self.pattern
+        }
+        fn value(&mut self, x: &Vec<f64>) -> Result<f64, Self::Error> {
+            Ok(1.0
+                + x.iter()
+                    .zip(&self.a)
+                    .map(|(x, a)| 0.5 * a * (x - 1.0).powi(2))
+                    .sum::<f64>())
+        }
+        fn derivatives(
+            &mut self,
+            x: &Vec<f64>,
+            grad: &mut [f64],
+            hessian: &mut [f64],
+        ) -> Result<f64, Self::Error> {
+            for i in 0..x.len() {
+                grad[i] = self.a[i] * (x[i] - 1.0);
+                hessian[i] = self.a[i];
+            }
+            self.value(x)
+        }
+        fn advance(&self, x: &Vec<f64>, dq: &[f64], step: f64) -> Vec<f64> {
+            x.iter().zip(dq).map(|(x, d)| x + step * d).collect()
+        }
+    }
+
+    /// From f = 1.5 (model minimum 1, so value + g . dq = 0.5): a threshold of 0.4 gives up at
+    /// once with the model's minimum; 0.6 (below twice the decrease) goes on to converge.
+    #[test]
+    fn newton_gives_up_only_when_the_model_minimum_stays_above_the_threshold() {
+        let mut bowl = Bowl::new(vec![1.0, 2.0, 4.0]);
+        // sum a_i d_i^2 / 2 = 0.5 with d = x - 1.
+        let d = (1.0f64 / 7.0).sqrt();
+        let x0 = vec![1.0 + d; 3];
+        assert!((bowl.value(&x0).unwrap() - 1.5).abs() < 1e-12);
+        let mut ldlt = SparseLdlt::new(bowl.pattern.clone()).unwrap();
+        let settings = |t| NewtonSettings {
+            abandon_above: Some(t),
+            ..NewtonSettings::default()
+        };
+        match newton(&mut bowl, x0.clone(), &mut ldlt, &settings(0.4)) {
+            Err(NewtonError::StaysAbove {
+                iteration,
+                value,
+                model_minimum,
+            }) => {
+                assert_eq!(iteration, 0);
+                assert!((value - 1.5).abs() < 1e-12, "{value}");
+                assert!((model_minimum - 1.0).abs() < 1e-12, "{model_minimum}");
+            }
+            other => panic!("expected StaysAbove, got {other:?}"),
+        }
+        let (x, report) = newton(&mut bowl, x0, &mut ldlt, &settings(0.6)).unwrap();
+        assert!((report.value - 1.0).abs() < 1e-12, "{report:?}");
+        assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-9), "{x:?}");
+    }
 }
