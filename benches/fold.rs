@@ -11,14 +11,12 @@
 //! time spent in `log_step`, the final flush and the ratio (best of 3). `FOLDMAT_BENCH_LOG=1`
 //! runs only this part.
 
+#[cfg(feature = "rerun")]
 use std::time::Instant;
 
 use foldmat::pattern::Pattern;
 use foldmat::pipeline::{self, RunSettings};
-use foldmat::shell::Order;
-use foldmat::shell::dofs::Gauge;
-use foldmat::shell::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
-use foldmat::solve::SparseLdlt;
+use foldmat::shell::energy::BendingModel;
 
 mod speed;
 
@@ -74,38 +72,8 @@ fn speed_table(quick: bool) {
             .sum::<f64>()
             / steps as f64;
         // The floor: one numeric factorization and one solve of the folding Hessian at the
-        // last state (best of 3).
-        let energy = ShellEnergy::with_bending(
-            &mesh,
-            p.material,
-            CreaseModel::Hinge { stiffness: 0.0 },
-            bending,
-            None,
-        )
-        .unwrap();
-        let mut system = ShellSystem::new(energy, &mesh, Gauge::Folding);
-        let n = system.dofs().len();
-        let mut g = vec![0.0; n];
-        let mut h = vec![0.0; system.pattern().nnz()];
-        system
-            .evaluate(out.last_state(), Order::Hessian, &mut g, Some(&mut h))
-            .unwrap();
-        let diag: Vec<usize> = (0..n)
-            .map(|i| system.pattern().slot(i, i).unwrap())
-            .collect();
-        let scale = diag.iter().fold(0.0f64, |m, &k| m.max(h[k]));
-        for &k in &diag {
-            h[k] += 1e-9 * scale;
-        }
-        let mut ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
-        let mut floor = f64::INFINITY;
-        for _ in 0..3 {
-            let t = Instant::now();
-            let _ = ldlt.factorize(&h);
-            let mut b = g.clone();
-            ldlt.solve_vec(&mut b).unwrap();
-            floor = floor.min(t.elapsed().as_secs_f64());
-        }
+        // last state (best of 3), as the speed table measures it.
+        let (n, _, floor) = speed::floor(&mesh, &p, bending, out.last_state());
         println!(
             "| {name} | {} | {} | {n} | {steps} | {step_s:.4} | {its:.2} | {floor:.4} | {:.2} | {:.2} |",
             bending.name(),

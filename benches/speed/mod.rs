@@ -307,7 +307,7 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
 
 /// Unknowns, nnz(L) and the floor (one numeric factorization + one solve of the fold Hessian at
 /// `state`, best of 3, wall s) of the fold system.
-fn floor(
+pub fn floor(
     mesh: &foldmat::mesh::PeriodicMesh,
     pattern: &Pattern,
     bending: BendingModel,

@@ -1267,21 +1267,14 @@ impl Session {
             return self.refuse("nothing folded yet");
         }
         let outcome = FoldOutcome {
-            modes: self.crease_modes.clone(),
-            chosen_mode: self.fold_settings.mode,
-            steps: self.state.trajectory.steps.clone(),
-            states: self.state.trajectory.states.clone(),
-            stop: self.fold_stop.unwrap_or(StopReason::Cancelled),
             time_s: self.state.trajectory.steps.iter().map(|s| s.time_s).sum(),
-            linear_solve_s: 0.0,
-            factorizations: 0,
-            bifurcations: Vec::new(),
-            departures: Vec::new(),
-            renewals: Vec::new(),
-            factorize_s: 0.0,
-            solve_s: 0.0,
-            assembly_s: 0.0,
-            modes_s: 0.0,
+            ..FoldOutcome::new(
+                self.crease_modes.clone(),
+                self.fold_settings.mode,
+                self.state.trajectory.steps.clone(),
+                self.state.trajectory.states.clone(),
+                self.fold_stop.unwrap_or(StopReason::Cancelled),
+            )
         };
         match trajectory::write(
             path,

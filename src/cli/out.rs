@@ -36,7 +36,6 @@ const NULLABLE_KEYS: &[&str] = &[
     // a level's estimate is none on the first mesh; tolerance fields without --quality.
     "error_estimate",
     "estimated_error",
-    "estimated_error_three",
     "observed_order",
     "tolerance",
     "meets_tolerance",

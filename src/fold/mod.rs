@@ -295,6 +295,34 @@ pub const DEPARTURE_ASYMMETRY: f64 = 1e-5;
 pub const BRANCH_KICK: f64 = 1e-3;
 
 impl FoldOutcome {
+    /// An outcome with these modes, steps and states, and no time, factorization, bifurcation,
+    /// departure or renewal recorded yet.
+    pub fn new(
+        modes: Vec<CreaseMode>,
+        chosen_mode: usize,
+        steps: Vec<FoldStep>,
+        states: Vec<CellConfig>,
+        stop: StopReason,
+    ) -> Self {
+        Self {
+            modes,
+            chosen_mode,
+            steps,
+            states,
+            stop,
+            time_s: 0.0,
+            linear_solve_s: 0.0,
+            factorizations: 0,
+            bifurcations: Vec::new(),
+            departures: Vec::new(),
+            renewals: Vec::new(),
+            factorize_s: 0.0,
+            solve_s: 0.0,
+            assembly_s: 0.0,
+            modes_s: 0.0,
+        }
+    }
+
     /// The last state.
     pub fn last_state(&self) -> &CellConfig {
         self.states.last().expect("a fold has its flat state")
@@ -520,24 +548,17 @@ pub fn fold(
         system.evaluate(x, Order::Energy, &mut [], None)
     };
     let mut outcome = FoldOutcome {
-        modes: modes.clone(),
-        chosen_mode: s.mode,
-        steps: vec![FoldStep {
-            step: 0,
-            ..Default::default()
-        }],
-        states: vec![flat.clone()],
-        stop: StopReason::StepLimit,
-        time_s: 0.0,
-        linear_solve_s: 0.0,
-        factorizations: 0,
-        bifurcations: Vec::new(),
-        departures: Vec::new(),
-        renewals: Vec::new(),
-        factorize_s: 0.0,
-        solve_s: 0.0,
-        assembly_s: 0.0,
         modes_s: t_total.elapsed().as_secs_f64(),
+        ..FoldOutcome::new(
+            modes.clone(),
+            s.mode,
+            vec![FoldStep {
+                step: 0,
+                ..Default::default()
+            }],
+            vec![flat.clone()],
+            StopReason::StepLimit,
+        )
     };
     observer(&outcome.steps[0], &flat);
     let mut x = flat;
