@@ -16,6 +16,7 @@ pub mod plot;
 pub mod polar;
 pub mod sweep_plot;
 pub mod symmetry;
+pub mod twin;
 
 use serde::{Deserialize, Serialize};
 

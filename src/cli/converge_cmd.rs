@@ -51,14 +51,14 @@ pub fn run(
     bar.finish_and_clear();
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut csv = String::from(
-        "series,level,edge_length_m,vertices,unknowns,fold_magnitude_deg,fold_wall_s,fold_cpu_s,homogenize_wall_s,homogenize_cpu_s,err_A,err_B,err_D,err_K,est_err_K,est3_err_K,err_k_mem_max,err_k_mem_min,err_k_bend_max,err_k_bend_min,err_nu_mem_min,err_nu_mem_max,err_nu_bend_min,err_nu_bend_max,observed_order,extrapolated\n",
+        "series,level,edge_length_m,vertices,unknowns,fold_magnitude_deg,fold_wall_s,fold_cpu_s,homogenize_wall_s,homogenize_cpu_s,err_A,err_B,err_D,err_K,est_err_K,est3_err_K,err_k_mem_max,err_k_mem_min,err_k_bend_max,err_k_bend_min,err_nu_mem_min,err_nu_mem_max,err_nu_bend_min,err_nu_bend_max,observed_order,extrapolated,mirror_twin\n",
     );
     for (label, s) in &studies {
         println!("{}", table(&stem, label, s));
         for (i, l) in s.levels.iter().enumerate() {
             let e = &l.readings_error;
             csv += &format!(
-                "{label},{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                "{label},{i},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
                 l.edge_length,
                 l.vertices,
                 l.unknowns,
@@ -83,6 +83,7 @@ pub fn run(
                 e.nu_bend_max,
                 s.reference.observed_order,
                 s.reference.extrapolated,
+                l.mirror_twin,
             );
         }
     }
@@ -130,8 +131,9 @@ pub fn table(stem: &str, label: &str, s: &Study) -> String {
     out += "level | edge [mm] | vertices | unknowns | fold wall/cpu [s] | homog. wall/cpu [s] | err A    | err B    | err D    | err K    | est. K   | est3 K   | k_mem max/min   | k_bend max/min  | nu_mem min/max  | nu_bend min/max\n";
     for (i, l) in s.levels.iter().enumerate() {
         let e = &l.readings_error;
+        let twin = if l.mirror_twin { "*" } else { " " };
         out += &format!(
-            "{i:5} | {:9.4} | {:8} | {:8} | {:7.2} / {:7.2} | {:7.3} / {:7.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:8} | {:8} | {:.1e}/{:.1e} | {:.1e}/{:.1e} | {:.1e}/{:.1e} | {:.1e}/{:.1e}\n",
+            "{i:4}{twin} | {:9.4} | {:8} | {:8} | {:7.2} / {:7.2} | {:7.3} / {:7.3} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:8} | {:8} | {:.1e}/{:.1e} | {:.1e}/{:.1e} | {:.1e}/{:.1e} | {:.1e}/{:.1e}\n",
             l.edge_length * 1e3,
             l.vertices,
             l.unknowns,
@@ -158,5 +160,8 @@ pub fn table(stem: &str, label: &str, s: &Study) -> String {
         );
     }
     out += "(est. K: the error a run on that mesh estimates from the level before it (assumed order); est3 K: from the two levels before it with their observed order, as --quality does; k errors relative, nu errors absolute)\n";
+    if s.levels.iter().any(|l| l.mirror_twin) {
+        out += "(*: that mesh folded to the other mirror twin of the finest level's state; its K is compared through its twin, B negated: crate::analysis::twin)\n";
+    }
     out
 }

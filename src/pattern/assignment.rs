@@ -21,4 +21,12 @@ impl Assignment {
             Assignment::Valley => 1.0,
         }
     }
+
+    /// The other assignment: what a mountain is seen from the other side of the sheet.
+    pub fn opposite(self) -> Self {
+        match self {
+            Assignment::Mountain => Assignment::Valley,
+            Assignment::Valley => Assignment::Mountain,
+        }
+    }
 }

@@ -700,11 +700,27 @@ impl<'p> SymmetryChecker<'p> {
     /// Checks that `op` maps every crease onto a crease of the same assignment modulo the
     /// lattice (64 points per crease).
     pub fn check(&self, op: &Affine) -> Result<(), SymmetryError> {
+        self.check_onto(op, |a| a)
+    }
+
+    /// Checks that `op` maps every crease onto a crease of the opposite assignment modulo
+    /// the lattice (an M/V-swapping operation, [`twin_operations`]).
+    pub fn check_swapping(&self, op: &Affine) -> Result<(), SymmetryError> {
+        self.check_onto(op, Assignment::opposite)
+    }
+
+    /// Checks that `op` maps every crease with assignment `a` onto one with `image(a)`.
+    fn check_onto(
+        &self,
+        op: &Affine,
+        image: impl Fn(Assignment) -> Assignment,
+    ) -> Result<(), SymmetryError> {
         let p = self.pattern;
         for (i, c) in p.creases.iter().enumerate() {
+            let assignment = image(c.assignment);
             for &x in &self.samples[i] {
                 let y = op.apply(x);
-                let d = self.index.distance(&p.lattice, y, c.assignment);
+                let d = self.index.distance(&p.lattice, y, assignment);
                 if d > self.tol {
                     return Err(SymmetryError::CreaseNotMapped {
                         op: format!("{op:?}"),
@@ -712,7 +728,7 @@ impl<'p> SymmetryChecker<'p> {
                         from: x,
                         to: y,
                         distance: d,
-                        assignment: c.assignment,
+                        assignment,
                         tolerance: self.tol,
                     });
                 }
@@ -906,6 +922,55 @@ pub fn detect(p: &Pattern, rel_tol: f64) -> Detected {
         tolerance: tol,
         rel_tol,
     }
+}
+
+/// The M/V-swapping operations of a pattern: plane isometries that map every crease onto a
+/// crease of the opposite assignment modulo the lattice, one per linear part (what K's twin
+/// depends on, [`crate::analysis::twin`]). Found as [`detect`] finds symmetries (a pinned
+/// junction mapped onto every junction, for every lattice-preserving linear part and the
+/// identity), checked with [`SymmetryChecker::check_swapping`]. Empty for most patterns; a
+/// spiral whose creases alternate M and V around a six-fold geometry has the rotations by 60,
+/// 180 and 300 degrees.
+pub fn twin_operations(p: &Pattern, rel_tol: f64) -> Vec<Affine> {
+    let lat = p.lattice;
+    let checker = SymmetryChecker::new(p, rel_tol);
+    let tol = checker.tolerance();
+    let feats = feature_points(p, tol);
+    let maps_features = |op: &Affine| {
+        feats.iter().all(|&(x, _)| {
+            let y = op.apply(x);
+            [Assignment::Mountain, Assignment::Valley]
+                .iter()
+                .any(|&a| checker.index.distance(&lat, y, a) <= tol)
+        })
+    };
+    let Some(&(v, _)) = feats
+        .iter()
+        .min_by_key(|&&(_, d)| (d == 2, feats.iter().filter(|f| f.1 == d).count()))
+    else {
+        return vec![];
+    };
+    // The identity (a translation may swap M and V), the detection's linear parts, and the
+    // inverse rotations (the detection generates those from the group).
+    let mut linear_parts = vec![DMat2::IDENTITY];
+    for m in candidate_linear_parts(&lat) {
+        linear_parts.push(m);
+        let inverse = m.transpose();
+        if m.determinant() > 0.0 && !(inverse - m).abs_diff_eq(DMat2::ZERO, ELEMENT_TOL) {
+            linear_parts.push(inverse);
+        }
+    }
+    let mut found: Vec<Affine> = Vec::new();
+    for m in linear_parts {
+        for &(w, _) in &feats {
+            let op = Affine { m, t: w - m * v };
+            if maps_features(&op) && checker.check_swapping(&op).is_ok() {
+                found.push(op);
+                break;
+            }
+        }
+    }
+    found
 }
 
 #[cfg(test)]

@@ -245,6 +245,10 @@ pub struct Level {
     pub estimated_error_three: Option<f64>,
     /// Errors of the readings against the reference's.
     pub readings_error: Readings,
+    /// Whether `stiffness` is the mirror twin's of the state this level folded to: the nearer
+    /// twin to the finest level's K ([`crate::analysis::twin`]; always false for patterns
+    /// without twins).
+    pub mirror_twin: bool,
 }
 
 /// The reference K of a study.
@@ -362,10 +366,20 @@ pub fn study(
             estimated_error: None,
             estimated_error_three: None,
             readings_error: Readings::default(),
+            mirror_twin: false,
         });
         progress(i);
     }
     let n = levels.len();
+    // Compare the levels on one twin: the finest level's (the sign of B is a branch).
+    let twins = crate::analysis::twin::MirrorTwins::of(pattern);
+    let finest = levels[n - 1].stiffness;
+    for l in &mut levels {
+        let aligned = twins.align(&l.stiffness, &finest);
+        l.stiffness = aligned.stiffness;
+        l.mirror_twin = aligned.twin;
+        l.readings = Readings::of(&l.stiffness, settings);
+    }
     let (p, extrapolated) = richardson(
         &levels[n - 3].stiffness,
         &levels[n - 2].stiffness,

@@ -319,6 +319,10 @@ pub fn estimate_error(
     let a = &settings.accuracy;
     let hc = (h * a.refinement).min(pattern.coarsest_edge_length());
     let (coarse, coarse_resolution, t) = k_at(pattern, settings, hc, cell)?;
+    // A coarse mesh that folded to the mirror twin is compared through its twin.
+    let coarse = crate::analysis::twin::MirrorTwins::of(pattern)
+        .align(&coarse, k)
+        .stiffness;
     Ok(estimate_between(
         (k, resolution, h),
         (&coarse, coarse_resolution, hc, t),

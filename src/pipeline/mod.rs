@@ -150,6 +150,8 @@ pub struct MeshSymmetry {
     /// Why the symmetric mesher was not used (off by setting, trivial group, or its error:
     /// the Delaunay mesher ran instead).
     pub note: Option<String>,
+    /// The pattern's M/V-swapping operations: its folds come in mirror twins.
+    pub twins: crate::analysis::twin::MirrorTwins,
 }
 
 impl MeshSymmetry {
@@ -169,8 +171,13 @@ impl MeshSymmetry {
                     .unwrap_or_default()
             )
         };
+        let twins = self
+            .twins
+            .summary()
+            .map(|t| format!("; {t}"))
+            .unwrap_or_default();
         format!(
-            "pattern symmetry: {} (group order {} modulo the lattice, creases matched within {:.1e} m); {mesher}",
+            "pattern symmetry: {} (group order {} modulo the lattice, creases matched within {:.1e} m); {mesher}{twins}",
             self.symmetry,
             self.group.order(),
             self.tolerance
@@ -210,6 +217,7 @@ fn mesh_any(
         tolerance: d.tolerance,
         symmetric_mesh: false,
         note: None,
+        twins: crate::analysis::twin::MirrorTwins::of(pattern),
     };
     if settings.mesh.no_symmetric_mesh {
         sym.note = Some("--no-symmetric-mesh".into());
@@ -558,6 +566,7 @@ pub fn run_accurately(
         convergence::Timing,
     )> = None;
     let mut coarser: Option<PlateStiffness> = None;
+    let twins = crate::analysis::twin::MirrorTwins::of(pattern);
     let mut index = 0;
     loop {
         if previous.is_none() {
@@ -575,8 +584,12 @@ pub fn run_accurately(
         let (meshed, fold, material, t) = one_level(pattern, settings, h, index, progress)?;
         let (coarse, hc, vc, tc) = previous.take().expect("a coarser level");
         let k = material.homogenized.stiffness;
+        // Meshes that folded to the other mirror twin are compared through their twin (the
+        // sign of B is a branch, not an error).
+        let coarse = twins.align(&coarse, &k).stiffness;
+        let coarser_aligned = coarser.map(|k0| twins.align(&k0, &k).stiffness);
         let res = estimate::Resolution::of(&meshed.quality, meshed.pattern.mesh.is_graded());
-        let e = match &coarser {
+        let e = match &coarser_aligned {
             Some(k0) => estimate::estimate_from_three(
                 (&k, res, h),
                 (&coarse, vc, hc, tc),
