@@ -111,6 +111,11 @@ enum Command {
         /// Write the analysis plot (.png or .svg).
         #[arg(long, value_name = "FILE")]
         plot: Option<PathBuf>,
+        /// Write each element's share of K (CSV: kind, rest position, distance to the nearest
+        /// crease and crease vertex, the 21 entries K_ij, i <= j; the shares sum to K): where
+        /// K's energy sits, and, compared between two meshes, where its error is made.
+        #[arg(long, value_name = "FILE.csv")]
+        energy_map: Option<PathBuf>,
     },
     /// Analyse a cell state or a stiffness: polar profiles, symmetry classes, coupling,
     /// centrosymmetry; optionally a Fig. 9-style plot.
@@ -386,6 +391,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             json,
             out,
             plot,
+            energy_map,
         } => {
             let mut s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
             accuracy.fill(&mut s)?;
@@ -393,6 +399,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
                 json,
                 out: out.as_deref(),
                 plot: plot.as_deref(),
+                energy_map: energy_map.as_deref(),
                 quiet: fold.quiet,
             };
             run_cmd::run(&pattern, &s, &outputs, &rerun)

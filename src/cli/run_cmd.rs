@@ -46,6 +46,43 @@ pub struct RunOutputs<'a> {
     pub plot: Option<&'a Path>,
     /// Hide the progress bar.
     pub quiet: bool,
+    /// Each element's share of K, as CSV.
+    pub energy_map: Option<&'a Path>,
+}
+
+/// Writes each element's share of K ([`foldmat::homogenize::energy_map`]) as CSV.
+fn write_energy_map(
+    path: &Path,
+    mesh: &foldmat::mesh::PeriodicMesh,
+    h: &foldmat::homogenize::Homogenized,
+) -> anyhow::Result<()> {
+    let shares = foldmat::homogenize::energy_map::energy_map(mesh, h)
+        .with_context(|| format!("{}: energy map", path.display()))?;
+    let mut csv = String::from("kind,x_m,y_m,crease_distance_m,vertex_distance_m");
+    for i in 0..6 {
+        for j in i..6 {
+            csv += &format!(",K{}{}", i + 1, j + 1);
+        }
+    }
+    csv.push('\n');
+    for s in &shares {
+        csv += &format!(
+            "{},{:e},{:e},{:e},{:e}",
+            s.kind.name(),
+            s.position.x,
+            s.position.y,
+            s.crease_distance,
+            s.vertex_distance
+        );
+        for i in 0..6 {
+            for j in i..6 {
+                csv += &format!(",{:e}", s.k[i][j]);
+            }
+        }
+        csv.push('\n');
+    }
+    foldmat::pattern::write_atomic(path, csv.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 pub fn run(
@@ -110,7 +147,7 @@ fn run_logged(
     };
     let step = outcome.last_step();
     let nonplanarity = max_facet_nonplanarity(&s.mesh, last);
-    let written = match out {
+    let mut written = match out {
         Some(dir) => write_outputs(
             dir,
             &loaded,
@@ -120,6 +157,10 @@ fn run_logged(
         )?,
         None => vec![],
     };
+    if let Some(p) = outputs.energy_map {
+        write_energy_map(p, &s.mesh, h)?;
+        written.push(p.to_path_buf());
+    }
     let energy = step.energy;
     // K is printed even when it cannot be analysed (e.g. not positive definite); the command
     // then ends with the analysis error.

@@ -2,6 +2,7 @@
 //! to equilibrium, six macro fields, one factorization of the fluctuation Hessian with six
 //! right-hand sides, and K per unit projected area about the centroid plane.
 
+pub mod energy_map;
 pub mod macro_fields;
 pub mod relax;
 
@@ -471,79 +472,19 @@ fn homogenize_with_reset(
 
     // 4. Macro fields at every corner, right-hand sides -H u_bar, six solves.
     let t = Instant::now();
-    let centroid = relaxed.centroid(mesh);
-    let dofs = system.dofs().clone();
-    let ubar =
-        |c: crate::mesh::Corner, k: usize| macro_displacement(k, relaxed.corner(c) - centroid);
-    // Reduced DOF of local DOF l of an element (points, then edge-unknown slots), if free.
-    let local_dof = |corners: &[crate::mesh::Corner], slots: &[u32], l: usize| {
-        let nc = 3 * corners.len();
-        if l < nc {
-            dofs.vertex_dof(corners[l / 3].vertex)
-                .map(|b| b as usize + l % 3)
-        } else {
-            dofs.edge_dof(slots[l - nc]).map(|d| d as usize)
-        }
-    };
-    let mut rhs = faer::Mat::<f64>::zeros(ndofs, 6);
-    system
-        .energy()
-        .for_each_hessian(&relaxed, |corners, slots, h, n| {
-            for k in 0..6 {
-                // At most 6 corners and 3 slots: fixed buffers, no allocation per element.
-                // The edge unknowns have no macro part.
-                let mut u = [0.0f64; 21];
-                for (l, &c) in corners.iter().enumerate() {
-                    u[3 * l..3 * l + 3].copy_from_slice(&ubar(c, k).to_array());
-                }
-                let u = &u[..n];
-                for l in 0..n {
-                    if let Some(d) = local_dof(corners, slots, l) {
-                        let row = &h[l * n..(l + 1) * n];
-                        let f: f64 = row.iter().zip(u).map(|(a, b)| a * b).sum();
-                        rhs[(d, k)] -= f;
-                    }
-                }
-            }
-        })?;
-    ldlt.solve_in_place(rhs.as_mut())?;
+    let fields = fluctuations(&system, mesh, &relaxed, ldlt)?;
     timings.solve = t.elapsed().as_secs_f64();
 
     // 5. K_ij = u_i^T H u_j / area with u = u_bar + u_tilde at every corner (paper eq. 20).
     let t = Instant::now();
     let mut kmat = [[0.0f64; 6]; 6];
-    system
-        .energy()
-        .for_each_hessian(&relaxed, |corners, slots, h, n| {
-            let mut u = [[0.0f64; 21]; 6];
-            let mut hu = [[0.0f64; 21]; 6];
-            for k in 0..6 {
-                for (l, &c) in corners.iter().enumerate() {
-                    u[k][3 * l..3 * l + 3].copy_from_slice(&ubar(c, k).to_array());
-                }
-                for l in 0..n {
-                    if let Some(d) = local_dof(corners, slots, l) {
-                        u[k][l] += rhs[(d, k)];
-                    }
-                }
-                for r in 0..n {
-                    hu[k][r] = h[r * n..(r + 1) * n]
-                        .iter()
-                        .zip(&u[k][..n])
-                        .map(|(a, b)| a * b)
-                        .sum();
-                }
+    for_each_share(&system, mesh, &relaxed, &fields, |_, _, share| {
+        for i in 0..6 {
+            for j in i..6 {
+                kmat[i][j] += share[i][j];
             }
-            for i in 0..6 {
-                for j in i..6 {
-                    kmat[i][j] += u[i][..n]
-                        .iter()
-                        .zip(&hu[j][..n])
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>();
-                }
-            }
-        })?;
+        }
+    })?;
     for i in 0..6 {
         for j in 0..i {
             kmat[i][j] = kmat[j][i];
@@ -562,7 +503,7 @@ fn homogenize_with_reset(
     timings.total = t_total.elapsed().as_secs_f64();
     Ok(Attempt::Done(Box::new(Homogenized {
         stiffness: PlateStiffness { k: kmat },
-        reference_plane_z: centroid.z,
+        reference_plane_z: relaxed.centroid(mesh).z,
         cell_area,
         relaxed,
         energy: reset_energy,
@@ -580,6 +521,123 @@ fn homogenize_with_reset(
         reset_fallback: None,
         residual_energy,
     })))
+}
+
+/// The six fluctuation fields u~_k (paper eq. 19): H u~_k = -H u_bar_k for the macro fields
+/// u_bar_k of [`macro_displacement`] about the cell centroid, one column per unit strain, on
+/// the reduced unknowns of `system` (factorized in `ldlt`).
+fn fluctuations(
+    system: &ShellSystem,
+    mesh: &PeriodicMesh,
+    relaxed: &CellConfig,
+    ldlt: &mut SparseLdlt,
+) -> Result<faer::Mat<f64>, HomogenizeError> {
+    let mut rhs = faer::Mat::<f64>::zeros(system.dofs().len(), 6);
+    let fields = MacroFields::new(system, mesh, relaxed);
+    system
+        .energy()
+        .for_each_hessian(relaxed, |corners, slots, h, n| {
+            for k in 0..6 {
+                // At most 6 corners and 3 slots: fixed buffers, no allocation per element.
+                // The edge unknowns have no macro part.
+                let mut u = [0.0f64; 21];
+                fields.fill_macro(corners, k, &mut u);
+                let u = &u[..n];
+                for l in 0..n {
+                    if let Some(d) = fields.local_dof(corners, slots, l) {
+                        let row = &h[l * n..(l + 1) * n];
+                        let f: f64 = row.iter().zip(u).map(|(a, b)| a * b).sum();
+                        rhs[(d, k)] -= f;
+                    }
+                }
+            }
+        })?;
+    ldlt.solve_in_place(rhs.as_mut())?;
+    Ok(rhs)
+}
+
+/// Visits every element with its share of `K * area`: `share[i][j] = u_i^T H_e u_j` with
+/// `u = u_bar + u~` at its corners (paper eq. 20; the upper triangle i <= j is filled), and
+/// the element's corners and Hessian size (9 membrane, 18 or 21 bending, 12 or 14 crease).
+fn for_each_share(
+    system: &ShellSystem,
+    mesh: &PeriodicMesh,
+    relaxed: &CellConfig,
+    fluctuation: &faer::Mat<f64>,
+    mut visit: impl FnMut(&[crate::mesh::Corner], usize, &[[f64; 6]; 6]),
+) -> Result<(), HomogenizeError> {
+    let fields = MacroFields::new(system, mesh, relaxed);
+    system
+        .energy()
+        .for_each_hessian(relaxed, |corners, slots, h, n| {
+            let mut u = [[0.0f64; 21]; 6];
+            let mut hu = [[0.0f64; 21]; 6];
+            for k in 0..6 {
+                fields.fill_macro(corners, k, &mut u[k]);
+                for l in 0..n {
+                    if let Some(d) = fields.local_dof(corners, slots, l) {
+                        u[k][l] += fluctuation[(d, k)];
+                    }
+                }
+                for r in 0..n {
+                    hu[k][r] = h[r * n..(r + 1) * n]
+                        .iter()
+                        .zip(&u[k][..n])
+                        .map(|(a, b)| a * b)
+                        .sum();
+                }
+            }
+            let mut share = [[0.0f64; 6]; 6];
+            for i in 0..6 {
+                for j in i..6 {
+                    share[i][j] = u[i][..n]
+                        .iter()
+                        .zip(&hu[j][..n])
+                        .map(|(a, b)| a * b)
+                        .sum::<f64>();
+                }
+            }
+            visit(corners, n, &share);
+        })?;
+    Ok(())
+}
+
+/// The macro displacement fields at an element's corners and the element's reduced unknowns.
+struct MacroFields<'a> {
+    relaxed: &'a CellConfig,
+    dofs: &'a crate::shell::dofs::DofMap,
+    centroid: DVec3,
+}
+
+impl<'a> MacroFields<'a> {
+    fn new(system: &'a ShellSystem, mesh: &PeriodicMesh, relaxed: &'a CellConfig) -> Self {
+        Self {
+            relaxed,
+            dofs: system.dofs(),
+            centroid: relaxed.centroid(mesh),
+        }
+    }
+
+    /// u_bar_k at each corner into `u` (3 entries per corner; the edge slots stay zero).
+    fn fill_macro(&self, corners: &[crate::mesh::Corner], k: usize, u: &mut [f64; 21]) {
+        for (l, &c) in corners.iter().enumerate() {
+            let v = macro_displacement(k, self.relaxed.corner(c) - self.centroid);
+            u[3 * l..3 * l + 3].copy_from_slice(&v.to_array());
+        }
+    }
+
+    /// Reduced unknown of local unknown `l` of an element (points, then edge-unknown slots),
+    /// if it is free.
+    fn local_dof(&self, corners: &[crate::mesh::Corner], slots: &[u32], l: usize) -> Option<usize> {
+        let nc = 3 * corners.len();
+        if l < nc {
+            self.dofs
+                .vertex_dof(corners[l / 3].vertex)
+                .map(|b| b as usize + l % 3)
+        } else {
+            self.dofs.edge_dof(slots[l - nc]).map(|d| d as usize)
+        }
+    }
 }
 
 #[cfg(test)]
