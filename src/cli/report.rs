@@ -90,6 +90,17 @@ impl Accuracy<'_> {
                 pct(tol),
                 if met {
                     "met".to_string()
+                } else if let Some((l, [from, to])) = self
+                    .levels
+                    .iter()
+                    .rev()
+                    .take(3)
+                    .find_map(|l| l.left_symmetric_path.map(|d| (l, d)))
+                {
+                    format!(
+                        "NOT met (the fold of the {}-vertex mesh left the symmetric states between {from:.2} and {to:.2} deg: its K is another branch's; --branch symmetric keeps the path symmetric)",
+                        l.vertices
+                    )
                 } else if e.relative.k <= tol {
                     format!(
                         "NOT met (the estimate is below it, but the last meshes are not asymptotic: observed order {})",

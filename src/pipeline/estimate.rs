@@ -281,29 +281,36 @@ pub enum Cell {
 }
 
 /// K of `pattern` meshed at edge length `h`, folded (or not) and homogenized with
-/// `settings`, timed; with its mesh's resolution.
+/// `settings`, timed; with its mesh's resolution and, when the fold left the symmetric states
+/// of a symmetric mesh, where (the first departure's bracket \[deg\]).
 pub fn k_at(
     pattern: &Pattern,
     settings: &RunSettings,
     h: f64,
     cell: Cell,
-) -> Result<(PlateStiffness, Resolution, Timing), PipelineError> {
+) -> Result<(PlateStiffness, Resolution, Timing, Option<[f64; 2]>), PipelineError> {
     let mut s = settings.clone();
     s.mesh = settings.mesh.at_edge_length(pattern, h);
     let (r, t) = timed(|| -> Result<_, PipelineError> {
         let m = mesh(pattern, &s)?;
         let material = m.pattern.material;
-        let state = match cell {
-            Cell::Folded => fold(&m.mesh, &material, &s, &mut |_, _| true)?
-                .last_state()
-                .clone(),
-            Cell::Flat => CellConfig::flat(&m.mesh),
+        let (state, departure) = match cell {
+            Cell::Folded => {
+                let f = fold(&m.mesh, &material, &s, &mut |_, _| true)?;
+                let departure = f.departures.first().map(|d| [d.from_deg, d.to_deg]);
+                (f.last_state().clone(), departure)
+            }
+            Cell::Flat => (CellConfig::flat(&m.mesh), None),
         };
         let k = homogenize(&m.mesh, &material, &state, &s)?.stiffness;
-        Ok((k, Resolution::of(&m.quality, m.pattern.mesh.is_graded())))
+        Ok((
+            k,
+            Resolution::of(&m.quality, m.pattern.mesh.is_graded()),
+            departure,
+        ))
     });
-    let (k, v) = r?;
-    Ok((k, v, t))
+    let (k, v, departure) = r?;
+    Ok((k, v, t, departure))
 }
 
 /// The error estimate of a K computed on `pattern` at edge length `h` on a mesh of that
@@ -318,7 +325,7 @@ pub fn estimate_error(
 ) -> Result<ErrorEstimate, PipelineError> {
     let a = &settings.accuracy;
     let hc = (h * a.refinement).min(pattern.coarsest_edge_length());
-    let (coarse, coarse_resolution, t) = k_at(pattern, settings, hc, cell)?;
+    let (coarse, coarse_resolution, t, _) = k_at(pattern, settings, hc, cell)?;
     // A coarse mesh that folded to the mirror twin is compared through its twin.
     let coarse = crate::analysis::twin::MirrorTwins::of(pattern)
         .align(&coarse, k)

@@ -425,6 +425,9 @@ pub struct LevelSummary {
     pub estimated_error: Option<f64>,
     /// Wall and CPU time of the level (mesh, fold, homogenization).
     pub time: convergence::Timing,
+    /// Where the fold left the symmetric states of its symmetric mesh (the free branch's first
+    /// departure, \[deg\] bracket): its K is another branch's than a symmetric level's.
+    pub left_symmetric_path: Option<[f64; 2]>,
 }
 
 /// A run of one pattern with its accuracy: the last mesh's fold and material, K's error
@@ -514,6 +517,7 @@ pub fn run_accurately(
             vertices: meshed.quality.vertices,
             estimated_error: None,
             time: t,
+            left_symmetric_path: fold.departures.first().map(|d| [d.from_deg, d.to_deg]),
         });
         // The coarse solve stays within the admissible mesh sizes; a mesh already at the
         // coarsest has nothing coarser to compare with.
@@ -535,6 +539,7 @@ pub fn run_accurately(
                     vertices: e.coarse_vertices,
                     estimated_error: None,
                     time: e.coarse_time,
+                    left_symmetric_path: None,
                 },
             );
             levels.last_mut().expect("a level").estimated_error = Some(e.relative.k);
@@ -571,12 +576,14 @@ pub fn run_accurately(
     loop {
         if previous.is_none() {
             // The first level's estimate needs a coarser K.
-            let (k, v, t) = estimate::k_at(pattern, settings, h * r, estimate::Cell::Folded)?;
+            let (k, v, t, departure) =
+                estimate::k_at(pattern, settings, h * r, estimate::Cell::Folded)?;
             levels.push(LevelSummary {
                 edge_length: h * r,
                 vertices: v.vertices,
                 estimated_error: None,
                 time: t,
+                left_symmetric_path: departure,
             });
             previous = Some((k, h * r, v, t));
             index += 1;
@@ -605,11 +612,21 @@ pub fn run_accurately(
             vertices: meshed.quality.vertices,
             estimated_error: Some(e.relative.k),
             time: t,
+            left_symmetric_path: fold.departures.first().map(|d| [d.from_deg, d.to_deg]),
         });
         // Met only on three meshes whose observed order says they are asymptotic: two
         // meshes can agree by chance (a coarse mesh on another branch, a pre-asymptotic
-        // plateau), three measure the rate the estimate extrapolates with.
-        let met = e.relative.k <= tolerance && estimate::is_asymptotic(e.observed_order);
+        // plateau), three measure the rate the estimate extrapolates with; and only when
+        // none of the three folded off the symmetric path (its K is another branch's: the
+        // free tri-wing left it at the first step from the flat state on a 75k-vertex mesh and
+        // its A came out tetragonal, 11 % from the symmetric meshes around it).
+        let same_branch = levels
+            .iter()
+            .rev()
+            .take(3)
+            .all(|l| l.left_symmetric_path.is_none());
+        let met =
+            e.relative.k <= tolerance && estimate::is_asymptotic(e.observed_order) && same_branch;
         // Stop before the budget: the next mesh grows by the ratio the last one grew by, and
         // the mesher refuses a pattern whose vertex estimate is over it (before meshing).
         let growth = meshed.quality.vertices as f64 / vc.vertices.max(1) as f64;
