@@ -280,6 +280,10 @@ pub enum Cell {
     Flat,
 }
 
+/// What [`k_at`] returns: K, its mesh's resolution, the time, and where the fold left the
+/// symmetric states (if it did).
+pub type LevelK = (PlateStiffness, Resolution, Timing, Option<[f64; 2]>);
+
 /// K of `pattern` meshed at edge length `h`, folded (or not) and homogenized with
 /// `settings`, timed; with its mesh's resolution and, when the fold left the symmetric states
 /// of a symmetric mesh, where (the first departure's bracket \[deg\]).
@@ -288,7 +292,7 @@ pub fn k_at(
     settings: &RunSettings,
     h: f64,
     cell: Cell,
-) -> Result<(PlateStiffness, Resolution, Timing, Option<[f64; 2]>), PipelineError> {
+) -> Result<LevelK, PipelineError> {
     let mut s = settings.clone();
     s.mesh = settings.mesh.at_edge_length(pattern, h);
     let (r, t) = timed(|| -> Result<_, PipelineError> {
