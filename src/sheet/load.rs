@@ -13,17 +13,24 @@
 //! its own vertices.
 //!
 //! The sheet frame: `d = (cos angle, sin angle, 0)` the load direction, `e = z x d`, `u`, `v`
-//! reference coordinates along them from the outline's centre. The two *ends* are the bands
-//! `u > u_max - w` and `u < u_min + w`, `w = region_fraction (u_max - u_min)`; each end is cut
-//! into four patches (inner/outer half of the band, either side of its mean `v`), whose means
-//! are held along `d` and `z`. The lateral direction `e` is held only at a small patch at the
-//! centre (`|u|, |v| < w/2`), so the ends may contract (Poisson) freely. Together these hold
-//! all six rigid motions.
+//! reference coordinates along them from the outline's centre. The two *ends* are bands along
+//! two opposite sides of the parallelogram outline: the pair of sides most nearly parallel to
+//! the axis `e` (the pair the load direction crosses most squarely; `sides[0]` on a tie). With
+//! `across` the other side, oriented toward +u, and `b` in \[0, 1\] the coordinate along it
+//! (0 at the -u side), the ends are `b > 1 - region_fraction` and `b < region_fraction`: full
+//! strips along the outline's sides, also on a non-rectangular outline (the tri-wing's 60 deg
+//! rhombus), where the cuts `u > u_max - w` of the (u, v) bounding box would hold only the
+//! acute corners. On a rectangle loaded along a side the two are the same. Each end is cut into
+//! four patches (inner/outer half of the band in `b`, either side of its mean position along
+//! the side), whose means are held along `d` and `z`. The lateral direction `e` is held only at
+//! a small patch at the centre (`|u|, |v| < w/2`, `w = region_fraction (u_max - u_min)`), so
+//! the ends may contract (Poisson) freely. Together these hold all six rigid motions.
 //!
 //! - `stretch:ANGLE:STRAIN`: the ends follow the uniform stretch `p + f strain u(p) d`.
 //! - `bend:ANGLE:DEG`: the ends rotate about `e` (the bending axis, at ANGLE + 90 deg) by
 //!   `+-f DEG/2`, placed on a circular arc of the centre line through the end bands' middles
-//!   (`u_c+-`), curvature `f DEG / (u_c+ - u_c-)`; positive DEG bends the ends toward -z
+//!   (`u_c+-`, the `u` of each band's centroid; the axis through it passes through the band's
+//!   centroid), curvature `f DEG / (u_c+ - u_c-)`; positive DEG bends the ends toward -z
 //!   (positive Kirchhoff curvature `k_dd = -w_dd` of DESIGN §2).
 //! - `twist:DEG` (or `twist:ANGLE:DEG`): the ends rotate about `d` through their middles by
 //!   `+-f DEG/2` (the +u end by +DEG/2, right-handed about d).
@@ -164,13 +171,19 @@ pub struct SheetFrame {
     pub u: [f64; 2],
     /// Range of `v` over the outline \[m\].
     pub v: [f64; 2],
-    /// Region width `w` \[m\].
+    /// Width `w` of the centre patch and the pull-corner regions, `region_fraction (u_max - u_min)` \[m\].
     pub width: f64,
     /// Sheet size: the longer side of the outline \[m\].
     pub size: f64,
     /// The outline's corners `origin`, `origin + sides[0]`, `origin + sides[0] + sides[1]`,
     /// `origin + sides[1]` \[m\].
     pub corners: [DVec3; 4],
+    /// The outline side the end bands run along \[m\].
+    pub along: DVec3,
+    /// The other side, oriented toward +u (`across . d >= 0`): the end bands lie across it \[m\].
+    pub across: DVec3,
+    /// Width of an end band over `across`'s length \[-\].
+    pub fraction: f64,
 }
 
 impl SheetFrame {
@@ -196,6 +209,14 @@ impl SheetFrame {
         };
         let u = range(d);
         let v = range(e);
+        // The ends run along the side most nearly parallel to the axis e.
+        let cos_e = |s: DVec3| s.normalize_or_zero().dot(e).abs();
+        let (along, across) = if cos_e(sides[0]) >= cos_e(sides[1]) - 1e-12 {
+            (sides[0], sides[1])
+        } else {
+            (sides[1], sides[0])
+        };
+        let across = if across.dot(d) < 0.0 { -across } else { across };
         Self {
             centre,
             d,
@@ -205,12 +226,28 @@ impl SheetFrame {
             width: region_fraction * (u[1] - u[0]),
             size: sides[0].length().max(sides[1].length()),
             corners,
+            along,
+            across,
+            fraction: region_fraction,
         }
     }
 
-    /// Middles of the two end bands along u, (minus end, plus end) \[m\].
+    /// The end-band coordinates `(b, a)` of a point: `b` along [`Self::across`] (0 at the -u
+    /// side, 1 at the +u side), `a` along [`Self::along`], both in \[0, 1\] on the outline.
+    pub fn band_coordinates(&self, p: DVec3) -> (f64, f64) {
+        let (al, ac) = (self.along.truncate(), self.across.truncate());
+        let q = (p - self.centre).truncate() + 0.5 * (al + ac);
+        let det = al.perp_dot(ac);
+        if det == 0.0 {
+            return (0.5, 0.5);
+        }
+        (al.perp_dot(q) / det, q.perp_dot(ac) / det)
+    }
+
+    /// `u` of the two end bands' centroids, (minus end, plus end) \[m\].
     pub fn end_middles(&self) -> [f64; 2] {
-        [self.u[0] + 0.5 * self.width, self.u[1] - 0.5 * self.width]
+        let half = (0.5 - 0.5 * self.fraction) * self.across.dot(self.d);
+        [-half, half]
     }
 }
 
@@ -344,40 +381,41 @@ pub fn constraints(
             }
         }
         _ => {
+            let f = frame.fraction;
+            // A point's band coordinates from its (u, v).
+            let ba =
+                |u: f64, v: f64| frame.band_coordinates(frame.centre + u * frame.d + v * frame.e);
             for sign in [1i8, -1] {
                 let (lo, hi) = if sign > 0 {
-                    (frame.u[1] - w, f64::INFINITY)
+                    (1.0 - f, f64::INFINITY)
                 } else {
-                    (f64::NEG_INFINITY, frame.u[0] + w)
+                    (f64::NEG_INFINITY, f)
                 };
-                let mid = if sign > 0 {
-                    frame.u[1] - 0.5 * w
-                } else {
-                    frame.u[0] + 0.5 * w
-                };
-                // The band's mean v splits it into two sides.
+                let mid = if sign > 0 { 1.0 - 0.5 * f } else { 0.5 * f };
+                // The band's mean position along the side splits it into two sides.
                 let band: Vec<usize> = (0..positions.len())
                     .filter(|&i| {
-                        let a = uv(positions[i]).0;
-                        a > lo && a < hi
+                        let b = frame.band_coordinates(positions[i]).0;
+                        b > lo && b < hi
                     })
                     .collect();
                 let total: f64 = band.iter().map(|&i| weights[i]).sum();
                 if band.is_empty() || !(total > 0.0) {
                     return Err(SheetError::EmptyRegion { region: "end" });
                 }
-                let vmid = band
+                let amid = band
                     .iter()
-                    .map(|&i| weights[i] * uv(positions[i]).1)
+                    .map(|&i| weights[i] * frame.band_coordinates(positions[i]).1)
                     .sum::<f64>()
                     / total;
                 for inner in [true, false] {
                     for upper in [true, false] {
-                        let region = select("end patch", &|a, b| {
-                            a > lo
-                                && a < hi
-                                && ((a < mid) == (inner == (sign > 0)))
-                                && ((b > vmid) == upper)
+                        let region = select("end patch", &|u, v| {
+                            let (b, a) = ba(u, v);
+                            b > lo
+                                && b < hi
+                                && ((b < mid) == (inner == (sign > 0)))
+                                && ((a > amid) == upper)
                         })?;
                         out.push(make(region.clone(), frame.d, Anchor::End(sign)));
                         out.push(make(region, DVec3::Z, Anchor::End(sign)));

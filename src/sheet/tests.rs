@@ -228,6 +228,94 @@ fn pull_corner_regions_sit_in_the_corners_of_a_rhombus() {
     assert_eq!(lifted, 1);
 }
 
+/// Bend and stretch on a 60 degree rhombus outline (the tri-wing's lattice): each end is a
+/// full strip along one pair of the outline's sides, not a cut of the (u, v) bounding box
+/// (which, loaded along 0 deg, holds only the acute corners). Along 90 deg the bend axis runs
+/// along sides[0], so the ends are the strips along sides[0]; along 0 deg the ends are the
+/// strips along sides[1], the sides nearest to the axis.
+#[test]
+fn end_regions_are_strips_along_the_sides_of_a_rhombus() {
+    use super::load::{Anchor, SheetFrame, constraints};
+    let (l, n) = (0.06, 30);
+    let sides = [
+        DVec3::new(l, 0.0, 0.0),
+        DVec3::new(0.5 * l, 0.75f64.sqrt() * l, 0.0),
+    ];
+    let origin = DVec3::new(0.01, -0.02, 0.003);
+    let mut st = Vec::new();
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (s, t) = (i as f64 / n as f64, j as f64 / n as f64);
+            st.push((s, t));
+            positions.push(origin + s * sides[0] + t * sides[1]);
+        }
+    }
+    let weights = vec![1.0; positions.len()];
+    let f = 0.15;
+    for (spec, along_first) in [
+        ("bend:90:30", true),
+        ("bend:0:30", false),
+        ("stretch:0:0.01", false),
+        ("bend:-90:30", true),
+    ] {
+        let load: LoadCase = spec.parse().unwrap();
+        let frame = SheetFrame::new(origin, sides, load.direction, f);
+        let cs = constraints(&load, &frame, &positions, &weights, 10_000).unwrap();
+        let [um, up] = frame.end_middles();
+        assert!((um + up).abs() < 1e-12 * l, "{spec}: ends symmetric");
+        for sign in [1i8, -1] {
+            let mut across = Vec::new();
+            let mut along = Vec::new();
+            let mut centroid = DVec3::ZERO;
+            let mut count = 0.0;
+            for c in cs.iter().filter(|c| c.anchor == Anchor::End(sign)) {
+                for &v in &c.vertices {
+                    let (s, t) = st[v as usize];
+                    let (b, a) = if along_first { (t, s) } else { (s, t) };
+                    across.push(b);
+                    along.push(a);
+                    centroid += positions[v as usize];
+                    count += 1.0;
+                }
+            }
+            assert!(!across.is_empty(), "{spec}: end {sign} empty");
+            // The end lies within f of one side ...
+            let (bmin, bmax) = across
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |r, b| {
+                    (r.0.min(*b), r.1.max(*b))
+                });
+            assert!(
+                bmax - bmin <= f + 1e-9,
+                "{spec}: end {sign} spans {bmin}..{bmax} across"
+            );
+            assert!(
+                bmin < 1e-9 || bmax > 1.0 - 1e-9,
+                "{spec}: end {sign} off the sides"
+            );
+            // ... and runs its whole length.
+            let (amin, amax) = along
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |r, a| {
+                    (r.0.min(*a), r.1.max(*a))
+                });
+            assert!(
+                amin < 1e-9 && amax > 1.0 - 1e-9,
+                "{spec}: end {sign} spans {amin}..{amax} along the side"
+            );
+            // The +u end is the one farther along d, and its centroid's u is the end's middle.
+            let u = ((centroid / count) - frame.centre).dot(frame.d);
+            let middle = if sign > 0 { up } else { um };
+            assert!(u * sign as f64 > 0.0, "{spec}: end {sign} at u = {u}");
+            assert!(
+                (u - middle).abs() < 0.02 * (up - um),
+                "{spec}: end {sign} centroid u {u} against its middle {middle}"
+            );
+        }
+    }
+}
+
 /// A flat, uncreased 1 cm cell on a regular 4 x 4 mesh, homogenized (K exact on it).
 fn flat_cell() -> (
     PeriodicMesh,
