@@ -249,9 +249,13 @@ enum Command {
         /// Load increments after the unloaded solve.
         #[arg(long, default_value_t = RunSettings::default().sheet.load_steps, value_parser = |t: &str| settings_args::count_in(t, 1, 1000))]
         load_steps: usize,
-        /// Triangles of the homogenized plate (about).
-        #[arg(long, default_value_t = RunSettings::default().sheet.plate_triangles, value_parser = |t: &str| settings_args::count_in(t, 8, 2_000_000))]
-        plate_triangles: usize,
+        /// Triangles of the homogenized plate (about). Default: an edge length of one plate
+        /// bending length sqrt(12 D/A) of the material, at least 112 triangles per tile.
+        #[arg(long, value_parser = |t: &str| settings_args::count_in(t, 8, 2_000_000), conflicts_with = "plate_edge_length")]
+        plate_triangles: Option<usize>,
+        /// Edge length of the homogenized plate's grid \[m\] (instead of --plate-triangles).
+        #[arg(long, value_name = "M", value_parser = settings_args::parse_edge_length)]
+        plate_edge_length: Option<f64>,
         /// Target folding magnitude of a pattern: RMS crease angle \[deg\].
         #[arg(long, default_value_t = default_magnitude(), value_name = "DEG", value_parser = parse_magnitude, allow_hyphen_values = true)]
         magnitude: f64,
@@ -522,6 +526,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
             homogenized,
             load_steps,
             plate_triangles,
+            plate_edge_length,
             magnitude,
             fold,
             mesh,
@@ -531,7 +536,12 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             let mut s = settings(Some(&mesh), Some((&fold, magnitude)), Some(&homogenize));
             s.sheet.load_steps = load_steps;
-            s.sheet.plate_triangles = plate_triangles;
+            if plate_triangles.is_some() {
+                s.sheet.plate_triangles = plate_triangles;
+            }
+            if plate_edge_length.is_some() {
+                s.sheet.plate_edge_length = plate_edge_length;
+            }
             sheet_cmd::run(
                 &sheet_cmd::SheetArgs {
                     input: &input,

@@ -39,7 +39,7 @@ pub use load::{LoadCase, LoadKind, SheetFrame};
 pub use metrics::FittedCurvature;
 pub use model::SheetModel;
 pub use native::NativeSheet;
-pub use solve::{SheetSettings, Solved, StepReport};
+pub use solve::{SheetSettings, Solved, StepReport, bending_length};
 
 /// Why a finite-sheet computation failed.
 #[derive(Debug, thiserror::Error)]
@@ -312,7 +312,9 @@ pub fn compare(
         None
     };
     let plate = if which.homogenized {
-        let p = PlateSheet::new(&h.stiffness, origin, sides, tiles, settings.plate_triangles)?;
+        let area = sides[0].cross(sides[1]).z.abs();
+        let n = settings.plate_size(&h.stiffness, area, tiles);
+        let p = PlateSheet::new(&h.stiffness, origin, sides, tiles, n)?;
         if !progress(Progress::Start {
             model: "homogenized",
             triangles: p.triangles().len(),

@@ -28,8 +28,19 @@ pub struct SheetSettings {
     pub max_patch_vertices: usize,
     /// Penalty stiffness of a constraint over the largest membrane stiffness `max A_ii` \[-\].
     pub penalty: f64,
-    /// Triangles of the homogenized plate (about).
-    pub plate_triangles: usize,
+    /// Triangles of the homogenized plate (about); `None` (the default): from
+    /// `plate_edge_length`, or else from the material's length scale (see [`Self::plate_size`]).
+    pub plate_triangles: Option<usize>,
+    /// Edge length of the homogenized plate's grid \[m\] (when `plate_triangles` is `None`);
+    /// `None` (the default): `plate_edge_over_length` times the plate's bending length.
+    pub plate_edge_length: Option<f64>,
+    /// The default plate's edge length over its bending length `sqrt(12 D/A)` \[-\].
+    pub plate_edge_over_length: f64,
+    /// The default plate's least number of triangles per tile.
+    pub plate_min_triangles_per_tile: usize,
+    /// The most triangles any plate gets from an edge length (a budget: beyond it the plate's
+    /// mesh error grows with the sheet again).
+    pub plate_max_triangles: usize,
     /// Newton settings; `gradient_tolerance` is relative to `max A_ii` times the sheet size (a
     /// force).
     pub newton: NewtonSettings,
@@ -42,12 +53,69 @@ impl Default for SheetSettings {
             region_fraction: 0.15,
             max_patch_vertices: 300,
             penalty: 1e3,
-            plate_triangles: 1000,
+            plate_triangles: None,
+            plate_edge_length: None,
+            plate_edge_over_length: 1.0,
+            plate_min_triangles_per_tile: 112,
+            plate_max_triangles: 200_000,
             newton: NewtonSettings {
                 gradient_tolerance: 1e-9,
                 max_iterations: 100,
                 ..NewtonSettings::default()
             },
+        }
+    }
+}
+
+/// The homogenized plate's bending length `sqrt(12 min(D_11, D_22) / max(A_11, A_22))` \[m\]:
+/// the thickness of a uniform plate with K's membrane and bending stiffness (the shorter of its
+/// two axes), the scale of a plate's edge layers (`None` for a K without positive diagonals).
+pub fn bending_length(k: &crate::stiffness::PlateStiffness) -> Option<f64> {
+    let (a, d) = (k.a(), k.d());
+    let am = a[0][0].max(a[1][1]);
+    let dm = d[0][0].min(d[1][1]);
+    let l = (12.0 * dm / am).sqrt();
+    (l.is_finite() && l > 0.0).then_some(l)
+}
+
+impl SheetSettings {
+    /// Triangles of the homogenized plate of a `tiles` sheet of outline area `area` \[m^2\] and
+    /// stiffness `k`: `plate_triangles` when set; else two per square of `plate_edge_length`;
+    /// else two per square of `plate_edge_over_length` bending lengths ([`bending_length`]),
+    /// at least `plate_min_triangles_per_tile` per tile, so that the plate's elements keep
+    /// their size against the material, not against the sheet, and its discretization error
+    /// does not grow with the tile count. An edge length gives at most `plate_max_triangles`.
+    pub fn plate_size(
+        &self,
+        k: &crate::stiffness::PlateStiffness,
+        area: f64,
+        tiles: [usize; 2],
+    ) -> usize {
+        if let Some(n) = self.plate_triangles {
+            return n;
+        }
+        let cap = self.plate_max_triangles.max(8);
+        let from_edge = |h: f64| {
+            let n = 2.0 * area.abs() / (h * h);
+            if n.is_finite() {
+                (n.round() as usize).clamp(8, cap)
+            } else {
+                cap
+            }
+        };
+        if let Some(h) = self.plate_edge_length.filter(|h| *h > 0.0) {
+            return from_edge(h);
+        }
+        let floor = self
+            .plate_min_triangles_per_tile
+            .saturating_mul(tiles[0])
+            .saturating_mul(tiles[1])
+            .clamp(8, cap);
+        match bending_length(k) {
+            Some(l) if self.plate_edge_over_length > 0.0 => {
+                from_edge(self.plate_edge_over_length * l).max(floor)
+            }
+            _ => floor,
         }
     }
 }

@@ -346,7 +346,7 @@ fn flat_cell() -> (
 fn small_settings() -> SheetSettings {
     SheetSettings {
         load_steps: 3,
-        plate_triangles: 288,
+        plate_triangles: Some(288),
         ..SheetSettings::default()
     }
 }
@@ -423,7 +423,7 @@ fn agree_on_every_load_case(
     ] {
         let load: LoadCase = load.parse().unwrap();
         let settings = SheetSettings {
-            plate_triangles,
+            plate_triangles: Some(plate_triangles),
             ..small_settings()
         };
         let c = compare(&mesh, &h, m, [3, 3], &load, both, &settings, &mut |_| true).unwrap();
@@ -458,4 +458,51 @@ fn agree_on_every_load_case(
         assert!(max < distance_tol, "{load}: max distance / size {max:e}");
         assert!(de < energy_tol, "{load}: energies differ by {de:e}");
     }
+}
+
+/// The default plate keeps its elements' size against the material's bending length: twice
+/// the tiles along each side, four times the triangles (the old fixed count kept ~1000 and let
+/// the elements grow with the sheet); a K with a shorter bending length gets a finer plate; an
+/// explicit count or edge length overrides it, and the per-tile floor holds for a stiff-bending
+/// K.
+#[test]
+fn default_plate_follows_the_bending_length() {
+    use super::solve::bending_length;
+    use crate::stiffness::PlateStiffness;
+    let iso = |a: f64, d: f64| {
+        let m = |x: f64| [[x, 0.3 * x, 0.0], [0.3 * x, x, 0.0], [0.0, 0.0, 0.35 * x]];
+        PlateStiffness::from_blocks(m(a), [[0.0; 3]; 3], m(d))
+    };
+    // Bending length 1 mm: 12 D / A = 1e-6 m^2.
+    let k = iso(1e4, 1e4 * 1e-6 / 12.0);
+    let l = bending_length(&k).unwrap();
+    assert!((l - 1e-3).abs() < 1e-12, "{l}");
+    let s = SheetSettings::default();
+    let cell = 0.02 * 0.02;
+    let n3 = s.plate_size(&k, 9.0 * cell, [3, 3]);
+    let n6 = s.plate_size(&k, 36.0 * cell, [6, 6]);
+    assert_eq!(n3, 7200, "two triangles per square bending length");
+    assert_eq!(n6, 4 * n3);
+    // Half the bending length: four times the triangles.
+    let k2 = iso(1e4, 1e4 * 0.25e-6 / 12.0);
+    assert_eq!(s.plate_size(&k2, 9.0 * cell, [3, 3]), 4 * n3);
+    // Bending length 10 mm: the floor of 112 per tile.
+    let k3 = iso(1e4, 1e4 * 1e-4 / 12.0);
+    assert_eq!(s.plate_size(&k3, 9.0 * cell, [3, 3]), 9 * 112);
+    assert_eq!(s.plate_size(&k3, 36.0 * cell, [6, 6]), 36 * 112);
+    let given = SheetSettings {
+        plate_triangles: Some(500),
+        ..s
+    };
+    assert_eq!(given.plate_size(&k, 36.0 * cell, [6, 6]), 500);
+    let edge = SheetSettings {
+        plate_edge_length: Some(2e-3),
+        ..s
+    };
+    assert_eq!(edge.plate_size(&k, 9.0 * cell, [3, 3]), 1800);
+    let capped = SheetSettings {
+        plate_max_triangles: 1000,
+        ..s
+    };
+    assert_eq!(capped.plate_size(&k, 36.0 * cell, [6, 6]), 1000);
 }

@@ -17,7 +17,7 @@ fn miura_bends_anticlastically_native_and_homogenized() {
     s.mesh.vertex_refinement = Some(1.0);
     s.fold.target_magnitude_deg = 40.0;
     s.sheet.load_steps = 4;
-    s.sheet.plate_triangles = 400;
+    s.sheet.plate_triangles = Some(400);
     let m = pipeline::mesh(&p, &s).unwrap();
     let folded = pipeline::fold(&m.mesh, &p.material, &s, &mut |_, _| true).unwrap();
     let h = pipeline::homogenize(&m.mesh, &p.material, folded.last_state(), &s).unwrap();
