@@ -7,7 +7,12 @@ markdown table row per run (the table of docs/results/sheets.md):
 
     python3 scripts/sheets.py [--bin target/debug/foldmat] [--out out/sheets]
         [--tiles 3x3,4x4,6x6] [--loads bend:0:30,bend:90:30,stretch:0:0.01,stretch:90:0.01]
-        [--edge-length M] [--plate-triangles N] [--load-steps N] [--timeout S] PATTERN...
+        [--edge-length M] [--plate-triangles N | --plate-edge-length M] [--load-steps N]
+        [--timeout S] PATTERN...
+
+`--edge-length` is the cell mesh's (passed to `foldmat fold`); without `--plate-triangles` or
+`--plate-edge-length` the plate gets `foldmat sheet`'s default (its edge one plate bending
+length of the material, at least 112 triangles per tile).
 
 Each run's OBJ/PLY, overlay.png and sheet.json go to OUT/NAME-TILES-LOAD/. Wall time is the
 whole command (homogenization of the state included), cpu the process's CPU seconds; the load average is `os.getloadavg()`
@@ -39,6 +44,7 @@ def main():
     ap.add_argument("--loads", default="bend:0:30,bend:90:30,stretch:0:0.01,stretch:90:0.01")
     ap.add_argument("--edge-length", default=None)
     ap.add_argument("--plate-triangles", default=None)
+    ap.add_argument("--plate-edge-length", default=None)
     ap.add_argument("--load-steps", default=None)
     ap.add_argument("--timeout", type=float, default=None)
     ap.add_argument("patterns", nargs="+")
@@ -55,6 +61,9 @@ def main():
             for load in a.loads.split(","):
                 plate = ["--plate-triangles", a.plate_triangles] if a.plate_triangles else []
                 tag = f"-plate{a.plate_triangles}" if a.plate_triangles else ""
+                if a.plate_edge_length:
+                    plate += ["--plate-edge-length", a.plate_edge_length]
+                    tag += f"-edge{a.plate_edge_length}"
                 if a.load_steps:
                     plate += ["--load-steps", a.load_steps]
                     tag += f"-steps{a.load_steps}"
