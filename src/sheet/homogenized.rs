@@ -5,7 +5,9 @@
 //! folded cell's tiling vectors (K is per unit area of that plane), at the height of K's
 //! reference plane. The grid's quads are all split along the same diagonal: the paper's part of
 //! the shape operator is then exact for a flat plate (DESIGN §4 item 2), and the mid-edge tilts
-//! give the free edges their natural boundary condition.
+//! give the free edges their natural boundary condition. The diagonal is the quads' shorter one
+//! (on a rectangle grid the (i, j)-(i+1, j+1) one): on the tri-wing's 60 deg rhombus the longer
+//! one would make every triangle 30-30-120 deg, the shorter one makes them equilateral.
 
 use glam::DVec3;
 
@@ -28,6 +30,8 @@ pub struct PlateSheet {
     triangle_area: Vec<f64>,
     /// Grid divisions along t_a and t_b.
     divisions: [usize; 2],
+    /// The quads are split along (i+1, j)-(i, j+1) instead of (i, j)-(i+1, j+1).
+    anti_diagonal: bool,
     origin: DVec3,
     /// The sheet's sides `n t_a`, `m t_b` \[m\].
     sides: [DVec3; 2],
@@ -94,13 +98,21 @@ impl PlateSheet {
                 positions.push(origin + (i as f64 / nu as f64) * s0 + (j as f64 / nv as f64) * s1);
             }
         }
+        // The shorter diagonal of a grid quad (the other on a tie: a rectangle keeps its grid).
+        let (du, dv) = (s0 / nu as f64, s1 / nv as f64);
+        let anti_diagonal = (du - dv).length() < (1.0 - 1e-9) * (du + dv).length();
         let mut triangles = Vec::with_capacity(2 * nu * nv);
         let mut triangle_tile = Vec::with_capacity(2 * nu * nv);
         for j in 0..nv {
             for i in 0..nu {
                 let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-                triangles.push([a, b, c]);
-                triangles.push([a, c, d]);
+                if anti_diagonal {
+                    triangles.push([a, b, d]);
+                    triangles.push([b, c, d]);
+                } else {
+                    triangles.push([a, b, c]);
+                    triangles.push([a, c, d]);
+                }
                 let (ti, tj) = ((i / ku) as i32, (j / kv) as i32);
                 let tile = if swapped { [tj, ti] } else { [ti, tj] };
                 triangle_tile.push(tile);
@@ -151,6 +163,7 @@ impl PlateSheet {
             triangle_tile,
             triangle_area,
             divisions: [nu, nv],
+            anti_diagonal,
             origin,
             sides: [s0, s1],
             reference: CellConfig {
@@ -189,6 +202,14 @@ impl PlateSheet {
         let (x, y) = (fu - i as f64, fv - j as f64);
         let id = |i: usize, j: usize| state.positions[j * (nu + 1) + i];
         let (p00, p10, p11, p01) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+        if self.anti_diagonal {
+            // Triangles (00, 10, 01) below the anti-diagonal (x + y <= 1), (10, 11, 01) above.
+            return if x + y <= 1.0 {
+                p00 + x * (p10 - p00) + y * (p01 - p00)
+            } else {
+                p11 + (1.0 - x) * (p01 - p11) + (1.0 - y) * (p10 - p11)
+            };
+        }
         // Triangles (00, 10, 11) below the diagonal (x >= y), (00, 11, 01) above it.
         if x >= y {
             p00 + x * (p10 - p00) + y * (p11 - p10)

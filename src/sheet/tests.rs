@@ -506,3 +506,51 @@ fn default_plate_follows_the_bending_length() {
     };
     assert_eq!(capped.plate_size(&k, 36.0 * cell, [6, 6]), 1000);
 }
+
+/// The plate's grid on a 60 degree rhombus is split along the quads' shorter diagonal (every
+/// triangle equilateral: no angle above 60 deg + rounding; the longer diagonal gave 30-30-120
+/// deg triangles), a rectangle's grid keeps the (i, j)-(i+1, j+1) diagonal, and `sample`
+/// interpolates on the triangles the plate has: at each triangle's centroid it returns the
+/// centroid of the deformed triangle.
+#[test]
+fn plate_grid_takes_the_short_diagonal_and_sample_follows_it() {
+    use crate::stiffness::PlateStiffness;
+    let m = |x: f64| [[x, 0.3 * x, 0.0], [0.3 * x, x, 0.0], [0.0, 0.0, 0.35 * x]];
+    let k = PlateStiffness::from_blocks(m(1e4), [[0.0; 3]; 3], m(1e-3));
+    let l = 0.06;
+    let origin = DVec3::new(0.01, -0.02, 0.003);
+    let rhombus = [
+        DVec3::new(l, 0.0, 0.0),
+        DVec3::new(0.5 * l, 0.75f64.sqrt() * l, 0.0),
+    ];
+    let rectangle = [DVec3::new(l, 0.0, 0.0), DVec3::new(0.0, 0.8 * l, 0.0)];
+    for (sides, max_deg) in [(rhombus, 60.0 + 1e-6), (rectangle, 90.0 + 1e-6)] {
+        let p = PlateSheet::new(&k, origin, sides, [3, 3], 600).unwrap();
+        let x = &p.reference().positions;
+        let mut deformed = p.reference().clone();
+        for q in &mut deformed.positions {
+            let r = *q - origin;
+            *q += DVec3::new(
+                0.1 * r.y * r.y / l,
+                0.05 * r.x * r.y / l,
+                0.2 * r.x * r.x / l,
+            );
+        }
+        for t in p.triangles() {
+            let c = t.map(|v| x[v as usize]);
+            for i in 0..3 {
+                let (a, b) = (c[(i + 1) % 3] - c[i], c[(i + 2) % 3] - c[i]);
+                let deg = a.angle_between(b).to_degrees();
+                assert!(deg <= max_deg, "a {deg} deg corner on {sides:?}");
+            }
+            let centre = (c[0] + c[1] + c[2]) / 3.0;
+            let want = t
+                .iter()
+                .map(|&v| deformed.positions[v as usize])
+                .sum::<DVec3>()
+                / 3.0;
+            let got = p.sample(&deformed, centre);
+            assert!((got - want).length() < 1e-12, "{got} against {want}");
+        }
+    }
+}
