@@ -228,6 +228,94 @@ fn pull_corner_regions_sit_in_the_corners_of_a_rhombus() {
     assert_eq!(lifted, 1);
 }
 
+/// Bend and stretch on a 60 degree rhombus outline (the tri-wing's lattice): each end is a
+/// full strip along one pair of the outline's sides, not a cut of the (u, v) bounding box
+/// (which, loaded along 0 deg, holds only the acute corners). Along 90 deg the bend axis runs
+/// along sides[0], so the ends are the strips along sides[0]; along 0 deg the ends are the
+/// strips along sides[1], the sides nearest to the axis.
+#[test]
+fn end_regions_are_strips_along_the_sides_of_a_rhombus() {
+    use super::load::{Anchor, SheetFrame, constraints};
+    let (l, n) = (0.06, 30);
+    let sides = [
+        DVec3::new(l, 0.0, 0.0),
+        DVec3::new(0.5 * l, 0.75f64.sqrt() * l, 0.0),
+    ];
+    let origin = DVec3::new(0.01, -0.02, 0.003);
+    let mut st = Vec::new();
+    let mut positions = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (s, t) = (i as f64 / n as f64, j as f64 / n as f64);
+            st.push((s, t));
+            positions.push(origin + s * sides[0] + t * sides[1]);
+        }
+    }
+    let weights = vec![1.0; positions.len()];
+    let f = 0.15;
+    for (spec, along_first) in [
+        ("bend:90:30", true),
+        ("bend:0:30", false),
+        ("stretch:0:0.01", false),
+        ("bend:-90:30", true),
+    ] {
+        let load: LoadCase = spec.parse().unwrap();
+        let frame = SheetFrame::new(origin, sides, load.direction, f);
+        let cs = constraints(&load, &frame, &positions, &weights, 10_000).unwrap();
+        let [um, up] = frame.end_middles();
+        assert!((um + up).abs() < 1e-12 * l, "{spec}: ends symmetric");
+        for sign in [1i8, -1] {
+            let mut across = Vec::new();
+            let mut along = Vec::new();
+            let mut centroid = DVec3::ZERO;
+            let mut count = 0.0;
+            for c in cs.iter().filter(|c| c.anchor == Anchor::End(sign)) {
+                for &v in &c.vertices {
+                    let (s, t) = st[v as usize];
+                    let (b, a) = if along_first { (t, s) } else { (s, t) };
+                    across.push(b);
+                    along.push(a);
+                    centroid += positions[v as usize];
+                    count += 1.0;
+                }
+            }
+            assert!(!across.is_empty(), "{spec}: end {sign} empty");
+            // The end lies within f of one side ...
+            let (bmin, bmax) = across
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |r, b| {
+                    (r.0.min(*b), r.1.max(*b))
+                });
+            assert!(
+                bmax - bmin <= f + 1e-9,
+                "{spec}: end {sign} spans {bmin}..{bmax} across"
+            );
+            assert!(
+                bmin < 1e-9 || bmax > 1.0 - 1e-9,
+                "{spec}: end {sign} off the sides"
+            );
+            // ... and runs its whole length.
+            let (amin, amax) = along
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |r, a| {
+                    (r.0.min(*a), r.1.max(*a))
+                });
+            assert!(
+                amin < 1e-9 && amax > 1.0 - 1e-9,
+                "{spec}: end {sign} spans {amin}..{amax} along the side"
+            );
+            // The +u end is the one farther along d, and its centroid's u is the end's middle.
+            let u = ((centroid / count) - frame.centre).dot(frame.d);
+            let middle = if sign > 0 { up } else { um };
+            assert!(u * sign as f64 > 0.0, "{spec}: end {sign} at u = {u}");
+            assert!(
+                (u - middle).abs() < 0.02 * (up - um),
+                "{spec}: end {sign} centroid u {u} against its middle {middle}"
+            );
+        }
+    }
+}
+
 /// A flat, uncreased 1 cm cell on a regular 4 x 4 mesh, homogenized (K exact on it).
 fn flat_cell() -> (
     PeriodicMesh,
@@ -258,7 +346,7 @@ fn flat_cell() -> (
 fn small_settings() -> SheetSettings {
     SheetSettings {
         load_steps: 3,
-        plate_triangles: 288,
+        plate_triangles: Some(288),
         ..SheetSettings::default()
     }
 }
@@ -335,7 +423,7 @@ fn agree_on_every_load_case(
     ] {
         let load: LoadCase = load.parse().unwrap();
         let settings = SheetSettings {
-            plate_triangles,
+            plate_triangles: Some(plate_triangles),
             ..small_settings()
         };
         let c = compare(&mesh, &h, m, [3, 3], &load, both, &settings, &mut |_| true).unwrap();
@@ -369,5 +457,100 @@ fn agree_on_every_load_case(
         );
         assert!(max < distance_tol, "{load}: max distance / size {max:e}");
         assert!(de < energy_tol, "{load}: energies differ by {de:e}");
+    }
+}
+
+/// The default plate keeps its elements' size against the material's bending length: twice
+/// the tiles along each side, four times the triangles (the old fixed count kept ~1000 and let
+/// the elements grow with the sheet); a K with a shorter bending length gets a finer plate; an
+/// explicit count or edge length overrides it, and the per-tile floor holds for a stiff-bending
+/// K.
+#[test]
+fn default_plate_follows_the_bending_length() {
+    use super::solve::bending_length;
+    use crate::stiffness::PlateStiffness;
+    let iso = |a: f64, d: f64| {
+        let m = |x: f64| [[x, 0.3 * x, 0.0], [0.3 * x, x, 0.0], [0.0, 0.0, 0.35 * x]];
+        PlateStiffness::from_blocks(m(a), [[0.0; 3]; 3], m(d))
+    };
+    // Bending length 1 mm: 12 D / A = 1e-6 m^2.
+    let k = iso(1e4, 1e4 * 1e-6 / 12.0);
+    let l = bending_length(&k).unwrap();
+    assert!((l - 1e-3).abs() < 1e-12, "{l}");
+    let s = SheetSettings::default();
+    let cell = 0.02 * 0.02;
+    let n3 = s.plate_size(&k, 9.0 * cell, [3, 3]);
+    let n6 = s.plate_size(&k, 36.0 * cell, [6, 6]);
+    assert_eq!(n3, 7200, "two triangles per square bending length");
+    assert_eq!(n6, 4 * n3);
+    // Half the bending length: four times the triangles.
+    let k2 = iso(1e4, 1e4 * 0.25e-6 / 12.0);
+    assert_eq!(s.plate_size(&k2, 9.0 * cell, [3, 3]), 4 * n3);
+    // Bending length 10 mm: the floor of 112 per tile.
+    let k3 = iso(1e4, 1e4 * 1e-4 / 12.0);
+    assert_eq!(s.plate_size(&k3, 9.0 * cell, [3, 3]), 9 * 112);
+    assert_eq!(s.plate_size(&k3, 36.0 * cell, [6, 6]), 36 * 112);
+    let given = SheetSettings {
+        plate_triangles: Some(500),
+        ..s
+    };
+    assert_eq!(given.plate_size(&k, 36.0 * cell, [6, 6]), 500);
+    let edge = SheetSettings {
+        plate_edge_length: Some(2e-3),
+        ..s
+    };
+    assert_eq!(edge.plate_size(&k, 9.0 * cell, [3, 3]), 1800);
+    let capped = SheetSettings {
+        plate_max_triangles: 1000,
+        ..s
+    };
+    assert_eq!(capped.plate_size(&k, 36.0 * cell, [6, 6]), 1000);
+}
+
+/// The plate's grid on a 60 degree rhombus is split along the quads' shorter diagonal (every
+/// triangle equilateral: no angle above 60 deg + rounding; the longer diagonal gave 30-30-120
+/// deg triangles), a rectangle's grid keeps the (i, j)-(i+1, j+1) diagonal, and `sample`
+/// interpolates on the triangles the plate has: at each triangle's centroid it returns the
+/// centroid of the deformed triangle.
+#[test]
+fn plate_grid_takes_the_short_diagonal_and_sample_follows_it() {
+    use crate::stiffness::PlateStiffness;
+    let m = |x: f64| [[x, 0.3 * x, 0.0], [0.3 * x, x, 0.0], [0.0, 0.0, 0.35 * x]];
+    let k = PlateStiffness::from_blocks(m(1e4), [[0.0; 3]; 3], m(1e-3));
+    let l = 0.06;
+    let origin = DVec3::new(0.01, -0.02, 0.003);
+    let rhombus = [
+        DVec3::new(l, 0.0, 0.0),
+        DVec3::new(0.5 * l, 0.75f64.sqrt() * l, 0.0),
+    ];
+    let rectangle = [DVec3::new(l, 0.0, 0.0), DVec3::new(0.0, 0.8 * l, 0.0)];
+    for (sides, max_deg) in [(rhombus, 60.0 + 1e-6), (rectangle, 90.0 + 1e-6)] {
+        let p = PlateSheet::new(&k, origin, sides, [3, 3], 600).unwrap();
+        let x = &p.reference().positions;
+        let mut deformed = p.reference().clone();
+        for q in &mut deformed.positions {
+            let r = *q - origin;
+            *q += DVec3::new(
+                0.1 * r.y * r.y / l,
+                0.05 * r.x * r.y / l,
+                0.2 * r.x * r.x / l,
+            );
+        }
+        for t in p.triangles() {
+            let c = t.map(|v| x[v as usize]);
+            for i in 0..3 {
+                let (a, b) = (c[(i + 1) % 3] - c[i], c[(i + 2) % 3] - c[i]);
+                let deg = a.angle_between(b).to_degrees();
+                assert!(deg <= max_deg, "a {deg} deg corner on {sides:?}");
+            }
+            let centre = (c[0] + c[1] + c[2]) / 3.0;
+            let want = t
+                .iter()
+                .map(|&v| deformed.positions[v as usize])
+                .sum::<DVec3>()
+                / 3.0;
+            let got = p.sample(&deformed, centre);
+            assert!((got - want).length() < 1e-12, "{got} against {want}");
+        }
     }
 }
