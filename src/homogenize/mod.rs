@@ -19,7 +19,7 @@ use crate::shell::dofs::Gauge;
 use crate::shell::energy::{
     BendingModel, CreaseModel, EnergyBuildError, ShellEnergy, ShellSystem, crease_angles,
 };
-use crate::shell::objective::energy_scale;
+use crate::shell::objective::{energy_scale, force_scale};
 use crate::solve::{Inertia, NewtonError, NewtonReport, NewtonSettings, SolveError, SparseLdlt};
 use crate::stiffness::PlateStiffness;
 pub use macro_fields::macro_displacement;
@@ -141,11 +141,14 @@ impl Default for HomogenizeSettings {
 pub struct HomogenizeTimings {
     /// Plastic reset (rest angles, rest data).
     pub reset: f64,
-    /// Relaxation to equilibrium (Newton).
+    /// Relaxation to equilibrium (Newton: its assemblies, numeric factorizations and solves).
     pub relax: f64,
-    /// Symbolic analysis of the fluctuation Hessian.
+    /// Sparsity pattern and symbolic analysis of the one system the relaxation and the
+    /// fluctuation solve share (the pattern only, when an earlier reset attempt left the
+    /// analysis).
     pub symbolic: f64,
-    /// Sparsity pattern and assembly of the fluctuation Hessian.
+    /// Assembly of the fluctuation Hessian (only where the relaxation's last Newton assembly,
+    /// at the equilibrium, is not there to reuse: no relaxation).
     pub assemble: f64,
     /// Numeric LDL^T of the fluctuation Hessian.
     pub factorize: f64,
@@ -299,9 +302,9 @@ pub fn homogenize(
     state: &CellConfig,
     settings: &HomogenizeSettings,
 ) -> Result<Homogenized, HomogenizeError> {
-    // Symbolic factorizations of the relaxation and fluctuation systems, shared by the
-    // attempts (their patterns depend on the mesh and the operator, not on the reset).
-    let mut cache = (None, None);
+    // The symbolic factorization of the relaxation and fluctuation system, shared by the
+    // attempts (its pattern depends on the mesh and the operator, not on the reset).
+    let mut cache = None;
     let mut once = |reset, stress_limit| {
         homogenize_with_reset(
             mesh,
@@ -364,7 +367,7 @@ fn homogenize_with_reset(
     settings: &HomogenizeSettings,
     reset: PlasticReset,
     stress_limit: Option<f64>,
-    cache: &mut (Option<SparseLdlt>, Option<SparseLdlt>),
+    cache: &mut Option<SparseLdlt>,
 ) -> Result<Attempt, HomogenizeError> {
     let full_reset = reset == PlasticReset::Full;
     let t_total = Instant::now();
@@ -406,10 +409,19 @@ fn homogenize_with_reset(
     }
     timings.reset = t.elapsed().as_secs_f64();
 
+    // One system in the folding gauge for the relaxation and the fluctuation Hessian: the
+    // latter is the former with the tiling unknowns held (DESIGN §6.4), so both share one
+    // sparsity pattern and one symbolic factorization (kept across the reset attempts).
+    let t = Instant::now();
+    let force = force_scale(mesh, material);
+    let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
+    let ldlt = relax::reusable(cache, system.pattern())?;
+    timings.symbolic = t.elapsed().as_secs_f64();
+
     // 2. Relax to equilibrium with the tiling vectors free.
     let t = Instant::now();
-    let (relaxed, relaxation, energy) = if settings.skip_relaxation {
-        (config.clone(), NewtonReport::default(), energy)
+    let (relaxed, relaxation, assembled) = if settings.skip_relaxation {
+        (config.clone(), NewtonReport::default(), None)
     } else {
         // With a stress limit, stop relaxing once the minimum is sure to stay far above it
         // (the curved pleat's creases-only attempt relaxed 9.5e-4 -> 5.8e-4 J over 11 Newton
@@ -418,7 +430,7 @@ fn homogenize_with_reset(
             abandon_above: stress_limit.map(|l| STRESSED_MARGIN * l),
             ..settings.relax
         };
-        match relax_with(mesh, energy, config.clone(), &relax_settings, &mut cache.0) {
+        match relax::relax_system(&mut system, force, config.clone(), &relax_settings, ldlt) {
             Err(crate::solve::NewtonError::StaysAbove { model_minimum, .. }) => {
                 return Ok(Attempt::Stressed(model_minimum));
             }
@@ -433,32 +445,40 @@ fn homogenize_with_reset(
         .map(|(a, b)| (*a - *b).length())
         .fold(0.0, f64::max);
 
-    // 3. Fluctuation Hessian (tiling fixed, vertex 0 pinned), factorized once.
+    // 3. Fluctuation Hessian (tiling fixed, vertex 0 pinned), factorized once: the Hessian
+    // Newton assembled at the equilibrium, or assembled here, with the tiling unknowns' rows and
+    // columns replaced by a decoupled diagonal block (their right-hand sides are zero, so their
+    // solution is zero and the rest is the fluctuation solve).
     let t = Instant::now();
-    let reset_energy = energy.clone();
-    let mut system = ShellSystem::new(energy, mesh, Gauge::Fluctuation { pinned: 0 });
+    let reset_energy = system.energy().clone();
     let ndofs = system.dofs().len();
-    let mut grad = vec![0.0; ndofs];
-    let mut hess = vec![0.0; system.pattern().nnz()];
-    let residual_energy = system
-        .evaluate(&relaxed, Order::Hessian, &mut grad, Some(&mut hess))?
-        .total();
+    let (residual_energy, mut hess) = match assembled {
+        Some(a) => (a.value, a.hessian),
+        None => {
+            let mut grad = vec![0.0; ndofs];
+            let mut hess = vec![0.0; system.pattern().nnz()];
+            let e = system.evaluate(&relaxed, Order::Hessian, &mut grad, Some(&mut hess))?;
+            (e.total(), hess)
+        }
+    };
     timings.assemble = t.elapsed().as_secs_f64();
     if stress_limit.is_some_and(|limit| residual_energy > limit) {
         return Ok(Attempt::Stressed(residual_energy));
     }
+    let held = hold_tiling(&system, &mut hess);
     let t = Instant::now();
-    let ldlt = relax::reusable(&mut cache.1, system.pattern())?;
-    timings.symbolic = t.elapsed().as_secs_f64();
-    let t = Instant::now();
+    let unknowns = ndofs - held;
     let inertia = match ldlt.factorize(&hess) {
-        Ok(i) => i,
+        Ok(i) => Inertia {
+            positive: i.positive.saturating_sub(held),
+            ..i
+        },
         Err(SolveError::ZeroPivot(_)) => {
             return Err(HomogenizeError::Indefinite {
                 inertia: Inertia {
                     positive: 0,
                     negative: 0,
-                    zero: ndofs,
+                    zero: unknowns,
                 },
             });
         }
@@ -569,7 +589,7 @@ fn homogenize_with_reset(
         relaxation_max_displacement,
         relaxation,
         fluctuation_inertia: inertia,
-        fluctuation_unknowns: ndofs,
+        fluctuation_unknowns: unknowns,
         factor_nnz: ldlt.factor_nnz(),
         timings,
         reset: if full_reset {
@@ -580,6 +600,34 @@ fn homogenize_with_reset(
         reset_fallback: None,
         residual_energy,
     })))
+}
+
+/// Holds the tiling unknowns of a folding-gauge system's Hessian `hess` (values in its pattern
+/// order): their rows and columns are zeroed and their diagonal set to the largest diagonal
+/// entry of the rest, so the matrix is the fluctuation Hessian (tiling fixed) beside a
+/// decoupled positive block. Returns how many unknowns were held.
+fn hold_tiling(system: &ShellSystem, hess: &mut [f64]) -> usize {
+    let Some(tiling) = system.dofs().tiling_dofs() else {
+        return 0;
+    };
+    let held = |d: usize| tiling.iter().any(|&t| t as usize == d);
+    let (col_ptr, row_idx) = system.pattern().raw();
+    let mut diagonal = 0.0f64;
+    for c in (0..col_ptr.len() - 1).filter(|&c| !held(c)) {
+        if let Some(k) = system.pattern().slot(c, c) {
+            diagonal = diagonal.max(hess[k].abs());
+        }
+    }
+    let diagonal = if diagonal > 0.0 { diagonal } else { 1.0 };
+    for c in 0..col_ptr.len() - 1 {
+        for k in col_ptr[c]..col_ptr[c + 1] {
+            let r = row_idx[k];
+            if held(c) || held(r) {
+                hess[k] = if r == c { diagonal } else { 0.0 };
+            }
+        }
+    }
+    tiling.len()
 }
 
 #[cfg(test)]

@@ -2,12 +2,14 @@
 
 use crate::mesh::PeriodicMesh;
 use crate::shell::Order;
+use crate::shell::assembly::ElementError;
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::Gauge;
 use crate::shell::energy::{ShellEnergy, ShellSystem};
 use crate::shell::objective::{ShellObjective, force_scale};
 use crate::solve::{
-    NewtonError, NewtonReport, NewtonSettings, SolveError, SparseLdlt, SymmetricPattern, newton,
+    NewtonError, NewtonReport, NewtonSettings, Objective, SolveError, SparseLdlt, SymmetricPattern,
+    newton,
 };
 
 /// Minimizes the energy from `config` over vertex positions and tiling vectors; the settings'
@@ -55,15 +57,93 @@ pub fn relax_with(
         iteration: 0,
         source,
     })?;
-    let mut objective = ShellObjective {
-        system: &mut system,
-    };
+    let (state, report, _) = relax_system(&mut system, scale, config, settings, ldlt)?;
+    Ok((state, report, system.into_energy()))
+}
+
+/// Value and Hessian values (in the system's pattern order) that Newton assembled at the state
+/// it returned.
+#[derive(Clone, Debug)]
+pub struct Assembled {
+    /// Energy there \[J\].
+    pub value: f64,
+    /// Hessian values of the folding-gauge system there.
+    pub hessian: Vec<f64>,
+}
+
+/// Minimizes the energy of a folding-gauge `system` from `config` with a symbolic factorization
+/// `ldlt` of its pattern; the settings' gradient tolerance is relative to the force scale
+/// `scale`. Returns the equilibrium, the Newton report and what Newton assembled there (the
+/// Hessian a caller that needs it at the equilibrium need not assemble again): Newton's last
+/// assembly is at the state it returns, so nothing is assembled here that is not used.
+pub fn relax_system(
+    system: &mut ShellSystem,
+    scale: f64,
+    config: CellConfig,
+    settings: &NewtonSettings,
+    ldlt: &mut SparseLdlt,
+) -> Result<(CellConfig, NewtonReport, Option<Assembled>), NewtonError> {
     let settings = NewtonSettings {
         gradient_tolerance: settings.gradient_tolerance * scale,
         ..*settings
     };
+    let mut objective = Recording {
+        inner: ShellObjective { system },
+        last: None,
+    };
     let (state, report) = newton(&mut objective, config, ldlt, &settings)?;
-    Ok((state, report, system.into_energy()))
+    let last = objective
+        .last
+        .filter(|(at, _)| *at == state)
+        .map(|(_, assembled)| assembled);
+    Ok((state, report, last))
+}
+
+/// A shell objective that keeps its last assembled derivatives and the state they are at.
+struct Recording<'a> {
+    inner: ShellObjective<'a>,
+    last: Option<(CellConfig, Assembled)>,
+}
+
+impl Objective for Recording<'_> {
+    type State = CellConfig;
+    type Error = ElementError;
+
+    fn pattern(&self) -> &SymmetricPattern {
+        self.inner.pattern()
+    }
+
+    fn value(&mut self, state: &CellConfig) -> Result<f64, ElementError> {
+        self.inner.value(state)
+    }
+
+    fn derivatives(
+        &mut self,
+        state: &CellConfig,
+        grad: &mut [f64],
+        hessian: &mut [f64],
+    ) -> Result<f64, ElementError> {
+        let value = self.inner.derivatives(state, grad, hessian)?;
+        match &mut self.last {
+            Some((at, a)) => {
+                at.clone_from(state);
+                a.value = value;
+                a.hessian.copy_from_slice(hessian);
+            }
+            None => {
+                let a = Assembled {
+                    value,
+                    hessian: hessian.to_vec(),
+                };
+                self.last = Some((state.clone(), a));
+            }
+        }
+        Ok(value)
+    }
+
+    fn advance(&self, state: &CellConfig, dq: &[f64], step: f64) -> CellConfig {
+        self.inner.advance(state, dq, step)
+    }
 }
 
 /// The factorization in `slot` when it was built for `pattern`, else a new one put there.

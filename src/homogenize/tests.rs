@@ -100,3 +100,132 @@ fn rotated_and_sheared_lattices_give_the_same_isotropic_plate() {
         );
     }
 }
+
+/// A flat 4 x 4 lattice sheet with the mid-edge operator (so edge unknowns follow the tiling
+/// ones), bent and stretched away from equilibrium.
+fn bent_sheet() -> (PeriodicMesh, ShellEnergy, CellConfig) {
+    let l = 0.02;
+    let lattice = Lattice {
+        a: DVec2::new(l, 0.0),
+        b: DVec2::new(0.2 * l, l),
+    };
+    let mesh = PeriodicMesh::regular(lattice, 4, 4).unwrap();
+    let energy = ShellEnergy::with_bending(
+        &mesh,
+        Material::default(),
+        CreaseModel::Hinge { stiffness: 0.0 },
+        BendingModel::Midedge,
+        None,
+    )
+    .unwrap();
+    let mut config = CellConfig::flat(&mesh);
+    for (i, p) in config.positions.iter_mut().enumerate() {
+        let s = (i as f64 * 0.7).sin();
+        p.z += 1e-4 * s;
+        p.x += 2e-5 * (i as f64 * 1.3).cos();
+    }
+    config.tb.z = 1e-4;
+    config.edges = (0..2 * mesh.edges.len())
+        .map(|k| 1e-3 * (k as f64 * 0.4).cos())
+        .collect();
+    (mesh, energy, config)
+}
+
+/// The folding-gauge Hessian with its tiling unknowns held is the fluctuation Hessian (tiling
+/// fixed) entry by entry, beside a decoupled positive diagonal block: what lets relaxation and
+/// fluctuation solve share one system.
+#[test]
+fn held_tiling_turns_the_folding_hessian_into_the_fluctuation_hessian() {
+    let (mesh, energy, config) = bent_sheet();
+    let mut folding = ShellSystem::new(energy.clone(), &mesh, Gauge::Folding);
+    let mut fluct = ShellSystem::new(energy, &mesh, Gauge::Fluctuation { pinned: 0 });
+    let hessian = |s: &mut ShellSystem| {
+        let mut g = vec![0.0; s.dofs().len()];
+        let mut h = vec![0.0; s.pattern().nnz()];
+        s.evaluate(&config, Order::Hessian, &mut g, Some(&mut h))
+            .unwrap();
+        h
+    };
+    let mut hf = hessian(&mut folding);
+    let hx = hessian(&mut fluct);
+    assert_eq!(hold_tiling(&folding, &mut hf), 3);
+    // Fluctuation unknown -> folding unknown, through the vertices and the edge slots.
+    let mut map = vec![usize::MAX; fluct.dofs().len()];
+    for v in 0..mesh.vertex_count() as u32 {
+        if let (Some(a), Some(b)) = (fluct.dofs().vertex_dof(v), folding.dofs().vertex_dof(v)) {
+            for k in 0..3 {
+                map[a as usize + k] = b as usize + k;
+            }
+        }
+    }
+    for slot in 0..fluct.dofs().edge_slot_count() as u32 {
+        if let (Some(a), Some(b)) = (fluct.dofs().edge_dof(slot), folding.dofs().edge_dof(slot)) {
+            map[a as usize] = b as usize;
+        }
+    }
+    assert!(map.iter().all(|&d| d != usize::MAX));
+    assert!(
+        fluct.dofs().edge_slot_count() > 0,
+        "the sheet has edge unknowns"
+    );
+    let scale = hx.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (col_ptr, row_idx) = fluct.pattern().raw();
+    for c in 0..fluct.dofs().len() {
+        for k in col_ptr[c]..col_ptr[c + 1] {
+            let r = row_idx[k];
+            let slot = folding
+                .pattern()
+                .slot(map[r], map[c])
+                .expect("entry in both");
+            assert!(
+                (hf[slot] - hx[k]).abs() <= 1e-12 * scale,
+                "({r}, {c}): folding {} fluctuation {}",
+                hf[slot],
+                hx[k]
+            );
+        }
+    }
+    // Every other folding entry is in a tiling row or column: zero, but the positive diagonal.
+    let tiling = folding.dofs().tiling_dofs().unwrap().map(|t| t as usize);
+    let (col_ptr, row_idx) = folding.pattern().raw();
+    let mut held_entries = 0;
+    for c in 0..folding.dofs().len() {
+        for k in col_ptr[c]..col_ptr[c + 1] {
+            let r = row_idx[k];
+            if tiling.contains(&r) || tiling.contains(&c) {
+                held_entries += 1;
+                if r == c {
+                    assert!(hf[k] >= scale, "held diagonal {}", hf[k]);
+                } else {
+                    assert_eq!(hf[k], 0.0, "held ({r}, {c})");
+                }
+            }
+        }
+    }
+    assert_eq!(
+        folding.pattern().nnz() - held_entries,
+        fluct.pattern().nnz()
+    );
+}
+
+/// The relaxation hands back the Hessian Newton assembled at the equilibrium it returns, equal
+/// to one assembled there afresh.
+#[test]
+fn relaxation_returns_the_hessian_at_its_equilibrium() {
+    let (mesh, energy, config) = bent_sheet();
+    let scale = force_scale(&mesh, &energy.material);
+    let mut system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+    let mut ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
+    let settings = HomogenizeSettings::default().relax;
+    let (state, report, assembled) =
+        relax::relax_system(&mut system, scale, config, &settings, &mut ldlt).unwrap();
+    assert!(report.iterations >= 1, "{report:?}");
+    let assembled = assembled.expect("Newton assembled at its last state");
+    let mut g = vec![0.0; system.dofs().len()];
+    let mut h = vec![0.0; system.pattern().nnz()];
+    let e = system
+        .evaluate(&state, Order::Hessian, &mut g, Some(&mut h))
+        .unwrap();
+    assert_eq!(assembled.value, e.total());
+    assert_eq!(assembled.hessian, h);
+}
