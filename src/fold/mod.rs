@@ -137,7 +137,12 @@ impl Default for FoldSettings {
             newton: NewtonSettings {
                 gradient_tolerance: 1e-9,
                 max_iterations: 60,
-                min_shift: 1e-9,
+                // The penalty's mechanism needs a shift to factor H without its rank-one
+                // term; a larger one truncates every Newton step along directions softer than
+                // it (refinement barely corrects them): with 1e-9 the first step of the
+                // uniform 21k-vertex Miura took 12 iterations and 7 factorizations and stopped
+                // at 4e-10 J, with 1e-11 7 and 3 at 3e-20 J (1e-10: 7 and 3 at 2e-14 J).
+                min_shift: 1e-11,
                 reuse_factorization: true,
                 refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()

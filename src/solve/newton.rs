@@ -521,6 +521,24 @@ mod tests {
         }
     }
 
+    /// A direction 1e-10 times softer than the stiffest (as the soft bending modes of a fine
+    /// folded mesh are): the fold's smallest shift leaves its Newton step nearly whole, so
+    /// Newton converges along it in a few iterations (with a shift of 1e-9 of the largest
+    /// diagonal each step went a quarter of the way, refinement included: 33 iterations).
+    #[test]
+    fn the_folds_smallest_shift_keeps_steps_along_soft_directions() {
+        let mut bowl = Bowl::new(vec![1.0, 1e-10, 0.5]);
+        let x0 = vec![2.0; 3];
+        let mut ldlt = SparseLdlt::new(bowl.pattern.clone()).unwrap();
+        let settings = NewtonSettings {
+            gradient_tolerance: 1e-14,
+            ..crate::fold::FoldSettings::default().newton
+        };
+        let (x, report) = newton(&mut bowl, x0, &mut ldlt, &settings).unwrap();
+        assert!(report.iterations <= 6, "{report:?}");
+        assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-3), "{x:?}");
+    }
+
     /// From f = 1.5 (model minimum 1, so value + g . dq = 0.5): a threshold of 0.4 gives up at
     /// once with the model's minimum; 0.6 (below twice the decrease) goes on to converge.
     #[test]
