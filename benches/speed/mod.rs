@@ -12,8 +12,8 @@
 //! `FOLDMAT_BENCH_REUSE`, `FOLDMAT_BENCH_PREDICTOR`, `FOLDMAT_BENCH_EXACT` (`0` or `1`) override
 //! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian`, and
 //! `FOLDMAT_BENCH_RELAX_REUSE` the homogenization's `relax.reuse_factorization`, and
-//! `FOLDMAT_BENCH_MIN_SHIFT` (a number) the fold's `newton.min_shift` (to measure each
-//! lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`;
+//! `FOLDMAT_BENCH_MIN_SHIFT` (a number) fixes the fold's smallest Newton shift
+//! (`newton.min_shift`, no `min_shift_floor` schedule) (to measure each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`;
 //! `FOLDMAT_BENCH_TRAJECTORY=1` also folds each selected case's whole trajectory (default
 //! settings: to 60 deg) and prints its wall and CPU time, modes included.
 
@@ -249,6 +249,7 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         .and_then(|v| v.parse().ok())
     {
         settings.fold.newton.min_shift = v;
+        settings.fold.newton.min_shift_floor = None;
     }
     let m = pipeline::mesh(pattern, &settings).unwrap();
     let mesh = m.mesh;

@@ -137,12 +137,15 @@ impl Default for FoldSettings {
             newton: NewtonSettings {
                 gradient_tolerance: 1e-9,
                 max_iterations: 60,
-                // The penalty's mechanism needs a shift to factor H without its rank-one
-                // term; a larger one truncates every Newton step along directions softer than
-                // it (refinement barely corrects them): with 1e-9 the first step of the
-                // uniform 21k-vertex Miura took 12 iterations and 7 factorizations and stopped
-                // at 4e-10 J, with 1e-11 7 and 3 at 3e-20 J (1e-10: 7 and 3 at 2e-14 J).
-                min_shift: 1e-11,
+                // The flat state's mechanisms need the shift on the first iteration (smaller,
+                // the first step of the sheared curved Miura-ori lands far off and Newton
+                // wanders); later ones do better without it: a shift truncates every step
+                // along directions softer than it (refinement barely corrects them). With
+                // 1e-9 throughout the first step of the uniform 21k-vertex Miura took 12
+                // iterations and 7 factorizations and stopped at 4e-10 J; with 1e-11
+                // throughout 7 and 3 at 3e-20 J.
+                min_shift: 1e-9,
+                min_shift_floor: Some(1e-11),
                 reuse_factorization: true,
                 refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()
@@ -626,6 +629,15 @@ pub fn fold(
         let mut halvings = 0;
         let mut newton_iterations = 0;
         let mut landing_tries = 0;
+        // Only the flat state's mechanisms need the larger first shift; a later step starts
+        // at the floor of the shift schedule.
+        let step_newton = match (step, newton_settings.min_shift_floor) {
+            (1, _) | (_, None) => newton_settings,
+            (_, Some(floor)) => NewtonSettings {
+                min_shift: floor.min(newton_settings.min_shift),
+                ..newton_settings
+            },
+        };
         let (x_new, penalty_energy, m_new, scale_used) = loop {
             // One try of this step with step scale `scale`, from the predicted state.
             let start = match &previous {
@@ -642,7 +654,7 @@ pub fn fold(
                     let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
                     let mut obj = StepObjective::new(&mut system, &c, weight, target);
                     obj.exact_penalty_hessian = s.exact_penalty_hessian;
-                    newton(&mut obj, start, &mut ldlt, &newton_settings).map(|(xn, rep)| {
+                    newton(&mut obj, start, &mut ldlt, &step_newton).map(|(xn, rep)| {
                         let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN) - target;
                         (xn, rep, 0.5 * weight * r * r)
                     })
@@ -660,7 +672,7 @@ pub fn fold(
                     let mut obj = ShellObjective {
                         system: &mut system,
                     };
-                    let r = newton(&mut obj, start, &mut ldlt, &newton_settings);
+                    let r = newton(&mut obj, start, &mut ldlt, &step_newton);
                     r.map(|(xn, rep)| {
                         let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
                         (xn, rep, crease)

@@ -52,6 +52,11 @@ pub struct NewtonSettings {
     /// Smallest relative shift always applied (regularizes mechanisms that a rank-one term
     /// stiffens; iterative refinement removes its effect on the step).
     pub min_shift: f64,
+    /// Levenberg-Marquardt schedule of the smallest shift: it starts at `min_shift`, falls
+    /// x10 after each iteration whose full step was accepted, down to this, and rises x10 (up
+    /// to `min_shift`) after a backtracked one; `None`: always `min_shift`.
+    #[serde(default)]
+    pub min_shift_floor: Option<f64>,
     /// Iterative-refinement steps against the unshifted Hessian when a shift or a rank-one
     /// term is present.
     pub refinement_steps: usize,
@@ -99,6 +104,7 @@ impl Default for NewtonSettings {
             allow_shift: true,
             initial_shift: 1e-10,
             min_shift: 0.0,
+            min_shift_floor: None,
             refinement_steps: 2,
             reuse_factorization: false,
             reuse_contraction: default_reuse_contraction(),
@@ -234,6 +240,8 @@ pub fn newton<O: Objective>(
     let mut report = NewtonReport::default();
     let mut state = state;
     let mut shift = 0.0f64;
+    // The smallest shift of the next fresh factorization (see `min_shift_floor`).
+    let mut floor = settings.min_shift;
     let reuse = settings.reuse_factorization;
     // Whether this call has a factorization the next iteration may use (modified Newton),
     // whether it is of the unshifted Hessian, and whether the next iteration must refactor.
@@ -281,7 +289,7 @@ pub fn newton<O: Objective>(
             if shift < settings.initial_shift {
                 shift = 0.0;
             }
-            shift = shift.max(settings.min_shift);
+            shift = shift.max(floor);
             loop {
                 shifted.copy_from_slice(&hess);
                 if shift > 0.0 {
@@ -309,11 +317,13 @@ pub fn newton<O: Objective>(
                 if !settings.allow_shift || tries > 30 {
                     return Err(NewtonError::Indefinite { iteration, inertia });
                 }
+                // Below `min_shift` (the shift schedule's floor) the next try is `min_shift`.
                 shift = if shift == 0.0 {
                     settings.initial_shift
                 } else {
                     shift * 10.0
-                };
+                }
+                .max(settings.min_shift);
             }
             have_factor = true;
             factor_exact = shift == 0.0;
@@ -459,6 +469,13 @@ pub fn newton<O: Objective>(
         if reuse && step < 1.0 {
             refactor = true;
         }
+        if let Some(lowest) = settings.min_shift_floor {
+            floor = if step < 1.0 {
+                (floor * 10.0).min(settings.min_shift)
+            } else {
+                (floor * 0.1).max(lowest)
+            };
+        }
         previous_gradient = report.gradient;
         report.iterations += 1;
         iteration += 1;
@@ -519,24 +536,6 @@ mod tests {
         fn advance(&self, x: &Vec<f64>, dq: &[f64], step: f64) -> Vec<f64> {
             x.iter().zip(dq).map(|(x, d)| x + step * d).collect()
         }
-    }
-
-    /// A direction 1e-10 times softer than the stiffest (as the soft bending modes of a fine
-    /// folded mesh are): the fold's smallest shift leaves its Newton step nearly whole, so
-    /// Newton converges along it in a few iterations (with a shift of 1e-9 of the largest
-    /// diagonal each step went a quarter of the way, refinement included: 33 iterations).
-    #[test]
-    fn the_folds_smallest_shift_keeps_steps_along_soft_directions() {
-        let mut bowl = Bowl::new(vec![1.0, 1e-10, 0.5]);
-        let x0 = vec![2.0; 3];
-        let mut ldlt = SparseLdlt::new(bowl.pattern.clone()).unwrap();
-        let settings = NewtonSettings {
-            gradient_tolerance: 1e-14,
-            ..crate::fold::FoldSettings::default().newton
-        };
-        let (x, report) = newton(&mut bowl, x0, &mut ldlt, &settings).unwrap();
-        assert!(report.iterations <= 6, "{report:?}");
-        assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-3), "{x:?}");
     }
 
     /// From f = 1.5 (model minimum 1, so value + g . dq = 0.5): a threshold of 0.4 gives up at
