@@ -114,12 +114,25 @@ impl MirrorTwins {
         !self.ops.is_empty()
     }
 
-    /// `k` or one of its twins, whichever is nearest to `reference` (in the block-scaled norm of
-    /// the convergence study, [`crate::pipeline::convergence::BlockErrors`]).
+    /// `k` or one of its twins, whichever is nearest to `reference` in the block-scaled norm of
+    /// the convergence study: |dA|^2 / |A|^2 + |dB|^2 / (|A| |D|) + |dD|^2 / |D|^2 (Frobenius,
+    /// the reference's blocks).
     pub fn align(&self, k: &PlateStiffness, reference: &PlateStiffness) -> Aligned {
+        let frobenius2 = |m: &M3| m.iter().flatten().map(|v| v * v).sum::<f64>();
+        let diff = |x: &M3, y: &M3| {
+            let mut d = *x;
+            for (row, yr) in d.iter_mut().zip(y) {
+                for (v, w) in row.iter_mut().zip(yr) {
+                    *v -= w;
+                }
+            }
+            d
+        };
+        let (na, nd) = (frobenius2(&reference.a()), frobenius2(&reference.d()));
         let distance = |c: &PlateStiffness| {
-            let e = crate::pipeline::convergence::BlockErrors::between(c, reference);
-            e.a.powi(2) + e.b.powi(2) + e.d.powi(2)
+            frobenius2(&diff(&c.a(), &reference.a())) / na
+                + frobenius2(&diff(&c.b(), &reference.b())) / (na * nd).sqrt()
+                + frobenius2(&diff(&c.d(), &reference.d())) / nd
         };
         let mut best = Aligned {
             stiffness: *k,

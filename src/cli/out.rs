@@ -39,6 +39,8 @@ const NULLABLE_KEYS: &[&str] = &[
     "observed_order",
     "tolerance",
     "meets_tolerance",
+    // A quality level whose fold stayed on the symmetric states (or had none to leave).
+    "left_symmetric_path",
     // A crease mode's symmetric fraction: none on a mesh without the pattern's symmetry.
     "symmetric_fraction",
     // `sheet --json`: a model not asked for, and the comparisons that need both.

@@ -925,8 +925,8 @@ pub fn detect(p: &Pattern, rel_tol: f64) -> Detected {
 }
 
 /// The M/V-swapping operations of a pattern: plane isometries that map every crease onto a
-/// crease of the opposite assignment modulo the lattice, one per linear part (what K's twin
-/// depends on, [`crate::analysis::twin`]). Found as [`detect`] finds symmetries (a pinned
+/// crease of the opposite assignment modulo the lattice, one per linear part (what the twin's
+/// K depends on: the analysis's mirror twins). Found as [`detect`] finds symmetries (a pinned
 /// junction mapped onto every junction, for every lattice-preserving linear part and the
 /// identity), checked with [`SymmetryChecker::check_swapping`]. Empty for most patterns; a
 /// spiral whose creases alternate M and V around a six-fold geometry has the rotations by 60,
