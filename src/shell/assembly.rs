@@ -323,21 +323,24 @@ where
     let ndofs = grad.len();
     let shared = SharedSlice(trip.as_mut_ptr(), trip.len());
     let with_grad = order >= Order::Gradient;
-    let (energy, g) = (0..plan.len())
+    // A fixed split into chunks, each summed in element order and the chunks' sums added in
+    // chunk order: the same bits on every run whatever the threads' timing (rayon's
+    // try_fold/try_reduce split by work stealing, and the round-off of that reduction order
+    // reached K at 5e-8 between a run and the app's worker on the Miura, a mechanism).
+    let chunks = (rayon::current_num_threads() * 4)
+        .min(plan.len().div_ceil(256))
+        .max(1);
+    let chunk_len = plan.len().div_ceil(chunks);
+    let partials = (0..chunks)
         .into_par_iter()
-        .with_min_len(256)
-        .try_fold(
-            || {
-                (
-                    0.0f64,
-                    if with_grad {
-                        vec![0.0; ndofs]
-                    } else {
-                        Vec::new()
-                    },
-                )
-            },
-            |(mut energy, mut g), e| {
+        .map(|c| -> Result<(f64, Vec<f64>), ElementError> {
+            let mut energy = 0.0f64;
+            let mut g = if with_grad {
+                vec![0.0; ndofs]
+            } else {
+                Vec::new()
+            };
+            for e in c * chunk_len..((c + 1) * chunk_len).min(plan.len()) {
                 let x = positions(plan.corners(e));
                 let local = kernel(e, &x, order).map_err(|source| ElementError {
                     kind,
@@ -352,24 +355,17 @@ where
                     None
                 };
                 plan.condense(e, &local, order, &mut g, block);
-                Ok((energy, g))
-            },
-        )
-        .try_reduce(
-            || (0.0, Vec::new()),
-            |(e1, mut g1), (e2, g2)| {
-                if g1.is_empty() {
-                    return Ok((e1 + e2, g2));
-                }
-                for (a, b) in g1.iter_mut().zip(&g2) {
-                    *a += b;
-                }
-                Ok((e1 + e2, g1))
-            },
-        )?;
-    if with_grad && !g.is_empty() {
-        for (a, b) in grad.iter_mut().zip(&g) {
-            *a += b;
+            }
+            Ok((energy, g))
+        })
+        .collect::<Result<Vec<_>, ElementError>>()?;
+    let mut energy = 0.0;
+    for (e, g) in partials {
+        energy += e;
+        if with_grad {
+            for (a, b) in grad.iter_mut().zip(&g) {
+                *a += b;
+            }
         }
     }
     Ok(energy)
