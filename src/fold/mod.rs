@@ -303,6 +303,12 @@ pub const DEPARTURE_ASYMMETRY: f64 = 1e-5;
 pub const BRANCH_KICK: f64 = 1e-3;
 
 impl FoldOutcome {
+    /// The magnitude bracket \[deg\] of the first departure from the symmetric states, if the
+    /// free branch left them.
+    pub fn first_departure_deg(&self) -> Option<[f64; 2]> {
+        self.departures.first().map(|d| [d.from_deg, d.to_deg])
+    }
+
     /// An outcome with these modes, steps and states, and no time, factorization, bifurcation,
     /// departure or renewal recorded yet.
     pub fn new(

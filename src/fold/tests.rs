@@ -118,41 +118,6 @@ fn crease_moment_forces_are_the_transpose_of_crease_rates() {
     assert!((lhs - rhs).abs() <= 1e-12 * scale, "{lhs} vs {rhs}");
 }
 
-/// f(x) = sum_i a_i (x_i - 1)^2 / 2 on a diagonal pattern.
-struct Diagonal {
-    pattern: crate::solve::SymmetricPattern,
-    a: Vec<f64>,
-}
-
-impl crate::solve::Objective for Diagonal {
-    type State = Vec<f64>;
-    type Error = std::convert::Infallible;
-    fn pattern(&self) -> &crate::solve::SymmetricPattern {
-        &self.pattern
-    }
-    fn value(&mut self, x: &Vec<f64>) -> Result<f64, Self::Error> {
-        Ok(x.iter()
-            .zip(&self.a)
-            .map(|(x, a)| 0.5 * a * (x - 1.0).powi(2))
-            .sum())
-    }
-    fn derivatives(
-        &mut self,
-        x: &Vec<f64>,
-        grad: &mut [f64],
-        hessian: &mut [f64],
-    ) -> Result<f64, Self::Error> {
-        for i in 0..x.len() {
-            grad[i] = self.a[i] * (x[i] - 1.0);
-            hessian[i] = self.a[i];
-        }
-        self.value(x)
-    }
-    fn advance(&self, x: &Vec<f64>, dq: &[f64], step: f64) -> Vec<f64> {
-        x.iter().zip(dq).map(|(x, d)| x + step * d).collect()
-    }
-}
-
 /// A direction 1e-10 times softer than the stiffest (as the soft bending modes of a fine folded
 /// mesh are): the fold's shift schedule soon leaves its Newton step nearly whole, so Newton
 /// converges along it in a few iterations (8, two factorizations; with a fixed shift of 1e-9
@@ -161,10 +126,8 @@ impl crate::solve::Objective for Diagonal {
 #[test]
 fn the_folds_shift_schedule_keeps_steps_along_soft_directions() {
     let a = vec![1.0, 1e-10, 0.5];
-    let entries: Vec<(u32, u32)> = (0..a.len() as u32).map(|i| (i, i)).collect();
-    let pattern = crate::solve::SymmetricPattern::from_entries(a.len(), &entries).0;
-    let mut ldlt = crate::solve::SparseLdlt::new(pattern.clone()).unwrap();
-    let mut objective = Diagonal { pattern, a };
+    let mut objective = crate::solve::bowl::Bowl::new(a, 0.0);
+    let mut ldlt = crate::solve::SparseLdlt::new(objective.pattern.clone()).unwrap();
     let settings = crate::solve::NewtonSettings {
         gradient_tolerance: 1e-14,
         ..super::FoldSettings::default().newton

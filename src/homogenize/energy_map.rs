@@ -5,7 +5,7 @@
 //! fluctuation at the element's corners. The energy an element stores under a macro strain s is
 //! `s^T K_e s / 2`, so the map of K_e over the cell shows which elements carry a stiffness, and
 //! comparing the maps of two meshes shows where the discretization error of K is made (the
-//! tri-wing's spherical bending stiffness: 78 % membrane energy, 30 % of it within 0.1 mm of
+//! tri-wing's spherical bending stiffness: 78 % membrane energy, a quarter of the total within 0.1 mm of
 //! a crease, in the triangles next to it; docs/results/speed-vs-error/tri-wing-crease-layer.md).
 //!
 //! The map re-solves the six fluctuation fields (one factorization of the fluctuation Hessian,

@@ -697,6 +697,18 @@ impl<'p> SymmetryChecker<'p> {
         self.tol
     }
 
+    /// Quick rejection of a candidate: whether `op` maps every feature point onto some crease
+    /// (of either assignment).
+    fn maps_features(&self, feats: &[(DVec2, usize)], op: &Affine) -> bool {
+        let lat = &self.pattern.lattice;
+        feats.iter().all(|&(x, _)| {
+            let y = op.apply(x);
+            [Assignment::Mountain, Assignment::Valley]
+                .iter()
+                .any(|&a| self.index.distance(lat, y, a) <= self.tol)
+        })
+    }
+
     /// Checks that `op` maps every crease onto a crease of the same assignment modulo the
     /// lattice (64 points per crease).
     pub fn check(&self, op: &Affine) -> Result<(), SymmetryError> {
@@ -829,6 +841,15 @@ pub fn torus_distance(lat: &Lattice, x: DVec2, y: DVec2) -> f64 {
     best
 }
 
+/// The feature to pin a candidate operation on: the one of the rarest degree other than 2 (a
+/// junction, not a continuation).
+fn pin_feature(feats: &[(DVec2, usize)]) -> Option<(DVec2, usize)> {
+    feats
+        .iter()
+        .copied()
+        .min_by_key(|&(_, d)| (d == 2, feats.iter().filter(|f| f.1 == d).count()))
+}
+
 /// Candidate linear parts that map the lattice onto itself: rotations by 60, 90, 120 and 180
 /// degrees and reflections in the directions of short lattice vectors.
 fn candidate_linear_parts(lat: &Lattice) -> Vec<DMat2> {
@@ -867,20 +888,8 @@ pub fn detect(p: &Pattern, rel_tol: f64) -> Detected {
     let tol = checker.tolerance();
     let feats = feature_points(p, tol);
     let mut group = SymmetryGroup::trivial(&lat);
-    // Quick rejection: every feature point maps onto some crease.
-    let maps_features = |op: &Affine| {
-        feats.iter().all(|&(x, _)| {
-            let y = op.apply(x);
-            [Assignment::Mountain, Assignment::Valley]
-                .iter()
-                .any(|&a| checker.index.distance(&lat, y, a) <= tol)
-        })
-    };
-    // Pin on the feature of the rarest degree other than 2 (a junction, not a continuation).
-    let pin = feats
-        .iter()
-        .copied()
-        .min_by_key(|&(_, d)| (d == 2, feats.iter().filter(|f| f.1 == d).count()));
+    let maps_features = |op: &Affine| checker.maps_features(&feats, op);
+    let pin = pin_feature(&feats);
     let mut found: Vec<Affine> = Vec::new();
     if let Some((v, _)) = pin {
         let mut tried: HashMap<(i64, i64, i64, i64, i64, i64), ()> = HashMap::new();
@@ -936,18 +945,7 @@ pub fn twin_operations(p: &Pattern, rel_tol: f64) -> Vec<Affine> {
     let checker = SymmetryChecker::new(p, rel_tol);
     let tol = checker.tolerance();
     let feats = feature_points(p, tol);
-    let maps_features = |op: &Affine| {
-        feats.iter().all(|&(x, _)| {
-            let y = op.apply(x);
-            [Assignment::Mountain, Assignment::Valley]
-                .iter()
-                .any(|&a| checker.index.distance(&lat, y, a) <= tol)
-        })
-    };
-    let Some(&(v, _)) = feats
-        .iter()
-        .min_by_key(|&&(_, d)| (d == 2, feats.iter().filter(|f| f.1 == d).count()))
-    else {
+    let Some((v, _)) = pin_feature(&feats) else {
         return vec![];
     };
     // The identity (a translation may swap M and V), the detection's linear parts, and the
@@ -964,7 +962,7 @@ pub fn twin_operations(p: &Pattern, rel_tol: f64) -> Vec<Affine> {
     for m in linear_parts {
         for &(w, _) in &feats {
             let op = Affine { m, t: w - m * v };
-            if maps_features(&op) && checker.check_swapping(&op).is_ok() {
+            if checker.maps_features(&feats, &op) && checker.check_swapping(&op).is_ok() {
                 found.push(op);
                 break;
             }

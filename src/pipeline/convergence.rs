@@ -361,7 +361,8 @@ pub fn study(
             fold: fold_t,
             homogenize: hom_t,
             stiffness: h_result.stiffness,
-            readings: Readings::of(&h_result.stiffness, &s),
+            // Read after the levels are put on one twin (below).
+            readings: Readings::default(),
             error: BlockErrors::default(),
             estimated_error: None,
             estimated_error_three: None,

@@ -301,7 +301,7 @@ pub fn k_at(
         let (state, departure) = match cell {
             Cell::Folded => {
                 let f = fold(&m.mesh, &material, &s, &mut |_, _| true)?;
-                let departure = f.departures.first().map(|d| [d.from_deg, d.to_deg]);
+                let departure = f.first_departure_deg();
                 (f.last_state().clone(), departure)
             }
             Cell::Flat => (CellConfig::flat(&m.mesh), None),

@@ -517,7 +517,7 @@ pub fn run_accurately(
             vertices: meshed.quality.vertices,
             estimated_error: None,
             time: t,
-            left_symmetric_path: fold.departures.first().map(|d| [d.from_deg, d.to_deg]),
+            left_symmetric_path: fold.first_departure_deg(),
         });
         // The coarse solve stays within the admissible mesh sizes; a mesh already at the
         // coarsest has nothing coarser to compare with.
@@ -612,7 +612,7 @@ pub fn run_accurately(
             vertices: meshed.quality.vertices,
             estimated_error: Some(e.relative.k),
             time: t,
-            left_symmetric_path: fold.departures.first().map(|d| [d.from_deg, d.to_deg]),
+            left_symmetric_path: fold.first_departure_deg(),
         });
         // Met only on three meshes whose observed order says they are asymptotic: two
         // meshes can agree by chance (a coarse mesh on another branch, a pre-asymptotic

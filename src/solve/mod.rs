@@ -1,6 +1,8 @@
 //! Linear and nonlinear solvers: sparse LDL^T with a reused symbolic factorization, Newton with
 //! a backtracking line search, shift-invert Lanczos for the smallest generalized eigenpairs.
 
+#[cfg(test)]
+pub(crate) mod bowl;
 pub mod eigen;
 pub mod ldlt;
 pub mod newton;

@@ -491,58 +491,14 @@ pub fn newton<O: Objective>(
 mod tests {
     use super::*;
 
-    /// f(x) = 1 + sum_i a_i (x_i - 1)^2 / 2 on a diagonal pattern: minimum 1 at x = 1.
-    struct Bowl {
-        pattern: SymmetricPattern,
-        a: Vec<f64>,
-    }
-
-    impl Bowl {
-        fn new(a: Vec<f64>) -> Self {
-            let n = a.len();
-            let entries: Vec<(u32, u32)> = (0..n as u32).map(|i| (i, i)).collect();
-            Self {
-                pattern: SymmetricPattern::from_entries(n, &entries).0,
-                a,
-            }
-        }
-    }
-
-    impl Objective for Bowl {
-        type State = Vec<f64>;
-        type Error = std::convert::Infallible;
-        fn pattern(&self) -> &SymmetricPattern {
-            &self.pattern
-        }
-        fn value(&mut self, x: &Vec<f64>) -> Result<f64, Self::Error> {
-            Ok(1.0
-                + x.iter()
-                    .zip(&self.a)
-                    .map(|(x, a)| 0.5 * a * (x - 1.0).powi(2))
-                    .sum::<f64>())
-        }
-        fn derivatives(
-            &mut self,
-            x: &Vec<f64>,
-            grad: &mut [f64],
-            hessian: &mut [f64],
-        ) -> Result<f64, Self::Error> {
-            for i in 0..x.len() {
-                grad[i] = self.a[i] * (x[i] - 1.0);
-                hessian[i] = self.a[i];
-            }
-            self.value(x)
-        }
-        fn advance(&self, x: &Vec<f64>, dq: &[f64], step: f64) -> Vec<f64> {
-            x.iter().zip(dq).map(|(x, d)| x + step * d).collect()
-        }
-    }
+    // f(x) = 1 + sum_i a_i (x_i - 1)^2 / 2 (minimum 1 at x = 1).
+    use crate::solve::bowl::Bowl;
 
     /// From f = 1.5 (model minimum 1, so value + g . dq = 0.5): a threshold of 0.4 gives up at
     /// once with the model's minimum; 0.6 (below twice the decrease) goes on to converge.
     #[test]
     fn newton_gives_up_only_when_the_model_minimum_stays_above_the_threshold() {
-        let mut bowl = Bowl::new(vec![1.0, 2.0, 4.0]);
+        let mut bowl = Bowl::new(vec![1.0, 2.0, 4.0], 1.0);
         // sum a_i d_i^2 / 2 = 0.5 with d = x - 1.
         let d = (1.0f64 / 7.0).sqrt();
         let x0 = vec![1.0 + d; 3];
