@@ -344,36 +344,48 @@ pub fn floor(
         h[k] += 1e-9 * scale;
     }
     let mut ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
-    let mut best = f64::INFINITY;
-    let mut best_par = (f64::INFINITY, f64::INFINITY);
-    let mut best_seq_cpu = f64::INFINITY;
-    let par = std::env::var_os("FOLDMAT_BENCH_PAR").is_some();
-    for _ in 0..3 {
-        ldlt.set_parallelism(faer::Par::Seq);
-        let (_, t) = WallCpu::measure(|| {
-            let _ = ldlt.factorize(&h);
-            let mut b = g.clone();
-            ldlt.solve_vec(&mut b).unwrap();
-        });
-        best = best.min(t.wall);
-        best_seq_cpu = best_seq_cpu.min(t.cpu);
-        if par {
-            // The same with faer's parallel factorization and solves on 2 threads.
-            ldlt.set_parallelism(faer::Par::rayon(2));
+    let time = |ldlt: &mut SparseLdlt| {
+        let mut best = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..3 {
             let (_, t) = WallCpu::measure(|| {
                 let _ = ldlt.factorize(&h);
                 let mut b = g.clone();
                 ldlt.solve_vec(&mut b).unwrap();
             });
-            best_par = (best_par.0.min(t.wall), best_par.1.min(t.cpu));
+            best = (best.0.min(t.wall), best.1.min(t.cpu));
         }
+        best
+    };
+    // faer's sequential factorization, then the default (the tree-parallel one where the
+    // factor allows it).
+    ldlt.set_tree_threads(1);
+    let faer_seq = time(&mut ldlt);
+    let mut par_line = String::new();
+    if std::env::var_os("FOLDMAT_BENCH_PAR").is_some() {
+        // faer's own parallel dense kernels on 2 threads.
+        ldlt.set_parallelism(faer::Par::rayon(2));
+        let t = time(&mut ldlt);
+        par_line = format!(", faer Par::rayon(2) {:.3} / {:.3}", t.0, t.1);
+        ldlt.set_parallelism(faer::Par::Seq);
     }
-    if par {
-        println!(
-            "floor (best of 3, wall / CPU s): Par::Seq {best:.3} / {best_seq_cpu:.3}, Par::rayon(2) {:.3} / {:.3}",
-            best_par.0, best_par.1
-        );
-    }
+    ldlt.set_tree_threads(rayon::current_num_threads());
+    let best = time(&mut ldlt);
+    let flops = ldlt.factor_flops().unwrap_or(f64::NAN);
+    println!(
+        "floor at {n} unknowns (factorization + solve, best of 3, wall / CPU s; {:.2} GFlop): faer sequential {:.3} / {:.3}{par_line}, default ({}) {:.3} / {:.3} ({:.1} GFlop/s)",
+        flops / 1e9,
+        faer_seq.0,
+        faer_seq.1,
+        if ldlt.is_tree_parallel() {
+            "tree-parallel"
+        } else {
+            "faer sequential"
+        },
+        best.0,
+        best.1,
+        flops / best.0 / 1e9,
+    );
+    let best = best.0;
     (n, ldlt.factor_nnz(), best)
 }
 
@@ -381,9 +393,9 @@ pub fn floor(
 fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
     println!("\n### Whole trajectories (default fold settings), wall / CPU s");
     println!(
-        "| bending | vertices | steps | reached deg | total s | modes s | mean step s | load before |"
+        "| bending | vertices | steps | reached deg | total s | modes s | mean step s | Newton its/step | factorizations/step | per step: factorization / solves / assembly / other s (wall) | load before |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for &edge in edges {
         for bending in [BendingModel::Paper, BendingModel::Midedge] {
             if only.is_some_and(|o| o != bending.name()) {
@@ -405,13 +417,21 @@ fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
             });
             let (mw, mc) = first.unwrap();
             let steps = out.steps.len() - 1;
+            let per = |x: f64| x / steps as f64;
+            let its: usize = out.steps[1..].iter().map(|s| s.newton_iterations).sum();
+            let step_wall = per(total.wall - mw);
             println!(
-                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} | {:.3} / {:.3} | {load} |",
+                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} | {step_wall:.3} / {:.3} | {:.2} | {:.2} | {:.3} / {:.3} / {:.3} / {:.3} | {load} |",
                 bending.name(),
                 mesh.vertex_count(),
                 out.last_step().fold_magnitude_deg,
-                (total.wall - mw) / steps as f64,
-                (total.cpu - mc) / steps as f64,
+                per(total.cpu - mc),
+                per(its as f64),
+                per(out.factorizations as f64),
+                per(out.factorize_s),
+                per(out.solve_s),
+                per(out.assembly_s),
+                step_wall - per(out.factorize_s + out.solve_s + out.assembly_s),
             );
         }
     }

@@ -14,7 +14,8 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::SolveError;
-use super::ordering::{NESTED_DISSECTION_MIN_DIM, OrderingMethod, nested_dissection};
+use super::ordering::{NESTED_DISSECTION_MIN_DIM, OrderingMethod, nested_dissection, postordered};
+use super::tree_ldlt::TreeLdlt;
 
 /// The lower triangle (row >= column) of a symmetric sparsity pattern in compressed columns.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -167,6 +168,10 @@ pub struct SparseLdlt {
     factored: bool,
     /// Parallelism of the numeric factorization and the solves.
     par: Par,
+    /// The tree-parallel numeric factorization's schedule (supernodal factors).
+    tree: Option<TreeLdlt>,
+    /// Threads of the tree-parallel factorization (1: faer's own sequential factorization).
+    tree_threads: usize,
     /// Relative pivot threshold: |d_i| <= threshold * max|A_ii| counts as a zero pivot.
     pub zero_pivot_threshold: f64,
 }
@@ -203,7 +208,7 @@ impl SparseLdlt {
             OrderingMethod::Auto => pattern.dim() >= NESTED_DISSECTION_MIN_DIM,
         };
         let perm = if nd {
-            Some(nested_dissection(&pattern)?)
+            Some(postordered(&pattern, &nested_dissection(&pattern)?))
         } else {
             None
         };
@@ -220,6 +225,14 @@ impl SparseLdlt {
         let par = Par::Seq;
         let req = Self::scratch(&symbolic, par);
         let l_values = vec![0.0; symbolic.len_val()];
+        let tree = match symbolic.raw() {
+            SymbolicCholeskyRaw::Supernodal(sym) => {
+                let (col_ptr, row_idx) = pattern.raw();
+                let inverse = symbolic.perm().map(|p| p.arrays().1);
+                TreeLdlt::new(sym, col_ptr, row_idx, inverse)
+            }
+            SymbolicCholeskyRaw::Simplicial(_) => None,
+        };
         Ok(Self {
             pattern,
             symbolic,
@@ -227,6 +240,8 @@ impl SparseLdlt {
             buffer: MemBuffer::new(req),
             factored: false,
             par,
+            tree,
+            tree_threads: rayon::current_num_threads(),
             zero_pivot_threshold: 1e-13,
         })
     }
@@ -254,9 +269,27 @@ impl SparseLdlt {
         }
     }
 
+    /// Threads of the tree-parallel supernodal factorization (default: rayon's pool size; 1
+    /// uses faer's sequential factorization instead).
+    pub fn set_tree_threads(&mut self, threads: usize) {
+        self.tree_threads = threads.max(1);
+    }
+
+    /// True when the factorization runs the tree-parallel schedule.
+    pub fn is_tree_parallel(&self) -> bool {
+        self.tree.is_some() && self.tree_threads > 1
+    }
+
     /// True when the last numeric factorization succeeded (solves may use it).
     pub fn is_factored(&self) -> bool {
         self.factored
+    }
+
+    /// Flops of one numeric factorization (the tree-parallel schedule's count: sum over
+    /// supernodes of their dense LDL^T, triangular solve and descendant updates), when the
+    /// factor is supernodal and postordered.
+    pub fn factor_flops(&self) -> Option<f64> {
+        self.tree.as_ref().map(TreeLdlt::flops)
     }
 
     /// Number of non-zeros of the factor L.
@@ -272,19 +305,24 @@ impl SparseLdlt {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NonFinite);
         }
-        let a = SparseColMatRef::new(self.pattern.symbolic(), values);
-        let stack = MemStack::new(&mut self.buffer);
-        self.symbolic
-            .factorize_numeric_ldlt(
-                &mut self.l_values,
-                a,
-                Side::Lower,
-                LdltRegularization::default(),
-                self.par,
-                stack,
-                Default::default(),
-            )
-            .map_err(|e| SolveError::ZeroPivot(format!("{e:?}")))?;
+        if let Some(tree) = self.tree.as_ref().filter(|_| self.tree_threads > 1) {
+            tree.factorize(values, &mut self.l_values, self.tree_threads)
+                .map_err(|f| SolveError::ZeroPivot(format!("column {}", f.column)))?;
+        } else {
+            let a = SparseColMatRef::new(self.pattern.symbolic(), values);
+            let stack = MemStack::new(&mut self.buffer);
+            self.symbolic
+                .factorize_numeric_ldlt(
+                    &mut self.l_values,
+                    a,
+                    Side::Lower,
+                    LdltRegularization::default(),
+                    self.par,
+                    stack,
+                    Default::default(),
+                )
+                .map_err(|e| SolveError::ZeroPivot(format!("{e:?}")))?;
+        }
         let scale = self
             .pattern
             .diagonal(values)

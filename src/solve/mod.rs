@@ -7,6 +7,7 @@ pub mod eigen;
 pub mod ldlt;
 pub mod newton;
 pub mod ordering;
+pub mod tree_ldlt;
 
 pub use eigen::{
     EigenError, EigenPairs, EigenSettings, SturmCheck, smallest_eigenpairs,

@@ -208,6 +208,102 @@ pub fn nested_dissection(pattern: &SymmetricPattern) -> Result<Permutation, Orde
     Ok(Permutation { forward, inverse })
 }
 
+/// The same fill-reducing order with the elimination tree postordered (children before their
+/// parent, every subtree a contiguous range, children visited in increasing order): the fill is
+/// unchanged (a postorder is an equivalent reordering, Liu, SIAM J. Matrix Anal. Appl. 11, 1990)
+/// and faer's supernodes then come with each subtree contiguous, which the tree-parallel
+/// factorization ([`super::tree_ldlt`]) needs. The tree is Liu's (1986) elimination-tree
+/// algorithm with path compression on the permuted pattern.
+pub fn postordered(pattern: &SymmetricPattern, perm: &Permutation) -> Permutation {
+    let n = pattern.dim();
+    let (col_ptr, row_idx) = pattern.raw();
+    // For each permuted row r, the permuted columns c < r of its entries.
+    let mut count = vec![0usize; n + 1];
+    let lower = |i: usize, j: usize| {
+        let (a, b) = (perm.inverse[i], perm.inverse[j]);
+        if a >= b { (a, b) } else { (b, a) }
+    };
+    for j in 0..n {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            let (r, c) = lower(i, j);
+            if r != c {
+                count[r + 1] += 1;
+            }
+        }
+    }
+    for r in 0..n {
+        count[r + 1] += count[r];
+    }
+    let mut fill = count.clone();
+    let mut cols = vec![0usize; count[n]];
+    for j in 0..n {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            let (r, c) = lower(i, j);
+            if r != c {
+                cols[fill[r]] = c;
+                fill[r] += 1;
+            }
+        }
+    }
+    const NONE: usize = usize::MAX;
+    let mut parent = vec![NONE; n];
+    let mut ancestor = vec![NONE; n];
+    for k in 0..n {
+        for &i in &cols[count[k]..count[k + 1]] {
+            let mut r = i;
+            while ancestor[r] != NONE && ancestor[r] != k {
+                let next = ancestor[r];
+                ancestor[r] = k;
+                r = next;
+            }
+            if ancestor[r] == NONE {
+                ancestor[r] = k;
+                parent[r] = k;
+            }
+        }
+    }
+    // Children lists (increasing) and an iterative depth-first postorder from the roots.
+    let mut child_ptr = vec![0usize; n + 1];
+    for &p in &parent {
+        if p != NONE {
+            child_ptr[p + 1] += 1;
+        }
+    }
+    for k in 0..n {
+        child_ptr[k + 1] += child_ptr[k];
+    }
+    let mut next = child_ptr.clone();
+    let mut child = vec![0usize; child_ptr[n]];
+    for (k, &p) in parent.iter().enumerate() {
+        if p != NONE {
+            child[next[p]] = k;
+            next[p] += 1;
+        }
+    }
+    let mut order = Vec::with_capacity(n);
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    for root in (0..n).filter(|&k| parent[k] == NONE) {
+        stack.push((root, child_ptr[root]));
+        while let Some(top) = stack.last_mut() {
+            let (node, at) = *top;
+            if at < child_ptr[node + 1] {
+                top.1 += 1;
+                let c = child[at];
+                stack.push((c, child_ptr[c]));
+            } else {
+                order.push(node);
+                stack.pop();
+            }
+        }
+    }
+    let forward: Vec<usize> = order.iter().map(|&p| perm.forward[p]).collect();
+    let mut inverse = vec![0; n];
+    for (k, &i) in forward.iter().enumerate() {
+        inverse[i] = k;
+    }
+    Permutation { forward, inverse }
+}
+
 /// METIS_NodeND on a graph in CSR form (no self loops, symmetric) with vertex weights; returns
 /// the elimination order (position -> vertex).
 fn metis_node_nd(
