@@ -265,6 +265,28 @@ impl TreeLdlt {
         self.forest(&roots, a, l, 0, parallel)
     }
 
+    /// The first supernode with several children (or none) down the single-child chain from
+    /// `root`.
+    fn chain_bottom(&self, root: usize) -> usize {
+        let mut t = root;
+        while let [only] = self.children(t) {
+            t = *only;
+        }
+        t
+    }
+
+    /// Where to split consecutive trees so the work before reaches half (both sides non-empty).
+    fn balanced_split(&self, roots: &[usize], work: f64) -> usize {
+        let mut acc = 0.0;
+        for (k, &r) in roots.iter().enumerate().take(roots.len() - 1) {
+            acc += self.subtree_flops[r];
+            if acc >= 0.5 * work {
+                return k + 1;
+            }
+        }
+        roots.len() - 1
+    }
+
     /// Factors the trees rooted at `roots` (consecutive in postorder); `l` holds the values
     /// from supernode `base` on.
     fn forest(
@@ -285,17 +307,7 @@ impl TreeLdlt {
                     let hi = *roots.last().unwrap();
                     return self.sequential(lo, hi, a, l, base, false);
                 }
-                // Split where the work before reaches half.
-                let mut acc = 0.0;
-                let mut split = 1;
-                for (k, &r) in roots.iter().enumerate().take(roots.len() - 1) {
-                    acc += self.subtree_flops[r];
-                    split = k + 1;
-                    if acc >= 0.5 * work {
-                        break;
-                    }
-                }
-                let (left, right) = roots.split_at(split);
+                let (left, right) = roots.split_at(self.balanced_split(roots, work));
                 let mid = self.first[right[0]];
                 let at = self.val_ptr[mid] - self.val_ptr[base];
                 let (l_left, l_right) = l.split_at_mut(at);
@@ -322,11 +334,7 @@ impl TreeLdlt {
         if !parallel || self.subtree_flops[root] < GRAIN_FLOPS {
             return self.sequential(lo, root, a, l, base, false);
         }
-        // Walk down the chain to the first supernode with several children (or a leaf).
-        let mut t = root;
-        while let [only] = self.children(t) {
-            t = *only;
-        }
+        let t = self.chain_bottom(root);
         let below = self.children(t);
         if !below.is_empty() {
             let at = self.val_ptr[t] - self.val_ptr[base];
@@ -408,7 +416,7 @@ impl TreeLdlt {
                 .map_or(updates.len() - 1, |k| k.clamp(0, updates.len() - 2) + 1);
             let (first, second) = updates.split_at(split);
             far.sum.clear();
-            far.sum.resize(nrows * ncols, 0.0);
+            far.sum.resize(nrows * ncols, 0.0); // the second half's updates add onto zero
             let mut sum = std::mem::take(&mut far.sum);
             let local = &*local;
             rayon::join(
@@ -473,19 +481,27 @@ impl TreeLdlt {
             let m = dpat.len() - up.start;
             let k = up.mid - up.start;
             let x = ld.subrows(cd + up.start, m);
-            // Y D with Y the rows in the block's columns.
-            buf.yd.clear();
-            buf.yd.resize(k * cd, 0.0);
-            let mut yd = MatMut::from_column_major_slice_mut(&mut buf.yd, k, cd);
+            // Y D with Y the rows in the block's columns (buffers only grow: every entry used
+            // is written first).
+            grow(&mut buf.yd, k * cd);
+            grow(&mut buf.w, m * k);
+            let mut yd = MatMut::from_column_major_slice_mut(&mut buf.yd[..k * cd], k, cd);
             for j in 0..cd {
                 let dj = ld[(j, j)];
-                for i in 0..k {
-                    yd[(i, j)] = x[(i, j)] * dj;
+                let src = x
+                    .col(j)
+                    .try_as_col_major()
+                    .expect("faer blocks are column major");
+                let dst = yd
+                    .rb_mut()
+                    .col_mut(j)
+                    .try_as_col_major_mut()
+                    .expect("column major");
+                for (o, v) in dst.as_slice_mut().iter_mut().zip(&src.as_slice()[..k]) {
+                    *o = v * dj;
                 }
             }
-            buf.w.clear();
-            buf.w.resize(m * k, 0.0);
-            let mut w = MatMut::from_column_major_slice_mut(&mut buf.w, m, k);
+            let mut w = MatMut::from_column_major_slice_mut(&mut buf.w[..m * k], m, k);
             let (w_top, w_bot) = w.rb_mut().split_at_row_mut(k);
             let (x_top, x_bot) = x.split_at_row(k);
             triangular::matmul(
@@ -513,16 +529,23 @@ impl TreeLdlt {
                     .iter()
                     .map(|&r| if r < e { (r - b) as u32 } else { local[r] }),
             );
-            let w = w.rb();
+            let w = &buf.w[..m * k];
             for j in 0..k {
                 let col = buf.target[j] as usize;
                 let dst = &mut ls[col * nrows..(col + 1) * nrows];
-                let src = w.col(j);
-                for i in j..m {
-                    dst[buf.target[i] as usize] -= src[i];
+                let src = &w[j * m + j..(j + 1) * m];
+                for (&t, v) in buf.target[j..m].iter().zip(src) {
+                    dst[t as usize] -= v;
                 }
             }
         }
+    }
+}
+
+/// Grows a work array to at least `len` entries (new entries zero, old ones kept).
+fn grow(v: &mut Vec<f64>, len: usize) {
+    if v.len() < len {
+        v.resize(len, 0.0);
     }
 }
 
