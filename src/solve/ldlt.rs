@@ -14,8 +14,10 @@ use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::SolveError;
+use super::analysis_cache::AnalysisCache;
 use super::ordering::{NESTED_DISSECTION_MIN_DIM, OrderingMethod, nested_dissection, postordered};
 use super::tree_ldlt::TreeLdlt;
+use std::sync::Arc;
 
 /// The lower triangle (row >= column) of a symmetric sparsity pattern in compressed columns.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -159,42 +161,34 @@ impl Inertia {
     }
 }
 
+/// The symbolic part of a factorization: faer's analysis (ordering and supernodes) and the
+/// tree-parallel schedule.
+struct Analysis {
+    symbolic: SymbolicCholesky<usize>,
+    tree: Option<TreeLdlt>,
+}
+
+/// Analyses of the default options, shared by every factorization of the same pattern.
+static ANALYSES: AnalysisCache<Analysis> = AnalysisCache::new();
+
 /// A sparse LDL^T factorization that keeps its symbolic part across numeric refactorizations.
 pub struct SparseLdlt {
     pattern: SymmetricPattern,
-    symbolic: SymbolicCholesky<usize>,
+    analysis: Arc<Analysis>,
     l_values: Vec<f64>,
     buffer: MemBuffer,
     factored: bool,
     /// Parallelism of the numeric factorization and the solves.
     par: Par,
-    /// The tree-parallel numeric factorization's schedule (supernodal factors).
-    tree: Option<TreeLdlt>,
     /// Threads of the tree-parallel factorization (1: faer's own sequential factorization).
     tree_threads: usize,
     /// Relative pivot threshold: |d_i| <= threshold * max|A_ii| counts as a zero pivot.
     pub zero_pivot_threshold: f64,
 }
 
-impl SparseLdlt {
-    /// Symbolic analysis of a pattern with the default ordering
-    /// ([`OrderingMethod::Auto`]); done once per mesh.
-    pub fn new(pattern: SymmetricPattern) -> Result<Self, SolveError> {
-        Self::with_options(pattern, OrderingMethod::Auto, SupernodalThreshold::AUTO)
-    }
-
-    /// As [`SparseLdlt::new`], with faer's simplicial/supernodal selection threshold.
-    pub fn with_threshold(
-        pattern: SymmetricPattern,
-        threshold: SupernodalThreshold,
-    ) -> Result<Self, SolveError> {
-        Self::with_options(pattern, OrderingMethod::Auto, threshold)
-    }
-
-    /// Symbolic analysis with a chosen fill-reducing ordering and faer's simplicial/supernodal
-    /// selection threshold.
-    pub fn with_options(
-        pattern: SymmetricPattern,
+impl Analysis {
+    fn new(
+        pattern: &SymmetricPattern,
         ordering: OrderingMethod,
         threshold: SupernodalThreshold,
     ) -> Result<Self, SolveError> {
@@ -208,7 +202,7 @@ impl SparseLdlt {
             OrderingMethod::Auto => pattern.dim() >= NESTED_DISSECTION_MIN_DIM,
         };
         let perm = if nd {
-            Some(postordered(&pattern, &nested_dissection(&pattern)?))
+            Some(postordered(pattern, &nested_dissection(pattern)?))
         } else {
             None
         };
@@ -222,9 +216,6 @@ impl SparseLdlt {
         };
         let symbolic = factorize_symbolic_cholesky(pattern.symbolic(), Side::Lower, order, params)
             .map_err(|e| SolveError::Symbolic(format!("{e:?}")))?;
-        let par = Par::Seq;
-        let req = Self::scratch(&symbolic, par);
-        let l_values = vec![0.0; symbolic.len_val()];
         let tree = match symbolic.raw() {
             SymbolicCholeskyRaw::Supernodal(sym) => {
                 let (col_ptr, row_idx) = pattern.raw();
@@ -233,17 +224,54 @@ impl SparseLdlt {
             }
             SymbolicCholeskyRaw::Simplicial(_) => None,
         };
-        Ok(Self {
+        Ok(Self { symbolic, tree })
+    }
+}
+
+impl SparseLdlt {
+    /// Symbolic analysis of a pattern with the default ordering
+    /// ([`OrderingMethod::Auto`]); done once per pattern: the last few analyses are kept and
+    /// shared (see [`super::analysis_cache`]).
+    pub fn new(pattern: SymmetricPattern) -> Result<Self, SolveError> {
+        let analysis = ANALYSES.get_or_try_insert(&pattern, || {
+            Analysis::new(&pattern, OrderingMethod::Auto, SupernodalThreshold::AUTO)
+        })?;
+        Ok(Self::from_analysis(pattern, analysis))
+    }
+
+    /// As [`SparseLdlt::new`], with faer's simplicial/supernodal selection threshold.
+    pub fn with_threshold(
+        pattern: SymmetricPattern,
+        threshold: SupernodalThreshold,
+    ) -> Result<Self, SolveError> {
+        Self::with_options(pattern, OrderingMethod::Auto, threshold)
+    }
+
+    /// Symbolic analysis with a chosen fill-reducing ordering and faer's simplicial/supernodal
+    /// selection threshold (not shared).
+    pub fn with_options(
+        pattern: SymmetricPattern,
+        ordering: OrderingMethod,
+        threshold: SupernodalThreshold,
+    ) -> Result<Self, SolveError> {
+        let analysis = Arc::new(Analysis::new(&pattern, ordering, threshold)?);
+        Ok(Self::from_analysis(pattern, analysis))
+    }
+
+    fn from_analysis(pattern: SymmetricPattern, analysis: Arc<Analysis>) -> Self {
+        let par = Par::Seq;
+        let req = Self::scratch(&analysis.symbolic, par);
+        let l_values = vec![0.0; analysis.symbolic.len_val()];
+        Self {
             pattern,
-            symbolic,
+            analysis,
             l_values,
             buffer: MemBuffer::new(req),
             factored: false,
             par,
-            tree,
             tree_threads: rayon::current_num_threads(),
             zero_pivot_threshold: 1e-13,
-        })
+        }
     }
 
     /// The pattern this factorization was built for.
@@ -263,7 +291,7 @@ impl SparseLdlt {
     /// bench).
     pub fn set_parallelism(&mut self, par: Par) {
         self.par = par;
-        let req = Self::scratch(&self.symbolic, par);
+        let req = Self::scratch(&self.analysis.symbolic, par);
         if req.size_bytes() > self.buffer.len() {
             self.buffer = MemBuffer::new(req);
         }
@@ -277,7 +305,7 @@ impl SparseLdlt {
 
     /// True when the factorization runs the tree-parallel schedule.
     pub fn is_tree_parallel(&self) -> bool {
-        self.tree.is_some() && self.tree_threads > 1
+        self.analysis.tree.is_some() && self.tree_threads > 1
     }
 
     /// True when the last numeric factorization succeeded (solves may use it).
@@ -289,7 +317,7 @@ impl SparseLdlt {
     /// supernodes of their dense LDL^T, triangular solve and descendant updates), when the
     /// factor is supernodal and postordered.
     pub fn factor_flops(&self) -> Option<f64> {
-        self.tree.as_ref().map(TreeLdlt::flops)
+        self.analysis.tree.as_ref().map(TreeLdlt::flops)
     }
 
     /// Number of non-zeros of the factor L.
@@ -305,13 +333,19 @@ impl SparseLdlt {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NonFinite);
         }
-        if let Some(tree) = self.tree.as_ref().filter(|_| self.tree_threads > 1) {
+        if let Some(tree) = self
+            .analysis
+            .tree
+            .as_ref()
+            .filter(|_| self.tree_threads > 1)
+        {
             tree.factorize(values, &mut self.l_values, self.tree_threads)
                 .map_err(|f| SolveError::ZeroPivot(format!("column {}", f.column)))?;
         } else {
             let a = SparseColMatRef::new(self.pattern.symbolic(), values);
             let stack = MemStack::new(&mut self.buffer);
-            self.symbolic
+            self.analysis
+                .symbolic
                 .factorize_numeric_ldlt(
                     &mut self.l_values,
                     a,
@@ -344,7 +378,7 @@ impl SparseLdlt {
                 inertia.negative += 1
             }
         };
-        match self.symbolic.raw() {
+        match self.analysis.symbolic.raw() {
             SymbolicCholeskyRaw::Simplicial(sym) => {
                 // The simplicial factor stores each column's diagonal entry (D_jj) first.
                 let col_ptr = sym.col_ptr();
@@ -372,13 +406,14 @@ impl SparseLdlt {
             return Err(SolveError::NotFactored);
         }
         let need = self
+            .analysis
             .symbolic
             .solve_in_place_scratch::<f64>(rhs.ncols(), self.par);
         if need.size_bytes() > self.buffer.len() {
             self.buffer = MemBuffer::new(need);
         }
         let stack = MemStack::new(&mut self.buffer);
-        LdltRef::new(&self.symbolic, &self.l_values).solve_in_place_with_conj(
+        LdltRef::new(&self.analysis.symbolic, &self.l_values).solve_in_place_with_conj(
             Conj::No,
             rhs,
             self.par,
@@ -518,7 +553,7 @@ mod tests {
         let mut ldlt =
             SparseLdlt::with_threshold(p.clone(), SupernodalThreshold::FORCE_SUPERNODAL).unwrap();
         assert!(matches!(
-            ldlt.symbolic.raw(),
+            ldlt.analysis.symbolic.raw(),
             SymbolicCholeskyRaw::Supernodal(_)
         ));
         let inertia = ldlt.factorize(&values).unwrap();

@@ -1,6 +1,7 @@
 //! Linear and nonlinear solvers: sparse LDL^T with a reused symbolic factorization, Newton with
 //! a backtracking line search, shift-invert Lanczos for the smallest generalized eigenpairs.
 
+pub mod analysis_cache;
 #[cfg(test)]
 pub(crate) mod bowl;
 pub mod eigen;
