@@ -161,6 +161,11 @@ impl Inertia {
     }
 }
 
+/// Flops of a factorization below which faer's sequential one is used: the tree schedule's
+/// scattered updates cost more than two threads gain (Miura-ori fold Hessians: 0.17 GFlop
+/// 0.014 s tree-parallel against 0.010 s; 0.30 GFlop 0.013 s against 0.019 s).
+const TREE_MIN_FLOPS: f64 = 2.5e8;
+
 /// The symbolic part of a factorization: faer's analysis (ordering and supernodes) and the
 /// tree-parallel schedule.
 struct Analysis {
@@ -221,6 +226,7 @@ impl Analysis {
                 let (col_ptr, row_idx) = pattern.raw();
                 let inverse = symbolic.perm().map(|p| p.arrays().1);
                 TreeLdlt::new(sym, col_ptr, row_idx, inverse)
+                    .filter(|t| t.flops() >= TREE_MIN_FLOPS)
             }
             SymbolicCholeskyRaw::Simplicial(_) => None,
         };

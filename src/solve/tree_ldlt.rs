@@ -672,6 +672,10 @@ mod tests {
             ldlt.set_tree_threads(2);
             assert!(ldlt.is_tree_parallel(), "the ND factor is postordered");
             assert!(ldlt.factor_flops().unwrap() > 10.0 * super::GRAIN_FLOPS);
+            assert!(
+                ldlt.factor_flops().unwrap() > 2.5e8,
+                "the tree schedule is used"
+            );
             let (inertia_tree, x_tree) = solve(&mut ldlt, &values);
             ldlt.set_tree_threads(1);
             let (inertia_faer, x_faer) = solve(&mut ldlt, &values);
@@ -712,9 +716,10 @@ mod tests {
 
     #[test]
     fn tree_parallel_factor_is_the_same_on_every_run() {
-        let (pattern, values) = grid(50, 3, false);
+        let (pattern, values) = grid(60, 3, false);
         let mut ldlt = SparseLdlt::new(pattern).unwrap();
         ldlt.set_tree_threads(2);
+        assert!(ldlt.is_tree_parallel());
         let (_, x0) = solve(&mut ldlt, &values);
         for _ in 0..3 {
             let (_, x) = solve(&mut ldlt, &values);
@@ -724,7 +729,7 @@ mod tests {
 
     #[test]
     fn a_singular_matrix_fails_with_a_zero_pivot() {
-        let (pattern, mut values) = grid(50, 3, false);
+        let (pattern, mut values) = grid(60, 3, false);
         // Zero the rows and columns of unknown 7: its pivot is exactly zero.
         let (col_ptr, row_idx) = pattern.raw();
         for j in 0..pattern.dim() {
@@ -736,6 +741,7 @@ mod tests {
         }
         let mut ldlt = SparseLdlt::new(pattern).unwrap();
         ldlt.set_tree_threads(2);
+        assert!(ldlt.is_tree_parallel());
         match ldlt.factorize(&values) {
             Err(_) => {}
             Ok(inertia) => assert!(inertia.zero > 0, "{inertia:?}"),
