@@ -497,14 +497,7 @@ fn homogenize_with_reset(
 
     // 5. K_ij = u_i^T H u_j / area with u = u_bar + u_tilde at every corner (paper eq. 20).
     let t = Instant::now();
-    let mut kmat = [[0.0f64; 6]; 6];
-    for_each_share(&system, mesh, &relaxed, &fields, |_, _, share| {
-        for i in 0..6 {
-            for j in i..6 {
-                kmat[i][j] += share[i][j];
-            }
-        }
-    })?;
+    let mut kmat = integrate(&system, mesh, &relaxed, &fields)?;
     for i in 0..6 {
         for j in 0..i {
             kmat[i][j] = kmat[j][i];
@@ -552,26 +545,39 @@ fn fluctuations(
     relaxed: &CellConfig,
     ldlt: &mut SparseLdlt,
 ) -> Result<faer::Mat<f64>, HomogenizeError> {
-    let mut rhs = faer::Mat::<f64>::zeros(system.dofs().len(), 6);
+    let n = system.dofs().len();
     let fields = MacroFields::new(system, mesh, relaxed);
-    system
-        .energy()
-        .for_each_hessian(relaxed, |corners, slots, h, n| {
+    // Elements in parallel, each chunk into its own right-hand sides, summed in chunk order
+    // (the same bits on every run).
+    let parts = system.energy().fold_hessians_in_chunks(
+        relaxed,
+        RHS_CHUNKS_PER_KIND,
+        || vec![0.0f64; 6 * n],
+        |part, corners, slots, h, m| {
             for k in 0..6 {
                 // At most 6 corners and 3 slots: fixed buffers, no allocation per element.
                 // The edge unknowns have no macro part.
                 let mut u = [0.0f64; 21];
                 fields.fill_macro(corners, k, &mut u);
-                let u = &u[..n];
-                for l in 0..n {
+                let u = &u[..m];
+                for l in 0..m {
                     if let Some(d) = fields.local_dof(corners, slots, l) {
-                        let row = &h[l * n..(l + 1) * n];
+                        let row = &h[l * m..(l + 1) * m];
                         let f: f64 = row.iter().zip(u).map(|(a, b)| a * b).sum();
-                        rhs[(d, k)] -= f;
+                        part[k * n + d] -= f;
                     }
                 }
             }
-        })?;
+        },
+    )?;
+    let mut rhs = faer::Mat::<f64>::zeros(n, 6);
+    for part in &parts {
+        for k in 0..6 {
+            for (d, v) in part[k * n..(k + 1) * n].iter().enumerate() {
+                rhs[(d, k)] += v;
+            }
+        }
+    }
     ldlt.solve_in_place(rhs.as_mut())?;
     Ok(rhs)
 }
@@ -590,36 +596,87 @@ fn for_each_share(
     system
         .energy()
         .for_each_hessian(relaxed, |corners, slots, h, n| {
-            let mut u = [[0.0f64; 21]; 6];
-            let mut hu = [[0.0f64; 21]; 6];
-            for k in 0..6 {
-                fields.fill_macro(corners, k, &mut u[k]);
-                for l in 0..n {
-                    if let Some(d) = fields.local_dof(corners, slots, l) {
-                        u[k][l] += fluctuation[(d, k)];
-                    }
-                }
-                for r in 0..n {
-                    hu[k][r] = h[r * n..(r + 1) * n]
-                        .iter()
-                        .zip(&u[k][..n])
-                        .map(|(a, b)| a * b)
-                        .sum();
-                }
-            }
-            let mut share = [[0.0f64; 6]; 6];
-            for i in 0..6 {
-                for j in i..6 {
-                    share[i][j] = u[i][..n]
-                        .iter()
-                        .zip(&hu[j][..n])
-                        .map(|(a, b)| a * b)
-                        .sum::<f64>();
-                }
-            }
+            let share = element_share(&fields, fluctuation, corners, slots, h, n);
             visit(corners, n, &share);
         })?;
     Ok(())
+}
+
+/// `K * area` summed over the elements (upper triangle filled, then mirrored): the shares of
+/// [`for_each_share`] in parallel, in fixed chunks summed in order.
+fn integrate(
+    system: &ShellSystem,
+    mesh: &PeriodicMesh,
+    relaxed: &CellConfig,
+    fluctuation: &faer::Mat<f64>,
+) -> Result<[[f64; 6]; 6], HomogenizeError> {
+    let fields = MacroFields::new(system, mesh, relaxed);
+    let parts = system.energy().fold_hessians_in_chunks(
+        relaxed,
+        INTEGRATE_CHUNKS_PER_KIND,
+        || [[0.0f64; 6]; 6],
+        |sum, corners, slots, h, n| {
+            let share = element_share(&fields, fluctuation, corners, slots, h, n);
+            for i in 0..6 {
+                for j in i..6 {
+                    sum[i][j] += share[i][j];
+                }
+            }
+        },
+    )?;
+    let mut kmat = [[0.0f64; 6]; 6];
+    for part in &parts {
+        for i in 0..6 {
+            for j in i..6 {
+                kmat[i][j] += part[i][j];
+            }
+        }
+    }
+    Ok(kmat)
+}
+
+/// Chunks per element kind of the right-hand sides (each holds a dense 6-column copy).
+const RHS_CHUNKS_PER_KIND: usize = 2;
+/// Chunks per element kind of the K integration.
+const INTEGRATE_CHUNKS_PER_KIND: usize = 8;
+
+/// One element's share of `K * area` (see [`for_each_share`]).
+fn element_share(
+    fields: &MacroFields<'_>,
+    fluctuation: &faer::Mat<f64>,
+    corners: &[crate::mesh::Corner],
+    slots: &[u32],
+    h: &[f64],
+    n: usize,
+) -> [[f64; 6]; 6] {
+    let mut u = [[0.0f64; 21]; 6];
+    let mut hu = [[0.0f64; 21]; 6];
+    for k in 0..6 {
+        fields.fill_macro(corners, k, &mut u[k]);
+        for l in 0..n {
+            if let Some(d) = fields.local_dof(corners, slots, l) {
+                u[k][l] += fluctuation[(d, k)];
+            }
+        }
+        for r in 0..n {
+            hu[k][r] = h[r * n..(r + 1) * n]
+                .iter()
+                .zip(&u[k][..n])
+                .map(|(a, b)| a * b)
+                .sum();
+        }
+    }
+    let mut share = [[0.0f64; 6]; 6];
+    for i in 0..6 {
+        for j in i..6 {
+            share[i][j] = u[i][..n]
+                .iter()
+                .zip(&hu[j][..n])
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+        }
+    }
+    share
 }
 
 /// The macro displacement fields at an element's corners and the element's reduced unknowns.

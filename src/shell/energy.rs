@@ -1,6 +1,7 @@
 //! The total discrete-shell energy of a periodic cell (DESIGN §4): membrane + bending + crease,
 //! its rest data, and its evaluation over the reduced unknowns of a gauge.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::assembly::{
@@ -498,66 +499,171 @@ impl ShellEnergy {
         config: &CellConfig,
         mut visit: impl FnMut(&[Corner], &[u32], &[f64], usize),
     ) -> Result<(), ElementError> {
+        for kind in HessianKind::ALL {
+            self.visit_hessians(config, kind, 0..self.kind_len(kind), &mut visit)?;
+        }
+        Ok(())
+    }
+
+    /// [`ShellEnergy::for_each_hessian`] in parallel: each kind's elements in at most
+    /// `chunks_per_kind` consecutive chunks, each folded in element order into its own
+    /// accumulator from `init`. The accumulators come back in chunk order (kinds in
+    /// `for_each_hessian`'s order), so combining them in order gives the same bits on every run
+    /// whatever the threads' timing.
+    pub fn fold_hessians_in_chunks<A: Send>(
+        &self,
+        config: &CellConfig,
+        chunks_per_kind: usize,
+        init: impl Fn() -> A + Sync,
+        visit: impl Fn(&mut A, &[Corner], &[u32], &[f64], usize) + Sync,
+    ) -> Result<Vec<A>, ElementError> {
+        let mut jobs = Vec::new();
+        for kind in HessianKind::ALL {
+            let len = self.kind_len(kind);
+            let size = len.div_ceil(chunks_per_kind.max(1)).max(1);
+            for start in (0..len).step_by(size) {
+                jobs.push((kind, start..(start + size).min(len)));
+            }
+        }
+        jobs.into_par_iter()
+            .map(|(kind, range)| {
+                let mut acc = init();
+                self.visit_hessians(config, kind, range, &mut |c, s, h, n| {
+                    visit(&mut acc, c, s, h, n)
+                })?;
+                Ok(acc)
+            })
+            .collect()
+    }
+
+    fn kind_len(&self, kind: HessianKind) -> usize {
+        match kind {
+            HessianKind::Membrane => self.membrane.len(),
+            HessianKind::Midedge => self.midedge.len(),
+            HessianKind::Bending => self.bending.len(),
+            HessianKind::Hinge => self.hinges.len(),
+        }
+    }
+
+    /// Visits the elements `range` of one kind (see [`ShellEnergy::for_each_hessian`]).
+    fn visit_hessians(
+        &self,
+        config: &CellConfig,
+        kind: HessianKind,
+        range: std::ops::Range<usize>,
+        visit: &mut impl FnMut(&[Corner], &[u32], &[f64], usize),
+    ) -> Result<(), ElementError> {
         let p = Projection::None;
         let m = &self.material;
-        for (e, (rest, cs)) in self.membrane.iter().zip(&self.membrane_corners).enumerate() {
-            let l = membrane::evaluate(rest, m, &config.corners(cs), Order::Hessian, p).map_err(
-                |source| ElementError {
-                    kind: "membrane",
-                    element: e,
-                    source,
-                },
-            )?;
-            visit(cs, &[], l.hessian.as_flattened(), 9);
-        }
-        for (e, ((rest, cs), slots)) in self
-            .midedge
-            .iter()
-            .zip(&self.bending_corners)
-            .zip(&self.midedge_slots)
-            .enumerate()
-        {
-            let phi = slots.map(|s| config.edge(s));
-            let l = midedge::evaluate(rest, m, &config.corners(cs), &phi, Order::Hessian, p)
-                .map_err(|source| ElementError {
-                    kind: "bending",
-                    element: e,
-                    source,
-                })?;
-            visit(cs, slots, l.hessian.as_flattened(), 21);
-        }
-        for (e, (rest, cs)) in self.bending.iter().zip(&self.bending_corners).enumerate() {
-            let l = bending::evaluate(rest, m, &config.corners(cs), Order::Hessian, p).map_err(
-                |source| ElementError {
-                    kind: "bending",
-                    element: e,
-                    source,
-                },
-            )?;
-            visit(cs, &[], l.hessian.as_flattened(), 18);
-        }
-        for (e, (rest, cs)) in self.hinges.iter().zip(&self.hinge_corners).enumerate() {
-            let err = |source| ElementError {
-                kind: "crease",
-                element: e,
-                source,
-            };
-            let x = config.corners(cs);
-            match self.hinge_slots.get(e) {
-                Some(slots) => {
+        let (skip, take) = (range.start, range.len());
+        match kind {
+            HessianKind::Membrane => {
+                for (e, (rest, cs)) in self
+                    .membrane
+                    .iter()
+                    .zip(&self.membrane_corners)
+                    .enumerate()
+                    .skip(skip)
+                    .take(take)
+                {
+                    let l = membrane::evaluate(rest, m, &config.corners(cs), Order::Hessian, p)
+                        .map_err(|source| ElementError {
+                            kind: "membrane",
+                            element: e,
+                            source,
+                        })?;
+                    visit(cs, &[], l.hessian.as_flattened(), 9);
+                }
+            }
+            HessianKind::Midedge => {
+                for (e, ((rest, cs), slots)) in self
+                    .midedge
+                    .iter()
+                    .zip(&self.bending_corners)
+                    .zip(&self.midedge_slots)
+                    .enumerate()
+                    .skip(skip)
+                    .take(take)
+                {
                     let phi = slots.map(|s| config.edge(s));
                     let l =
-                        midedge_hinge::evaluate(rest, &x, phi, Order::Hessian, p).map_err(err)?;
-                    visit(cs, slots, l.hessian.as_flattened(), 14);
+                        midedge::evaluate(rest, m, &config.corners(cs), &phi, Order::Hessian, p)
+                            .map_err(|source| ElementError {
+                                kind: "bending",
+                                element: e,
+                                source,
+                            })?;
+                    visit(cs, slots, l.hessian.as_flattened(), 21);
                 }
-                None => {
-                    let l = hinge::evaluate(rest, &x, Order::Hessian, p).map_err(err)?;
-                    visit(cs, &[], l.hessian.as_flattened(), 12);
+            }
+            HessianKind::Bending => {
+                for (e, (rest, cs)) in self
+                    .bending
+                    .iter()
+                    .zip(&self.bending_corners)
+                    .enumerate()
+                    .skip(skip)
+                    .take(take)
+                {
+                    let l = bending::evaluate(rest, m, &config.corners(cs), Order::Hessian, p)
+                        .map_err(|source| ElementError {
+                            kind: "bending",
+                            element: e,
+                            source,
+                        })?;
+                    visit(cs, &[], l.hessian.as_flattened(), 18);
+                }
+            }
+            HessianKind::Hinge => {
+                for (e, (rest, cs)) in self
+                    .hinges
+                    .iter()
+                    .zip(&self.hinge_corners)
+                    .enumerate()
+                    .skip(skip)
+                    .take(take)
+                {
+                    let err = |source| ElementError {
+                        kind: "crease",
+                        element: e,
+                        source,
+                    };
+                    let x = config.corners(cs);
+                    match self.hinge_slots.get(e) {
+                        Some(slots) => {
+                            let phi = slots.map(|s| config.edge(s));
+                            let l = midedge_hinge::evaluate(rest, &x, phi, Order::Hessian, p)
+                                .map_err(err)?;
+                            visit(cs, slots, l.hessian.as_flattened(), 14);
+                        }
+                        None => {
+                            let l = hinge::evaluate(rest, &x, Order::Hessian, p).map_err(err)?;
+                            visit(cs, &[], l.hessian.as_flattened(), 12);
+                        }
+                    }
                 }
             }
         }
         Ok(())
     }
+}
+
+/// The element kinds of [`ShellEnergy::for_each_hessian`], in its order.
+#[derive(Clone, Copy, Debug)]
+enum HessianKind {
+    Membrane,
+    Midedge,
+    Bending,
+    Hinge,
+}
+
+impl HessianKind {
+    const ALL: [HessianKind; 4] = [
+        HessianKind::Membrane,
+        HessianKind::Midedge,
+        HessianKind::Bending,
+        HessianKind::Hinge,
+    ];
 }
 
 /// A shell energy bound to the reduced unknowns of a gauge, with its fixed Hessian pattern.
