@@ -41,6 +41,14 @@ impl<const C: usize> ScatterPlan<C, 0> {
 }
 
 impl<const C: usize, const S: usize> ScatterPlan<C, S> {
+    /// True when both plans put the same triplets on the same unknowns (so their Hessian
+    /// entries are the same list).
+    pub fn same_entries(&self, other: &Self) -> bool {
+        self.dof_start == other.dof_start
+            && self.dofs == other.dofs
+            && self.trip_start == other.trip_start
+    }
+
     /// Plans the scatter of elements with the given corners and edge-unknown slots (see
     /// [`DofMap::edge_dof`]), triplets numbered from `first_triplet`.
     pub fn with_scalars(

@@ -680,7 +680,7 @@ pub struct ShellSystem {
     crease_edges: Vec<u32>,
     /// The Hessian pattern and gather lists, built on first use (a gradient-only use, such as
     /// checking that a state is already in equilibrium, never builds them).
-    pattern: std::sync::OnceLock<GlobalPattern>,
+    pattern: std::sync::OnceLock<std::sync::Arc<GlobalPattern>>,
     /// Triplet buffer of the Hessian (allocated on the first Hessian evaluation).
     triplets: Vec<f64>,
     /// Number of triplets of all plans.
@@ -746,6 +746,25 @@ impl ShellSystem {
         }
     }
 
+    /// Takes `other`'s built pattern and gather lists when both systems scatter into the same
+    /// entries (the same elements on the same unknowns, whatever their energies: the fold's
+    /// free-crease and hinge systems), instead of building an equal one; true when shared.
+    pub fn share_pattern_of(&self, other: &ShellSystem) -> bool {
+        let Some(built) = other.pattern.get() else {
+            return false;
+        };
+        let same = self.dofs.len() == other.dofs.len()
+            && self.membrane_plan.same_entries(&other.membrane_plan)
+            && self.bending_plan.same_entries(&other.bending_plan)
+            && self.midedge_plan.same_entries(&other.midedge_plan)
+            && self.hinge_plan.same_entries(&other.hinge_plan)
+            && self
+                .midedge_hinge_plan
+                .same_entries(&other.midedge_hinge_plan)
+            && self.crease_plan.same_entries(&other.crease_plan);
+        same && self.pattern.set(built.clone()).is_ok()
+    }
+
     /// The fixed pattern and gather lists, built on first use.
     fn global_pattern(&self) -> &GlobalPattern {
         self.pattern.get_or_init(|| {
@@ -762,7 +781,7 @@ impl ShellSystem {
             entries.extend((0..self.dofs.len() as u32).map(|d| (d, d)));
             let pattern = GlobalPattern::new(self.dofs.len(), &entries);
             debug_assert_eq!(pattern.triplets(), self.triplet_count + self.dofs.len());
-            pattern
+            std::sync::Arc::new(pattern)
         })
     }
 

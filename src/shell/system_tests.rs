@@ -216,3 +216,47 @@ fn cell_states_written_before_edge_unknowns_still_load() {
     let text = serde_json::to_string(&c).unwrap();
     assert!(!text.contains("edges"), "{text}");
 }
+
+#[test]
+fn a_system_on_the_same_entries_shares_the_built_pattern_and_assembles_the_same() {
+    let lattice = Lattice {
+        a: DVec2::new(0.01, 0.0),
+        b: DVec2::new(0.003, 0.012),
+    };
+    let mesh = PeriodicMesh::regular(lattice, 4, 4).unwrap();
+    let system = |stiffness, bending, gauge| {
+        let model = CreaseModel::Hinge { stiffness };
+        let e = ShellEnergy::with_bending(&mesh, Material::default(), model, bending, None);
+        ShellSystem::new(e.unwrap(), &mesh, gauge)
+    };
+    // The fold's two systems: free creases for the modes, hinges for the steps.
+    let first = system(0.0, BendingModel::Paper, Gauge::Folding);
+    let mut second = system(0.3, BendingModel::Paper, Gauge::Folding);
+    assert!(
+        !second.share_pattern_of(&first),
+        "nothing to share before it is built"
+    );
+    let built = first.pattern().clone();
+    assert!(second.share_pattern_of(&first));
+    assert_eq!(second.pattern(), &built);
+    // The shared gather lists assemble what a freshly built pattern assembles.
+    let mut fresh = system(0.3, BendingModel::Paper, Gauge::Folding);
+    let mut config = CellConfig::flat(&mesh);
+    config.positions[5].z += 3e-4;
+    let n = fresh.dofs().len();
+    let (mut g1, mut g2) = (vec![0.0; n], vec![0.0; n]);
+    let (mut h1, mut h2) = (vec![0.0; built.nnz()], vec![0.0; built.nnz()]);
+    fresh
+        .evaluate(&config, Order::Hessian, &mut g1, Some(&mut h1))
+        .unwrap();
+    second
+        .evaluate(&config, Order::Hessian, &mut g2, Some(&mut h2))
+        .unwrap();
+    assert_eq!(h1, h2);
+    assert!(h1.iter().any(|v| *v != 0.0));
+    // Other unknowns (another gauge, the mid-edge operator) are not shared.
+    let other_gauge = system(0.0, BendingModel::Paper, Gauge::Fluctuation { pinned: 0 });
+    assert!(!other_gauge.share_pattern_of(&first));
+    let midedge = system(0.0, BendingModel::Midedge, Gauge::Folding);
+    assert!(!midedge.share_pattern_of(&first));
+}
