@@ -370,10 +370,16 @@ pub fn floor(
     }
     ldlt.set_tree_threads(rayon::current_num_threads());
     let best = time(&mut ldlt);
-    let flops = ldlt.factor_flops().unwrap_or(f64::NAN);
+    let rate = match ldlt.factor_flops() {
+        Some(flops) => format!(
+            "{:.2} GFlop, {:.1} GFlop/s",
+            flops / 1e9,
+            flops / best.0 / 1e9
+        ),
+        None => "below the tree schedule's size".to_string(),
+    };
     println!(
-        "floor at {n} unknowns (factorization + solve, best of 3, wall / CPU s; {:.2} GFlop): faer sequential {:.3} / {:.3}{par_line}, default ({}) {:.3} / {:.3} ({:.1} GFlop/s)",
-        flops / 1e9,
+        "floor at {n} unknowns (factorization + solve, best of 3, wall / CPU s): faer sequential {:.3} / {:.3}{par_line}, default ({}) {:.3} / {:.3} ({rate})",
         faer_seq.0,
         faer_seq.1,
         if ldlt.is_tree_parallel() {
@@ -383,7 +389,6 @@ pub fn floor(
         },
         best.0,
         best.1,
-        flops / best.0 / 1e9,
     );
     let best = best.0;
     (n, ldlt.factor_nnz(), best)

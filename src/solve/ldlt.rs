@@ -321,7 +321,8 @@ impl SparseLdlt {
 
     /// Flops of one numeric factorization (the tree-parallel schedule's count: sum over
     /// supernodes of their dense LDL^T, triangular solve and descendant updates), when the
-    /// factor is supernodal and postordered.
+    /// factorization runs that schedule (a supernodal, postordered factor of at least 0.25
+    /// GFlop).
     pub fn factor_flops(&self) -> Option<f64> {
         self.analysis.tree.as_ref().map(TreeLdlt::flops)
     }
