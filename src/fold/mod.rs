@@ -504,7 +504,6 @@ pub fn fold(
     energy.projection = s.projection;
     let membrane_rest = energy.membrane_rest().to_vec();
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
-    system.share_pattern_of(&free_system);
     if system.pattern().raw() != ldlt.pattern().raw() {
         ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
     }

@@ -41,12 +41,13 @@ impl<const C: usize> ScatterPlan<C, 0> {
 }
 
 impl<const C: usize, const S: usize> ScatterPlan<C, S> {
-    /// True when both plans put the same triplets on the same unknowns (so their Hessian
-    /// entries are the same list).
-    pub fn same_entries(&self, other: &Self) -> bool {
-        self.dof_start == other.dof_start
-            && self.dofs == other.dofs
-            && self.trip_start == other.trip_start
+    /// What decides the plan's Hessian entries: its elements' unknowns and triplet numbering.
+    pub fn shape(&self) -> PlanShape {
+        PlanShape {
+            dof_start: self.dof_start.clone(),
+            dofs: self.dofs.clone(),
+            trip_start: self.trip_start.clone(),
+        }
     }
 
     /// Plans the scatter of elements with the given corners and edge-unknown slots (see
@@ -216,6 +217,15 @@ impl SharedSlice {
         assert!(start <= end && end <= self.1);
         unsafe { std::slice::from_raw_parts_mut(self.0.add(start), end - start) }
     }
+}
+
+/// The unknowns and triplet numbering of a scatter plan: two plans of equal shape produce the
+/// same Hessian entries in the same order.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PlanShape {
+    dof_start: Vec<usize>,
+    dofs: Vec<u32>,
+    trip_start: Vec<usize>,
 }
 
 /// The fixed sparsity pattern and gather lists of a set of element kinds.

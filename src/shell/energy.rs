@@ -5,7 +5,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::assembly::{
-    ElementError, GlobalPattern, PlanEntries, ScatterPlan, assemble_kind, plan_entries,
+    ElementError, GlobalPattern, PlanEntries, PlanShape, ScatterPlan, assemble_kind, plan_entries,
 };
 use super::bending::{self, BendingRest};
 use super::config::CellConfig;
@@ -666,6 +666,18 @@ impl HessianKind {
     ];
 }
 
+/// What decides a system's Hessian pattern: its unknown count and its plans' shapes.
+type PatternKey = (usize, [PlanShape; 6]);
+
+/// How many recent Hessian patterns are kept for later systems on the same mesh, operator and
+/// gauge (homogenizing a mesh again, sweeps, the app): at 21k vertices a pattern takes 0.3 s
+/// (paper operator) to 0.5 s (mid-edge) to build and about 110 MB to keep.
+const KEPT_PATTERN_COUNT: usize = 2;
+
+/// The kept patterns, least recently used first.
+static KEPT_PATTERNS: std::sync::Mutex<Vec<(PatternKey, std::sync::Arc<GlobalPattern>)>> =
+    std::sync::Mutex::new(Vec::new());
+
 /// A shell energy bound to the reduced unknowns of a gauge, with its fixed Hessian pattern.
 pub struct ShellSystem {
     energy: ShellEnergy,
@@ -746,43 +758,58 @@ impl ShellSystem {
         }
     }
 
-    /// Takes `other`'s built pattern and gather lists when both systems scatter into the same
-    /// entries (the same elements on the same unknowns, whatever their energies: the fold's
-    /// free-crease and hinge systems), instead of building an equal one; true when shared.
-    pub fn share_pattern_of(&self, other: &ShellSystem) -> bool {
-        let Some(built) = other.pattern.get() else {
-            return false;
-        };
-        let same = self.dofs.len() == other.dofs.len()
-            && self.membrane_plan.same_entries(&other.membrane_plan)
-            && self.bending_plan.same_entries(&other.bending_plan)
-            && self.midedge_plan.same_entries(&other.midedge_plan)
-            && self.hinge_plan.same_entries(&other.hinge_plan)
-            && self
-                .midedge_hinge_plan
-                .same_entries(&other.midedge_hinge_plan)
-            && self.crease_plan.same_entries(&other.crease_plan);
-        same && self.pattern.set(built.clone()).is_ok()
-    }
-
-    /// The fixed pattern and gather lists, built on first use.
+    /// The fixed pattern and gather lists, built on first use, or taken from a recent system
+    /// with the same plans (see [`KEPT_PATTERN_COUNT`]).
     fn global_pattern(&self) -> &GlobalPattern {
         self.pattern.get_or_init(|| {
-            let mut entries = plan_entries(&[
-                &self.membrane_plan,
-                &self.bending_plan,
-                &self.midedge_plan,
-                &self.hinge_plan,
-                &self.midedge_hinge_plan,
-                &self.crease_plan,
-            ]);
-            // Every unknown gets a diagonal entry, so the pattern is square even where an
-            // unknown is untouched (its zero pivot is then reported, not hidden).
-            entries.extend((0..self.dofs.len() as u32).map(|d| (d, d)));
-            let pattern = GlobalPattern::new(self.dofs.len(), &entries);
-            debug_assert_eq!(pattern.triplets(), self.triplet_count + self.dofs.len());
-            std::sync::Arc::new(pattern)
+            let key = (
+                self.dofs.len(),
+                [
+                    self.membrane_plan.shape(),
+                    self.bending_plan.shape(),
+                    self.midedge_plan.shape(),
+                    self.hinge_plan.shape(),
+                    self.midedge_hinge_plan.shape(),
+                    self.crease_plan.shape(),
+                ],
+            );
+            let kept = KEPT_PATTERNS.lock().ok().and_then(|mut kept| {
+                let at = kept.iter().position(|(k, _)| *k == key)?;
+                let entry = kept.remove(at);
+                let found = entry.1.clone();
+                kept.push(entry);
+                Some(found)
+            });
+            if let Some(found) = kept {
+                return found;
+            }
+            let pattern = std::sync::Arc::new(self.build_pattern());
+            if let Ok(mut kept) = KEPT_PATTERNS.lock() {
+                if kept.len() >= KEPT_PATTERN_COUNT {
+                    kept.remove(0);
+                }
+                kept.push((key, pattern.clone()));
+            }
+            pattern
         })
+    }
+
+    /// Builds the pattern and gather lists from the plans' entries.
+    pub(super) fn build_pattern(&self) -> GlobalPattern {
+        let mut entries = plan_entries(&[
+            &self.membrane_plan,
+            &self.bending_plan,
+            &self.midedge_plan,
+            &self.hinge_plan,
+            &self.midedge_hinge_plan,
+            &self.crease_plan,
+        ]);
+        // Every unknown gets a diagonal entry, so the pattern is square even where an unknown
+        // is untouched (its zero pivot is then reported, not hidden).
+        entries.extend((0..self.dofs.len() as u32).map(|d| (d, d)));
+        let pattern = GlobalPattern::new(self.dofs.len(), &entries);
+        debug_assert_eq!(pattern.triplets(), self.triplet_count + self.dofs.len());
+        pattern
     }
 
     /// Mesh edges of the crease functional, in weight order.

@@ -218,7 +218,7 @@ fn cell_states_written_before_edge_unknowns_still_load() {
 }
 
 #[test]
-fn a_system_on_the_same_entries_shares_the_built_pattern_and_assembles_the_same() {
+fn a_system_gets_its_own_pattern_whether_kept_or_built() {
     let lattice = Lattice {
         a: DVec2::new(0.01, 0.0),
         b: DVec2::new(0.003, 0.012),
@@ -229,34 +229,57 @@ fn a_system_on_the_same_entries_shares_the_built_pattern_and_assembles_the_same(
         let e = ShellEnergy::with_bending(&mesh, Material::default(), model, bending, None);
         ShellSystem::new(e.unwrap(), &mesh, gauge)
     };
-    // The fold's two systems: free creases for the modes, hinges for the steps.
+    // The fold's two systems (free creases for the modes, hinges for the steps) have the same
+    // plans: the second may take the first's kept pattern, which is its own.
     let first = system(0.0, BendingModel::Paper, Gauge::Folding);
-    let mut second = system(0.3, BendingModel::Paper, Gauge::Folding);
-    assert!(
-        !second.share_pattern_of(&first),
-        "nothing to share before it is built"
-    );
     let built = first.pattern().clone();
-    assert!(second.share_pattern_of(&first));
+    let mut second = system(0.3, BendingModel::Paper, Gauge::Folding);
     assert_eq!(second.pattern(), &built);
-    // The shared gather lists assemble what a freshly built pattern assembles.
-    let mut fresh = system(0.3, BendingModel::Paper, Gauge::Folding);
+    assert_eq!(second.pattern(), &second.build_pattern().pattern);
+    // Other unknowns on the same mesh (another gauge, the mid-edge operator) never take it
+    // (the kept patterns are shared by every test thread: whichever is kept, each system's
+    // pattern must be the one its own plans build).
+    for other in [
+        system(0.0, BendingModel::Paper, Gauge::Fluctuation { pinned: 0 }),
+        system(0.0, BendingModel::Midedge, Gauge::Folding),
+    ] {
+        assert_eq!(other.pattern(), &other.build_pattern().pattern);
+        assert_ne!(other.pattern(), &built);
+    }
+    // And a Hessian assembled on it is right (against differences of the gradient).
     let mut config = CellConfig::flat(&mesh);
     config.positions[5].z += 3e-4;
-    let n = fresh.dofs().len();
-    let (mut g1, mut g2) = (vec![0.0; n], vec![0.0; n]);
-    let (mut h1, mut h2) = (vec![0.0; built.nnz()], vec![0.0; built.nnz()]);
-    fresh
-        .evaluate(&config, Order::Hessian, &mut g1, Some(&mut h1))
+    let n = second.dofs().len();
+    let mut g = vec![0.0; n];
+    let mut h = vec![0.0; built.nnz()];
+    second
+        .evaluate(&config, Order::Hessian, &mut g, Some(&mut h))
+        .unwrap();
+    let dof = second.dofs().vertex_dof(5).unwrap() as usize + 2;
+    let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
+    let eps = 1e-8;
+    let mut plus = config.clone();
+    plus.positions[5].z += eps;
+    let mut minus = config.clone();
+    minus.positions[5].z -= eps;
+    second
+        .evaluate(&plus, Order::Gradient, &mut gp, None)
         .unwrap();
     second
-        .evaluate(&config, Order::Hessian, &mut g2, Some(&mut h2))
+        .evaluate(&minus, Order::Gradient, &mut gm, None)
         .unwrap();
-    assert_eq!(h1, h2);
-    assert!(h1.iter().any(|v| *v != 0.0));
-    // Other unknowns (another gauge, the mid-edge operator) are not shared.
-    let other_gauge = system(0.0, BendingModel::Paper, Gauge::Fluctuation { pinned: 0 });
-    assert!(!other_gauge.share_pattern_of(&first));
-    let midedge = system(0.0, BendingModel::Midedge, Gauge::Folding);
-    assert!(!midedge.share_pattern_of(&first));
+    let column: Vec<f64> = gp
+        .iter()
+        .zip(&gm)
+        .map(|(a, b)| (a - b) / (2.0 * eps))
+        .collect();
+    let scale = column.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(scale > 0.0);
+    for (row, fd) in column.iter().enumerate() {
+        let exact = built.slot(row.max(dof), row.min(dof)).map_or(0.0, |k| h[k]);
+        assert!(
+            (exact - fd).abs() <= 1e-5 * scale,
+            "row {row}: {exact} vs {fd}"
+        );
+    }
 }

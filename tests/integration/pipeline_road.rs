@@ -134,10 +134,14 @@ fn check_one_road(stem: &str, edge: &str, reset: PlasticReset) -> String {
     ] {
         let a: f64 = col(csv_name).parse().unwrap();
         let b = summary[json_name]["value"].as_f64().unwrap();
-        // The sweep folds on its own worker thread: the same computation, but a graded mesh
-        // (triangles over three decades of size) leaves round-off of a few 1e-12 between runs.
+        // The sweep meshes and folds each point again on rayon's threads, two points at once;
+        // its folds differ from run's by round-off (1e-15 in the magnitude on the graded Miura,
+        // already before the tree-parallel factorization), and that can move the last Newton
+        // stop of the landing step: the Miura at 30 deg then lands at 29.9999890 or 29.9999897
+        // deg, K 1.6e-7 apart, both within the fold's tolerance. So sweep and run agree to 1e-6,
+        // not to round-off (run and analyze of one state agree to 1e-12 above).
         assert!(
-            (a - b).abs() <= 1e-10 * b.abs(),
+            (a - b).abs() <= 1e-6 * b.abs(),
             "{reset:?}: sweep {csv_name} {a} vs run {b}"
         );
     }
