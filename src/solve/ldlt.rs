@@ -1,7 +1,10 @@
 //! Sparse symmetric LDL^T over faer with a fixed pattern: the symbolic factorization (nested
-//! dissection on the compressed graph or AMD, see [`super::ordering`]; supernodal or
-//! simplicial as faer chooses) is computed once per pattern and every numeric factorization
-//! reuses it. Reports the inertia of the factored matrix.
+//! dissection on the compressed graph, postordered, or AMD, see [`super::ordering`];
+//! supernodal or simplicial as faer chooses) is computed once per pattern (and kept for the
+//! next factorizations of the same pattern, [`super::analysis_cache`]) and every numeric
+//! factorization reuses it. Large supernodal factors are computed by the tree-parallel
+//! factorization of [`super::tree_ldlt`], the rest by faer's; faer solves with either. Reports
+//! the inertia of the factored matrix.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;

@@ -74,8 +74,10 @@ pub struct TreeLdlt {
     subtree_flops: Vec<f64>,
     /// Flops of the updates into s.
     update_flops: Vec<f64>,
-    /// (L value index, A value slot) for every stored entry of A, by increasing L index.
+    /// (L value index, A value slot) for every stored entry of A, grouped by supernode.
     scatter: Vec<(usize, usize)>,
+    /// Supernode s's entries: `scatter[scatter_ptr[s]..scatter_ptr[s + 1]]`.
+    scatter_ptr: Vec<usize>,
     /// Work arrays kept between tasks and factorizations (one per thread in use).
     pool: std::sync::Mutex<Vec<Scratch>>,
 }
@@ -206,9 +208,12 @@ impl TreeLdlt {
                 let pattern = &rows[row_ptr[s]..row_ptr[s + 1]];
                 ncols + pattern.binary_search(&r).ok()?
             };
-            Some(val_ptr[s] + (c - begin[s]) * nrows + local)
+            Some((s, val_ptr[s] + (c - begin[s]) * nrows + local))
         };
-        let mut scatter = Vec::with_capacity(a_row_idx.len());
+        // Bucketed by supernode (a counting sort): supernodes lo..=hi own
+        // scatter[scatter_ptr[lo]..scatter_ptr[hi + 1]].
+        let mut placed = Vec::with_capacity(a_row_idx.len());
+        let mut scatter_ptr = vec![0usize; ns + 1];
         for j in 0..n {
             for (slot, &i) in a_row_idx
                 .iter()
@@ -216,10 +221,20 @@ impl TreeLdlt {
                 .take(a_col_ptr[j + 1])
                 .skip(a_col_ptr[j])
             {
-                scatter.push((place(i, j)?, slot));
+                let (s, at) = place(i, j)?;
+                scatter_ptr[s + 1] += 1;
+                placed.push((s, at, slot));
             }
         }
-        scatter.sort_unstable();
+        for s in 0..ns {
+            scatter_ptr[s + 1] += scatter_ptr[s];
+        }
+        let mut next = scatter_ptr.clone();
+        let mut scatter = vec![(0usize, 0usize); placed.len()];
+        for (s, at, slot) in placed {
+            scatter[next[s]] = (at, slot);
+            next[s] += 1;
+        }
         Some(Self {
             n,
             begin,
@@ -234,6 +249,7 @@ impl TreeLdlt {
             subtree_flops,
             update_flops,
             scatter,
+            scatter_ptr,
             pool: std::sync::Mutex::new(Vec::new()),
         })
     }
@@ -358,8 +374,8 @@ impl TreeLdlt {
         let offset = self.val_ptr[base];
         let (from, to) = (self.val_ptr[lo], self.val_ptr[hi + 1]);
         l[from - offset..to - offset].fill(0.0);
-        let at = self.scatter.partition_point(|&(k, _)| k < from);
-        for &(k, slot) in self.scatter[at..].iter().take_while(|&&(k, _)| k < to) {
+        let entries = &self.scatter[self.scatter_ptr[lo]..self.scatter_ptr[hi + 1]];
+        for &(k, slot) in entries {
             l[k - offset] += a[slot];
         }
         let mut scratch = self
