@@ -13,11 +13,13 @@
 //! ```
 //!
 //! with the sum over the descendants d whose rows meet J_s. A supernode reads only its own
-//! subtree's columns, and in faer's postordered symbolic structure every subtree is a
-//! contiguous range of supernodes and of factor values, so two subtrees are two disjoint slices
-//! of L that two threads fill at once (rayon `join`, recursively down to a grain of work); the
-//! chain of supernodes above a split (the top separators of nested dissection) runs after both,
-//! with faer's parallel dense kernels where a block is large. The values land in faer's own
+//! subtree's columns, and with a postordered ordering ([`super::ordering::postordered`]) every
+//! subtree of faer's supernodes is a contiguous range of supernodes and of factor values, so two
+//! subtrees are two disjoint slices of L that two threads fill at once (rayon `join`,
+//! recursively down to a grain of work; [`TreeLdlt::new`] declines a structure that is not
+//! postordered). The chain of supernodes above a split (the top separators of nested
+//! dissection) runs after both: the updates into a large one are split between two threads, and
+//! its dense kernels use two threads (the cores of this project's machines). The values land in faer's own
 //! layout, so faer's supernodal solve and the inertia read them unchanged. The arithmetic of each
 //! supernode is fixed (descendants in increasing order), whatever the threads' timing.
 
