@@ -216,6 +216,54 @@ pub fn nested_dissection(pattern: &SymmetricPattern) -> Result<Permutation, Orde
 /// algorithm with path compression on the permuted pattern.
 pub fn postordered(pattern: &SymmetricPattern, perm: &Permutation) -> Permutation {
     let n = pattern.dim();
+    let parent = elimination_tree(pattern, perm);
+    const NONE: usize = usize::MAX;
+    // Children lists (increasing) and an iterative depth-first postorder from the roots.
+    let mut child_ptr = vec![0usize; n + 1];
+    for &p in &parent {
+        if p != NONE {
+            child_ptr[p + 1] += 1;
+        }
+    }
+    for k in 0..n {
+        child_ptr[k + 1] += child_ptr[k];
+    }
+    let mut next = child_ptr.clone();
+    let mut child = vec![0usize; child_ptr[n]];
+    for (k, &p) in parent.iter().enumerate() {
+        if p != NONE {
+            child[next[p]] = k;
+            next[p] += 1;
+        }
+    }
+    let mut order = Vec::with_capacity(n);
+    let mut stack: Vec<(usize, usize)> = Vec::new();
+    for root in (0..n).filter(|&k| parent[k] == NONE) {
+        stack.push((root, child_ptr[root]));
+        while let Some(top) = stack.last_mut() {
+            let (node, at) = *top;
+            if at < child_ptr[node + 1] {
+                top.1 += 1;
+                let c = child[at];
+                stack.push((c, child_ptr[c]));
+            } else {
+                order.push(node);
+                stack.pop();
+            }
+        }
+    }
+    let forward: Vec<usize> = order.iter().map(|&p| perm.forward[p]).collect();
+    let mut inverse = vec![0; n];
+    for (k, &i) in forward.iter().enumerate() {
+        inverse[i] = k;
+    }
+    Permutation { forward, inverse }
+}
+
+/// The elimination tree of the pattern permuted by `perm`: `parent[k]` of column k (new order),
+/// `usize::MAX` at a root.
+fn elimination_tree(pattern: &SymmetricPattern, perm: &Permutation) -> Vec<usize> {
+    let n = pattern.dim();
     let (col_ptr, row_idx) = pattern.raw();
     // For each permuted row r, the permuted columns c < r of its entries.
     let mut count = vec![0usize; n + 1];
@@ -262,46 +310,7 @@ pub fn postordered(pattern: &SymmetricPattern, perm: &Permutation) -> Permutatio
             }
         }
     }
-    // Children lists (increasing) and an iterative depth-first postorder from the roots.
-    let mut child_ptr = vec![0usize; n + 1];
-    for &p in &parent {
-        if p != NONE {
-            child_ptr[p + 1] += 1;
-        }
-    }
-    for k in 0..n {
-        child_ptr[k + 1] += child_ptr[k];
-    }
-    let mut next = child_ptr.clone();
-    let mut child = vec![0usize; child_ptr[n]];
-    for (k, &p) in parent.iter().enumerate() {
-        if p != NONE {
-            child[next[p]] = k;
-            next[p] += 1;
-        }
-    }
-    let mut order = Vec::with_capacity(n);
-    let mut stack: Vec<(usize, usize)> = Vec::new();
-    for root in (0..n).filter(|&k| parent[k] == NONE) {
-        stack.push((root, child_ptr[root]));
-        while let Some(top) = stack.last_mut() {
-            let (node, at) = *top;
-            if at < child_ptr[node + 1] {
-                top.1 += 1;
-                let c = child[at];
-                stack.push((c, child_ptr[c]));
-            } else {
-                order.push(node);
-                stack.pop();
-            }
-        }
-    }
-    let forward: Vec<usize> = order.iter().map(|&p| perm.forward[p]).collect();
-    let mut inverse = vec![0; n];
-    for (k, &i) in forward.iter().enumerate() {
-        inverse[i] = k;
-    }
-    Permutation { forward, inverse }
+    parent
 }
 
 /// METIS_NodeND on a graph in CSR form (no self loops, symmetric) with vertex weights; returns
@@ -382,6 +391,47 @@ mod tests {
             assert_eq!(group[3 * v], group[3 * v + 1]);
             assert_eq!(group[3 * v], group[3 * v + 2]);
         }
+    }
+
+    #[test]
+    fn the_postorder_keeps_the_tree_and_makes_every_subtree_contiguous() {
+        let p = block_grid(12, 3);
+        let nd = nested_dissection(&p).unwrap();
+        let post = postordered(&p, &nd);
+        let n = p.dim();
+        let mut seen = vec![false; n];
+        for (k, &i) in post.forward.iter().enumerate() {
+            assert!(!seen[i]);
+            seen[i] = true;
+            assert_eq!(post.inverse[i], k);
+        }
+        // The same tree: subtree sizes (so the fill) are the order's own, relabelled.
+        let subtree_sizes = |parent: &[usize]| {
+            let mut size = vec![1usize; n];
+            let mut first: Vec<usize> = (0..n).collect();
+            for k in 0..n {
+                if parent[k] != usize::MAX {
+                    assert!(parent[k] > k, "a parent comes after its child");
+                    size[parent[k]] += size[k];
+                    first[parent[k]] = first[parent[k]].min(first[k]);
+                }
+            }
+            (size, first)
+        };
+        let (before, _) = subtree_sizes(&elimination_tree(&p, &nd));
+        let (after, first) = subtree_sizes(&elimination_tree(&p, &post));
+        let mut a = before.clone();
+        let mut b = after.clone();
+        a.sort_unstable();
+        b.sort_unstable();
+        assert_eq!(a, b);
+        // Postordered: the subtree of k is the contiguous range first[k]..=k.
+        for k in 0..n {
+            assert_eq!(first[k] + after[k], k + 1, "subtree of {k}");
+        }
+        // The nested-dissection order itself is not postordered on this grid.
+        let (size_nd, first_nd) = subtree_sizes(&elimination_tree(&p, &nd));
+        assert!((0..n).any(|k| first_nd[k] + size_nd[k] != k + 1));
     }
 
     #[test]
