@@ -358,7 +358,7 @@ pub fn floor(
     };
     // faer's sequential factorization, then the default (the tree-parallel one where the
     // factor allows it).
-    ldlt.set_tree_threads(1);
+    ldlt.set_tree_parallel(false);
     let faer_seq = time(&mut ldlt);
     let mut par_line = String::new();
     if std::env::var_os("FOLDMAT_BENCH_PAR").is_some() {
@@ -368,7 +368,7 @@ pub fn floor(
         par_line = format!(", faer Par::rayon(2) {:.3} / {:.3}", t.0, t.1);
         ldlt.set_parallelism(faer::Par::Seq);
     }
-    ldlt.set_tree_threads(rayon::current_num_threads());
+    ldlt.set_tree_parallel(true);
     let best = time(&mut ldlt);
     let rate = match ldlt.factor_flops() {
         Some(flops) => format!(

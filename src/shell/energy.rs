@@ -555,89 +555,50 @@ impl ShellEnergy {
     ) -> Result<(), ElementError> {
         let p = Projection::None;
         let m = &self.material;
-        let (skip, take) = (range.start, range.len());
-        match kind {
-            HessianKind::Membrane => {
-                for (e, (rest, cs)) in self
-                    .membrane
-                    .iter()
-                    .zip(&self.membrane_corners)
-                    .enumerate()
-                    .skip(skip)
-                    .take(take)
-                {
-                    let l = membrane::evaluate(rest, m, &config.corners(cs), Order::Hessian, p)
-                        .map_err(|source| ElementError {
-                            kind: "membrane",
-                            element: e,
-                            source,
-                        })?;
+        let failed = |kind: &'static str, element: usize| {
+            move |source| ElementError {
+                kind,
+                element,
+                source,
+            }
+        };
+        for e in range {
+            match kind {
+                HessianKind::Membrane => {
+                    let cs = &self.membrane_corners[e];
+                    let x = config.corners(cs);
+                    let l = membrane::evaluate(&self.membrane[e], m, &x, Order::Hessian, p)
+                        .map_err(failed("membrane", e))?;
                     visit(cs, &[], l.hessian.as_flattened(), 9);
                 }
-            }
-            HessianKind::Midedge => {
-                for (e, ((rest, cs), slots)) in self
-                    .midedge
-                    .iter()
-                    .zip(&self.bending_corners)
-                    .zip(&self.midedge_slots)
-                    .enumerate()
-                    .skip(skip)
-                    .take(take)
-                {
+                HessianKind::Midedge => {
+                    let (cs, slots) = (&self.bending_corners[e], &self.midedge_slots[e]);
                     let phi = slots.map(|s| config.edge(s));
-                    let l =
-                        midedge::evaluate(rest, m, &config.corners(cs), &phi, Order::Hessian, p)
-                            .map_err(|source| ElementError {
-                                kind: "bending",
-                                element: e,
-                                source,
-                            })?;
+                    let x = config.corners(cs);
+                    let l = midedge::evaluate(&self.midedge[e], m, &x, &phi, Order::Hessian, p)
+                        .map_err(failed("bending", e))?;
                     visit(cs, slots, l.hessian.as_flattened(), 21);
                 }
-            }
-            HessianKind::Bending => {
-                for (e, (rest, cs)) in self
-                    .bending
-                    .iter()
-                    .zip(&self.bending_corners)
-                    .enumerate()
-                    .skip(skip)
-                    .take(take)
-                {
-                    let l = bending::evaluate(rest, m, &config.corners(cs), Order::Hessian, p)
-                        .map_err(|source| ElementError {
-                            kind: "bending",
-                            element: e,
-                            source,
-                        })?;
+                HessianKind::Bending => {
+                    let cs = &self.bending_corners[e];
+                    let x = config.corners(cs);
+                    let l = bending::evaluate(&self.bending[e], m, &x, Order::Hessian, p)
+                        .map_err(failed("bending", e))?;
                     visit(cs, &[], l.hessian.as_flattened(), 18);
                 }
-            }
-            HessianKind::Hinge => {
-                for (e, (rest, cs)) in self
-                    .hinges
-                    .iter()
-                    .zip(&self.hinge_corners)
-                    .enumerate()
-                    .skip(skip)
-                    .take(take)
-                {
-                    let err = |source| ElementError {
-                        kind: "crease",
-                        element: e,
-                        source,
-                    };
+                HessianKind::Hinge => {
+                    let (rest, cs) = (&self.hinges[e], &self.hinge_corners[e]);
                     let x = config.corners(cs);
                     match self.hinge_slots.get(e) {
                         Some(slots) => {
                             let phi = slots.map(|s| config.edge(s));
                             let l = midedge_hinge::evaluate(rest, &x, phi, Order::Hessian, p)
-                                .map_err(err)?;
+                                .map_err(failed("crease", e))?;
                             visit(cs, slots, l.hessian.as_flattened(), 14);
                         }
                         None => {
-                            let l = hinge::evaluate(rest, &x, Order::Hessian, p).map_err(err)?;
+                            let l = hinge::evaluate(rest, &x, Order::Hessian, p)
+                                .map_err(failed("crease", e))?;
                             visit(cs, &[], l.hessian.as_flattened(), 12);
                         }
                     }
@@ -671,7 +632,8 @@ type PatternKey = (usize, [PlanShape; 6]);
 
 /// How many recent Hessian patterns are kept for later systems on the same mesh, operator and
 /// gauge (homogenizing a mesh again, sweeps, the app): at 21k vertices a pattern takes 0.3 s
-/// (paper operator) to 0.5 s (mid-edge) to build and about 110 MB to keep.
+/// (paper operator) to 0.5 s (mid-edge) to build, and keeping one holds at most 91 MB (paper)
+/// or 167 MB (mid-edge) of resident memory (the growth measured once its system was dropped).
 const KEPT_PATTERN_COUNT: usize = 2;
 
 /// The kept patterns, least recently used first.

@@ -188,8 +188,9 @@ pub struct SparseLdlt {
     factored: bool,
     /// Parallelism of the numeric factorization and the solves.
     par: Par,
-    /// Threads of the tree-parallel factorization (1: faer's own sequential factorization).
-    tree_threads: usize,
+    /// Factor with the tree-parallel schedule where the analysis has one (else faer's own
+    /// sequential factorization).
+    tree_parallel: bool,
     /// Relative pivot threshold: |d_i| <= threshold * max|A_ii| counts as a zero pivot.
     pub zero_pivot_threshold: f64,
 }
@@ -278,7 +279,7 @@ impl SparseLdlt {
             buffer: MemBuffer::new(req),
             factored: false,
             par,
-            tree_threads: rayon::current_num_threads(),
+            tree_parallel: rayon::current_num_threads() > 1,
             zero_pivot_threshold: 1e-13,
         }
     }
@@ -306,15 +307,15 @@ impl SparseLdlt {
         }
     }
 
-    /// Threads of the tree-parallel supernodal factorization (default: rayon's pool size; 1
-    /// uses faer's sequential factorization instead).
-    pub fn set_tree_threads(&mut self, threads: usize) {
-        self.tree_threads = threads.max(1);
+    /// Whether to factor with the tree-parallel schedule where there is one (default: when
+    /// rayon has more than one thread); `false` uses faer's sequential factorization.
+    pub fn set_tree_parallel(&mut self, on: bool) {
+        self.tree_parallel = on;
     }
 
     /// True when the factorization runs the tree-parallel schedule.
     pub fn is_tree_parallel(&self) -> bool {
-        self.analysis.tree.is_some() && self.tree_threads > 1
+        self.analysis.tree.is_some() && self.tree_parallel
     }
 
     /// True when the last numeric factorization succeeded (solves may use it).
@@ -343,13 +344,8 @@ impl SparseLdlt {
         if values.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NonFinite);
         }
-        if let Some(tree) = self
-            .analysis
-            .tree
-            .as_ref()
-            .filter(|_| self.tree_threads > 1)
-        {
-            tree.factorize(values, &mut self.l_values, self.tree_threads)
+        if let Some(tree) = self.analysis.tree.as_ref().filter(|_| self.tree_parallel) {
+            tree.factorize(values, &mut self.l_values)
                 .map_err(|f| SolveError::ZeroPivot(format!("column {}", f.column)))?;
         } else {
             let a = SparseColMatRef::new(self.pattern.symbolic(), values);

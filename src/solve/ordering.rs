@@ -208,6 +208,28 @@ pub fn nested_dissection(pattern: &SymmetricPattern) -> Result<Permutation, Orde
     Ok(Permutation { forward, inverse })
 }
 
+/// Groups `(key, value)` pairs by key with a counting sort (stable): the values of key k are
+/// `values[ptr[k]..ptr[k + 1]]`, in input order. `pairs` is walked twice.
+pub(super) fn group_by_key<T: Copy + Default>(
+    keys: usize,
+    pairs: impl Iterator<Item = (usize, T)> + Clone,
+) -> (Vec<usize>, Vec<T>) {
+    let mut ptr = vec![0usize; keys + 1];
+    for (k, _) in pairs.clone() {
+        ptr[k + 1] += 1;
+    }
+    for k in 0..keys {
+        ptr[k + 1] += ptr[k];
+    }
+    let mut next = ptr.clone();
+    let mut values = vec![T::default(); ptr[keys]];
+    for (k, v) in pairs {
+        values[next[k]] = v;
+        next[k] += 1;
+    }
+    (ptr, values)
+}
+
 /// The same fill-reducing order with the elimination tree postordered (children before their
 /// parent, every subtree a contiguous range, children visited in increasing order): the fill is
 /// unchanged (a postorder is an equivalent reordering, Liu, SIAM J. Matrix Anal. Appl. 11, 1990)
@@ -219,23 +241,14 @@ pub fn postordered(pattern: &SymmetricPattern, perm: &Permutation) -> Permutatio
     let parent = elimination_tree(pattern, perm);
     const NONE: usize = usize::MAX;
     // Children lists (increasing) and an iterative depth-first postorder from the roots.
-    let mut child_ptr = vec![0usize; n + 1];
-    for &p in &parent {
-        if p != NONE {
-            child_ptr[p + 1] += 1;
-        }
-    }
-    for k in 0..n {
-        child_ptr[k + 1] += child_ptr[k];
-    }
-    let mut next = child_ptr.clone();
-    let mut child = vec![0usize; child_ptr[n]];
-    for (k, &p) in parent.iter().enumerate() {
-        if p != NONE {
-            child[next[p]] = k;
-            next[p] += 1;
-        }
-    }
+    let (child_ptr, child) = group_by_key(
+        n,
+        parent
+            .iter()
+            .enumerate()
+            .filter(|&(_, &p)| p != NONE)
+            .map(|(k, &p)| (p, k)),
+    );
     let mut order = Vec::with_capacity(n);
     let mut stack: Vec<(usize, usize)> = Vec::new();
     for root in (0..n).filter(|&k| parent[k] == NONE) {
@@ -266,33 +279,15 @@ fn elimination_tree(pattern: &SymmetricPattern, perm: &Permutation) -> Vec<usize
     let n = pattern.dim();
     let (col_ptr, row_idx) = pattern.raw();
     // For each permuted row r, the permuted columns c < r of its entries.
-    let mut count = vec![0usize; n + 1];
-    let lower = |i: usize, j: usize| {
-        let (a, b) = (perm.inverse[i], perm.inverse[j]);
-        if a >= b { (a, b) } else { (b, a) }
-    };
-    for j in 0..n {
-        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
-            let (r, c) = lower(i, j);
-            if r != c {
-                count[r + 1] += 1;
-            }
-        }
-    }
-    for r in 0..n {
-        count[r + 1] += count[r];
-    }
-    let mut fill = count.clone();
-    let mut cols = vec![0usize; count[n]];
-    for j in 0..n {
-        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
-            let (r, c) = lower(i, j);
-            if r != c {
-                cols[fill[r]] = c;
-                fill[r] += 1;
-            }
-        }
-    }
+    let entries = (0..n).flat_map(|j| {
+        row_idx[col_ptr[j]..col_ptr[j + 1]]
+            .iter()
+            .filter_map(move |&i| {
+                let (a, b) = (perm.inverse[i], perm.inverse[j]);
+                (a != b).then_some(if a > b { (a, b) } else { (b, a) })
+            })
+    });
+    let (count, cols) = group_by_key(n, entries);
     const NONE: usize = usize::MAX;
     let mut parent = vec![NONE; n];
     let mut ancestor = vec![NONE; n];

@@ -32,6 +32,8 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
 use faer::{Accum, MatMut, MatRef, Par};
 
+use super::ordering::group_by_key;
+
 /// Flops below which a subtree is factored on one thread.
 const GRAIN_FLOPS: f64 = 2e7;
 /// Values (rows x columns) of a supernode from which its dense kernels use both threads when
@@ -129,7 +131,6 @@ impl TreeLdlt {
             .collect();
         let mut first: Vec<usize> = (0..ns).collect();
         let mut size = vec![1usize; ns];
-        let mut child_count = vec![0usize; ns + 1];
         for s in 0..ns {
             if let Some(p) = parent[s] {
                 if p <= s {
@@ -137,24 +138,18 @@ impl TreeLdlt {
                 }
                 first[p] = first[p].min(first[s]);
                 size[p] += size[s];
-                child_count[p + 1] += 1;
             }
         }
         if (0..ns).any(|s| first[s] + size[s] != s + 1) {
             return None;
         }
-        let mut child_ptr = child_count;
-        for s in 0..ns {
-            child_ptr[s + 1] += child_ptr[s];
-        }
-        let mut fill = child_ptr.clone();
-        let mut child = vec![0usize; child_ptr[ns]];
-        for s in 0..ns {
-            if let Some(p) = parent[s] {
-                child[fill[p]] = s;
-                fill[p] += 1;
-            }
-        }
+        let (child_ptr, child) = group_by_key(
+            ns,
+            parent
+                .iter()
+                .enumerate()
+                .filter_map(|(s, p)| p.map(|p| (p, s))),
+        );
         // Updates: descendant d updates every supernode its rows fall in.
         let mut per_target: Vec<Vec<Update>> = vec![Vec::new(); ns];
         let mut flops = vec![0.0f64; ns];
@@ -212,10 +207,8 @@ impl TreeLdlt {
             };
             Some((s, val_ptr[s] + (c - begin[s]) * nrows + local))
         };
-        // Bucketed by supernode (a counting sort): supernodes lo..=hi own
-        // scatter[scatter_ptr[lo]..scatter_ptr[hi + 1]].
+        // Grouped by supernode: supernodes lo..=hi own scatter[scatter_ptr[lo]..scatter_ptr[hi + 1]].
         let mut placed = Vec::with_capacity(a_row_idx.len());
-        let mut scatter_ptr = vec![0usize; ns + 1];
         for j in 0..n {
             for (slot, &i) in a_row_idx
                 .iter()
@@ -224,19 +217,10 @@ impl TreeLdlt {
                 .skip(a_col_ptr[j])
             {
                 let (s, at) = place(i, j)?;
-                scatter_ptr[s + 1] += 1;
-                placed.push((s, at, slot));
+                placed.push((s, (at, slot)));
             }
         }
-        for s in 0..ns {
-            scatter_ptr[s + 1] += scatter_ptr[s];
-        }
-        let mut next = scatter_ptr.clone();
-        let mut scatter = vec![(0usize, 0usize); placed.len()];
-        for (s, at, slot) in placed {
-            scatter[next[s]] = (at, slot);
-            next[s] += 1;
-        }
+        let (scatter_ptr, scatter) = group_by_key(ns, placed.iter().copied());
         Some(Self {
             n,
             begin,
@@ -273,14 +257,13 @@ impl TreeLdlt {
     }
 
     /// Factors A (lower-triangle values in the pattern's order) into `l` (faer's supernodal
-    /// layout). `threads` > 1 factors independent subtrees at once.
-    pub fn factorize(&self, a: &[f64], l: &mut [f64], threads: usize) -> Result<(), PivotFailure> {
+    /// layout), independent subtrees at once.
+    pub fn factorize(&self, a: &[f64], l: &mut [f64]) -> Result<(), PivotFailure> {
         let ns = self.n_supernodes();
         let roots: Vec<usize> = (0..ns)
             .filter(|&s| self.row_ptr[s + 1] == self.row_ptr[s])
             .collect();
-        let parallel = threads > 1;
-        self.forest(&roots, a, l, 0, parallel)
+        self.forest(&roots, a, l, 0)
     }
 
     /// The first supernode with several children (or none) down the single-child chain from
@@ -313,14 +296,13 @@ impl TreeLdlt {
         a: &[f64],
         l: &mut [f64],
         base: usize,
-        parallel: bool,
     ) -> Result<(), PivotFailure> {
         match roots {
             [] => Ok(()),
-            [root] => self.tree(*root, a, l, base, parallel),
+            [root] => self.tree(*root, a, l, base),
             _ => {
                 let work: f64 = roots.iter().map(|&r| self.subtree_flops[r]).sum();
-                if !parallel || work < GRAIN_FLOPS {
+                if work < GRAIN_FLOPS {
                     let lo = self.first[roots[0]];
                     let hi = *roots.last().unwrap();
                     return self.sequential(lo, hi, a, l, base, false);
@@ -330,8 +312,8 @@ impl TreeLdlt {
                 let at = self.val_ptr[mid] - self.val_ptr[base];
                 let (l_left, l_right) = l.split_at_mut(at);
                 let (a_res, b_res) = rayon::join(
-                    || self.forest(left, a, l_left, base, true),
-                    || self.forest(right, a, l_right, mid, true),
+                    || self.forest(left, a, l_left, base),
+                    || self.forest(right, a, l_right, mid),
                 );
                 a_res.and(b_res)
             }
@@ -340,23 +322,16 @@ impl TreeLdlt {
 
     /// Factors the subtree of `root`: its chain of single-child supernodes after the forest
     /// below the chain.
-    fn tree(
-        &self,
-        root: usize,
-        a: &[f64],
-        l: &mut [f64],
-        base: usize,
-        parallel: bool,
-    ) -> Result<(), PivotFailure> {
+    fn tree(&self, root: usize, a: &[f64], l: &mut [f64], base: usize) -> Result<(), PivotFailure> {
         let lo = self.first[root];
-        if !parallel || self.subtree_flops[root] < GRAIN_FLOPS {
+        if self.subtree_flops[root] < GRAIN_FLOPS {
             return self.sequential(lo, root, a, l, base, false);
         }
         let t = self.chain_bottom(root);
         let below = self.children(t);
         if !below.is_empty() {
             let at = self.val_ptr[t] - self.val_ptr[base];
-            self.forest(below, a, &mut l[..at], base, true)?;
+            self.forest(below, a, &mut l[..at], base)?;
         }
         self.sequential(t, root, a, l, base, true)
     }
@@ -687,7 +662,7 @@ mod tests {
             let (pattern, values) = grid(60, 3, indefinite);
             let mut ldlt = SparseLdlt::new(pattern.clone()).unwrap();
             assert!(ldlt.is_tree_parallel() || rayon::current_num_threads() == 1);
-            ldlt.set_tree_threads(2);
+            ldlt.set_tree_parallel(true);
             assert!(ldlt.is_tree_parallel(), "the ND factor is postordered");
             assert!(ldlt.factor_flops().unwrap() > 10.0 * super::GRAIN_FLOPS);
             assert!(
@@ -695,7 +670,7 @@ mod tests {
                 "the tree schedule is used"
             );
             let (inertia_tree, x_tree) = solve(&mut ldlt, &values);
-            ldlt.set_tree_threads(1);
+            ldlt.set_tree_parallel(false);
             let (inertia_faer, x_faer) = solve(&mut ldlt, &values);
             assert_eq!(inertia_tree, inertia_faer);
             if indefinite {
@@ -736,7 +711,7 @@ mod tests {
     fn tree_parallel_factor_is_the_same_on_every_run() {
         let (pattern, values) = grid(60, 3, false);
         let mut ldlt = SparseLdlt::new(pattern).unwrap();
-        ldlt.set_tree_threads(2);
+        ldlt.set_tree_parallel(true);
         assert!(ldlt.is_tree_parallel());
         let (_, x0) = solve(&mut ldlt, &values);
         for _ in 0..3 {
@@ -758,7 +733,7 @@ mod tests {
             }
         }
         let mut ldlt = SparseLdlt::new(pattern).unwrap();
-        ldlt.set_tree_threads(2);
+        ldlt.set_tree_parallel(true);
         assert!(ldlt.is_tree_parallel());
         match ldlt.factorize(&values) {
             Err(_) => {}
