@@ -2,7 +2,9 @@
 //!
 //! One scatter for every element kind (STYLE item 3): an element's corners map to reduced
 //! DOFs through [`DofMap::corner_terms`] (lattice offsets included), its local Hessian is
-//! condensed to its unique DOFs, and written into a per-element block of a triplet buffer.
+//! condensed to its unique DOFs (an element whose local DOFs are its unknowns in order, the
+//! common case, copies its Hessian; the others accumulate T^T H T in place), and written into a
+//! per-element block of a triplet buffer.
 //! The sparsity pattern and the triplet -> matrix-entry gather lists are built once; each
 //! assembly is a parallel element loop plus a parallel gather into the fixed pattern.
 
@@ -29,6 +31,9 @@ pub struct ScatterPlan<const C: usize, const S: usize = 0> {
     terms: Vec<([(u8, f64); 3], u8)>,
     /// First triplet of element e (its lower-triangle block, row-major over unique DOFs).
     trip_start: Vec<usize>,
+    /// Whether element e's local DOF l is its unique DOF l with coefficient 1 for every l (no
+    /// lattice-offset term, no repeated or missing unknown): its block is its local Hessian.
+    identity: Vec<bool>,
 }
 
 impl<const C: usize> ScatterPlan<C, 0> {
@@ -63,6 +68,7 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
         let mut dofs = Vec::new();
         let mut terms = Vec::with_capacity(corners.len() * (3 * C + S));
         let mut trip_start = Vec::with_capacity(corners.len() + 1);
+        let mut identity = Vec::with_capacity(corners.len());
         let mut next_trip = first_triplet;
         for (cs, ss) in corners.iter().zip(slots) {
             let start = dofs.len();
@@ -100,6 +106,13 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
             }
             let nd = dofs.len() - start;
             assert!(nd <= MAX_ELEMENT_DOFS);
+            let local = &terms[terms.len() - (3 * C + S)..];
+            identity.push(
+                local
+                    .iter()
+                    .enumerate()
+                    .all(|(l, (ts, k))| *k == 1 && ts[0] == (l as u8, 1.0)),
+            );
             dof_start.push(dofs.len());
             trip_start.push(next_trip);
             next_trip += nd * (nd + 1) / 2;
@@ -111,6 +124,7 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
             dofs,
             terms,
             trip_start,
+            identity,
         }
     }
 
@@ -176,31 +190,50 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
             }
         }
         let Some(trip) = trip else { return };
-        // tmp = T^T H (nd x N), then block = tmp T (nd x nd).
-        let mut tmp = [[0.0f64; MAX_ELEMENT_DOFS]; MAX_ELEMENT_DOFS];
-        for (l1, (ts, k)) in terms.iter().enumerate() {
-            for &(u, c) in &ts[..*k as usize] {
-                let row = &mut tmp[u as usize];
-                for l2 in 0..N {
-                    row[l2] += c * local.hessian[l1][l2];
+        if self.identity[e] {
+            // The block is H itself (its symmetric part, lower triangle row-major).
+            let mut t = 0;
+            for a in 0..N {
+                for b in 0..=a {
+                    trip[t] = 0.5 * (local.hessian[a][b] + local.hessian[b][a]);
+                    t += 1;
+                }
+            }
+            return;
+        }
+        // block = T^T H T on the unique DOFs, lower triangle row-major (entry (a, b), a >= b,
+        // at a (a + 1) / 2 + b), accumulated straight into the element's own triplets: each
+        // unordered local pair {l1, l2} once, from the symmetric part of H, its term products
+        // landing on (max(u1, u2), min(u1, u2)) (twice when both terms land on one unique DOF).
+        trip.fill(0.0);
+        let at = |a: usize, b: usize| a * (a + 1) / 2 + b;
+        for (l1, (ts1, k1)) in terms.iter().enumerate() {
+            let ts1 = &ts1[..*k1 as usize];
+            let row = &local.hessian[l1];
+            for (l2, (ts2, k2)) in terms[..l1].iter().enumerate() {
+                let h = 0.5 * (row[l2] + local.hessian[l2][l1]);
+                for &(u1, c1) in ts1 {
+                    for &(u2, c2) in &ts2[..*k2 as usize] {
+                        let v = c1 * c2 * h;
+                        let (u1, u2) = (u1 as usize, u2 as usize);
+                        match u1.cmp(&u2) {
+                            std::cmp::Ordering::Greater => trip[at(u1, u2)] += v,
+                            std::cmp::Ordering::Less => trip[at(u2, u1)] += v,
+                            std::cmp::Ordering::Equal => trip[at(u1, u1)] += 2.0 * v,
+                        }
+                    }
+                }
+            }
+            let h = row[l1];
+            for &(u1, c1) in ts1 {
+                for &(u2, c2) in ts1 {
+                    if u1 >= u2 {
+                        trip[at(u1 as usize, u2 as usize)] += c1 * c2 * h;
+                    }
                 }
             }
         }
-        let mut block = [[0.0f64; MAX_ELEMENT_DOFS]; MAX_ELEMENT_DOFS];
-        for (l2, (ts, k)) in terms.iter().enumerate() {
-            for &(u2, c2) in &ts[..*k as usize] {
-                for u1 in 0..nd {
-                    block[u1][u2 as usize] += tmp[u1][l2] * c2;
-                }
-            }
-        }
-        let mut t = 0;
-        for a in 0..nd {
-            for b in 0..=a {
-                trip[t] = block[a][b];
-                t += 1;
-            }
-        }
+        debug_assert_eq!(trip.len(), nd * (nd + 1) / 2);
     }
 }
 
@@ -360,11 +393,19 @@ where
             };
             for e in c * chunk_len..((c + 1) * chunk_len).min(plan.len()) {
                 let x = positions(plan.corners(e));
-                let local = kernel(e, &x, order).map_err(|source| ElementError {
-                    kind,
-                    element: e,
-                    source,
-                })?;
+                // Borrowed from the result, not moved out of it: a 21-DOF element's local
+                // Hessian is 3.5 kB, and the copy was a tenth of an assembly.
+                let result = kernel(e, &x, order);
+                let local = match &result {
+                    Ok(local) => local,
+                    Err(source) => {
+                        return Err(ElementError {
+                            kind,
+                            element: e,
+                            source: *source,
+                        });
+                    }
+                };
                 energy += local.energy;
                 let block = if order == Order::Hessian {
                     // SAFETY: element e alone owns triplets trip_start[e]..trip_start[e + 1].
@@ -372,7 +413,7 @@ where
                 } else {
                     None
                 };
-                plan.condense(e, &local, order, &mut g, block);
+                plan.condense(e, local, order, &mut g, block);
             }
             Ok((energy, g))
         })
