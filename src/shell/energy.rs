@@ -902,6 +902,15 @@ impl ShellSystem {
             Some(f) => {
                 let (w, hs) = (f.weights, f.hessian_scale);
                 f.gradient.fill(0.0);
+                // Without its curvature term (the fold's Gauss-Newton default) Phi's Hessian
+                // is not computed: its triplets are zeros.
+                let phi_order = if hs == 0.0 && order == Order::Hessian {
+                    let (a, b) = self.crease_plan.triplet_range();
+                    trip[a..b].fill(0.0);
+                    Order::Gradient
+                } else {
+                    order
+                };
                 assemble_kind(
                     "crease angle",
                     &self.crease_plan,
@@ -917,7 +926,7 @@ impl ShellSystem {
                         }
                         Ok(l)
                     },
-                    order,
+                    phi_order,
                     f.gradient,
                     trip,
                 )?
