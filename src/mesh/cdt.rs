@@ -17,7 +17,9 @@
 //! 5. Identify each right/top boundary vertex with its left/bottom partner as one master
 //!    vertex and give each triangle corner its lattice offset.
 
-use std::collections::HashMap;
+// FxHash: the keys are small integers and lattice cells, no adversarial input; SipHash was a
+// tenth of a symmetric mesh's time.
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use glam::DVec2;
@@ -156,7 +158,7 @@ impl<'l> Nodes<'l> {
         Self {
             lattice,
             uv: Vec::new(),
-            grid: HashMap::new(),
+            grid: HashMap::default(),
             cell: 4.0 * tol,
             tol,
         }
@@ -308,11 +310,7 @@ fn split_at_intersections(nodes: &mut Nodes, segs: &[Seg]) -> Result<Vec<Seg>, M
 /// Removes interior sample points of curved creases that sit much closer to a feature point
 /// (a crossing, a boundary point, an end) than to their other neighbour, joining their two
 /// pieces: the short piece would force a sliver triangle next to the kept constraint edges.
-fn drop_crowded_samples(
-    nodes: &Nodes,
-    mut segs: Vec<Seg>,
-    samples: &std::collections::HashSet<usize>,
-) -> Vec<Seg> {
+fn drop_crowded_samples(nodes: &Nodes, mut segs: Vec<Seg>, samples: &HashSet<usize>) -> Vec<Seg> {
     let mut incident: Vec<Vec<usize>> = vec![Vec::new(); nodes.uv.len()];
     for (k, s) in segs.iter().enumerate() {
         incident[s.a].push(k);
@@ -520,8 +518,7 @@ pub fn mesh_pattern_within(
             }
         }
     }
-    let samples: std::collections::HashSet<usize> =
-        sample_uv.iter().filter_map(|&uv| nodes.find(uv)).collect();
+    let samples: HashSet<usize> = sample_uv.iter().filter_map(|&uv| nodes.find(uv)).collect();
     // 2. Crossings and T-junctions, then drop curve samples crowding a feature point.
     let segs = split_at_intersections(&mut nodes, &segs)?;
     let segs = drop_crowded_samples(&nodes, segs, &samples);
@@ -934,7 +931,7 @@ fn build(
 
     // Crease constraint edges (point, point, tag, origin).
     let mut crease_edges: Vec<(usize, usize, CreaseTag)> = Vec::new();
-    let mut origins: HashMap<(usize, usize), Origin> = HashMap::new();
+    let mut origins: HashMap<(usize, usize), Origin> = HashMap::default();
     for &(side, t0, t1, tag) in &geo.boundary_creases {
         let params = if side < 2 { pv } else { pu };
         let (k0, k1) = (nearest(params, t0), nearest(params, t1));
@@ -971,7 +968,7 @@ fn build(
 
     // Constraint edges at each point (for the graded mesh's splits).
     let graded = pattern.mesh.is_graded();
-    let mut incident: HashMap<usize, Vec<Origin>> = HashMap::new();
+    let mut incident: HashMap<usize, Vec<Origin>> = HashMap::default();
     if graded {
         for (&(a, b), &o) in &origins {
             incident.entry(a).or_default().push(o);
@@ -999,7 +996,7 @@ fn build(
     ] {
         cdt.insert(Point2::new(c.x, c.y)).map_err(tri_err)?;
     }
-    let mut handle_point: HashMap<usize, usize> = HashMap::new();
+    let mut handle_point: HashMap<usize, usize> = HashMap::default();
     let mut handles = Vec::with_capacity(pts.len());
     for (i, p) in pts.iter().enumerate() {
         let hd = cdt.insert(Point2::new(p.pos.x, p.pos.y)).map_err(tri_err)?;
@@ -1079,7 +1076,7 @@ fn build(
             rest[p.corner.vertex as usize] = p.pos;
         }
     }
-    let mut steiner: HashMap<usize, u32> = HashMap::new();
+    let mut steiner: HashMap<usize, u32> = HashMap::default();
     let mut triangles = Vec::new();
     let mut worst: Option<Sliver> = None;
     for f in cdt.inner_faces() {

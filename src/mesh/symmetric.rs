@@ -46,7 +46,9 @@
 //! Limitation: no constraint splitting rounds are run: the minimum angle asked is what spade
 //! reaches with the domain's boundary as constraints (reported in [`MeshQuality`]).
 
-use std::collections::HashMap;
+// FxHash: the keys are small integers and lattice cells, no adversarial input; SipHash was a
+// tenth of a symmetric mesh's time.
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
 use glam::DVec2;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
@@ -858,7 +860,7 @@ fn triangulate_domain(
         cdt.insert(Point2::new(c.x, c.y)).map_err(tri_err)?;
     }
     let mut handles = Vec::with_capacity(pts.len());
-    let mut seen: HashMap<usize, usize> = HashMap::new();
+    let mut seen: HashMap<usize, usize> = HashMap::default();
     for (i, p) in pts.iter().enumerate() {
         let hd = cdt.insert(Point2::new(p.x, p.y)).map_err(tri_err)?;
         if let Some(&j) = seen.get(&hd.index()) {
@@ -892,7 +894,7 @@ fn triangulate_domain(
         return Err(MeshingError::RefinementIncomplete { limit }.into());
     }
     // Triangles of F.
-    let mut fverts: HashMap<usize, usize> = HashMap::new();
+    let mut fverts: HashMap<usize, usize> = HashMap::default();
     let mut fpos: Vec<DVec2> = Vec::new();
     let mut ftris: Vec<[usize; 3]> = Vec::new();
     for face in cdt.inner_faces() {
@@ -1247,7 +1249,7 @@ impl TorusPoints {
             // mesh's clusters at the creases stay a few points per bucket (64 buckets put
             // hundreds in each near a crease: 67 % of a 16k-vertex symmetric mesh's time).
             cells: 4096,
-            grid: HashMap::new(),
+            grid: HashMap::default(),
         }
     }
 
@@ -1375,8 +1377,7 @@ pub fn vertex_maps(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Result<Vec<Vec
         }
         best.unwrap()
     };
-    let tris: std::collections::HashSet<[(u32, [i32; 2]); 3]> =
-        mesh.triangles.iter().map(|t| key(*t)).collect();
+    let tris: HashSet<[(u32, [i32; 2]); 3]> = mesh.triangles.iter().map(|t| key(*t)).collect();
     let edges: HashMap<EdgeKey, usize> = mesh
         .edges
         .iter()

@@ -5,7 +5,9 @@
 //! position `x_v + i t_a + j t_b`. Every edge has exactly two triangles, so every triangle has
 //! its three bending flaps and periodicity needs no special cases.
 
-use std::collections::HashMap;
+// FxHash: the keys are small integers and lattice cells, no adversarial input; SipHash was a
+// tenth of a symmetric mesh's time.
+use rustc_hash::FxHashMap as HashMap;
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -220,7 +222,7 @@ impl PeriodicMesh {
             .filter_map(|e| e.crease.map(|t| (EdgeKey::new(e.ends[0], e.ends[1]), t)))
             .collect();
         let n = self.rest_positions.len() as u32;
-        let mut map: HashMap<EdgeKey, u32> = HashMap::new();
+        let mut map: HashMap<EdgeKey, u32> = HashMap::default();
         let mut edges: Vec<MeshEdge> = Vec::new();
         let mut half: Vec<Vec<EdgeSide>> = Vec::new();
         let mut triangle_edges = Vec::with_capacity(self.triangles.len());
