@@ -214,9 +214,8 @@ pub fn evaluate(
                 t
             }
             Order::Hessian => {
-                let (t, g, h) = dihedral::angle_gradient_hessian(&hx)?;
+                let (t, g) = dihedral::angle_gradient_hessian_into(&hx, &mut hesss[i])?;
                 grads[i] = g;
-                hesss[i] = h;
                 t
             }
         };
