@@ -107,6 +107,31 @@ impl Objective for StepObjective<'_> {
         Ok(split.total() + 0.5 * self.weight * r * r)
     }
 
+    fn value_gradient(
+        &mut self,
+        state: &CellConfig,
+        grad: &mut [f64],
+    ) -> Option<Result<f64, ElementError>> {
+        let mut eval = || {
+            // r as `derivatives` has it, so both give the same gradient.
+            let r = crease_functional(self.system, state, self.c)? - self.target;
+            let request = CreaseFunctional {
+                weights: self.c,
+                hessian_scale: 0.0,
+                gradient: &mut self.phi_gradient,
+            };
+            let (split, _) =
+                self.system
+                    .evaluate_with(state, Order::Gradient, grad, None, Some(request))?;
+            for (g, p) in grad.iter_mut().zip(&self.phi_gradient) {
+                *g += self.weight * r * p;
+            }
+            self.last_split = split;
+            Ok(split.total() + 0.5 * self.weight * r * r)
+        };
+        Some(eval())
+    }
+
     fn rank_one(&self) -> Option<(&[f64], f64)> {
         Some((&self.phi_gradient, self.weight))
     }

@@ -41,6 +41,18 @@ impl Objective for ShellObjective<'_> {
             .map(|e| e.total())
     }
 
+    fn value_gradient(
+        &mut self,
+        state: &CellConfig,
+        grad: &mut [f64],
+    ) -> Option<Result<f64, ElementError>> {
+        Some(
+            self.system
+                .evaluate(state, Order::Gradient, grad, None)
+                .map(|e| e.total()),
+        )
+    }
+
     fn advance(&self, state: &CellConfig, dq: &[f64], step: f64) -> CellConfig {
         let mut s = state.clone();
         self.system.dofs().apply(&mut s, dq, step);

@@ -29,6 +29,17 @@ pub trait Objective {
     fn rank_one(&self) -> Option<(&[f64], f64)> {
         None
     }
+    /// Value and gradient alone, where the objective can give them for less than
+    /// [`Objective::derivatives`]: Newton then checks a state it expects to be converged with
+    /// them first and assembles the Hessian only if it is not. `None`: not offered (the
+    /// default; an objective whose caller needs the Hessian at the minimum keeps it so).
+    fn value_gradient(
+        &mut self,
+        _state: &Self::State,
+        _grad: &mut [f64],
+    ) -> Option<Result<f64, Self::Error>> {
+        None
+    }
     /// The state `state + step * dq`.
     fn advance(&self, state: &Self::State, dq: &[f64], step: f64) -> Self::State;
 }
@@ -196,6 +207,10 @@ pub struct NewtonReport {
     pub solve_s: f64,
     /// Seconds spent assembling derivatives.
     pub assembly_s: f64,
+    /// States checked with the value and gradient alone
+    /// ([`Objective::value_gradient`]) because the last contraction predicted convergence;
+    /// each check that converged saved a Hessian assembly, each that did not cost a gradient.
+    pub gradient_checks: usize,
 }
 
 /// Per-iteration diagnostics on stderr when `FOLDMAT_NEWTON_DEBUG` is set.
@@ -252,7 +267,29 @@ pub fn newton<O: Objective>(
     let mut iteration = 0;
     let mut value = 0.0;
     let mut assembled = false;
+    // Whether the last iteration's contraction, repeated, brings the gradient under the
+    // tolerance: the next state is then checked with the gradient alone first (the Hessian
+    // at a converged state is never used), and assembled in full only when it is not.
+    let mut expect_converged = false;
     loop {
+        if !assembled && expect_converged {
+            let t = std::time::Instant::now();
+            let checked = objective.value_gradient(&state, &mut grad).map(|r| {
+                r.map_err(|e| NewtonError::Objective {
+                    iteration,
+                    source: Box::new(e),
+                })
+            });
+            report.assembly_s += t.elapsed().as_secs_f64();
+            if let Some(v) = checked.transpose()? {
+                report.gradient_checks += 1;
+                if inf_norm(&grad) <= settings.gradient_tolerance {
+                    report.value = v;
+                    report.gradient = inf_norm(&grad);
+                    return Ok((state, report));
+                }
+            }
+        }
         if !assembled {
             let t = std::time::Instant::now();
             value = objective
@@ -476,6 +513,12 @@ pub fn newton<O: Objective>(
                 (floor * 0.1).max(lowest)
             };
         }
+        // The gradient at the new state, had it contracted like the last one.
+        let contraction = report.gradient / previous_gradient;
+        expect_converged = step == 1.0
+            && previous_gradient.is_finite()
+            && contraction < 1.0
+            && report.gradient * contraction <= settings.gradient_tolerance;
         previous_gradient = report.gradient;
         report.iterations += 1;
         iteration += 1;
@@ -490,6 +533,109 @@ pub fn newton<O: Objective>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// f(x) = sum_i x_i^4 / 4 + x_i^2 / 2 - b_i x_i (convex, Newton converges quadratically in
+    /// a few iterations), counting its Hessian assemblies and gradient-only evaluations.
+    struct Quartic {
+        pattern: SymmetricPattern,
+        b: Vec<f64>,
+        offers_gradient: bool,
+        hessians: usize,
+        gradients: usize,
+    }
+
+    impl Quartic {
+        fn new(b: Vec<f64>, offers_gradient: bool) -> Self {
+            let entries: Vec<(u32, u32)> = (0..b.len() as u32).map(|i| (i, i)).collect();
+            Self {
+                pattern: SymmetricPattern::from_entries(b.len(), &entries).0,
+                b,
+                offers_gradient,
+                hessians: 0,
+                gradients: 0,
+            }
+        }
+        fn gradient(&self, x: &[f64], grad: &mut [f64]) {
+            for ((g, x), b) in grad.iter_mut().zip(x).zip(&self.b) {
+                *g = x * x * x + x - b;
+            }
+        }
+    }
+
+    impl Objective for Quartic {
+        type State = Vec<f64>;
+        type Error = std::convert::Infallible;
+        fn pattern(&self) -> &SymmetricPattern {
+            &self.pattern
+        }
+        fn value(&mut self, x: &Vec<f64>) -> Result<f64, Self::Error> {
+            Ok(x.iter()
+                .zip(&self.b)
+                .map(|(x, b)| x.powi(4) / 4.0 + x * x / 2.0 - b * x)
+                .sum())
+        }
+        fn derivatives(
+            &mut self,
+            x: &Vec<f64>,
+            grad: &mut [f64],
+            hessian: &mut [f64],
+        ) -> Result<f64, Self::Error> {
+            self.hessians += 1;
+            self.gradient(x, grad);
+            for (h, x) in hessian.iter_mut().zip(x) {
+                *h = 3.0 * x * x + 1.0;
+            }
+            self.value(x)
+        }
+        fn value_gradient(
+            &mut self,
+            x: &Vec<f64>,
+            grad: &mut [f64],
+        ) -> Option<Result<f64, Self::Error>> {
+            if !self.offers_gradient {
+                return None;
+            }
+            self.gradients += 1;
+            self.gradient(x, grad);
+            Some(self.value(x))
+        }
+        fn advance(&self, x: &Vec<f64>, dq: &[f64], step: f64) -> Vec<f64> {
+            x.iter().zip(dq).map(|(x, d)| x + step * d).collect()
+        }
+    }
+
+    /// A state the last contraction predicts converged is checked with its gradient alone: the
+    /// same iterates and minimizer, one Hessian assembly fewer (the one at the minimum, which
+    /// the plain loop assembles only to read its gradient).
+    #[test]
+    fn a_predicted_convergence_is_checked_without_the_hessian() {
+        let b = vec![0.5, 2.0, 10.0, -3.0];
+        let settings = NewtonSettings {
+            gradient_tolerance: 1e-12,
+            ..NewtonSettings::default()
+        };
+        let solve = |offers| {
+            let mut q = Quartic::new(b.clone(), offers);
+            let mut ldlt = SparseLdlt::new(q.pattern.clone()).unwrap();
+            let (x, report) = newton(&mut q, vec![0.0; 4], &mut ldlt, &settings).unwrap();
+            (x, report, q.hessians, q.gradients)
+        };
+        let (x0, plain, hessians0, gradients0) = solve(false);
+        let (x1, checked, hessians1, gradients1) = solve(true);
+        assert!(plain.iterations >= 3, "{plain:?}");
+        assert_eq!(x0, x1);
+        assert_eq!(plain.iterations, checked.iterations);
+        assert_eq!(
+            (hessians0, gradients0, plain.gradient_checks),
+            (plain.iterations + 1, 0, 0)
+        );
+        assert_eq!(hessians1, checked.iterations, "{checked:?}");
+        assert_eq!((gradients1, checked.gradient_checks), (1, 1));
+        assert!(checked.gradient <= 1e-12);
+        let mut g = vec![0.0; 4];
+        Quartic::new(b.clone(), false).gradient(&x1, &mut g);
+        assert!(g.iter().all(|g| g.abs() <= 1e-12), "{g:?}");
+    }
 
     // f(x) = 1 + sum_i a_i (x_i - 1)^2 / 2 (minimum 1 at x = 1).
     use crate::solve::bowl::Bowl;
