@@ -393,8 +393,8 @@ where
             };
             for e in c * chunk_len..((c + 1) * chunk_len).min(plan.len()) {
                 let x = positions(plan.corners(e));
-                // Borrowed from the result, not moved out of it: a 21-DOF element's local
-                // Hessian is 3.5 kB, and the copy was a tenth of an assembly.
+                // Borrowed from the result, not moved out of it (a 21-DOF element's local
+                // evaluation is 3.5 kB).
                 let result = kernel(e, &x, order);
                 let local = match &result {
                     Ok(local) => local,

@@ -208,7 +208,7 @@ pub fn angle_gradient_hessian(x: &[DVec3; 4]) -> Result<AngleDerivatives, ShellE
 }
 
 /// As [`angle_gradient_hessian`], the Hessian written into `h` (the element kernels' own
-/// buffers: returned by value it was copied twice per edge, a tenth of an assembly).
+/// buffers; returned by value it was copied out twice per edge).
 pub fn angle_gradient_hessian_into(
     x: &[DVec3; 4],
     h: &mut [[f64; 12]; 12],
