@@ -3,7 +3,8 @@
 //! nnz(L) of the fold system, homogenization of the flat and of the folded state, the mean fold
 //! step with its Newton iterations and factorizations, its ratio to the floor (one numeric
 //! factorization + one solve of the same Hessian, best of 3), the step's time split
-//! (factorization, solves, assembly, other) and the crease-mode computation against a step.
+//! (factorization, solves, assembly, other) and the crease-mode computation against a step, with
+//! and without the setup it shares with the steps (patterns, symbolic analyses).
 //! Wall and CPU seconds (`getrusage`, all threads) side by side; `uptime` before and after.
 //!
 //! Environment: `FOLDMAT_BENCH_QUICK=1` skips ~20k; `FOLDMAT_BENCH_SIZES=0,2` picks sizes (0:
@@ -83,6 +84,8 @@ struct Row {
     solves: f64,
     assembly: f64,
     modes: WallCpu,
+    /// Of `modes.wall`, the systems' patterns and symbolic analyses that the steps share.
+    setup: f64,
     /// Stage timings of the folded-state homogenization and whether it fell back to the full
     /// reset.
     homogenize_split: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
@@ -137,13 +140,13 @@ pub fn issue_table(homogenize: bool) {
     }
     println!("\n### Time split of a fold step (wall s per step)");
     println!(
-        "| bending | vertices | step s | factorization s | solves s | assembly s | other s | factorizations/step | modes s (wall / CPU) | modes / step |"
+        "| bending | vertices | step s | factorization s | solves s | assembly s | other s | factorizations/step | modes s (wall / CPU) | of which setup s | modes / step | modes without setup / step |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         let other = r.step.wall - r.factorize - r.solves - r.assembly;
         println!(
-            "| {} | {} | {:.3} | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.2} | {} | {:.2} |",
+            "| {} | {} | {:.3} | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.3} ({:.0} %) | {:.2} | {} | {:.3} | {:.2} | {:.2} |",
             r.bending.name(),
             r.vertices,
             r.step.wall,
@@ -157,7 +160,9 @@ pub fn issue_table(homogenize: bool) {
             100.0 * other / r.step.wall,
             r.factorizations,
             r.modes,
+            r.setup,
             r.modes.wall / r.step.wall,
+            (r.modes.wall - r.setup) / r.step.wall,
         );
     }
     if !homogenize {
@@ -309,6 +314,7 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         solves: per(out.solve_s),
         assembly: per(out.assembly_s),
         modes,
+        setup: out.setup_s,
         homogenize_split,
     }
 }
@@ -398,7 +404,7 @@ pub fn floor(
 fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
     println!("\n### Whole trajectories (default fold settings), wall / CPU s");
     println!(
-        "| bending | vertices | steps | reached deg | total s | modes s | mean step s | Newton its/step | factorizations/step | per step: factorization / solves / assembly / other s (wall) | load before |"
+        "| bending | vertices | steps | reached deg | total s | modes s (of which setup s) | mean step s | Newton its/step | factorizations/step | per step: factorization / solves / assembly / other s (wall) | load before |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for &edge in edges {
@@ -426,10 +432,11 @@ fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
             let its: usize = out.steps[1..].iter().map(|s| s.newton_iterations).sum();
             let step_wall = per(total.wall - mw);
             println!(
-                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} | {step_wall:.3} / {:.3} | {:.2} | {:.2} | {:.3} / {:.3} / {:.3} / {:.3} | {load} |",
+                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} ({:.3}) | {step_wall:.3} / {:.3} | {:.2} | {:.2} | {:.3} / {:.3} / {:.3} / {:.3} | {load} |",
                 bending.name(),
                 mesh.vertex_count(),
                 out.last_step().fold_magnitude_deg,
+                out.setup_s,
                 per(total.cpu - mc),
                 per(its as f64),
                 per(out.factorizations as f64),

@@ -240,6 +240,10 @@ pub struct FoldOutcome {
     pub assembly_s: f64,
     /// Seconds from the start to the flat step 0: crease modes and the fold system's setup.
     pub modes_s: f64,
+    /// Of `modes_s`, the setup that every step shares: the free-crease and fold systems'
+    /// element plans, Hessian patterns and symbolic factorizations (the rest is the mode
+    /// computation itself: its assembly, factorizations and Lanczos solves).
+    pub setup_s: f64,
 }
 
 /// One renewal of the crease mode along the path.
@@ -334,6 +338,7 @@ impl FoldOutcome {
             solve_s: 0.0,
             assembly_s: 0.0,
             modes_s: 0.0,
+            setup_s: 0.0,
         }
     }
 
@@ -476,6 +481,7 @@ pub fn fold(
     // One symbolic factorization for the modes and (when the patterns agree, as they do for
     // free creases) for every step.
     let mut ldlt = SparseLdlt::new(free_system.pattern().clone()).map_err(FoldError::Symbolic)?;
+    let mut setup_s = t_total.elapsed().as_secs_f64();
     let modes = crease_modes_with(mesh, &mut free_system, &flat, s.mode_count, &mut ldlt)?;
     let mode = modes.get(s.mode).ok_or(FoldError::NoSuchMode {
         requested: s.mode,
@@ -500,6 +506,7 @@ pub fn fold(
             true,
         ),
     };
+    let t_setup = Instant::now();
     let mut energy = ShellEnergy::with_bending(mesh, *material, model, s.bending, None)?;
     energy.projection = s.projection;
     let membrane_rest = energy.membrane_rest().to_vec();
@@ -507,6 +514,7 @@ pub fn fold(
     if system.pattern().raw() != ldlt.pattern().raw() {
         ldlt = SparseLdlt::new(system.pattern().clone()).map_err(FoldError::Symbolic)?;
     }
+    setup_s += t_setup.elapsed().as_secs_f64();
     let edges = system.crease_edges().to_vec();
     let state_symmetry = match &mesh.symmetry {
         Some(g) => {
@@ -563,6 +571,7 @@ pub fn fold(
     };
     let mut outcome = FoldOutcome {
         modes_s: t_total.elapsed().as_secs_f64(),
+        setup_s,
         ..FoldOutcome::new(
             modes.clone(),
             s.mode,
