@@ -63,6 +63,40 @@ impl<'a> StepObjective<'a> {
     }
 }
 
+impl StepObjective<'_> {
+    /// Value and gradient, and the Hessian when `hessian` is given (values in the pattern's
+    /// order), of the step objective: the shell energy plus the penalty w r^2 / 2.
+    fn evaluate(
+        &mut self,
+        state: &CellConfig,
+        grad: &mut [f64],
+        hessian: Option<&mut [f64]>,
+    ) -> Result<f64, ElementError> {
+        let r = crease_functional(self.system, state, self.c)? - self.target;
+        // Gauss-Newton on the penalty: its curvature term w r Hess(Phi) is left out unless asked
+        // for (it is indefinite far from the target and r is small near it); the rank-one
+        // term w grad(Phi) grad(Phi)^T is kept exactly.
+        let scale = if self.exact_penalty_hessian && hessian.is_some() {
+            self.weight * r
+        } else {
+            0.0
+        };
+        let request = CreaseFunctional {
+            weights: self.c,
+            hessian_scale: scale,
+            gradient: &mut self.phi_gradient,
+        };
+        let (split, _) =
+            self.system
+                .evaluate_with(state, Order::Hessian, grad, hessian, Some(request))?;
+        for (g, p) in grad.iter_mut().zip(&self.phi_gradient) {
+            *g += self.weight * r * p;
+        }
+        self.last_split = split;
+        Ok(split.total() + 0.5 * self.weight * r * r)
+    }
+}
+
 impl Objective for StepObjective<'_> {
     type State = CellConfig;
     type Error = ElementError;
@@ -83,28 +117,7 @@ impl Objective for StepObjective<'_> {
         grad: &mut [f64],
         hessian: &mut [f64],
     ) -> Result<f64, ElementError> {
-        let r = crease_functional(self.system, state, self.c)? - self.target;
-        // Gauss-Newton on the penalty: its curvature term w r Hess(Phi) is left out unless asked
-        // for (it is indefinite far from the target and r is small near it); the rank-one
-        // term w grad(Phi) grad(Phi)^T is kept exactly.
-        let scale = if self.exact_penalty_hessian {
-            self.weight * r
-        } else {
-            0.0
-        };
-        let request = CreaseFunctional {
-            weights: self.c,
-            hessian_scale: scale,
-            gradient: &mut self.phi_gradient,
-        };
-        let (split, _) =
-            self.system
-                .evaluate_with(state, Order::Hessian, grad, Some(hessian), Some(request))?;
-        for (g, p) in grad.iter_mut().zip(&self.phi_gradient) {
-            *g += self.weight * r * p;
-        }
-        self.last_split = split;
-        Ok(split.total() + 0.5 * self.weight * r * r)
+        self.evaluate(state, grad, Some(hessian))
     }
 
     fn value_gradient(
@@ -112,24 +125,7 @@ impl Objective for StepObjective<'_> {
         state: &CellConfig,
         grad: &mut [f64],
     ) -> Option<Result<f64, ElementError>> {
-        let mut eval = || {
-            // r as `derivatives` has it, so both give the same gradient.
-            let r = crease_functional(self.system, state, self.c)? - self.target;
-            let request = CreaseFunctional {
-                weights: self.c,
-                hessian_scale: 0.0,
-                gradient: &mut self.phi_gradient,
-            };
-            let (split, _) =
-                self.system
-                    .evaluate_with(state, Order::Gradient, grad, None, Some(request))?;
-            for (g, p) in grad.iter_mut().zip(&self.phi_gradient) {
-                *g += self.weight * r * p;
-            }
-            self.last_split = split;
-            Ok(split.total() + 0.5 * self.weight * r * r)
-        };
-        Some(eval())
+        Some(self.evaluate(state, grad, None))
     }
 
     fn rank_one(&self) -> Option<(&[f64], f64)> {

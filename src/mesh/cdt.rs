@@ -17,8 +17,8 @@
 //! 5. Identify each right/top boundary vertex with its left/bottom partner as one master
 //!    vertex and give each triangle corner its lattice offset.
 
-// FxHash: the keys are small integers and lattice cells, no adversarial input; SipHash was a
-// tenth of a symmetric mesh's time.
+// FxHash: the keys are small integers and lattice cells, no adversarial input (the uniform
+// 21k-vertex Miura meshed in 2.95 s with SipHash, 1.78 s with FxHash).
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 

@@ -46,8 +46,8 @@
 //! Limitation: no constraint splitting rounds are run: the minimum angle asked is what spade
 //! reaches with the domain's boundary as constraints (reported in [`MeshQuality`]).
 
-// FxHash: the keys are small integers and lattice cells, no adversarial input; SipHash was a
-// tenth of a symmetric mesh's time.
+// FxHash: the keys are small integers and lattice cells, no adversarial input (the uniform
+// 21k-vertex Miura meshed in 2.95 s with SipHash, 1.78 s with FxHash).
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
 use glam::DVec2;

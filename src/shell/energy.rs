@@ -921,8 +921,10 @@ impl ShellSystem {
                         for g in l.gradient.iter_mut() {
                             *g *= w[i];
                         }
-                        for v in l.hessian.as_flattened_mut() {
-                            *v *= w[i] * hs;
+                        if o == Order::Hessian {
+                            for v in l.hessian.as_flattened_mut() {
+                                *v *= w[i] * hs;
+                            }
                         }
                         Ok(l)
                     },

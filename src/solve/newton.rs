@@ -283,9 +283,10 @@ pub fn newton<O: Objective>(
             report.assembly_s += t.elapsed().as_secs_f64();
             if let Some(v) = checked.transpose()? {
                 report.gradient_checks += 1;
-                if inf_norm(&grad) <= settings.gradient_tolerance {
+                let gradient = inf_norm(&grad);
+                if gradient <= settings.gradient_tolerance {
                     report.value = v;
-                    report.gradient = inf_norm(&grad);
+                    report.gradient = gradient;
                     return Ok((state, report));
                 }
             }
@@ -534,76 +535,6 @@ pub fn newton<O: Objective>(
 mod tests {
     use super::*;
 
-    /// f(x) = sum_i x_i^4 / 4 + x_i^2 / 2 - b_i x_i (convex, Newton converges quadratically in
-    /// a few iterations), counting its Hessian assemblies and gradient-only evaluations.
-    struct Quartic {
-        pattern: SymmetricPattern,
-        b: Vec<f64>,
-        offers_gradient: bool,
-        hessians: usize,
-        gradients: usize,
-    }
-
-    impl Quartic {
-        fn new(b: Vec<f64>, offers_gradient: bool) -> Self {
-            let entries: Vec<(u32, u32)> = (0..b.len() as u32).map(|i| (i, i)).collect();
-            Self {
-                pattern: SymmetricPattern::from_entries(b.len(), &entries).0,
-                b,
-                offers_gradient,
-                hessians: 0,
-                gradients: 0,
-            }
-        }
-        fn gradient(&self, x: &[f64], grad: &mut [f64]) {
-            for ((g, x), b) in grad.iter_mut().zip(x).zip(&self.b) {
-                *g = x * x * x + x - b;
-            }
-        }
-    }
-
-    impl Objective for Quartic {
-        type State = Vec<f64>;
-        type Error = std::convert::Infallible;
-        fn pattern(&self) -> &SymmetricPattern {
-            &self.pattern
-        }
-        fn value(&mut self, x: &Vec<f64>) -> Result<f64, Self::Error> {
-            Ok(x.iter()
-                .zip(&self.b)
-                .map(|(x, b)| x.powi(4) / 4.0 + x * x / 2.0 - b * x)
-                .sum())
-        }
-        fn derivatives(
-            &mut self,
-            x: &Vec<f64>,
-            grad: &mut [f64],
-            hessian: &mut [f64],
-        ) -> Result<f64, Self::Error> {
-            self.hessians += 1;
-            self.gradient(x, grad);
-            for (h, x) in hessian.iter_mut().zip(x) {
-                *h = 3.0 * x * x + 1.0;
-            }
-            self.value(x)
-        }
-        fn value_gradient(
-            &mut self,
-            x: &Vec<f64>,
-            grad: &mut [f64],
-        ) -> Option<Result<f64, Self::Error>> {
-            if !self.offers_gradient {
-                return None;
-            }
-            self.gradients += 1;
-            self.gradient(x, grad);
-            Some(self.value(x))
-        }
-        fn advance(&self, x: &Vec<f64>, dq: &[f64], step: f64) -> Vec<f64> {
-            x.iter().zip(dq).map(|(x, d)| x + step * d).collect()
-        }
-    }
-
     /// A state the last contraction predicts converged is checked with its gradient alone: the
     /// same iterates and minimizer, one Hessian assembly fewer (the one at the minimum, which
     /// the plain loop assembles only to read its gradient).
@@ -616,7 +547,7 @@ mod tests {
         };
         let solve = |offers| {
             let mut q = Quartic::new(b.clone(), offers);
-            let mut ldlt = SparseLdlt::new(q.pattern.clone()).unwrap();
+            let mut ldlt = SparseLdlt::new(q.pattern().clone()).unwrap();
             let (x, report) = newton(&mut q, vec![0.0; 4], &mut ldlt, &settings).unwrap();
             (x, report, q.hessians, q.gradients)
         };
@@ -638,7 +569,7 @@ mod tests {
     }
 
     // f(x) = 1 + sum_i a_i (x_i - 1)^2 / 2 (minimum 1 at x = 1).
-    use crate::solve::bowl::Bowl;
+    use crate::solve::bowl::{Bowl, Quartic};
 
     /// From f = 1.5 (model minimum 1, so value + g . dq = 0.5): a threshold of 0.4 gives up at
     /// once with the model's minimum; 0.6 (below twice the decrease) goes on to converge.
