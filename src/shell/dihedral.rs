@@ -49,7 +49,8 @@
 //! `d|e|/dx_1 = -d|e|/dx_0 = e/|e|`; and
 //! `d a_A/dx_2 = e/|e|^2`, `d a_A/dx_1 = ((x2 - x0) - 2 a_A e)/|e|^2`,
 //! `d a_A/dx_0 = -(d a_A/dx_1 + d a_A/dx_2)` (likewise `a_B` with `x3`). The result is symmetric
-//! in exact arithmetic; it is symmetrized to remove round-off asymmetry.
+//! in exact arithmetic: the blocks `j >= i` are computed, those below are their transposes, and
+//! the diagonal blocks are symmetrized (symmetric to the last bit, at 10 of the 16 blocks' cost).
 //!
 //! # Degenerate states
 //!
@@ -217,7 +218,7 @@ pub fn angle_gradient_hessian_into(
     let p = grad_parts(&f, x);
     let g = flatten(&gradient_of(&p));
     let t = angle_of(&f);
-    *h = hessian_of(&f, &p, x);
+    hessian_of(&f, &p, x, h);
     if !t.is_finite() || !g.iter().all(|v| v.is_finite()) {
         return Err(ShellError::NonFinite { what: "gradient" });
     }
@@ -228,7 +229,7 @@ pub fn angle_gradient_hessian_into(
 }
 
 #[inline(always)]
-fn hessian_of(f: &Frame, p: &GradParts, x: &[DVec3; 4]) -> [[f64; 12]; 12] {
+fn hessian_of(f: &Frame, p: &GradParts, x: &[DVec3; 4], h: &mut [[f64; 12]; 12]) {
     let inv_l2 = 1.0 / f.len2;
     let ehat = f.e / f.len;
     // d a_A / d x_j and d a_B / d x_j.
@@ -276,29 +277,27 @@ fn hessian_of(f: &Frame, p: &GradParts, x: &[DVec3; 4]) -> [[f64; 12]; 12] {
     // d w_i / d x_j = s_i d a / d x_j with s = (1, -1, 0, 0).
     let sw = [1.0, -1.0, 0.0, 0.0];
 
-    let mut h = [[0.0; 12]; 12];
+    // The blocks on and above the diagonal (j >= i); the ones below are their transposes, and
+    // the diagonal blocks are symmetrized.
     for i in 0..4 {
-        for j in 0..4 {
+        for j in i..4 {
             let mut b = wa[i] * dma[j] + wb[i] * dmb[j];
             if sw[i] != 0.0 {
                 b += sw[i] * (outer(p.ma, daa[j]) + outer(p.mb, dab[j]));
             }
+            if i == j {
+                b = 0.5 * (b + b.transpose());
+            }
             for c in 0..3 {
                 let col = b.col(c);
-                h[3 * i][3 * j + c] = col.x;
-                h[3 * i + 1][3 * j + c] = col.y;
-                h[3 * i + 2][3 * j + c] = col.z;
+                let col = [col.x, col.y, col.z];
+                for r in 0..3 {
+                    h[3 * i + r][3 * j + c] = col[r];
+                    h[3 * j + c][3 * i + r] = col[r];
+                }
             }
         }
     }
-    for r in 0..12 {
-        for c in (r + 1)..12 {
-            let s = 0.5 * (h[r][c] + h[c][r]);
-            h[r][c] = s;
-            h[c][r] = s;
-        }
-    }
-    h
 }
 
 /// The dihedral angle as a 12-DOF "kernel": `energy` is theta \[rad\], with gradient and Hessian
