@@ -42,6 +42,38 @@ pub enum FoldMethod {
     ModalTargets,
 }
 
+/// Largest first-step shift as a share of the cell's soft plate curvature per vertex
+/// ([`soft_plate_curvature`]).
+///
+/// The first step leaves the flat state, whose mechanisms make the Hessian singular; Newton
+/// shifts it by `min_shift * max|H_ii|`. That shift also damps the step along every direction
+/// softer than it, as a Levenberg-Marquardt term does, and the damping picks the branch: a
+/// modified factorization that left the soft directions undamped (every pivot below the shift
+/// raised to it, the rest untouched) changed the fold of 3 of 27 shipped patterns (two took
+/// other paths, one failed). But `max|H_ii|` grows as the mesh is refined (1.6e7, 4.2e7 and
+/// 8.7e7 J/m^2 at 986, 5,034 and 21,410 vertices of the uniform Miura-ori cell: bending
+/// diagonals ~ D / h^2 at the finest elements), while the soft modes' curvature per vertex falls as 1 / N_v: measured against
+/// them, the damping grew as N_v^1.5 and the 21k-vertex first step took 7 factorizations for
+/// the 3 of a 5k one.
+///
+/// With the shift at most 1 % of the soft curvature the damping stops growing once the mesh is
+/// finer than the shipped defaults. At every shipped pattern's default mesh (712-1,508
+/// vertices) 1e-9 max|H_ii| is 0.25-0.87 % of the soft curvature, below this bound, so those
+/// folds are unchanged.
+pub const FIRST_STEP_DAMPING: f64 = 1e-2;
+
+/// Curvature scale per vertex of the cell's softest plate-bending mode, D (2 pi / L)^4 A / N_v
+/// \[J/m^2\], with A the cell area, L = sqrt(A), D the bending modulus and N_v the mesh's
+/// vertices: the mode w = sin(2 pi x / L) stores D / 4 (2 pi / L)^4 A per unit amplitude
+/// squared (plate energy D / 2 (w'')^2 over the cell), so this is twice its curvature, shared
+/// by the vertices. A scale for the crease modes of Sec. 4.2 (not their eigenvalue) that falls
+/// as 1 / N_v under refinement, as the modes' curvature per vertex does.
+pub fn soft_plate_curvature(mesh: &PeriodicMesh, material: &Material) -> f64 {
+    let area = mesh.lattice.signed_area().abs();
+    let wavenumber = 2.0 * std::f64::consts::PI / area.sqrt();
+    material.bending_modulus() * wavenumber.powi(4) * area / mesh.vertex_count().max(1) as f64
+}
+
 /// A crease mode at least this symmetric (fraction in the symmetric subspace) is projected onto
 /// it on a symmetric mesh before folding.
 pub const NEARLY_SYMMETRIC_MODE: f64 = 0.99;
@@ -644,9 +676,18 @@ pub fn fold(
         let mut halvings = 0;
         let mut newton_iterations = 0;
         let mut landing_tries = 0;
-        // Only the flat state's mechanisms need the larger first shift; a later step starts
-        // at the floor of the shift schedule.
+        // Only the flat state's mechanisms need the larger first shift, held at most at
+        // `FIRST_STEP_DAMPING` of the soft plate curvature; a later step starts at the floor of
+        // the shift schedule.
         let step_newton = match (step, newton_settings.min_shift_floor) {
+            (1, _) if newton_settings.min_shift > 0.0 => NewtonSettings {
+                max_shift_scale: Some(
+                    (FIRST_STEP_DAMPING * soft_plate_curvature(mesh, material)
+                        / newton_settings.min_shift)
+                        .min(newton_settings.max_shift_scale.unwrap_or(f64::INFINITY)),
+                ),
+                ..newton_settings
+            },
             (1, _) | (_, None) => newton_settings,
             (_, Some(floor)) => NewtonSettings {
                 min_shift: floor.min(newton_settings.min_shift),

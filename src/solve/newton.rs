@@ -55,8 +55,9 @@ pub struct NewtonSettings {
     pub max_line_search_steps: usize,
     /// Armijo sufficient-decrease constant.
     pub armijo: f64,
-    /// Shift the Hessian by `mu * max|H_ii|` (growing x10 from `initial_shift`) until it is
-    /// positive definite; with `false` an indefinite Hessian is an error.
+    /// Shift the Hessian by `mu * max|H_ii|` (see `max_shift_scale`; growing x10 from
+    /// `initial_shift`) until it is positive definite; with `false` an indefinite Hessian is an
+    /// error.
     pub allow_shift: bool,
     /// First relative shift tried when the Hessian is not positive definite.
     pub initial_shift: f64,
@@ -95,6 +96,12 @@ pub struct NewtonSettings {
     /// homogenization's stress-free test); `None`: never.
     #[serde(default)]
     pub abandon_above: Option<f64>,
+    /// Upper bound on the scale that the relative shifts multiply: a shift `mu` adds
+    /// `mu * min(max|H_ii|, max_shift_scale)` to the diagonal. For a caller that knows a
+    /// physical curvature scale the largest diagonal entry overstates (it grows as the mesh is
+    /// refined); `None`: `max|H_ii|`.
+    #[serde(default)]
+    pub max_shift_scale: Option<f64>,
 }
 
 fn default_reuse_contraction() -> f64 {
@@ -122,6 +129,7 @@ impl Default for NewtonSettings {
             reuse_refinement_steps: default_reuse_refinement_steps(),
             refinement_tolerance: 0.0,
             abandon_above: None,
+            max_shift_scale: None,
         }
     }
 }
@@ -320,6 +328,7 @@ pub fn newton<O: Objective>(
             let scale = diag_slots
                 .iter()
                 .fold(0.0f64, |m, &k| m.max(hess[k].abs()))
+                .min(settings.max_shift_scale.unwrap_or(f64::INFINITY))
                 .max(f64::MIN_POSITIVE);
             // Factor H + shift * scale * I, raising the shift until it is positive definite;
             // the shift relaxes again after a success.
@@ -600,5 +609,33 @@ mod tests {
         let (x, report) = newton(&mut bowl, x0, &mut ldlt, &settings(0.6)).unwrap();
         assert!((report.value - 1.0).abs() < 1e-12, "{report:?}");
         assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-9), "{x:?}");
+    }
+
+    /// The shift damps each direction by shift / (curvature + shift) per iteration (no
+    /// refinement here): 1e-6 of the largest diagonal 1e4 is 1 % of the soft curvature 1, and
+    /// the soft unknown contracts by 1e-2 per iteration; with the scale limited to 1 the shift
+    /// is 1e-6 of it and Newton is done in two.
+    #[test]
+    fn a_limited_shift_scale_damps_the_soft_direction_less() {
+        let run = |max_shift_scale| {
+            let mut bowl = Bowl::new(vec![1.0, 1e4], 0.0);
+            let mut ldlt = SparseLdlt::new(bowl.pattern.clone()).unwrap();
+            let settings = NewtonSettings {
+                gradient_tolerance: 1e-11,
+                min_shift: 1e-6,
+                refinement_steps: 0,
+                max_shift_scale,
+                ..NewtonSettings::default()
+            };
+            newton(&mut bowl, vec![3.0, 3.0], &mut ldlt, &settings).unwrap()
+        };
+        let (x_full, full) = run(None);
+        let (x_limited, limited) = run(Some(1.0));
+        // From |g| = 2 the soft unknown needs 6 contractions by 1e-2 to reach 1e-11.
+        assert!(full.iterations >= 6, "{full:?}");
+        assert!(limited.iterations <= 2, "{limited:?}");
+        for x in [x_full, x_limited] {
+            assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-11), "{x:?}");
+        }
     }
 }

@@ -1,9 +1,13 @@
 //! Folding the shipped patterns (issue 3's acceptance checks).
 
-use foldmat::fold::{FoldSettings, fold, metrics};
+use foldmat::fold::{FIRST_STEP_DAMPING, FoldSettings, fold, metrics, soft_plate_curvature};
 use foldmat::mesh::mesh_pattern;
 use foldmat::pattern::Pattern;
-use foldmat::shell::energy::edge_angles;
+use foldmat::pipeline::{self, RunSettings};
+use foldmat::shell::Order;
+use foldmat::shell::config::CellConfig;
+use foldmat::shell::dofs::Gauge;
+use foldmat::shell::energy::{CreaseModel, ShellEnergy, ShellSystem, edge_angles};
 use glam::{DQuat, DVec3};
 
 fn load(name: &str) -> Pattern {
@@ -251,4 +255,61 @@ fn crease_mode_beats_both_baselines_at_equal_magnitude() {
             );
         }
     }
+}
+
+/// The first fold step's shift, 1e-9 of the largest Hessian diagonal at the flat state, set
+/// against its bound, `FIRST_STEP_DAMPING` of the soft plate curvature per vertex.
+fn first_step_shift_and_bound(p: &Pattern, settings: &RunSettings) -> (f64, f64) {
+    let mesh = pipeline::mesh(p, settings).unwrap().mesh;
+    let energy = ShellEnergy::new(
+        &mesh,
+        p.material,
+        CreaseModel::Hinge { stiffness: 0.0 },
+        None,
+    )
+    .unwrap();
+    let mut system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+    let n = system.pattern().dim();
+    let mut g = vec![0.0; n];
+    let mut h = vec![0.0; system.pattern().nnz()];
+    system
+        .evaluate(
+            &CellConfig::flat(&mesh),
+            Order::Hessian,
+            &mut g,
+            Some(&mut h),
+        )
+        .unwrap();
+    let largest = system
+        .pattern()
+        .diagonal(&h)
+        .iter()
+        .fold(0.0f64, |m, d| m.max(d.abs()));
+    let shift = FoldSettings::default().newton.min_shift * largest;
+    let bound = FIRST_STEP_DAMPING * soft_plate_curvature(&mesh, &p.material);
+    (shift, bound)
+}
+
+/// The bound leaves the shipped folds alone: at the default meshes of the patterns nearest to
+/// it (1e-9 max|H_ii| is 0.87 and 0.86 % of the soft curvature on eggbox-grid and miura-ori,
+/// the largest of the 27 shipped patterns; 0.25 % on miura) the shift stays below it, so those
+/// folds are unchanged. On the uniform 5,034-vertex mesh of the Miura cell (0.35 mm edges) it
+/// binds: there the shift would be 5x the bound.
+#[test]
+fn the_first_step_bound_binds_only_on_meshes_finer_than_the_defaults() {
+    let defaults = RunSettings::default();
+    for name in ["eggbox-grid", "miura-ori"] {
+        let (shift, bound) = first_step_shift_and_bound(&load(name), &defaults);
+        assert!(shift < bound, "{name}: shift {shift:e} bound {bound:e}");
+        assert!(
+            shift > 0.8 * bound,
+            "{name}: the closest case moved: {shift:e} {bound:e}"
+        );
+    }
+    let mut uniform = RunSettings::default();
+    uniform.mesh.edge_length = Some(3.5e-4);
+    uniform.mesh.crease_refinement = Some(1.0);
+    uniform.mesh.vertex_refinement = Some(1.0);
+    let (shift, bound) = first_step_shift_and_bound(&load("miura"), &uniform);
+    assert!(shift > 4.0 * bound, "shift {shift:e} bound {bound:e}");
 }
