@@ -42,24 +42,25 @@ pub enum FoldMethod {
     ModalTargets,
 }
 
-/// Largest first-step shift as a share of the cell's soft plate curvature per vertex
-/// ([`soft_plate_curvature`]).
+/// Bound on the first fold step's smallest shift, as a share of the cell's soft plate
+/// curvature per vertex ([`soft_plate_curvature`]).
 ///
 /// The first step leaves the flat state, whose mechanisms make the Hessian singular; Newton
-/// shifts it by `min_shift * max|H_ii|`. That shift also damps the step along every direction
-/// softer than it, as a Levenberg-Marquardt term does, and the damping picks the branch: a
-/// modified factorization that left the soft directions undamped (every pivot below the shift
-/// raised to it, the rest untouched) changed the fold of 3 of 27 shipped patterns (two took
-/// other paths, one failed). But `max|H_ii|` grows as the mesh is refined (1.6e7, 4.2e7 and
-/// 8.7e7 J/m^2 at 986, 5,034 and 21,410 vertices of the uniform Miura-ori cell: bending
-/// diagonals ~ D / h^2 at the finest elements), while the soft modes' curvature per vertex falls as 1 / N_v: measured against
-/// them, the damping grew as N_v^1.5 and the 21k-vertex first step took 7 factorizations for
+/// shifts it by `min_shift * max|H_ii|` (and more, x10 at a time, where that is not positive
+/// definite). The shift also damps the step along every direction softer than it, as a
+/// Levenberg-Marquardt term does, and the damping picks the branch: a modified factorization
+/// that left the soft directions undamped (every pivot below the shift raised to it, the rest
+/// untouched) changed the fold of 3 of 27 shipped patterns (two took other paths, one failed).
+/// But `max|H_ii|` grows as the mesh is refined (1.6e7, 4.2e7 and 8.7e7 J/m^2 at 986, 5,034
+/// and 21,410 vertices of the uniform Miura-ori cell, about N_v^0.54: the bending of the finest
+/// elements), while the soft modes' curvature per vertex falls as 1 / N_v; measured against
+/// them the damping grew as N_v^1.5, and the 21k-vertex first step took 7 factorizations for
 /// the 3 of a 5k one.
 ///
-/// With the shift at most 1 % of the soft curvature the damping stops growing once the mesh is
-/// finer than the shipped defaults. At every shipped pattern's default mesh (712-1,508
-/// vertices) 1e-9 max|H_ii| is 0.25-0.87 % of the soft curvature, below this bound, so those
-/// folds are unchanged.
+/// With the smallest shift at most 1 % of the soft curvature the damping stops growing once
+/// the mesh is finer than the shipped defaults. At every shipped pattern's default mesh
+/// (712-1,508 vertices) 1e-9 max|H_ii| is 0.25-0.87 % of the soft curvature, below this bound,
+/// so those folds are unchanged.
 pub const FIRST_STEP_DAMPING: f64 = 1e-2;
 
 /// Curvature scale per vertex of the cell's softest plate-bending mode, D (2 pi / L)^4 A / N_v
@@ -676,9 +677,9 @@ pub fn fold(
         let mut halvings = 0;
         let mut newton_iterations = 0;
         let mut landing_tries = 0;
-        // Only the flat state's mechanisms need the larger first shift, held at most at
-        // `FIRST_STEP_DAMPING` of the soft plate curvature; a later step starts at the floor of
-        // the shift schedule.
+        // Only the flat state's mechanisms need the larger first shift, its scale bounded so
+        // that it is at most `FIRST_STEP_DAMPING` of the soft plate curvature; a later step
+        // starts at the floor of the shift schedule.
         let step_newton = match (step, newton_settings.min_shift_floor) {
             (1, _) if newton_settings.min_shift > 0.0 => NewtonSettings {
                 max_shift_scale: Some(

@@ -7,7 +7,7 @@ use foldmat::pipeline::{self, RunSettings};
 use foldmat::shell::Order;
 use foldmat::shell::config::CellConfig;
 use foldmat::shell::dofs::Gauge;
-use foldmat::shell::energy::{CreaseModel, ShellEnergy, ShellSystem, edge_angles};
+use foldmat::shell::energy::{BendingModel, ShellEnergy, ShellSystem, edge_angles};
 use glam::{DQuat, DVec3};
 
 fn load(name: &str) -> Pattern {
@@ -257,17 +257,12 @@ fn crease_mode_beats_both_baselines_at_equal_magnitude() {
     }
 }
 
-/// The first fold step's shift, 1e-9 of the largest Hessian diagonal at the flat state, set
-/// against its bound, `FIRST_STEP_DAMPING` of the soft plate curvature per vertex.
+/// The first fold step's smallest shift, 1e-9 of the largest Hessian diagonal of the fold's
+/// free-crease system (paper operator, the default) at the flat state, set against its bound,
+/// `FIRST_STEP_DAMPING` of the soft plate curvature per vertex.
 fn first_step_shift_and_bound(p: &Pattern, settings: &RunSettings) -> (f64, f64) {
     let mesh = pipeline::mesh(p, settings).unwrap().mesh;
-    let energy = ShellEnergy::new(
-        &mesh,
-        p.material,
-        CreaseModel::Hinge { stiffness: 0.0 },
-        None,
-    )
-    .unwrap();
+    let energy = ShellEnergy::free_creases_with(&mesh, p.material, BendingModel::Paper).unwrap();
     let mut system = ShellSystem::new(energy, &mesh, Gauge::Folding);
     let n = system.pattern().dim();
     let mut g = vec![0.0; n];
