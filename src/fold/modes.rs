@@ -246,7 +246,9 @@ pub fn crease_modes(
 }
 
 /// As [`crease_modes`], with the symbolic factorization `ldlt` of `system.pattern()` (built
-/// once, e.g. shared with the fold steps); it is left holding a numeric factorization.
+/// once, e.g. shared with the fold steps). At the flat rest state the modes are computed on a
+/// factorization of the Hessian's non-zero part ([`SparseLdlt::sparser_for`]) and `ldlt` is
+/// left as it was; elsewhere it is left holding a numeric factorization.
 pub fn crease_modes_with(
     mesh: &PeriodicMesh,
     system: &mut ShellSystem,
@@ -262,6 +264,16 @@ pub fn crease_modes_with(
     let mut hess = vec![0.0; system.pattern().nnz()];
     system.evaluate(config, Order::Hessian, &mut grad, Some(&mut hess))?;
     let mass = lumped_mass(mesh, system);
+    // At the flat rest state the in-plane and out-of-plane unknowns decouple exactly: the
+    // eigensolver's factorizations (two or three) then run on the Hessian's non-zero part.
+    let mut sparser = ldlt.sparser_for(&hess)?;
+    let (ldlt, solver_hess) = match &mut sparser {
+        Some(s) => {
+            let values = s.gather(&hess);
+            (&mut s.ldlt, std::borrow::Cow::Owned(values))
+        }
+        None => (ldlt, std::borrow::Cow::Borrowed(&hess[..])),
+    };
     // The assignment response (H - sigma M)^-1 J^T L s is solved with the eigensolver's own
     // factorization at its shift sigma.
     let moments = assignment_moments(mesh, system);
@@ -269,13 +281,13 @@ pub fn crease_modes_with(
     let mut extra = [forces.clone()];
     let pairs = smallest_eigenpairs_with(
         ldlt,
-        &hess,
+        &solver_hess,
         &mass,
         &EigenSettings::with_count(count.min(n)),
         &mut extra,
     )?;
     let [shifted_response] = extra;
-    let response = static_response(ldlt, &hess, &pairs, forces).unwrap_or(shifted_response);
+    let response = static_response(ldlt, &solver_hess, &pairs, forces).unwrap_or(shifted_response);
     let edges: Vec<_> = system
         .crease_edges()
         .iter()

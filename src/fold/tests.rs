@@ -2,14 +2,14 @@
 
 use faer::{Mat, Side};
 
-use super::modes::lumped_mass;
+use super::modes::{ModeSource, crease_modes, lumped_mass};
 use crate::mesh::mesh_pattern;
 use crate::pattern::Pattern;
 use crate::shell::Order;
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::Gauge;
 use crate::shell::energy::{CreaseModel, ShellEnergy, ShellSystem};
-use crate::solve::{EigenSettings, smallest_eigenpairs};
+use crate::solve::{EigenSettings, SparseLdlt, smallest_eigenpairs};
 
 fn coarse(name: &str) -> Pattern {
     let mut p = Pattern::load(format!(
@@ -81,6 +81,25 @@ fn shell_modes_match_a_dense_generalized_eigensolver() {
             assert!(
                 (a - b).abs() <= 1e-8 * b.abs() + 1e-12 * scale,
                 "{name}: {a} vs {b}"
+            );
+        }
+        // The crease modes solve the same pencil on the flat Hessian's non-zero part (its
+        // in-plane and normal unknowns decouple), `smallest_eigenpairs` above on the full
+        // pattern: both must match the dense spectrum.
+        let ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
+        assert!(ldlt.sparser_for(&h).unwrap().is_some(), "{name}");
+        let modes = crease_modes(&mesh, &mut system, &config, 6).unwrap();
+        let eigenmodes: Vec<_> = modes
+            .iter()
+            .filter(|m| m.source == ModeSource::Eigenmode)
+            .collect();
+        assert_eq!(eigenmodes.len(), 6, "{name}");
+        for m in eigenmodes {
+            let (a, b) = (m.eigenvalue, dense[m.eigen_index]);
+            assert!(
+                (a - b).abs() <= 1e-8 * b.abs() + 1e-12 * scale,
+                "{name}: crease mode {} {a} vs {b}",
+                m.eigen_index
             );
         }
     }

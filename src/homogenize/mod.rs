@@ -146,7 +146,8 @@ pub struct HomogenizeTimings {
     pub relax: f64,
     /// Sparsity pattern and symbolic analysis of the one system the relaxation and the
     /// fluctuation solve share (the pattern only, when an earlier reset attempt left the
-    /// analysis).
+    /// analysis), and the analysis of the fluctuation Hessian's non-zero part where it is
+    /// sparser (a flat cell, [`SparseLdlt::sparser_for`]).
     pub symbolic: f64,
     /// Assembly of the fluctuation Hessian (only where the relaxation's last Newton assembly,
     /// at the equilibrium, is not there to reuse: no relaxation).
@@ -467,8 +468,20 @@ fn homogenize_with_reset(
         return Ok(Attempt::Stressed(residual_energy));
     }
     let held = hold_tiling(&system, &mut hess);
-    let t = Instant::now();
     let unknowns = ndofs - held;
+    // A flat, stress-free cell's in-plane and out-of-plane unknowns decouple exactly, and
+    // its Hessian's non-zero part factors with a fraction of the fill.
+    let t = Instant::now();
+    let mut sparser = ldlt.sparser_for(&hess)?;
+    let (ldlt, hess) = match &mut sparser {
+        Some(s) => {
+            let values = s.gather(&hess);
+            (&mut s.ldlt, values)
+        }
+        None => (ldlt, hess),
+    };
+    timings.symbolic += t.elapsed().as_secs_f64();
+    let t = Instant::now();
     let inertia = match ldlt.factorize(&hess) {
         Ok(i) => Inertia {
             positive: i.positive.saturating_sub(held),

@@ -137,6 +137,32 @@ impl SymmetricPattern {
         }
     }
 
+    /// The part of the matrix with lower-triangle `values` that is not exactly zero: the
+    /// pattern of its non-zero entries and of the whole diagonal, and for each of its slots the
+    /// slot of `self` it comes from (gather `values` through it).
+    pub fn nonzero_part(&self, values: &[f64]) -> (Self, Vec<usize>) {
+        let mut col_ptr = Vec::with_capacity(self.n + 1);
+        let mut row_idx = Vec::new();
+        let mut from = Vec::new();
+        col_ptr.push(0);
+        for c in 0..self.n {
+            for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                let r = self.row_idx[k];
+                if values[k] != 0.0 || r == c {
+                    row_idx.push(r);
+                    from.push(k);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        let part = Self {
+            n: self.n,
+            col_ptr,
+            row_idx,
+        };
+        (part, from)
+    }
+
     /// Diagonal of the symmetric matrix with lower-triangle `values`.
     pub fn diagonal(&self, values: &[f64]) -> Vec<f64> {
         (0..self.n)
@@ -235,6 +261,30 @@ impl Analysis {
             SymbolicCholeskyRaw::Simplicial(_) => None,
         };
         Ok(Self { symbolic, tree })
+    }
+}
+
+/// [`SparseLdlt::sparser_for`] tries the non-zero part when it has at most this share of
+/// the pattern's entries (a folded state's Hessian has almost none exactly zero).
+pub const SPARSER_MAX_ENTRIES: f64 = 0.9;
+
+/// Analyses of the non-zero parts [`SparseLdlt::sparser_for`] made (kept apart from
+/// [`ANALYSES`], whose patterns every fold step and homogenization reuses).
+static SPARSER_ANALYSES: AnalysisCache<Analysis> = AnalysisCache::new();
+
+/// A factorization of the non-zero part of a matrix ([`SparseLdlt::sparser_for`]) and the map
+/// from its value slots to the full pattern's.
+pub struct SparserLdlt {
+    /// The factorization, on the non-zero part's pattern (same unknowns).
+    pub ldlt: SparseLdlt,
+    /// For each slot of `ldlt.pattern()`, the slot of the full pattern it comes from.
+    pub from: Vec<usize>,
+}
+
+impl SparserLdlt {
+    /// The values of a matrix on the full pattern, restricted to this one's slots.
+    pub fn gather(&self, values: &[f64]) -> Vec<f64> {
+        self.from.iter().map(|&k| values[k]).collect()
     }
 }
 
@@ -403,6 +453,50 @@ impl SparseLdlt {
             }
         }
         inertia
+    }
+
+    /// A factorization of the non-zero part of `values` (a matrix on this pattern, see
+    /// [`SymmetricPattern::nonzero_part`]) when that part has at most [`SPARSER_MAX_ENTRIES`]
+    /// of the pattern's entries and its factor fewer non-zeros than this one's; `None`
+    /// otherwise. Its analysis is kept for the next matrix with the same non-zero part.
+    ///
+    /// This is where a pattern built for every state meets a state with exact zeros: a flat,
+    /// stress-free shell's in-plane and out-of-plane unknowns do not couple at all (the
+    /// membrane's Hessian in the normal displacements is its stress, zero; the hinges' and
+    /// mid-edge terms' gradients have no in-plane part while the sheet is flat), so its
+    /// Hessian is two independent blocks, and the in-plane block has only the membrane's
+    /// one-ring couplings. The 21,410-vertex uniform Miura-ori's flat free-crease Hessian
+    /// keeps 28 % of its pattern, and factors with 6.3M instead of 28.7M non-zeros and 1.2
+    /// instead of 21.7 GFlop.
+    ///
+    /// The non-zero part is ordered by approximate minimum degree: on that Hessian it gave
+    /// 7.6M non-zeros and 2.1 GFlop with a 0.17 s analysis, where nested dissection of it gave
+    /// 6.3M and 1.2 GFlop but took 0.6-1.3 s, and the full pattern's own elimination order
+    /// 10.5M (its separators are cut for the bending stencil's wider couplings). The values
+    /// are the same matrix, so solutions agree with the full pattern's to rounding.
+    pub fn sparser_for(&self, values: &[f64]) -> Result<Option<SparserLdlt>, SolveError> {
+        if values.len() != self.pattern.nnz() {
+            return Err(SolveError::Symbolic(format!(
+                "{} values for a pattern with {} entries",
+                values.len(),
+                self.pattern.nnz()
+            )));
+        }
+        let (part, from) = self.pattern.nonzero_part(values);
+        if part.nnz() as f64 > SPARSER_MAX_ENTRIES * self.pattern.nnz() as f64 {
+            return Ok(None);
+        }
+        let analysis = SPARSER_ANALYSES.get_or_try_insert(&part, || {
+            Analysis::new(&part, OrderingMethod::Amd, SupernodalThreshold::AUTO)
+        })?;
+        if analysis.symbolic.len_val() >= self.analysis.symbolic.len_val() {
+            return Ok(None);
+        }
+        let mut ldlt = Self::from_analysis(part, analysis);
+        ldlt.set_parallelism(self.par);
+        ldlt.tree_parallel = self.tree_parallel;
+        ldlt.zero_pivot_threshold = self.zero_pivot_threshold;
+        Ok(Some(SparserLdlt { ldlt, from }))
     }
 
     /// Solves A X = B in place for the last factored A; `rhs` holds the columns of B
@@ -574,5 +668,107 @@ mod tests {
             .zip(&x)
             .fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
         assert!(err < 1e-9, "solve error {err}");
+    }
+
+    /// A 12 x 12 grid of nodes with three unknowns each, every unknown of a node coupled in
+    /// the pattern to every unknown of its grid neighbours (a shell's vertex blocks). The
+    /// values couple unknowns 0 and 1 of the nodes among themselves and unknown 2 among
+    /// themselves, and unknown 2 to the others by `cross` (zero: two independent blocks, as
+    /// a flat shell's in-plane and normal unknowns). Strictly diagonally dominant, with every
+    /// fifth diagonal negative, so it factors without pivoting and is indefinite.
+    fn blocked_grid(cross: f64) -> (SymmetricPattern, Vec<f64>, usize) {
+        let m = 12;
+        let node = |i: usize, j: usize| i * m + j;
+        let mut entries = Vec::new();
+        let mut vals = Vec::new();
+        let mut negative = 0;
+        for i in 0..m {
+            for j in 0..m {
+                let a = node(i, j);
+                let mut near = vec![a];
+                if i + 1 < m {
+                    near.push(node(i + 1, j));
+                }
+                if j + 1 < m {
+                    near.push(node(i, j + 1));
+                }
+                for &b in &near {
+                    for p in 0..3 {
+                        for q in 0..3 {
+                            let (r, c) = (3 * b + q, 3 * a + p);
+                            if b == a && q < p {
+                                continue;
+                            }
+                            let v = if r == c {
+                                let neg = r % 5 == 0;
+                                negative += neg as usize;
+                                if neg { -10.0 } else { 10.0 }
+                            } else if (p == 2) != (q == 2) {
+                                cross
+                            } else {
+                                0.3 + 0.01 * ((r * 7 + c * 3) % 11) as f64
+                            };
+                            entries.push((r as u32, c as u32));
+                            vals.push(v);
+                        }
+                    }
+                }
+            }
+        }
+        let n = 3 * m * m;
+        let (p, slots) = SymmetricPattern::from_entries(n, &entries);
+        let mut values = vec![0.0; p.nnz()];
+        for (k, v) in slots.iter().zip(&vals) {
+            values[*k as usize] += v;
+        }
+        (p, values, negative)
+    }
+
+    #[test]
+    fn a_matrix_of_independent_blocks_factors_on_its_nonzero_part() {
+        let (p, values, negative) = blocked_grid(0.0);
+        let n = p.dim();
+        let mut full = SparseLdlt::new(p.clone()).unwrap();
+        let full_inertia = full.factorize(&values).unwrap();
+        let mut sparser = full
+            .sparser_for(&values)
+            .unwrap()
+            .expect("independent blocks factor with less fill");
+        let part = sparser.gather(&values);
+        // 5 of each off-diagonal node block's 9 entries are left.
+        assert!(sparser.ldlt.pattern().nnz() < (0.6 * p.nnz() as f64) as usize);
+        assert!(
+            sparser.ldlt.factor_nnz() < full.factor_nnz(),
+            "{} against {}",
+            sparser.ldlt.factor_nnz(),
+            full.factor_nnz()
+        );
+        let inertia = sparser.ldlt.factorize(&part).unwrap();
+        assert_eq!(inertia, full_inertia);
+        assert_eq!(inertia.negative, negative);
+        // Both solve A x = b for the same A: agreement to rounding (the matrix is well
+        // conditioned, diagonally dominant by a factor of two).
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut b = vec![0.0; n];
+        p.mul_vec(&values, &x, &mut b);
+        let (mut from_full, mut from_part) = (b.clone(), b);
+        full.solve_vec(&mut from_full).unwrap();
+        sparser.ldlt.solve_vec(&mut from_part).unwrap();
+        for (name, y) in [("full", &from_full), ("non-zero part", &from_part)] {
+            let err = y
+                .iter()
+                .zip(&x)
+                .fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
+            assert!(err < 1e-12, "{name}: solve error {err:e}");
+        }
+    }
+
+    #[test]
+    fn a_coupled_matrix_keeps_the_full_factorization() {
+        let (p, values, _) = blocked_grid(0.05);
+        let full = SparseLdlt::new(p.clone()).unwrap();
+        assert!(full.sparser_for(&values).unwrap().is_none());
+        // Values that do not fit the pattern are an error, not a guess.
+        assert!(full.sparser_for(&values[1..]).is_err());
     }
 }

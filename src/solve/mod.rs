@@ -14,7 +14,7 @@ pub use eigen::{
     EigenError, EigenPairs, EigenSettings, SturmCheck, smallest_eigenpairs,
     smallest_eigenpairs_with,
 };
-pub use ldlt::{Inertia, SparseLdlt, SymmetricPattern};
+pub use ldlt::{Inertia, SparseLdlt, SparserLdlt, SymmetricPattern};
 pub use newton::{NewtonError, NewtonReport, NewtonSettings, Objective, newton};
 pub use ordering::{OrderingError, OrderingMethod};
 

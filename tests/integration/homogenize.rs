@@ -116,3 +116,61 @@ fn straight_pleat_with_hinge_creases_matches_the_zigzag_of_strips_and_springs() 
     );
     assert!((a11 / want - 1.0).abs() < 0.01, "{a11} vs {want}");
 }
+
+/// A flat, stress-free cell's Hessian has no coupling between in-plane and normal unknowns,
+/// and homogenization factors only its non-zero part (`SparseLdlt::sparser_for`); the same
+/// cell turned by a rigid rotation is flat only to rounding once canonicalized, nothing is
+/// exactly zero and the full pattern is factored. K belongs to the sheet, not to how it lies
+/// in space: the two must agree to rounding (each 3 x 3 block relative to its own size, B to
+/// the geometric mean of A and D). Measured: A 2e-15, B 1e-14 to 7e-14, D 9e-12 to 1.4e-11
+/// (the turned cell's factorization mixes the in-plane stiffness, A / D = 12 / h^2 = 7e8
+/// times the bending one here, into D at rounding); the bound 1e-9 leaves a factor of 70.
+#[test]
+fn a_flat_cell_factors_its_decoupled_hessian_and_matches_the_turned_cell() {
+    use foldmat::pattern::Pattern;
+    use foldmat::pipeline::{self, RunSettings};
+    use foldmat::shell::config::CellConfig;
+    use glam::{DQuat, DVec3};
+    let settings = RunSettings::default();
+    for name in ["miura", "curved-pleat"] {
+        let p = Pattern::load(format!(
+            "{}/patterns/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let mesh = pipeline::mesh(&p, &settings).unwrap().mesh;
+        let flat = CellConfig::flat(&mesh);
+        let q = DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 0.5).normalize(), 0.4);
+        let turned = CellConfig {
+            positions: flat.positions.iter().map(|&x| q * x).collect(),
+            ta: q * flat.ta,
+            tb: q * flat.tb,
+            edges: flat.edges.clone(),
+        };
+        let kf = pipeline::homogenize(&mesh, &p.material, &flat, &settings).unwrap();
+        let kt = pipeline::homogenize(&mesh, &p.material, &turned, &settings).unwrap();
+        println!(
+            "{name}: factor non-zeros {} flat, {} turned",
+            kf.factor_nnz, kt.factor_nnz
+        );
+        assert!(2 * kf.factor_nnz < kt.factor_nnz, "{name}");
+        let (a, d) = (kt.stiffness.a(), kt.stiffness.d());
+        let size = |m: [[f64; 3]; 3]| m.iter().flatten().fold(0.0f64, |s, v| s.max(v.abs()));
+        let b_scale = (size(a) * size(d)).sqrt();
+        let gap = |x: [[f64; 3]; 3], y: [[f64; 3]; 3]| {
+            x.iter()
+                .flatten()
+                .zip(y.iter().flatten())
+                .fold(0.0f64, |s, (u, v)| s.max((u - v).abs()))
+        };
+        let errs = [
+            gap(kf.stiffness.a(), a) / size(a),
+            gap(kf.stiffness.b(), kt.stiffness.b()) / b_scale,
+            gap(kf.stiffness.d(), d) / size(d),
+        ];
+        println!("{name}: relative A, B, D differences {errs:?}");
+        for e in errs {
+            assert!(e < 1e-9, "{name}: {errs:?}");
+        }
+    }
+}
