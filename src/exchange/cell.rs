@@ -967,7 +967,19 @@ impl<'a> Finder<'a> {
             let mut r = Test::default();
             let mut ok = true;
             let mut pairs = Vec::new();
+            let corners = [c0, c1, c0 + (c1 - c0) + t, c3];
+            let near = |w: DVec2, q: DVec2| (w - q).length() <= self.tol;
             for &(p, asg) in &self.vertices {
+                // The four corners are one point of the tiling: a crease end at one continues
+                // at any other.
+                if corners.iter().any(|&c| near(p, c)) {
+                    r.compared += 1;
+                    let hit = self.vertices.iter().any(|&(w, a)| {
+                        a == asg && !near(w, p) && corners.iter().any(|&c| near(w, c))
+                    });
+                    ok &= hit;
+                    continue;
+                }
                 for (from, s) in [(on(p, c0, c1), 1.0), (on(p, c3, c3 + (c1 - c0)), -1.0)] {
                     if !from {
                         continue;
@@ -977,7 +989,7 @@ impl<'a> Finder<'a> {
                     let hit = self
                         .vertices
                         .iter()
-                        .filter(|(w, a)| *a == asg && (*w - q).length() <= self.tol)
+                        .filter(|(w, a)| *a == asg && near(*w, q))
                         .map(|(w, _)| *w)
                         .next();
                     match hit {
@@ -990,7 +1002,8 @@ impl<'a> Finder<'a> {
                 }
             }
             if ok && r.compared > 0 {
-                out.push((c0, mean(&pairs), r));
+                let t = if pairs.is_empty() { t } else { mean(&pairs) };
+                out.push((c0, t, r));
             }
         }
         out
@@ -1243,7 +1256,11 @@ pub fn find_cell(
             if a.perp_dot(b) < 0.0 {
                 b = -b;
             }
-            let l = Lattice { a, b };
+            // Adding zero turns a negated zero component into 0 (written as -0.0 otherwise).
+            let l = Lattice {
+                a: a + DVec2::ZERO,
+                b: b + DVec2::ZERO,
+            };
             for (k, (t, side, c0)) in ts.iter().enumerate() {
                 if *side {
                     from_outline[k] = true;
@@ -1519,8 +1536,11 @@ fn cut(
             });
         }
     }
-    // Pair the crossings of opposite sides and snap both to their mean.
+    // Pair the crossings of opposite sides and snap both to their mean. Ends at a corner of
+    // the cell are apart: the four corners are one point of the tiling, so a crease through
+    // a lattice point leaves the cell at one corner and comes back at another.
     let mut crossings: [Vec<(usize, usize, f64)>; 4] = Default::default();
+    let mut corner_ends: Vec<(usize, usize, [i32; 2])> = Vec::new();
     for (k, p) in pieces.iter().enumerate() {
         for end in 0..2 {
             if let Some(s) = p.side[end] {
@@ -1529,6 +1549,11 @@ fn cut(
                 } else {
                     p.prim.end()
                 });
+                let corner = x.round();
+                if (x - corner).abs().max_element() <= 1e-9 {
+                    corner_ends.push((k, end, [corner.x as i32, corner.y as i32]));
+                    continue;
+                }
                 let along = if s < 2 { x.y } else { x.x };
                 crossings[s as usize].push((k, end, along));
             }
@@ -1536,6 +1561,26 @@ fn cut(
     }
     // links[(piece, end)] = (other piece, other end, lattice offset of the other piece).
     let mut links: HashMap<(usize, usize), (usize, usize, [i32; 2])> = HashMap::new();
+    match corner_ends[..] {
+        // One end at the lattice point: nothing continues it there.
+        [(k, _, c)] => {
+            let g = lat.from_lattice(DVec2::new(c[0] as f64, c[1] as f64)) + origin;
+            return Err(ExchangeError::DanglingEnd {
+                file,
+                element: f.d.lines[pieces[k].line].element.clone(),
+                x: g.x,
+                y: g.y,
+            });
+        }
+        // A crease through the lattice point: the two ends continue each other (the other
+        // piece shifted by the difference of their corners).
+        [(k0, e0, c0), (k1, e1, c1)] if pieces[k0].asg == pieces[k1].asg => {
+            links.insert((k0, e0), (k1, e1, [c0[0] - c1[0], c0[1] - c1[1]]));
+            links.insert((k1, e1), (k0, e0, [c1[0] - c0[0], c1[1] - c0[1]]));
+        }
+        // Three or more (or a mountain meeting a valley): a vertex at the lattice point.
+        _ => {}
+    }
     for (s0, s1) in [(0usize, 1usize), (2, 3)] {
         let side_len = if s0 == 0 {
             lat.b.length()

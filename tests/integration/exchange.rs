@@ -376,9 +376,90 @@ fn other_samples_are_refused_with_a_reason() {
         msg("simple.fold")
     );
     assert!(msg("squaretwist.fold").contains("folded form"));
-    for n in ["diagonal-cp.fold", "diagonal-folded.fold"] {
-        assert!(msg(n).contains("no translational symmetry"), "{}", msg(n));
+}
+
+/// The square with one diagonal valley, as a crease pattern and as its flat-folded form
+/// (read through `vertices_flatUnfoldCoords`): the outline is the cell, and the crease runs
+/// corner to corner, through the lattice point where the four corners meet, so the tiling
+/// is the family of parallel valleys x + y = const.
+#[test]
+fn the_fold_specs_diagonal_square_is_a_cell_with_a_crease_through_its_corners() {
+    for name in ["diagonal-cp.fold", "diagonal-folded.fold"] {
+        let (p, res) = import_sample(&data(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(res, 0.0, "{name}");
+        let l = p.lattice.a.length();
+        assert!((p.lattice.b.length() - l).abs() < 1e-12 * l, "{name}");
+        assert!(p.lattice.a.perp_dot(p.lattice.b) > 0.0);
+        assert_eq!(p.creases.len(), 1, "{name}");
+        assert_eq!(p.creases[0].assignment, Assignment::Valley);
+        let CreaseCurve::Segment { from, to } = p.creases[0].curve else {
+            panic!("{name}: {:?}", p.creases[0].curve)
+        };
+        // Anti-diagonal: from one corner to the opposite one, a - b apart.
+        let d = to - from;
+        let diagonal = p.lattice.a - p.lattice.b;
+        assert!(
+            (d - diagonal).length() < 1e-12 * l || (d + diagonal).length() < 1e-12 * l,
+            "{name}: {from} to {to}"
+        );
+        mesh_pattern(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
     }
+}
+
+/// A FOLD crease pattern: a unit square outline (B) and the given (x0, y0, x1, y1, assignment)
+/// creases.
+fn square_fold(creases: &[(f64, f64, f64, f64, &str)]) -> String {
+    let mut coords = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+    let mut edges = vec![[0, 1], [1, 2], [2, 3], [3, 0]];
+    let mut asg = vec!["B"; 4];
+    for &(x0, y0, x1, y1, a) in creases {
+        for p in [[x0, y0], [x1, y1]] {
+            if !coords.contains(&p) {
+                coords.push(p);
+            }
+        }
+        let at = |p: [f64; 2]| coords.iter().position(|q| *q == p).unwrap();
+        edges.push([at([x0, y0]), at([x1, y1])]);
+        asg.push(a);
+    }
+    serde_json::json!({
+        "file_spec": 1.1,
+        "frame_classes": ["creasePattern"],
+        "vertices_coords": coords,
+        "edges_vertices": edges,
+        "edges_assignment": asg,
+    })
+    .to_string()
+}
+
+#[test]
+fn creases_at_the_cells_corners_meet_at_one_lattice_point() {
+    let import = |creases: &[(f64, f64, f64, f64, &str)]| {
+        let d = read_fold(&square_fold(creases), "corners.fold").unwrap();
+        import_drawing(&d, &ImportOptions::default()).map(|i| i.pattern)
+    };
+    // Four creases from the corners to the middle, two mountains side by side and two
+    // valleys (no smaller cell): vertices of degree four in the middle and at the lattice
+    // point, where no two of them continue each other.
+    let star = import(&[
+        (0.0, 0.0, 0.5, 0.5, "M"),
+        (1.0, 0.0, 0.5, 0.5, "M"),
+        (1.0, 1.0, 0.5, 0.5, "V"),
+        (0.0, 1.0, 0.5, 0.5, "V"),
+    ])
+    .unwrap();
+    assert_eq!(star.creases.len(), 4);
+    assert!((star.lattice.a.length() - star.lattice.b.length()).abs() < 1e-12);
+    mesh_pattern(&star).unwrap();
+    // One crease from a corner to the middle: nothing continues it at the lattice point.
+    let e = import(&[(0.0, 0.0, 0.5, 0.5, "V")]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ExchangeError::DanglingEnd { .. } | ExchangeError::NoSymmetry { .. }
+        ),
+        "{e}"
+    );
 }
 
 #[test]
