@@ -1,6 +1,7 @@
 #!/bin/sh
 # The full fuzz run of issue 16: COUNT (default 10000) mutated cases per input kind (pattern
-# TOML, state JSON, K JSON, command-line arguments). It runs in the test profile, which is
+# TOML, state JSON, K JSON, command-line arguments, SVG and FOLD imports; FOLDMAT_FUZZ_KINDS
+# picks some, e.g. svg,fold). It runs in the test profile, which is
 # optimized (opt-level 2, dependencies 3) and keeps debug assertions and overflow checks, so
 # the fuzz also catches integer overflow; set FUZZ_PROFILE=--release for the release build.
 # The whole run is under a 16 GiB address-space cap (each binary case has its own 4 GiB

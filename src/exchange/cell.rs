@@ -411,7 +411,19 @@ impl<'a> Finder<'a> {
         let hi = all_pts
             .iter()
             .fold(DVec2::splat(f64::NEG_INFINITY), |m, p| m.max(*p));
-        let size = (hi - lo).length();
+        // hypot: the squared length of a drawing scaled far down underflows to zero.
+        let size = (hi - lo).x.hypot((hi - lo).y);
+        // Products of lengths (areas, cross products) stay normal floats only within this.
+        if !(1e-100..=1e100).contains(&size) {
+            return Err(ExchangeError::Syntax {
+                file: d.source.clone(),
+                message: format!(
+                    "the drawing's lines span {size:e} file units after its transforms and \
+                     viewBox; foldmat computes with drawings of 1e-100 to 1e100 units: check \
+                     the viewBox, the transforms and the coordinates"
+                ),
+            });
+        }
         let tol = tol_rel * size;
         let mut f = Finder {
             d,
@@ -455,8 +467,8 @@ impl<'a> Finder<'a> {
             for (end, p) in [(false, e.prim.start()), (true, e.prim.end())] {
                 let (ki, kj) = key(p);
                 let mut found = None;
-                'search: for i in ki - 1..=ki + 1 {
-                    for j in kj - 1..=kj + 1 {
+                'search: for i in ki.saturating_sub(1)..=ki.saturating_add(1) {
+                    for j in kj.saturating_sub(1)..=kj.saturating_add(1) {
                         for &r in grid.get(&(i, j)).into_iter().flatten() {
                             if (reps[r].0 - p).length() <= self.tol {
                                 found = Some(r);
@@ -623,8 +635,8 @@ impl<'a> Finder<'a> {
                     // The merged point: an existing one within the tolerance, or a new one.
                     let (ki, kj) = pk(c);
                     let mut found = None;
-                    'near: for a in ki - 1..=ki + 1 {
-                        for b in kj - 1..=kj + 1 {
+                    'near: for a in ki.saturating_sub(1)..=ki.saturating_add(1) {
+                        for b in kj.saturating_sub(1)..=kj.saturating_add(1) {
                             for &m in pgrid.get(&(a, b)).into_iter().flatten() {
                                 if (points[m] - c).length() <= self.tol {
                                     found = Some(m);
@@ -1750,7 +1762,7 @@ fn cut(
         .into_iter()
         .map(|((a, b), n)| (a, f64::from_bits(b), n))
         .collect();
-    fold_angles.sort_by(|a, b| (a.0 as u8, a.1).partial_cmp(&(b.0 as u8, b.1)).unwrap());
+    fold_angles.sort_by(|a, b| (a.0 as u8).cmp(&(b.0 as u8)).then(a.1.total_cmp(&b.1)));
     Ok(FoundCell {
         lattice: lat,
         origin,

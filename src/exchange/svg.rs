@@ -47,6 +47,17 @@ pub enum SvgStyle {
     Cut,
 }
 
+/// A CSS opacity: a number or a percentage, clamped to \[0, 1\]; `None` for anything else
+/// (an invalid declaration is ignored, as CSS does), `nan` and `inf` included.
+fn parse_opacity(v: &str) -> Option<f64> {
+    let v = v.trim();
+    let x = match v.strip_suffix('%') {
+        Some(p) => p.trim().parse::<f64>().ok()? / 100.0,
+        None => v.parse::<f64>().ok()?,
+    };
+    x.is_finite().then(|| x.clamp(0.0, 1.0))
+}
+
 impl FromStr for SvgStyle {
     type Err = ExchangeError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
@@ -213,8 +224,12 @@ impl Reader<'_> {
                         s.stroke = Some(c);
                     }
                 }
-                "stroke-opacity" => s.stroke_opacity = v.parse().ok(),
-                "opacity" => own_opacity = v.parse().unwrap_or(1.0),
+                "stroke-opacity" => {
+                    if let Some(o) = parse_opacity(&v) {
+                        s.stroke_opacity = Some(o);
+                    }
+                }
+                "opacity" => own_opacity = parse_opacity(&v).unwrap_or(1.0),
                 _ => {}
             }
         }

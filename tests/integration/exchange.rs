@@ -636,3 +636,36 @@ fn a_folded_trajectory_and_state_export_as_fold_frames_and_stl() {
     let tris = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
     assert!(tris > 0 && bytes.len() == 84 + 50 * tris);
 }
+
+/// Two cases the import fuzzer found (`tests/integration/fuzz.rs`, SVG kind): a viewBox that
+/// scales the drawing to 1e-296 units, whose squared extent underflowed to a zero tolerance
+/// (an integer overflow in the weld's grid), and a stroke opacity `nan` (a panic sorting the
+/// fold angles). The first is refused with the extent; the second is ignored as CSS ignores
+/// an invalid value, and percentages and out-of-range opacities follow CSS too.
+#[test]
+fn svg_drawings_at_absurd_scales_or_with_invalid_opacities_are_handled() {
+    let pleats = |view_box: &str, opacity: &str| {
+        format!(
+            r##"<svg xmlns="http://www.w3.org/2000/svg" width="300" height="100" viewBox="{view_box}"><rect x="0" y="0" width="300" height="100" fill="none" stroke="#000000"/><path d="M 50 0 L 50 100 M 150 0 L 150 100 M 250 0 L 250 100" stroke="#ff0000"/><path d="M 100 0 L 100 100 M 200 0 L 200 100" stroke="#0000ff" stroke-opacity="{opacity}"/></svg>"##
+        )
+    };
+    let import = |text: String| {
+        let d = read_svg(&text, "scale.svg").unwrap();
+        import_drawing(&d, &ImportOptions::default())
+    };
+    let e = import(pleats("0 0 3e300 1e300", "1"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("scale.svg") && e.contains("span"), "{e}");
+    for (opacity, valley_deg) in [("nan", 180.0), ("50%", 90.0), ("2", 180.0), ("inf", 180.0)] {
+        let imp = import(pleats("0 0 300 100", opacity)).unwrap_or_else(|e| panic!("{e}"));
+        let valleys: Vec<f64> = imp
+            .report
+            .fold_angles
+            .iter()
+            .filter(|(a, _, _)| *a == Assignment::Valley)
+            .map(|(_, deg, _)| *deg)
+            .collect();
+        assert_eq!(valleys, [valley_deg], "opacity {opacity}");
+    }
+}

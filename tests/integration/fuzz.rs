@@ -1,5 +1,6 @@
-//! A deterministic mutation fuzzer over the four inputs a user controls: pattern TOML, cell
-//! state JSON, K JSON and command-line arguments (issue 16).
+//! A deterministic mutation fuzzer over the inputs a user controls: pattern TOML, cell state
+//! JSON, K JSON, command-line arguments (issue 16), and the SVG and FOLD files of other tools
+//! that `foldmat import` reads.
 //!
 //! Every case starts from a valid seed (a shipped pattern, a small flat state, a K, a
 //! working command line), applies one to three mutations drawn from a seeded RNG (extreme
@@ -9,12 +10,17 @@
 //! - patterns: parse and validate, mesh within a small vertex budget, homogenize and analyse
 //!   the flat cell when it meshed small; states: parse, homogenize and analyse; both in
 //!   process, each case on a worker thread with a timeout, panics caught;
+//! - SVG and FOLD files: read and import (the cell detected from the lines, or, for some
+//!   cases, taken from foldmat's own metadata), the written pattern read back from its TOML,
+//!   and meshed within the budget; in process too. Seeds: tiled exports of shipped patterns
+//!   with foldmat's keys removed, hand-written drawings in Origami Simulator's convention,
+//!   and the files of `../shared/samples` where they are present;
 //! - K files and command lines: the `foldmat` binary, under a timeout and a memory cap
 //!   (`ulimit -v`).
 //!
 //! Checked for every case: no panic, no hang (the timeout), no abort (the memory cap ends the
-//! process with a signal), no non-finite number in any result or output, and every error of
-//! parsing or validation names the file. `cargo test` runs a few cases per kind; the full run
+//! process with a signal), no non-finite number in any result or output, every error of
+//! parsing or validation names the file, and every imported pattern reads back. `cargo test` runs a few cases per kind; the full run
 //! is
 //!
 //! ```text
@@ -30,6 +36,9 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use foldmat::PlateStiffness;
+use foldmat::exchange::fold::{read_fold, write_fold_pattern};
+use foldmat::exchange::svg::{SvgStyle, read_svg, write_svg};
+use foldmat::exchange::{ImportOptions, import_drawing};
 use foldmat::pattern::Pattern;
 use foldmat::pipeline::{self, RunSettings};
 use foldmat::shell::config::CellConfig;
@@ -92,11 +101,17 @@ struct Counts {
     aborts: usize,
     non_finite: usize,
     unnamed_errors: usize,
+    invalid_output: usize,
 }
 
 impl Counts {
     fn bad(&self) -> usize {
-        self.panics + self.hangs + self.aborts + self.non_finite + self.unnamed_errors
+        self.panics
+            + self.hangs
+            + self.aborts
+            + self.non_finite
+            + self.unnamed_errors
+            + self.invalid_output
     }
 }
 
@@ -112,6 +127,8 @@ enum Outcome {
     Hang,
     Abort(String),
     NonFinite(String),
+    /// A result that is not what it claims (an imported pattern that does not read back).
+    Invalid(String),
 }
 
 fn record(counts: &mut Counts, kind: &str, case: usize, input: &str, outcome: Outcome) {
@@ -155,6 +172,10 @@ fn record(counts: &mut Counts, kind: &str, case: usize, input: &str, outcome: Ou
         Outcome::NonFinite(m) => {
             counts.non_finite += 1;
             Some(format!("non-finite output: {m}"))
+        }
+        Outcome::Invalid(m) => {
+            counts.invalid_output += 1;
+            Some(format!("invalid output: {m}"))
         }
     };
     if let Some(why) = failure {
@@ -459,6 +480,48 @@ fn state_case(text: String) -> Outcome {
     })
 }
 
+/// Reads and imports an SVG (`svg`) or FOLD drawing; with `forget_cell` foldmat's own cell
+/// keys are ignored and the cell is detected from the lines. The pattern written must read
+/// back from its TOML text, and it is meshed within the budget (a meshing error is fine).
+fn import_case(text: String, svg: bool, forget_cell: bool) -> Outcome {
+    in_process(move || {
+        let file = if svg {
+            "fuzz-case.svg"
+        } else {
+            "fuzz-case.fold"
+        };
+        let read = if svg {
+            read_svg(&text, file)
+        } else {
+            read_fold(&text, file)
+        };
+        let mut d = match read {
+            Ok(d) => d,
+            Err(e) => return named(e.to_string(), file),
+        };
+        if forget_cell {
+            d.exact = None;
+            d.lattice = None;
+        }
+        let imported = match import_drawing(&d, &ImportOptions::default()) {
+            Ok(i) => i,
+            Err(e) => return named(e.to_string(), file),
+        };
+        let p = imported.pattern;
+        if !(p.lattice.a.is_finite() && p.lattice.b.is_finite()) {
+            return Outcome::NonFinite(format!("lattice {:?}", p.lattice));
+        }
+        if !imported.report.relative_residual.is_finite() {
+            return Outcome::NonFinite("match residual".into());
+        }
+        if let Err(e) = Pattern::from_toml_str(&p.to_toml_string(), "imported.toml") {
+            return Outcome::Invalid(format!("the imported pattern does not read back: {e}"));
+        }
+        let _ = pipeline::mesh(&p, &settings());
+        Outcome::Ok
+    })
+}
+
 /// Runs the binary under the memory cap and the timeout, in a scratch folder (mutated
 /// arguments name output files like `-1` or `gamma=1e9`: they must not land in the tree).
 fn binary_case(args: &[String], file: Option<&Path>) -> Outcome {
@@ -571,6 +634,86 @@ fn pattern_seeds() -> Vec<String> {
             p.to_toml_string()
         })
         .collect()
+}
+
+/// A file of `../shared/samples` (other tools' exports), where the checkout has it.
+fn shared_sample(path: &str) -> Option<String> {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/samples")
+            .join(path),
+    )
+    .ok()
+}
+
+/// Coarse shipped patterns (as the pattern seeds) for the drawing seeds.
+fn coarse(name: &str) -> Pattern {
+    let mut p = Pattern::from_toml_str(&shipped(name), name).unwrap();
+    p.mesh.target_edge_length = p.cell_scale() / 10.0;
+    p
+}
+
+/// SVG seeds: tiled exports of shipped patterns in both styles (the cell is detected when a
+/// case forgets foldmat's metadata), a drawing in Origami Simulator's own habits (a
+/// transform, a rect outline, path commands, a line with a fold-angle opacity, a flat
+/// crease), and Origami Simulator's samples where present.
+fn svg_seeds() -> Vec<String> {
+    let mut seeds = vec![
+        write_svg(&coarse("pleat"), [3, 2], SvgStyle::OrigamiSimulator),
+        write_svg(&coarse("miura"), [2, 2], SvgStyle::OrigamiSimulator),
+        write_svg(&coarse("curved-pleat"), [2, 2], SvgStyle::Cut),
+        concat!(
+            r##"<svg xmlns="http://www.w3.org/2000/svg" width="300" height="100" viewBox="0 0 300 100">"##,
+            r##"<g transform="translate(0,100) scale(1,-1)"><rect x="0" y="0" width="300" height="100" fill="none" stroke="#000000"/>"##,
+            r##"<path d="M 50 0 L 50 100 M 150 0 l 0 100 M 250 0 V 100" stroke="#ff0000" fill="none"/>"##,
+            r##"<line x1="100" y1="0" x2="100" y2="100" stroke="#0000ff" stroke-opacity="0.5"/>"##,
+            r##"<polyline points="200,0 200,100" stroke="#0000ff"/>"##,
+            r##"<path d="M 0 50 C 30 40 60 60 90 50" stroke="#ffff00" fill="none"/></g></svg>"##
+        )
+        .to_string(),
+    ];
+    for f in [
+        "origami-simulator/miura_sharpangle.svg",
+        "origami-simulator/waterbomb.svg",
+        "origami-simulator/wavy_pleats.svg",
+    ] {
+        seeds.extend(shared_sample(f));
+    }
+    seeds
+}
+
+/// FOLD seeds: tiled exports of shipped patterns without foldmat's keys, a square with a
+/// corner-to-corner valley, and the FOLD samples where present.
+fn fold_seeds() -> Vec<String> {
+    let plain = |p: Pattern, tiles| {
+        let mut v: Value = serde_json::from_str(&write_fold_pattern(&p, tiles)).unwrap();
+        let root = v.as_object_mut().unwrap();
+        root.remove("foldmat:pattern");
+        root.remove("foldmat:lattice");
+        v.to_string()
+    };
+    let mut seeds = vec![
+        plain(coarse("pleat"), [2, 2]),
+        plain(coarse("miura"), [2, 2]),
+        write_fold_pattern(&coarse("curved-pleat"), [1, 1]),
+        serde_json::json!({
+            "file_spec": 1.1,
+            "frame_classes": ["creasePattern"],
+            "vertices_coords": [[0, 0], [1, 0], [1, 1], [0, 1]],
+            "edges_vertices": [[0, 1], [1, 2], [2, 3], [3, 0], [3, 1]],
+            "edges_assignment": ["B", "B", "B", "B", "V"],
+            "edges_foldAngle": [0, 0, 0, 0, 180],
+        })
+        .to_string(),
+    ];
+    for f in [
+        "origami-simulator/BoxPleatTessellation.fold",
+        "fold-spec/diagonal-folded.fold",
+        "fold-spec/squaretwist.fold",
+    ] {
+        seeds.extend(shared_sample(f));
+    }
+    seeds
 }
 
 fn state_seed() -> String {
@@ -750,10 +893,17 @@ fn scratch(tag: &str) -> PathBuf {
 fn run_fuzz(cases: usize, seed: u64) -> Vec<(&'static str, Counts)> {
     let mut rng = StdRng::seed_from_u64(seed);
     let mut results = Vec::new();
+    // FOLDMAT_FUZZ_KINDS (e.g. `svg,fold`): only these kinds of
+    // pattern, state, k, cli, svg, fold.
+    let kinds = std::env::var("FOLDMAT_FUZZ_KINDS").ok();
+    let cases_of = |kind: &str| match &kinds {
+        Some(k) if !k.split(',').any(|x| x.trim() == kind) => 0,
+        _ => cases,
+    };
 
     let patterns = pattern_seeds();
     let mut c = Counts::default();
-    for i in 0..cases {
+    for i in 0..cases_of("pattern") {
         let seed = pick(&mut rng, &patterns).clone();
         let text = mutated(&mut rng, &seed, false, true);
         let o = pattern_case(text.clone());
@@ -763,7 +913,7 @@ fn run_fuzz(cases: usize, seed: u64) -> Vec<(&'static str, Counts)> {
 
     let state = state_seed();
     let mut c = Counts::default();
-    for i in 0..cases {
+    for i in 0..cases_of("state") {
         let text = mutated(&mut rng, &state, true, false);
         let o = state_case(text.clone());
         record(&mut c, "state", i, &text, o);
@@ -773,7 +923,7 @@ fn run_fuzz(cases: usize, seed: u64) -> Vec<(&'static str, Counts)> {
     let dir = scratch("k");
     let k = k_seed();
     let mut c = Counts::default();
-    for i in 0..cases {
+    for i in 0..cases_of("k") {
         let text = mutated(&mut rng, &k, true, false);
         let f = dir.join(format!("k{}.json", i % 8));
         std::fs::write(&f, &text).unwrap();
@@ -797,7 +947,7 @@ fn run_fuzz(cases: usize, seed: u64) -> Vec<(&'static str, Counts)> {
     std::fs::create_dir_all(&out).unwrap();
     let seeds = cli_seeds();
     let mut c = Counts::default();
-    for i in 0..cases {
+    for i in 0..cases_of("cli") {
         let base = pick(&mut rng, &seeds).clone();
         let args: Vec<String> = mutate_args(&mut rng, &base)
             .into_iter()
@@ -815,18 +965,41 @@ fn run_fuzz(cases: usize, seed: u64) -> Vec<(&'static str, Counts)> {
         record(&mut c, "cli", i, &args.join(" "), o);
     }
     results.push(("CLI arguments", c));
+
+    for (kind, svg, seeds) in [
+        ("SVG import", true, svg_seeds()),
+        ("FOLD import", false, fold_seeds()),
+    ] {
+        let mut c = Counts::default();
+        for i in 0..cases_of(if svg { "svg" } else { "fold" }) {
+            let seed = pick(&mut rng, &seeds).clone();
+            let text = mutated(&mut rng, &seed, !svg, false);
+            let forget_cell = rng.random_bool(0.8);
+            let o = import_case(text.clone(), svg, forget_cell);
+            record(&mut c, if svg { "svg" } else { "fold" }, i, &text, o);
+        }
+        results.push((kind, c));
+    }
     results
 }
 
 fn report(results: &[(&str, Counts)]) {
     eprintln!(
-        "{:>14} | {:>6} | {:>6} | {:>6} | panics | hangs | aborts | non-finite | unnamed",
+        "{:>14} | {:>6} | {:>6} | {:>6} | panics | hangs | aborts | non-finite | unnamed | invalid",
         "kind", "cases", "ok", "errors"
     );
-    for (kind, c) in results {
+    for (kind, c) in results.iter().filter(|(_, c)| c.cases > 0) {
         eprintln!(
-            "{kind:>14} | {:>6} | {:>6} | {:>6} | {:>6} | {:>5} | {:>6} | {:>10} | {:>7}",
-            c.cases, c.ok, c.errors, c.panics, c.hangs, c.aborts, c.non_finite, c.unnamed_errors
+            "{kind:>14} | {:>6} | {:>6} | {:>6} | {:>6} | {:>5} | {:>6} | {:>10} | {:>7} | {:>7}",
+            c.cases,
+            c.ok,
+            c.errors,
+            c.panics,
+            c.hangs,
+            c.aborts,
+            c.non_finite,
+            c.unnamed_errors,
+            c.invalid_output
         );
     }
     let bad: usize = results.iter().map(|(_, c)| c.bad()).sum();
