@@ -979,7 +979,7 @@ impl<'a> Finder<'a> {
             let mut r = Test::default();
             let mut ok = true;
             let mut pairs = Vec::new();
-            let corners = [c0, c1, c0 + (c1 - c0) + t, c3];
+            let corners = [c0, c1, c1 + t, c3];
             let near = |w: DVec2, q: DVec2| (w - q).length() <= self.tol;
             for &(p, asg) in &self.vertices {
                 // The four corners are one point of the tiling: a crease end at one continues

@@ -471,8 +471,9 @@ impl SparseLdlt {
     ///
     /// The non-zero part is ordered by approximate minimum degree: on that Hessian it gave
     /// 7.6M non-zeros and 2.1 GFlop with a 0.17 s analysis, where nested dissection of it gave
-    /// 6.3M and 1.2 GFlop but took 0.6-1.3 s, and the full pattern's own elimination order
-    /// 10.5M (its separators are cut for the bending stencil's wider couplings). The values
+    /// 6.3M and 1.2 GFlop but took 0.6-1.3 s; on the flat cell's homogenization Hessian AMD
+    /// gave 8.5M and the full pattern's own elimination order 10.5M (its separators are cut
+    /// for the bending stencil's wider couplings). The values
     /// are the same matrix, so solutions agree with the full pattern's to rounding.
     pub fn sparser_for(&self, values: &[f64]) -> Result<Option<SparserLdlt>, SolveError> {
         if values.len() != self.pattern.nnz() {
@@ -482,10 +483,16 @@ impl SparseLdlt {
                 self.pattern.nnz()
             )));
         }
-        let (part, from) = self.pattern.nonzero_part(values);
-        if part.nnz() as f64 > SPARSER_MAX_ENTRIES * self.pattern.nnz() as f64 {
+        // Counted first: a folded state's Hessian is rejected without building its pattern.
+        let (col_ptr, row_idx) = self.pattern.raw();
+        let kept = (0..self.pattern.dim())
+            .flat_map(|c| (col_ptr[c]..col_ptr[c + 1]).map(move |k| (k, c)))
+            .filter(|&(k, c)| values[k] != 0.0 || row_idx[k] == c)
+            .count();
+        if kept as f64 > SPARSER_MAX_ENTRIES * self.pattern.nnz() as f64 {
             return Ok(None);
         }
+        let (part, from) = self.pattern.nonzero_part(values);
         let analysis = SPARSER_ANALYSES.get_or_try_insert(&part, || {
             Analysis::new(&part, OrderingMethod::Amd, SupernodalThreshold::AUTO)
         })?;
@@ -677,49 +684,24 @@ mod tests {
     /// a flat shell's in-plane and normal unknowns). Strictly diagonally dominant, with every
     /// fifth diagonal negative, so it factors without pivoting and is indefinite.
     fn blocked_grid(cross: f64) -> (SymmetricPattern, Vec<f64>, usize) {
-        let m = 12;
-        let node = |i: usize, j: usize| i * m + j;
-        let mut entries = Vec::new();
-        let mut vals = Vec::new();
-        let mut negative = 0;
-        for i in 0..m {
-            for j in 0..m {
-                let a = node(i, j);
-                let mut near = vec![a];
-                if i + 1 < m {
-                    near.push(node(i + 1, j));
-                }
-                if j + 1 < m {
-                    near.push(node(i, j + 1));
-                }
-                for &b in &near {
-                    for p in 0..3 {
-                        for q in 0..3 {
-                            let (r, c) = (3 * b + q, 3 * a + p);
-                            if b == a && q < p {
-                                continue;
-                            }
-                            let v = if r == c {
-                                let neg = r % 5 == 0;
-                                negative += neg as usize;
-                                if neg { -10.0 } else { 10.0 }
-                            } else if (p == 2) != (q == 2) {
-                                cross
-                            } else {
-                                0.3 + 0.01 * ((r * 7 + c * 3) % 11) as f64
-                            };
-                            entries.push((r as u32, c as u32));
-                            vals.push(v);
-                        }
-                    }
-                }
-            }
-        }
-        let n = 3 * m * m;
-        let (p, slots) = SymmetricPattern::from_entries(n, &entries);
+        let p = super::super::ordering::tests::block_grid(12, 3);
+        let (col_ptr, row_idx) = p.raw();
         let mut values = vec![0.0; p.nnz()];
-        for (k, v) in slots.iter().zip(&vals) {
-            values[*k as usize] += v;
+        let mut negative = 0;
+        for c in 0..p.dim() {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                let r = row_idx[k];
+                // Unknown r % 3 of node r / 3.
+                values[k] = if r == c {
+                    let neg = r % 5 == 0;
+                    negative += neg as usize;
+                    if neg { -10.0 } else { 10.0 }
+                } else if (r % 3 == 2) != (c % 3 == 2) {
+                    cross
+                } else {
+                    0.3 + 0.01 * ((r * 7 + c * 3) % 11) as f64
+                };
+            }
         }
         (p, values, negative)
     }

@@ -348,11 +348,12 @@ fn metis_node_nd(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    /// The pattern of a 2D grid Laplacian with `b` unknowns per grid point (all coupled).
-    fn block_grid(m: usize, b: usize) -> SymmetricPattern {
+    /// The pattern of a 2D grid Laplacian with `b` unknowns per grid point (all coupled):
+    /// unknown `p` of grid point `v` is `b v + p`.
+    pub(crate) fn block_grid(m: usize, b: usize) -> SymmetricPattern {
         let node = |i: usize, j: usize| i + m * j;
         let mut entries = vec![];
         for j in 0..m {
