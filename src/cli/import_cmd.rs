@@ -11,14 +11,17 @@ pub struct ImportArgs<'a> {
     pub output: Option<&'a Path>,
     pub lattice: Option<&'a str>,
     pub units: &'a str,
-    pub tolerance: f64,
+    pub tolerance: Option<f64>,
     pub detect: bool,
 }
 
 pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
     let mut opts = ImportOptions {
         units: Units::parse(args.units)?,
-        tolerance: args.tolerance,
+        tolerance: args
+            .tolerance
+            .unwrap_or(foldmat::exchange::cell::DEFAULT_TOLERANCE),
+        adapt_tolerance: args.tolerance.is_none(),
         ..Default::default()
     };
     if let Some(l) = args.lattice {
@@ -66,6 +69,12 @@ pub fn run(args: &ImportArgs) -> anyhow::Result<()> {
         "lattice ({}): a = ({:.6e}, {:.6e}) m, b = ({:.6e}, {:.6e}) m",
         r.lattice_source, r.lattice.a.x, r.lattice.a.y, r.lattice.b.x, r.lattice.b.y
     );
+    if let Some(asked) = r.tolerance_raised_from {
+        eprintln!(
+            "tolerance: {:.2e} of the drawing's size (raised from {asked:.0e}: its cells match only to more than half of that; give --tolerance to fix it)",
+            r.tolerance
+        );
+    }
     eprintln!(
         "match residual: {:.3e} m ({:.3e} of the cell size) over {} points{}",
         r.residual,

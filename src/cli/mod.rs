@@ -315,9 +315,10 @@ enum Command {
         /// File units: auto, m, cm, mm, in, pt, px (96 per inch) or px:SCALE (SCALE mm per unit).
         #[arg(long, default_value = "auto")]
         units: String,
-        /// Matching tolerance, relative to the drawing's size.
-        #[arg(long, default_value_t = foldmat::exchange::cell::DEFAULT_TOLERANCE)]
-        tolerance: f64,
+        /// Matching tolerance, relative to the drawing's size [default: 1e-4, raised to
+        /// twice the cells' match residual, up to 2e-3, for a drawing less precise than that].
+        #[arg(long)]
+        tolerance: Option<f64>,
         /// Ignore a cell that foldmat wrote into the file and detect it from the lines.
         #[arg(long)]
         detect: bool,

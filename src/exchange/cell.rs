@@ -36,6 +36,10 @@ use crate::pattern::{Assignment, Crease, CreaseCurve, Lattice, MeshSettings, Pat
 /// Default matching tolerance, relative to the size of the drawing.
 pub const DEFAULT_TOLERANCE: f64 = 1e-4;
 
+/// Smallest sine of a crease's angle with the cell side it crosses that the matching of
+/// crossings divides by (the cut avoids sides along creases; this bounds what is left).
+const MIN_CROSSING_SINE: f64 = 0.1;
+
 /// Fraction of the compared points that may miss in the strict pass.
 pub const MISS_FRACTION: f64 = 0.02;
 
@@ -71,6 +75,25 @@ impl Prim {
             Prim::Cubic(p) => p[3],
         }
     }
+    /// The direction of the curve at its start (`end` 0, pointing into the curve) or its end
+    /// (`end` 1, pointing out of it); for a Bezier with a retracted handle, the next control
+    /// point that differs.
+    pub(crate) fn end_direction(&self, end: usize) -> DVec2 {
+        match (self, end) {
+            (Prim::Line(a, b), _) => *b - *a,
+            (Prim::Cubic(p), 0) => [p[1], p[2], p[3]]
+                .iter()
+                .map(|q| *q - p[0])
+                .find(|d| *d != DVec2::ZERO)
+                .unwrap_or(DVec2::ZERO),
+            (Prim::Cubic(p), _) => [p[2], p[1], p[0]]
+                .iter()
+                .map(|q| p[3] - *q)
+                .find(|d| *d != DVec2::ZERO)
+                .unwrap_or(DVec2::ZERO),
+        }
+    }
+
     pub(crate) fn set_start(&mut self, x: DVec2) {
         match self {
             Prim::Line(a, _) => *a = x,
@@ -342,6 +365,9 @@ pub struct FoundCell {
     pub fold_angles: Vec<(Assignment, f64, usize)>,
     /// Which lattice vectors came from the outline (a single period drawn).
     pub from_outline: [bool; 2],
+    /// The matching tolerance used (file units: the relative tolerance times the drawing's
+    /// size).
+    pub tolerance: f64,
 }
 
 /// The result of testing one translation.
@@ -439,6 +465,7 @@ impl<'a> Finder<'a> {
             owner: Vec::new(),
         };
         f.weld();
+        f.drop_collapsed();
         f.split_t_junctions();
         f.split_crossings();
         f.dedup();
@@ -486,7 +513,37 @@ impl<'a> Finder<'a> {
                 }
             }
         }
-        for (_, members) in reps {
+        // A piece no longer than the tolerance (a drawing tool's tiny join) joins the ends at
+        // both of its ends into one point, whichever representative each end found.
+        let mut parent: Vec<usize> = (0..reps.len()).collect();
+        fn root(parent: &mut [usize], mut r: usize) -> usize {
+            while parent[r] != r {
+                parent[r] = parent[parent[r]];
+                r = parent[r];
+            }
+            r
+        }
+        let mut rep_of = vec![[0usize; 2]; self.elems.len()];
+        for (r, (_, members)) in reps.iter().enumerate() {
+            for &(k, end) in members {
+                rep_of[k][end as usize] = r;
+            }
+        }
+        for (k, e) in self.elems.iter().enumerate() {
+            let (lo, hi) = e.prim.bbox();
+            if (hi - lo).length() <= self.tol {
+                let (a, b) = (
+                    root(&mut parent, rep_of[k][0]),
+                    root(&mut parent, rep_of[k][1]),
+                );
+                parent[a] = b;
+            }
+        }
+        let mut groups: Vec<Vec<(usize, bool)>> = vec![Vec::new(); reps.len()];
+        for (r, (_, members)) in reps.into_iter().enumerate() {
+            groups[root(&mut parent, r)].extend(members);
+        }
+        for members in groups.into_iter().filter(|g| !g.is_empty()) {
             let pts: Vec<DVec2> = members
                 .iter()
                 .map(|&(k, end)| {
@@ -510,6 +567,33 @@ impl<'a> Finder<'a> {
                 }
             }
         }
+    }
+
+    /// Drops the pieces the weld collapsed to a point: drawing tools write tiny joins between
+    /// curves (Illustrator's `v0.002` or `l0.002,0.002`, a thousandth of a pixel), whose two
+    /// ends weld into one; the curves either side then meet at that point.
+    ///
+    /// Only a join is dropped: a collapsed piece where at least two other pieces end. A sliver
+    /// at the drawing's edge (an export's clipped curve) stays what it was.
+    fn drop_collapsed(&mut self) {
+        let tol = self.tol;
+        let collapsed = |e: &Elem| {
+            let a = e.prim.start();
+            e.prim.end() == a
+                && e.prim
+                    .points()
+                    .iter()
+                    .all(|p| (*p - a).length() <= 2.0 * tol)
+        };
+        let key = |p: DVec2| ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
+        let mut ends: HashMap<(u64, u64), usize> = HashMap::new();
+        for e in self.elems.iter().filter(|e| !collapsed(e)) {
+            for p in [e.prim.start(), e.prim.end()] {
+                *ends.entry(key(p)).or_default() += 1;
+            }
+        }
+        self.elems
+            .retain(|e| !(collapsed(e) && ends.get(&key(e.prim.start())).is_some_and(|&n| n >= 2)));
     }
 
     /// Splits straight creases where another crease ends on their middle.
@@ -1551,7 +1635,9 @@ fn cut(
     // Pair the crossings of opposite sides and snap both to their mean. Ends at a corner of
     // the cell are apart: the four corners are one point of the tiling, so a crease through
     // a lattice point leaves the cell at one corner and comes back at another.
-    let mut crossings: [Vec<(usize, usize, f64)>; 4] = Default::default();
+    // Each crossing: (piece, end, position along the side, sine of the angle between the crease
+    // and the side there).
+    let mut crossings: [Vec<(usize, usize, f64, f64)>; 4] = Default::default();
     let mut corner_ends: Vec<(usize, usize, [i32; 2])> = Vec::new();
     for (k, p) in pieces.iter().enumerate() {
         for end in 0..2 {
@@ -1567,7 +1653,11 @@ fn cut(
                     continue;
                 }
                 let along = if s < 2 { x.y } else { x.x };
-                crossings[s as usize].push((k, end, along));
+                let side = if s < 2 { lat.b } else { lat.a };
+                let dir = p.prim.end_direction(end);
+                let sine = (dir.perp_dot(side).abs() / (dir.length() * side.length()))
+                    .max(MIN_CROSSING_SINE);
+                crossings[s as usize].push((k, end, along, sine));
             }
         }
     }
@@ -1599,15 +1689,18 @@ fn cut(
         } else {
             lat.a.length()
         };
-        let mut other: Vec<(usize, usize, f64)> = crossings[s1].clone();
-        for &(k, end, t) in &crossings[s0].clone() {
+        let mut other: Vec<(usize, usize, f64, f64)> = crossings[s1].clone();
+        for &(k, end, t, sine) in &crossings[s0].clone() {
             let best = other
                 .iter()
                 .enumerate()
-                .filter(|(_, (k2, _, _))| pieces[*k2].asg == pieces[k].asg)
+                .filter(|(_, (k2, _, _, _))| pieces[*k2].asg == pieces[k].asg)
                 .min_by(|a, b| (a.1.2 - t).abs().total_cmp(&(b.1.2 - t).abs()));
-            let Some((i, &(k2, end2, t2))) =
-                best.filter(|(_, c)| (c.2 - t).abs() * side_len <= 4.0 * f.tol)
+            // The tolerance bounds the distance between the two creases, across them: a crease
+            // crossing the side at an angle theta with an offset d across it crosses d / sin
+            // theta further along the side.
+            let Some((i, &(k2, end2, t2, _))) = best
+                .filter(|(_, c)| (c.2 - t).abs() * side_len * 0.5 * (sine + c.3) <= 4.0 * f.tol)
             else {
                 let x = lat.from_lattice(if s0 == 0 {
                     DVec2::new(0.0, t)
@@ -1652,7 +1745,7 @@ fn cut(
             links.insert((k, end), (k2, end2, [-off[0], -off[1]]));
             links.insert((k2, end2), (k, end, off));
         }
-        if let Some(&(k, _, t)) = other.first() {
+        if let Some(&(k, _, t, _)) = other.first() {
             let x = lat.from_lattice(if s1 == 1 {
                 DVec2::new(1.0, t)
             } else {
@@ -1772,6 +1865,7 @@ fn cut(
         creases,
         fold_angles,
         from_outline,
+        tolerance: f.tol,
     })
 }
 

@@ -39,9 +39,9 @@ pub enum LineKind {
     Boundary,
     /// A flat line that stays unfolded (FOLD `F`, SVG yellow): dropped, facets bend anyway.
     Flat,
-    /// An unassigned or undriven crease (FOLD `U`, SVG green): dropped (foldmat folds only M/V).
+    /// An unassigned or undriven crease (FOLD `U`, SVG magenta): dropped (foldmat folds only M/V).
     Undriven,
-    /// A cut (FOLD `C`): refused, foldmat's sheet has no cuts.
+    /// A cut (FOLD `C`, SVG green): refused, foldmat's sheet has no cuts.
     Cut,
     /// A join line (FOLD `J`, a triangulation edge): dropped.
     Join,
@@ -157,6 +157,9 @@ pub struct ImportOptions {
     pub units: Units,
     /// Matching tolerance, relative to the size of the drawing.
     pub tolerance: f64,
+    /// Raise the tolerance to the drawing's own precision when its cells match only to more
+    /// than half of it (see [`import_drawing`]); off when the tolerance was asked for.
+    pub adapt_tolerance: bool,
 }
 
 impl Default for ImportOptions {
@@ -165,9 +168,13 @@ impl Default for ImportOptions {
             lattice: None,
             units: Units::Auto,
             tolerance: cell::DEFAULT_TOLERANCE,
+            adapt_tolerance: true,
         }
     }
 }
+
+/// The largest relative tolerance [`ImportOptions::adapt_tolerance`] raises to.
+pub const MAX_ADAPTED_TOLERANCE: f64 = 2e-3;
 
 /// Parses `ax,ay,bx,by` into a lattice.
 pub fn parse_lattice(s: &str) -> Result<Lattice, ExchangeError> {
@@ -229,6 +236,10 @@ pub struct ImportReport {
     pub points_missed: usize,
     /// The fold angles the file gave to the cell's creases, as (assignment, degrees, count).
     pub fold_angles: Vec<(Assignment, f64, usize)>,
+    /// The matching tolerance used, relative to the drawing's size.
+    pub tolerance: f64,
+    /// The tolerance asked for, when the drawing's precision raised it.
+    pub tolerance_raised_from: Option<f64>,
 }
 
 /// Reads an SVG or FOLD file (by extension) into a drawing.
@@ -272,7 +283,7 @@ pub fn import_drawing(d: &Drawing, options: &ImportOptions) -> Result<Imported, 
         return Err(ExchangeError::Unsupported {
             file: d.source.clone(),
             element: d.lines[i].element.clone(),
-            message: "a cut (C): foldmat's sheet has no cuts or slits".into(),
+            message: "a cut (FOLD C, SVG green): foldmat's sheet has no cuts or slits".into(),
         });
     }
     if let (Some(p), None) = (&d.exact, &options.lattice) {
@@ -291,6 +302,8 @@ pub fn import_drawing(d: &Drawing, options: &ImportOptions) -> Result<Imported, 
                 points_compared: 0,
                 points_missed: 0,
                 fold_angles: Vec::new(),
+                tolerance: options.tolerance,
+                tolerance_raised_from: None,
             },
         });
     }
@@ -310,7 +323,23 @@ pub fn import_drawing(d: &Drawing, options: &ImportOptions) -> Result<Imported, 
         });
     }
     let given = options.lattice.or(d.lattice);
-    let found = cell::find_cell(d, given, options.tolerance)?;
+    let mut found = cell::find_cell(d, given, options.tolerance)?;
+    let mut tolerance = options.tolerance;
+    let mut tolerance_raised_from = None;
+    // A drawing whose cells match each other only to more than half the tolerance was drawn
+    // less precisely than that (hand-placed lines, rounded coordinates): its near-misses
+    // inside a cell (lines meant to meet that stop short) are then of that size too, and
+    // weld only at a tolerance of twice the match residual.
+    if options.adapt_tolerance && found.residual > 0.5 * found.tolerance {
+        let raised = tolerance * 2.0 * found.residual / found.tolerance;
+        if raised <= MAX_ADAPTED_TOLERANCE
+            && let Ok(again) = cell::find_cell(d, given, raised)
+        {
+            found = again;
+            tolerance_raised_from = Some(tolerance);
+            tolerance = raised;
+        }
+    }
     let (metres_per_unit, units_source) = match (options.units, d.metres_per_unit) {
         (Units::MetresPerUnit(s), _) => (s, "--units".to_owned()),
         (Units::Auto, Some(s)) => (s, "the file".to_owned()),
@@ -346,6 +375,8 @@ pub fn import_drawing(d: &Drawing, options: &ImportOptions) -> Result<Imported, 
             points_compared: found.points_compared,
             points_missed: found.points_missed,
             fold_angles: found.fold_angles.clone(),
+            tolerance,
+            tolerance_raised_from,
         },
         pattern,
     })

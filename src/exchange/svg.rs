@@ -7,8 +7,10 @@
 //! `viewBox` with `width` / `height` (so coordinates come out in CSS px, 96 per inch); the
 //! stroke colour (attribute, `style`, or a `.class` rule of a `<style>` element; inherited
 //! from groups) gives the kind: red `#ff0000` mountain, blue `#0000ff` valley, black boundary,
-//! yellow `#ffff00` flat, green `#00ff00` undriven (a colour within 80 of one of these, per
-//! channel, counts as it; any other is an error). A stroke's opacity is its fold angle
+//! yellow `#ffff00` flat (a facet line), magenta `#ff00ff` undriven, green `#00ff00` cut (a
+//! colour within 80 of one of these, per channel, counts as it; any other is an error). These
+//! are the colours of Origami Simulator's importer (`typeForStroke` in its `js/pattern.js`, and
+//! its help page: "Cuts have green stroke", "Undriven creases have magenta stroke"). A stroke's opacity is its fold angle
 //! (1 = 180 deg), kept as metadata. Shapes without a stroke, and `defs`, `metadata`,
 //! `clipPath`, `mask`, `symbol`, `pattern`, `marker` contents, are not drawn lines. The y
 //! axis is flipped (SVG y runs down, pattern Y up), so the pattern is seen as drawn.
@@ -109,18 +111,24 @@ fn parse_colour(v: &str) -> Option<Option<[u8; 3]>> {
     if v == "none" {
         return Some(None);
     }
+    // Origami Simulator compares the keyword `green` as written and reads it as its cut
+    // colour #00ff00 (CSS `green` is #008000, which no kind is near).
+    if v.eq_ignore_ascii_case("green") {
+        return Some(Some([0, 255, 0]));
+    }
     svgtypes::Color::from_str(v)
         .ok()
         .map(|c| Some([c.red, c.green, c.blue]))
 }
 
 fn kind_of_colour(c: [u8; 3]) -> Option<LineKind> {
-    let refs: [([u8; 3], LineKind); 5] = [
+    let refs: [([u8; 3], LineKind); 6] = [
         ([255, 0, 0], LineKind::Mountain),
         ([0, 0, 255], LineKind::Valley),
         ([0, 0, 0], LineKind::Boundary),
         ([255, 255, 0], LineKind::Flat),
-        ([0, 255, 0], LineKind::Undriven),
+        ([255, 0, 255], LineKind::Undriven),
+        ([0, 255, 0], LineKind::Cut),
     ];
     refs.iter()
         .find(|(r, _)| (0..3).all(|k| (r[k] as i32 - c[k] as i32).abs() <= 80))

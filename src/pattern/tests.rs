@@ -181,7 +181,8 @@ fn curve_keys() {
 fn degenerate_curves() {
     let cases = [
         "segment = [[0.005, 0.005], [0.005, 0.005]]",
-        "bezier = [[0.005, 0.0], [0.005, 0.0], [0.006, 0.01], [0.005, 0.02]]",
+        "bezier = [[0.005, 0.01], [0.005, 0.01], [0.005, 0.01], [0.005, 0.01]]",
+        "bezier = [[0.005, 0.01], [0.006, 0.012], [0.004, 0.012], [0.005, 0.01]]",
         "polyline = [[0.005, 0.0]]",
         "polyline = [[0.005, 0.0], [0.005, 0.01], [0.005, 0.01], [0.005, 0.02]]",
     ];
@@ -196,6 +197,25 @@ fn degenerate_curves() {
         );
         assert!(e.to_string().contains("crease[1] (id \"degen\")"), "{e}");
         assert_eq!(e.crease().unwrap().index, 1);
+    }
+}
+
+/// A Bezier whose handle is retracted onto its end (P0 = P1, as drawing tools write a
+/// corner) or whose inner control points coincide (P1 = P2) is a regular curve: it validates
+/// (meshing one: `exchange::origami_simulator_drawings_with_imprecise_cells_tiny_joins_and_
+/// retracted_handles_import`, on `scale.svg`).
+#[test]
+fn beziers_with_coincident_control_points_are_regular_curves() {
+    for c in [
+        "bezier = [[0.005, 0.0], [0.005, 0.0], [0.006, 0.01], [0.005, 0.02]]",
+        "bezier = [[0.005, 0.0], [0.002, 0.01], [0.002, 0.01], [0.005, 0.02]]",
+        "bezier = [[0.005, 0.0], [0.007, 0.01], [0.005, 0.02], [0.005, 0.02]]",
+    ] {
+        let text = with_creases(&format!(
+            "[[crease]]\nid = \"ok\"\nassignment = \"M\"\nsegment = [[0.015, 0.0], [0.015, 0.02]]\n\n[[crease]]\nid = \"handle\"\nassignment = \"V\"\n{c}\n"
+        ));
+        let p = parse(&text).unwrap_or_else(|e| panic!("{c}: {e}"));
+        assert_eq!(p.creases.len(), 2);
     }
 }
 

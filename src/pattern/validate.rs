@@ -399,15 +399,15 @@ impl Pattern {
                 }
             }
             CreaseCurve::CubicBezier { points } => {
-                for k in 0..3 {
-                    if (points[k + 1] - points[k]).length() <= tol {
-                        return Err(err(format!(
-                            "bezier control points {k} and {} coincide at ({}, {}) m",
-                            k + 1,
-                            points[k].x,
-                            points[k].y
-                        )));
-                    }
+                // Coincident neighbours are a regular curve (a retracted handle, as drawing
+                // tools write a corner, or P1 = P2): the curve is sampled by arc length, and no
+                // step uses the control polygon's legs as tangents. Only a curve that is one
+                // point is degenerate.
+                if points.iter().all(|p| (*p - points[0]).length() <= tol) {
+                    return Err(err(format!(
+                        "bezier has zero length (all control points at ({}, {}) m)",
+                        points[0].x, points[0].y
+                    )));
                 }
                 if (points[3] - points[0]).length() <= tol {
                     return Err(err("bezier starts and ends at the same point".into()));

@@ -8,7 +8,7 @@ use foldmat::exchange::compare::{is_sublattice, periodic_distance, same_lattice,
 use foldmat::exchange::fold::{read_fold, write_fold_folded, write_fold_pattern};
 use foldmat::exchange::svg::{SvgStyle, read_svg, write_svg};
 use foldmat::exchange::{
-    Drawing, ExchangeError, ImportOptions, Imported, import_drawing, read_drawing,
+    Drawing, ExchangeError, ImportOptions, Imported, LineKind, import_drawing, read_drawing,
 };
 use foldmat::mesh::CreaseTag;
 use foldmat::mesh::mesh_pattern;
@@ -364,6 +364,116 @@ fn origami_simulator_svgs_import_into_cells_that_mesh() {
     );
 }
 
+/// Origami Simulator's importer (`typeForStroke` in its `js/pattern.js`) reads green as a cut
+/// and magenta as an undriven crease, in any CSS form of the colour: a drawing with green
+/// lines is a kirigami pattern, which foldmat refuses naming the first cut, and magenta lines
+/// are dropped as undriven.
+#[test]
+fn svg_colours_are_read_as_origami_simulator_reads_them() {
+    // Vertical pleats, M V M V, 10 units apart, in a 40 x 20 outline, and one more line.
+    let pleats = |extra: &str| {
+        let mut body = String::from(
+            r##"<rect x="0" y="0" width="40" height="20" fill="none" stroke="#000"/>"##,
+        );
+        for (i, c) in ["#f00", "blue", "rgb(255,0,0)", "#0000ff"]
+            .iter()
+            .enumerate()
+        {
+            let x = 5 + 10 * i;
+            body += &format!(r#"<line x1="{x}" y1="0" x2="{x}" y2="20" stroke="{c}"/>"#);
+        }
+        body += extra;
+        format!(r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 40 20">{body}</svg>"#)
+    };
+    let undriven = read_svg(
+        &pleats(r##"<line x1="0" y1="10" x2="40" y2="10" stroke="#f0f"/>"##),
+        "undriven.svg",
+    )
+    .unwrap();
+    assert_eq!(undriven.count(LineKind::Undriven), 1);
+    assert_eq!(undriven.count(LineKind::Cut), 0);
+    assert_eq!(undriven.count(LineKind::Mountain), 2);
+    assert_eq!(undriven.count(LineKind::Valley), 2);
+    let imp = import_drawing(&undriven, &ImportOptions::default()).unwrap();
+    assert_eq!(imp.pattern.creases.len(), 2, "{:?}", imp.pattern.creases);
+    assert!(imp.report.dropped.contains(&(LineKind::Undriven, 1)));
+    for green in ["#00ff00", "#0f0", "lime", "green", "rgb(0,255,0)"] {
+        let cut = read_svg(
+            &pleats(&format!(
+                r#"<line x1="12" y1="10" x2="18" y2="10" stroke="{green}" id="slit"/>"#
+            )),
+            "kirigami.svg",
+        )
+        .unwrap();
+        assert_eq!(cut.count(LineKind::Cut), 1, "{green}");
+        let err = import_drawing(&cut, &ImportOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("kirigami.svg") && err.contains("slit") && err.contains("no cuts"),
+            "{green}: {err}"
+        );
+    }
+}
+
+/// Real drawings of Origami Simulator's examples that exercise what drawing tools write:
+/// - `langRattanWeave.svg` (Lang's weave, 2 x 2 cells): its cells match each other only to
+///   2e-4 of the drawing's size, twice the default tolerance, and creases cross the cell's
+///   sides at shallow angles, where that offset across a crease is several times longer
+///   along the side;
+/// - `Tri-Wing_Boomerang_Tiling.svg`: Illustrator joins some curves with `v0.002` or
+///   `l0.002,0.002` (a thousandth of a pixel), which weld to a point;
+/// - `scale.svg`: Beziers with coincident inner control points (P1 = P2), a regular curve.
+///
+/// Each imports with the default options into a cell that meshes.
+#[test]
+fn origami_simulator_drawings_with_imprecise_cells_tiny_joins_and_retracted_handles_import() {
+    let px = 0.0254 / 96.0;
+    // The residual bounds: the weave's cells differ by up to 2.4e-3 of the cell at its raised
+    // tolerance (0.66 px of 280), which its crossings are snapped by.
+    for (name, period_px, max_residual) in [
+        ("langRattanWeave.svg", [280.294, 280.294], 5e-3),
+        ("Tri-Wing_Boomerang_Tiling.svg", [152.827, 152.827], 1e-4),
+        ("scale.svg", [144.0, 288.0], 1e-4),
+    ] {
+        let (p, res) = import_sample(&data(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(res < max_residual, "{name}: residual {res:e}");
+        let lengths = [p.lattice.a.length() / px, p.lattice.b.length() / px];
+        for (got, want) in lengths.iter().zip(period_px) {
+            assert!((got - want).abs() < 1e-3 * want, "{name}: {lengths:?} px");
+        }
+        mesh_pattern(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    // The weave's tolerance was raised to twice its match residual; held at the default, the
+    // cell keeps lines that were meant to meet 0.2 px apart, which the mesher refuses.
+    let d = read_drawing(&data("langRattanWeave.svg")).unwrap();
+    let imp = import_drawing(&d, &ImportOptions::default()).unwrap();
+    let raised = imp.report.tolerance;
+    assert_eq!(imp.report.tolerance_raised_from, Some(1e-4));
+    assert!(raised > 2e-4 && raised < 1e-3, "{raised:e}");
+    let strict = ImportOptions {
+        adapt_tolerance: false,
+        ..Default::default()
+    };
+    let imp = import_drawing(&d, &strict).unwrap();
+    assert_eq!(imp.report.tolerance_raised_from, None);
+    let err = mesh_pattern(&imp.pattern).unwrap_err().to_string();
+    assert!(err.contains("without meeting"), "{err}");
+}
+
+/// Origami Simulator's kirigami example: its green lines are cuts, which foldmat refuses
+/// naming the first one.
+#[test]
+fn a_kirigami_drawing_is_refused_at_its_first_cut() {
+    let err = import_sample(&data("honeycombKiri.svg"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("honeycombKiri.svg") && err.contains("<line> #") && err.contains("no cuts"),
+        "{err}"
+    );
+}
+
 #[test]
 fn other_samples_are_refused_with_a_reason() {
     let msg = |name: &str| match import_sample(&data(name)) {
@@ -486,17 +596,17 @@ fn cli_import_errors_name_the_file_and_the_element() {
     let svg = |body: &str| {
         format!(r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">{body}</svg>"#)
     };
-    // An unknown colour.
+    // An unknown colour (orange).
     let f = write(
         &dir,
-        "magenta.svg",
-        &svg(r##"<path d="M 0 0 L 10 10" stroke="#ff00ff"/>"##),
+        "orange.svg",
+        &svg(r##"<path d="M 0 0 L 10 10" stroke="#ff8000"/>"##),
     );
     let out = foldmat(&["import", &f]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(
-        err.contains("magenta.svg") && err.contains("<path> #0") && err.contains("#ff00ff"),
+        err.contains("orange.svg") && err.contains("<path> #0") && err.contains("#ff8000"),
         "{err}"
     );
     // Pleats with one crease that stops in the middle of the sheet: it ends nowhere.
