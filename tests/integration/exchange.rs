@@ -432,7 +432,7 @@ fn origami_simulator_drawings_with_imprecise_cells_tiny_joins_and_retracted_hand
     // The residual bounds: the weave's cells differ by up to 2.4e-3 of the cell at its raised
     // tolerance (0.66 px of 280), which its crossings are snapped by.
     for (name, period_px, max_residual) in [
-        ("langRattanWeave.svg", [280.294, 280.294], 5e-3),
+        ("langRattanWeave.svg", [280.294, 280.294], 3e-3),
         ("Tri-Wing_Boomerang_Tiling.svg", [152.827, 152.827], 1e-4),
         ("scale.svg", [144.0, 288.0], 1e-4),
     ] {
