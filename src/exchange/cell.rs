@@ -22,9 +22,14 @@
 //! 6. Every piece is clipped to the cell; each boundary crossing is paired with the one at
 //!    the translated point on the opposite side, and both are snapped to their mean so that
 //!    the periodic matching holds exactly; straight pieces that the cut split (or that the
-//!    file drew as several collinear edges) are joined again into one crease.
+//!    file drew as several collinear edges) are joined again into one crease. A crease that
+//!    passes within the tolerance of a corner is put through it first.
+//! 7. A detected cell is tested for shorter translations where its creases are periodic
+//!    ([`super::finer`]), and cut again with them when they generate its lattice.
 
-use std::collections::HashMap;
+// FxHash: iteration order, and with it every tie broken in that order, is the same on every
+// run (std's RandomState reseeds per process: the same drawing imported to different cells).
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
 use glam::DVec2;
 use kurbo::{ParamCurve, ParamCurveNearest, Point};
@@ -164,7 +169,7 @@ impl Grid {
     fn new(h: f64) -> Self {
         Grid {
             h,
-            cells: HashMap::new(),
+            cells: HashMap::default(),
             segs: Vec::new(),
         }
     }
@@ -489,7 +494,7 @@ impl<'a> Finder<'a> {
         let h = self.tol.max(f64::MIN_POSITIVE);
         let key = |p: DVec2| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
         let mut reps: Vec<(DVec2, Vec<(usize, bool)>)> = Vec::new();
-        let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::default();
         for (k, e) in self.elems.iter().enumerate() {
             for (end, p) in [(false, e.prim.start()), (true, e.prim.end())] {
                 let (ki, kj) = key(p);
@@ -586,7 +591,7 @@ impl<'a> Finder<'a> {
                     .all(|p| (*p - a).length() <= 2.0 * tol)
         };
         let key = |p: DVec2| ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
-        let mut ends: HashMap<(u64, u64), usize> = HashMap::new();
+        let mut ends: HashMap<(u64, u64), usize> = HashMap::default();
         for e in self.elems.iter().filter(|e| !collapsed(e)) {
             for p in [e.prim.start(), e.prim.end()] {
                 *ends.entry(key(p)).or_default() += 1;
@@ -675,7 +680,7 @@ impl<'a> Finder<'a> {
             .max(4.0 * self.tol)
             .max(f64::MIN_POSITIVE);
         let key = |p: DVec2| ((p.x / h).floor() as i64, (p.y / h).floor() as i64);
-        let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        let mut cells: HashMap<(i64, i64), Vec<usize>> = HashMap::default();
         for (i, l) in lines.iter().enumerate() {
             let (a, b) = (key(l.1.min(l.2)), key(l.1.max(l.2)));
             for x in a.0..=b.0 {
@@ -690,7 +695,7 @@ impl<'a> Finder<'a> {
             .iter()
             .flat_map(|e| [e.prim.start(), e.prim.end()])
             .collect();
-        let mut pgrid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+        let mut pgrid: HashMap<(i64, i64), Vec<usize>> = HashMap::default();
         let pk = |p: DVec2| {
             (
                 (p.x / self.tol.max(f64::MIN_POSITIVE)).floor() as i64,
@@ -701,7 +706,7 @@ impl<'a> Finder<'a> {
             pgrid.entry(pk(*p)).or_default().push(i);
         }
         let mut cuts: Vec<Vec<usize>> = vec![Vec::new(); lines.len()];
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = HashSet::default();
         for list in cells.values() {
             for (x, &i) in list.iter().enumerate() {
                 for &j in &list[x + 1..] {
@@ -777,7 +782,7 @@ impl<'a> Finder<'a> {
 
     /// Drops straight pieces drawn twice (same ends), keeping the first.
     fn dedup(&mut self) {
-        let mut seen = std::collections::HashSet::new();
+        let mut seen = HashSet::default();
         let key = |p: DVec2| ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
         self.elems.retain(|e| match e.prim {
             Prim::Line(a, b) => {
@@ -793,7 +798,7 @@ impl<'a> Finder<'a> {
         self.grid = Grid::new(h);
         self.vgrid = Grid::new(h);
         let spacing = size / 300.0;
-        let mut vkeys = std::collections::HashSet::new();
+        let mut vkeys = HashSet::default();
         for (k, e) in self.elems.iter().enumerate() {
             let f = e.prim.flatten(0.1 * self.tol);
             for w in f.windows(2) {
@@ -1371,6 +1376,24 @@ pub fn find_cell(
         }
     };
     let mut c = cut(&f, lattice, fixed_origin, residual, compared, from_outline)?;
+    // A detected cell may be a supercell of the drawing's (see `finer`): look for a finer
+    // lattice on the cut cell, where the creases are periodic, and cut again with it.
+    if given.is_none() && from_outline == [false, false] {
+        let periodic = super::finer::PeriodicCreases::new(c.lattice, &c.creases, f.tol);
+        if let Some((fine, r)) = periodic.finer_lattice()
+            && let Ok(mut again) = cut(
+                &f,
+                fine,
+                fixed_origin,
+                residual.max(r),
+                compared,
+                from_outline,
+            )
+        {
+            again.points_missed = missed;
+            return Ok(again);
+        }
+    }
     c.points_missed = missed;
     Ok(c)
 }
@@ -1551,7 +1574,8 @@ fn cut(
             None
         }
     };
-    for e in &f.elems {
+    let elems = split_at_lattice_points(&f.elems, lat, o_uv, f.tol);
+    for e in &elems {
         let (lo, hi) = e.prim.bbox();
         if lo.x > chi.x || lo.y > chi.y || hi.x < clo.x || hi.y < clo.y {
             continue;
@@ -1662,7 +1686,7 @@ fn cut(
         }
     }
     // links[(piece, end)] = (other piece, other end, lattice offset of the other piece).
-    let mut links: HashMap<(usize, usize), (usize, usize, [i32; 2])> = HashMap::new();
+    let mut links: HashMap<(usize, usize), (usize, usize, [i32; 2])> = HashMap::default();
     match corner_ends[..] {
         // One end at the lattice point: nothing continues it there.
         [(k, _, c)] => {
@@ -1765,7 +1789,7 @@ fn cut(
     }
     // Interior ends: count the pieces meeting there; degree-2 straight joints are joined.
     let key = |p: DVec2| ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits());
-    let mut at: HashMap<(u64, u64), Vec<(usize, usize)>> = HashMap::new();
+    let mut at: HashMap<(u64, u64), Vec<(usize, usize)>> = HashMap::default();
     for (k, p) in pieces.iter().enumerate() {
         for end in 0..2 {
             if p.side[end].is_none() {
@@ -1845,7 +1869,7 @@ fn cut(
     let straight = |k: usize| matches!(pieces[k].prim, Prim::Line(..));
     links.retain(|(k, _), (k2, _, _)| straight(*k) && straight(*k2));
     let creases = join(&pieces, &links, lat, f.d, 0.01 * f.tol);
-    let mut angles: HashMap<(Assignment, u64), usize> = HashMap::new();
+    let mut angles: HashMap<(Assignment, u64), usize> = HashMap::default();
     for p in &pieces {
         if let Some(a) = f.d.lines[p.line].fold_angle_deg {
             *angles.entry((p.asg, a.to_bits())).or_default() += 1;
@@ -1953,13 +1977,18 @@ fn join(
             Prim::Line(..) => {
                 // Drop interior points within 1 % of the tolerance of the straight line on (the file's
                 // round-off between collinear edges); only degree-2 joints are interior, so no
-                // other crease ends there, and the chain's ends stay exact.
+                // other crease ends there, and the chain's ends stay exact. A point on a
+                // corner of the tiling stays ([`split_at_lattice_points`] put it there).
+                let on_corner = |x: DVec2| {
+                    let uv = lat.to_lattice(x);
+                    (uv - uv.round()).abs().max_element() <= 1e-9
+                };
                 let mut q: Vec<DVec2> = vec![pts[0]];
                 for i in 1..pts.len() - 1 {
                     let (a, b, c) = (*q.last().unwrap(), pts[i], pts[i + 1]);
                     let (u, v) = (b - a, c - b);
                     let off = geometry::point_segment_distance(b, a, c).0;
-                    if off > tol || u.dot(v) < 0.0 {
+                    if off > tol || u.dot(v) < 0.0 || (off > 0.0 && on_corner(b)) {
                         q.push(b);
                     }
                 }
@@ -2053,6 +2082,92 @@ impl FoundCell {
             })?;
         Ok(p)
     }
+}
+
+/// Splits every piece that passes within `tol` of a corner of the tiling (a lattice point
+/// `lat.from_lattice(o_uv + (i, j))`) at its point nearest that corner, and moves that point
+/// onto the corner: a Bezier's two handles at the joint move with it (so its tangent there is
+/// kept), a line becomes two lines with a kink of at most `tol`.
+///
+/// Why: a crease that runs through a corner of the cell in the design but misses it by a
+/// drawing's imprecision (0.9 um of a 67 mm cell in Origami Simulator's
+/// `huffmanStarsTriangles.svg`) is clipped into a piece that cuts the corner, a fraction of
+/// the tolerance long, and the mesh keeps a 0.02 degree triangle there. On the corner exactly,
+/// it leaves the cell at one corner and comes back at the opposite one. An end within `tol`
+/// of a corner is moved onto it (every piece of that vertex ends there too, so they stay
+/// joined): the drawing may draw such a crease as two collinear lines that meet near it.
+fn split_at_lattice_points(elems: &[Elem], lat: Lattice, o_uv: DVec2, tol: f64) -> Vec<Elem> {
+    let mut out = Vec::with_capacity(elems.len());
+    let mut todo: Vec<Elem> = elems.iter().rev().cloned().collect();
+    'next: while let Some(mut e) = todo.pop() {
+        let (lo, hi) = e.prim.bbox();
+        let box_uv = [lo, hi, DVec2::new(lo.x, hi.y), DVec2::new(hi.x, lo.y)]
+            .map(|p| lat.to_lattice(p) - o_uv);
+        let (ulo, uhi) = box_uv.iter().fold(
+            (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+            |(a, b), x| (a.min(*x), b.max(*x)),
+        );
+        let (i0, i1) = (ulo.x.floor() as i64, uhi.x.ceil() as i64);
+        let (j0, j1) = (ulo.y.floor() as i64, uhi.y.ceil() as i64);
+        if (i1 - i0 + 1) * (j1 - j0 + 1) > 64 {
+            // A piece spanning many cells (not a tiling's crease): nothing to snap.
+            out.push(e);
+            continue;
+        }
+        for i in i0..=i1 {
+            for j in j0..=j1 {
+                let c = lat.from_lattice(o_uv + DVec2::new(i as f64, j as f64));
+                if (c - e.prim.start()).length() <= tol {
+                    e.prim.set_start(c);
+                    continue;
+                }
+                if (c - e.prim.end()).length() <= tol {
+                    e.prim.set_end(c);
+                    continue;
+                }
+                let halves = match e.prim {
+                    Prim::Line(a, b) => {
+                        let d = b - a;
+                        let t = ((c - a).dot(d) / d.length_squared()).clamp(0.0, 1.0);
+                        let q = a + t * d;
+                        if (q - c).length() > tol
+                            || (q - a).length() <= tol
+                            || (q - b).length() <= tol
+                        {
+                            continue;
+                        }
+                        [Prim::Line(a, c), Prim::Line(c, b)]
+                    }
+                    Prim::Cubic(p) => {
+                        let k = geometry::cubic(&p);
+                        let n = k.nearest(Point::new(c.x, c.y), 1e-12);
+                        let q = k.eval(n.t);
+                        let q = DVec2::new(q.x, q.y);
+                        if (q - c).length() > tol
+                            || (q - p[0]).length() <= tol
+                            || (q - p[3]).length() <= tol
+                        {
+                            continue;
+                        }
+                        let v = |x: Point| DVec2::new(x.x, x.y);
+                        let (s0, s1) = (k.subsegment(0.0..n.t), k.subsegment(n.t..1.0));
+                        let delta = c - q;
+                        [
+                            Prim::Cubic([p[0], v(s0.p1), v(s0.p2) + delta, c]),
+                            Prim::Cubic([c, v(s1.p1) + delta, v(s1.p2), p[3]]),
+                        ]
+                    }
+                };
+                // Each half may pass another corner: split them again, first half first.
+                for prim in halves.into_iter().rev() {
+                    todo.push(Elem { prim, ..e.clone() });
+                }
+                continue 'next;
+            }
+        }
+        out.push(e);
+    }
+    out
 }
 
 /// The point of a cubic nearest `p` (for snapping ends onto curves).

@@ -15,6 +15,7 @@
 pub mod cell;
 pub mod compare;
 mod error;
+mod finer;
 pub mod fold;
 pub mod gltf;
 pub mod stl;

@@ -14,7 +14,7 @@ use foldmat::mesh::CreaseTag;
 use foldmat::mesh::mesh_pattern;
 use foldmat::mesh::obj::TiledMesh;
 use foldmat::pattern::{Assignment, CreaseCurve, Pattern};
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use serde_json::Value;
 
 use crate::common::{foldmat, scratch_dir};
@@ -459,6 +459,86 @@ fn origami_simulator_drawings_with_imprecise_cells_tiny_joins_and_retracted_hand
     assert_eq!(imp.report.tolerance_raised_from, None);
     let err = mesh_pattern(&imp.pattern).unwrap_err().to_string();
     assert!(err.contains("without meeting"), "{err}");
+}
+
+/// A crease that runs through a corner of the cell in the design but misses it by the
+/// drawing's imprecision (Huffman's stars and triangles: under 1 um in a 67 mm cell) passes
+/// through the corner exactly after the import, with a kink within the tolerance there; cut
+/// within the tolerance of the corner, it left a 0.02 degree triangle that the mesher
+/// refused.
+#[test]
+fn a_crease_that_nearly_passes_a_corner_of_the_cell_is_put_through_it() {
+    let (p, res) = import_sample(&data("huffmanStarsTriangles.svg")).unwrap();
+    assert!(res < 1e-4, "residual {res:e}");
+    let (a, b) = (p.lattice.a, p.lattice.b);
+    let corners = [DVec2::ZERO, a, b, a + b, a - b, b - a, -a, -b];
+    let through: Vec<DVec2> = p
+        .creases
+        .iter()
+        .filter_map(|c| match &c.curve {
+            CreaseCurve::Polyline { points } => Some(points[1..points.len() - 1].to_vec()),
+            _ => None,
+        })
+        .flatten()
+        .collect();
+    assert!(!through.is_empty(), "{:?}", p.creases);
+    for x in &through {
+        let off = corners
+            .iter()
+            .map(|c| (*x - *c).length())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            off < 1e-12 * a.length(),
+            "{x:?} is {off:e} m from every corner"
+        );
+    }
+    let (_, quality) = mesh_pattern(&p).unwrap();
+    assert!(quality.min_angle_deg >= p.mesh.min_angle_deg, "{quality:?}");
+}
+
+/// Huffman's waterbomb: the drawing's own test of translations, which counts points that
+/// leave the drawing, passes only a five-cell supercell (71.4 mm square); on the cut cell,
+/// where the creases are periodic, the shorter (2, 1) and (-1, 2) translations of a 14.3 mm
+/// grid are symmetries, and the cell is theirs: a fifth of the area with a fifth of the
+/// creases.
+#[test]
+fn a_supercell_found_in_the_drawing_is_refined_to_the_cell() {
+    let (p, res) = import_sample(&data("huffmanWaterbomb.svg")).unwrap();
+    assert!(res < 4e-3, "residual {res:e}");
+    let (a, b) = (p.lattice.a, p.lattice.b);
+    let grid = 71.445e-3 / 5.0;
+    for v in [a, b] {
+        assert!(
+            (v.length() - grid * 5f64.sqrt()).abs() < 1e-3 * grid,
+            "{a:?} {b:?}"
+        );
+    }
+    let area = a.perp_dot(b);
+    assert!((area - 5.0 * grid * grid).abs() < 1e-3 * area, "{area:e}");
+    assert_eq!(p.creases.len(), 14);
+    mesh_pattern(&p).unwrap();
+}
+
+/// Importing is a function of the file: the same drawing gives the same pattern every time
+/// (the intersections of a drawing's lines were merged in hash order, which std's hasher
+/// reseeds per map: Huffman's waterbomb came out as a cell or as a five-cell supercell by
+/// chance).
+#[test]
+fn the_same_drawing_imports_to_the_same_pattern_every_time() {
+    for name in ["huffmanWaterbomb.svg", "langRattanWeave.svg"] {
+        let d = read_drawing(&data(name)).unwrap();
+        let first = import_drawing(&d, &ImportOptions::default())
+            .unwrap()
+            .pattern
+            .to_toml_string();
+        for _ in 0..3 {
+            let again = import_drawing(&d, &ImportOptions::default())
+                .unwrap()
+                .pattern
+                .to_toml_string();
+            assert!(again == first, "{name}: two imports differ");
+        }
+    }
 }
 
 /// Origami Simulator's kirigami example: its green lines are cuts, which foldmat refuses
