@@ -950,6 +950,10 @@ impl Session {
                     }
                 }
                 Err(e) => {
+                    // The steps before the failed one stay, and export as a stopped fold.
+                    if !self.state.trajectory.is_empty() {
+                        self.fold_stop = Some(StopReason::StepFailed);
+                    }
                     self.state.error(format!("{e}{logged}"));
                 }
             }

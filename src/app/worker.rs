@@ -11,12 +11,12 @@ use std::time::{Duration, Instant};
 use crate::analysis::Profiles;
 use crate::analysis::symmetry::SymmetryClass;
 use crate::fold::metrics::membrane_rest;
-use crate::fold::{CreaseMode, FoldError, FoldOutcome, FoldStep, StopReason};
+use crate::fold::{CreaseMode, FoldOutcome, FoldStep, StopReason};
 use crate::homogenize::PlasticReset;
 use crate::log::RunLogger;
 use crate::mesh::PeriodicMesh;
 use crate::pattern::{Material, Pattern};
-use crate::pipeline::{self, PipelineError, RunSettings};
+use crate::pipeline::{self, RunSettings};
 use crate::shell::config::CellConfig;
 
 /// Shared controls of a running fold: cancel, pause, and a budget of single steps.
@@ -209,16 +209,12 @@ fn run_fold(
             time_s: o.time_s,
             log,
         },
-        Err(PipelineError::Fold(FoldError::StepFailed {
-            step,
-            halvings,
-            source,
-            outcome,
-        })) => FoldFinished {
-            stop: Err(format!(
-                "folding step {step} failed after {halvings} step halvings: {source}"
-            )),
-            modes: outcome.modes,
+        Err(e) if e.partial_fold().is_some() => FoldFinished {
+            stop: Err(e.to_string()),
+            modes: e
+                .partial_fold()
+                .map(|o| o.modes.clone())
+                .unwrap_or_default(),
             time_s: t.elapsed().as_secs_f64(),
             log,
         },

@@ -9,7 +9,7 @@ use foldmat::fold::{FoldOutcome, FoldSettings, FoldStep, trajectory};
 use foldmat::log::{LogError, RunLogger};
 use foldmat::mesh::obj::tiled_obj_text;
 use foldmat::pattern::AtomicSet;
-use foldmat::pipeline::{self, RunSettings};
+use foldmat::pipeline::{self, PipelineError, RunSettings};
 use foldmat::state::CellState;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -101,7 +101,7 @@ pub fn fold_pattern(
     settings: &RunSettings,
     quiet: bool,
     rerun: &RerunArgs,
-) -> anyhow::Result<(Loaded, FoldOutcome)> {
+) -> anyhow::Result<(Loaded, Result<FoldOutcome, PipelineError>)> {
     let mut log = rerun.open(run_name(path));
     let result = fold_pattern_logged(path, settings, quiet, &mut log);
     log.finish();
@@ -114,7 +114,7 @@ pub fn fold_pattern_logged(
     settings: &RunSettings,
     quiet: bool,
     log: &mut RunLogger,
-) -> anyhow::Result<(Loaded, FoldOutcome)> {
+) -> anyhow::Result<(Loaded, Result<FoldOutcome, PipelineError>)> {
     let loaded = load_pattern(path, settings)?;
     let bar = fold_bar(settings, quiet);
     let s = &loaded.state;
@@ -134,8 +134,7 @@ pub fn fold_pattern_logged(
         true
     });
     bar.finish_and_clear();
-    let outcome = result.with_context(|| format!("{}: folding failed", path.display()))?;
-    Ok((loaded, outcome))
+    Ok((loaded, result))
 }
 
 /// Writes the trajectory, a tiled OBJ and the last state into `dir` as one unit
@@ -213,6 +212,17 @@ pub fn print_summary(outcome: &FoldOutcome) -> anyhow::Result<()> {
             s.time_s
         );
     }
+    for sn in &outcome.snaps {
+        outln!(
+            "snap-through at step {}: {:.2} -> {:.2} deg, elastic energy {:.4e} -> {:.4e} J, converged only in a last try of {} Newton iterations (the sheet left its branch for another)",
+            sn.step,
+            sn.from_deg,
+            sn.to_deg,
+            sn.energy_j[0],
+            sn.energy_j[1],
+            sn.newton_iterations
+        );
+    }
     outln!(
         "stopped: {:?} after {:.2} s ({} factorizations, {:.2} s in factorization + solves)",
         outcome.stop,
@@ -230,9 +240,28 @@ pub fn run(
     rerun: &RerunArgs,
     out: &Path,
 ) -> anyhow::Result<()> {
-    let (loaded, outcome) = fold_pattern(path, settings, quiet, rerun)?;
-    print_summary(&outcome)?;
+    let (loaded, result) = fold_pattern(path, settings, quiet, rerun)?;
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("fold");
+    let failed = |e: PipelineError| {
+        anyhow::Error::new(e).context(format!("{}: folding failed", path.display()))
+    };
+    let outcome = match result {
+        Ok(outcome) => outcome,
+        Err(e) => {
+            // A step that fails after good ones: the steps before it are the user's, and go
+            // out as a stopped fold ("stop": "step-failed") before the error.
+            if let Some(outcome) = e.partial_fold()
+                && outcome.steps.len() > 1
+            {
+                print_summary(outcome)?;
+                for p in write_outputs(out, &loaded, outcome, &settings.fold, name)? {
+                    echoln!("wrote {} (the steps before the failed one)", p.display());
+                }
+            }
+            return Err(failed(e));
+        }
+    };
+    print_summary(&outcome)?;
     for p in write_outputs(out, &loaded, &outcome, &settings.fold, name)? {
         echoln!("wrote {}", p.display());
     }

@@ -24,7 +24,9 @@ use crate::shell::energy::{
 };
 use crate::shell::objective::{ShellObjective, energy_scale, force_scale};
 use crate::shell::{Order, Projection};
-use crate::solve::{NewtonError, NewtonSettings, Objective, SparseLdlt, newton};
+use crate::solve::{
+    NewtonError, NewtonReport, NewtonSettings, Objective, SparseLdlt, newton_counted,
+};
 pub use metrics::{StrainStats, folding_magnitude_deg};
 pub use modes::{CreaseMode, ModeError, crease_modes, crease_modes_with};
 use objective::{StepObjective, crease_functional};
@@ -132,6 +134,12 @@ pub struct FoldSettings {
     pub newton: NewtonSettings,
     /// Halve the step at most this many times when Newton fails, before giving up.
     pub max_step_halvings: usize,
+    /// When every halving has failed, one last try of the whole step with this many Newton
+    /// iterations (0: none; below `newton.max_iterations`: none): a sheet that snaps to a
+    /// lower branch needs many iterations to get there (Huffman's rectangular weave at 16 deg:
+    /// 99, its membrane energy falling from 1.5e-3 to 5.8e-4 J). A step it converges is
+    /// recorded as a [`Snap`].
+    pub snap_iterations: usize,
     /// Refine the last step so the fold lands on the target magnitude (within 0.05 deg).
     pub land_on_target: bool,
     /// Branch on a symmetric mesh (ignored on other meshes, except that `Symmetric` is an
@@ -184,6 +192,7 @@ impl Default for FoldSettings {
                 ..NewtonSettings::default()
             },
             max_step_halvings: 6,
+            snap_iterations: 400,
             land_on_target: true,
             branch: Branch::Free,
             renew_every: 0,
@@ -235,6 +244,9 @@ pub enum StopReason {
     StepLimit,
     /// The observer asked to stop.
     Cancelled,
+    /// A step failed even after halving ([`FoldError::StepFailed`] holds why); the outcome
+    /// holds every step before it.
+    StepFailed,
 }
 
 /// A finished (or stopped) fold.
@@ -265,6 +277,8 @@ pub struct FoldOutcome {
     pub departures: Vec<Departure>,
     /// Mode renewals (with `renew_every`).
     pub renewals: Vec<Renewal>,
+    /// Steps that converged only in the last, long try ([`FoldSettings::snap_iterations`]).
+    pub snaps: Vec<Snap>,
     /// Seconds spent in the steps' numeric factorizations (part of `linear_solve_s`).
     pub factorize_s: f64,
     /// Seconds spent in the steps' triangular solves (part of `linear_solve_s`).
@@ -329,6 +343,22 @@ pub struct Departure {
     pub asymmetry: f64,
 }
 
+/// A step that converged only in the long last try after every halving failed: the sheet left
+/// its branch for another (a snap-through), which the path does not follow continuously.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Snap {
+    /// The step.
+    pub step: usize,
+    /// Folding magnitude of the step before \[deg\].
+    pub from_deg: f64,
+    /// Folding magnitude of that step \[deg\].
+    pub to_deg: f64,
+    /// Elastic energy (membrane + bending + crease) of the step before and of that step \[J\].
+    pub energy_j: [f64; 2],
+    /// Newton iterations of the long try.
+    pub newton_iterations: usize,
+}
+
 /// A state farther than this (over the cell size) from its images under the group is off the
 /// symmetric states: symmetric folds on symmetric meshes stay within about 1e-8 (round-off
 /// grown over a trajectory: the Miura's 60 deg state 3.9e-8 at 15,508 vertices), a departed
@@ -367,6 +397,7 @@ impl FoldOutcome {
             bifurcations: Vec::new(),
             departures: Vec::new(),
             renewals: Vec::new(),
+            snaps: Vec::new(),
             factorize_s: 0.0,
             solve_s: 0.0,
             assembly_s: 0.0,
@@ -432,7 +463,7 @@ pub enum FoldError {
         available: usize,
     },
     /// A step failed even after halving; the outcome holds every step before it.
-    #[error("folding step {step} failed after {halvings} step halvings: {source}")]
+    #[error("folding step {step} failed after {halvings} step halvings: {source}{}", peak_text(.peak_strain, .outcome))]
     StepFailed {
         /// The step that failed.
         step: usize,
@@ -440,6 +471,9 @@ pub enum FoldError {
         halvings: usize,
         /// Why the last try failed.
         source: StepError,
+        /// Where the membrane strain peaks in the last good state (where to look first: a
+        /// fold the sheet cannot follow without stretching strains it most there).
+        peak_strain: Option<StrainPeak>,
         /// The fold up to the last good state.
         outcome: Box<FoldOutcome>,
     },
@@ -677,10 +711,11 @@ pub fn fold(
         let mut halvings = 0;
         let mut newton_iterations = 0;
         let mut landing_tries = 0;
+        let mut snapped = false;
         // Only the flat state's mechanisms need the larger first shift, its scale bounded so
         // that it is at most `FIRST_STEP_DAMPING` of the soft plate curvature; a later step
         // starts at the floor of the shift schedule.
-        let step_newton = match (step, newton_settings.min_shift_floor) {
+        let mut step_newton = match (step, newton_settings.min_shift_floor) {
             (1, _) if newton_settings.min_shift > 0.0 => NewtonSettings {
                 max_shift_scale: Some(
                     (FIRST_STEP_DAMPING * soft_plate_curvature(mesh, material)
@@ -704,16 +739,18 @@ pub fn fold(
                 }
                 _ => x.clone(),
             };
+            // The try's work, counted whether it converges or not.
+            let mut rep = NewtonReport::default();
             let attempt = match s.method {
                 FoldMethod::CreaseMode => {
                     let phi_n = crease_functional(&system, &x, &c)
-                        .map_err(|e| step_failed(step, 0, e.into(), &outcome))?;
+                        .map_err(|e| step_failed(mesh, t_total, step, 0, e.into(), &outcome))?;
                     let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
                     let mut obj = StepObjective::new(&mut system, &c, weight, target);
                     obj.exact_penalty_hessian = s.exact_penalty_hessian;
-                    newton(&mut obj, start, &mut ldlt, &step_newton).map(|(xn, rep)| {
+                    newton_counted(&mut obj, start, &mut ldlt, &step_newton, &mut rep).map(|xn| {
                         let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN) - target;
-                        (xn, rep, 0.5 * weight * r * r)
+                        (xn, 0.5 * weight * r * r)
                     })
                 }
                 FoldMethod::TargetAngles | FoldMethod::ModalTargets => {
@@ -729,23 +766,24 @@ pub fn fold(
                     let mut obj = ShellObjective {
                         system: &mut system,
                     };
-                    let r = newton(&mut obj, start, &mut ldlt, &step_newton);
-                    r.map(|(xn, rep)| {
+                    let r = newton_counted(&mut obj, start, &mut ldlt, &step_newton, &mut rep);
+                    r.map(|xn| {
                         let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
-                        (xn, rep, crease)
+                        (xn, crease)
                     })
                 }
             };
+            outcome.linear_solve_s += rep.linear_solve_s;
+            outcome.factorizations += rep.factorizations;
+            outcome.factorize_s += rep.factorize_s;
+            outcome.solve_s += rep.solve_s;
+            outcome.assembly_s += rep.assembly_s;
             match attempt {
-                Ok((xn, rep, pen)) => {
+                Ok((xn, pen)) => {
                     newton_iterations += rep.iterations;
-                    outcome.linear_solve_s += rep.linear_solve_s;
-                    outcome.factorizations += rep.factorizations;
-                    outcome.factorize_s += rep.factorize_s;
-                    outcome.solve_s += rep.solve_s;
-                    outcome.assembly_s += rep.assembly_s;
-                    let angles = crease_angles(&system, &xn)
-                        .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
+                    let angles = crease_angles(&system, &xn).map_err(|e| {
+                        step_failed(mesh, t_total, step, halvings, e.into(), &outcome)
+                    })?;
                     let m = folding_magnitude_deg(&lengths, &angles);
                     let over = m - s.target_magnitude_deg;
                     if s.land_on_target && over > 0.05 && landing_tries < 4 && m > m_prev {
@@ -758,8 +796,25 @@ pub fn fold(
                     break (xn, pen, m, scale);
                 }
                 Err(e) => {
+                    if halvings >= s.max_step_halvings
+                        && !snapped
+                        && s.snap_iterations > step_newton.max_iterations
+                    {
+                        // The whole step once more, with room to reach another branch.
+                        snapped = true;
+                        step_newton.max_iterations = s.snap_iterations;
+                        scale = s.step_scale;
+                        continue;
+                    }
                     if halvings >= s.max_step_halvings {
-                        return Err(step_failed(step, halvings, e.into(), &outcome));
+                        return Err(step_failed(
+                            mesh,
+                            t_total,
+                            step,
+                            halvings,
+                            e.into(),
+                            &outcome,
+                        ));
                     }
                     halvings += 1;
                     scale *= 0.5;
@@ -847,7 +902,7 @@ pub fn fold(
         };
         let x_new = kicked.unwrap_or(x_new);
         let split = elastic(&mut system, &x_new)
-            .map_err(|e| step_failed(step, halvings, e.into(), &outcome))?;
+            .map_err(|e| step_failed(mesh, t_total, step, halvings, e.into(), &outcome))?;
         // The baselines' hinges are the driving springs: report their energy as penalty.
         let (energy, penalty_energy) = if driving_hinges {
             (
@@ -874,6 +929,15 @@ pub fn fold(
             asymmetry,
             negative_eigenvalues,
         };
+        if snapped {
+            outcome.snaps.push(Snap {
+                step,
+                from_deg: m_prev,
+                to_deg: m_new,
+                energy_j: [outcome.last_step().energy.total(), record.energy.total()],
+                newton_iterations,
+            });
+        }
         previous = Some((std::mem::replace(&mut x, x_new), scale_used));
         outcome.steps.push(record);
         outcome.states.push(x.clone());
@@ -890,17 +954,66 @@ pub fn fold(
     Ok(outcome)
 }
 
+/// The largest membrane strain of a state and where it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StrainPeak {
+    /// Largest principal Green strain magnitude \[-\].
+    pub strain: f64,
+    /// The rest centroid of its triangle in the cell \[m\].
+    pub at: glam::DVec2,
+}
+
+impl StrainPeak {
+    /// The peak of `config` on `mesh` (`None` on a mesh with a degenerate rest triangle, or a
+    /// state with no finite strain).
+    pub fn of(mesh: &PeriodicMesh, config: &CellConfig) -> Option<Self> {
+        let rest = metrics::membrane_rest(mesh).ok()?;
+        let strains = metrics::triangle_strains(&rest, mesh, config);
+        let (t, &strain) = strains
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.is_finite())
+            .max_by(|a, b| a.1.total_cmp(b.1))?;
+        let at = mesh.triangles[t]
+            .iter()
+            .map(|&c| mesh.rest_corner(c))
+            .sum::<glam::DVec2>()
+            / 3.0;
+        Some(Self { strain, at })
+    }
+}
+
+fn peak_text(peak: &Option<StrainPeak>, outcome: &FoldOutcome) -> String {
+    match peak {
+        Some(p) => format!(
+            "; in the last converged state ({:.2} deg, step {}) the membrane strain peaks at {:.3} % near ({:.6}, {:.6}) m",
+            outcome.last_step().fold_magnitude_deg,
+            outcome.last_step().step,
+            100.0 * p.strain,
+            p.at.x,
+            p.at.y
+        ),
+        None => String::new(),
+    }
+}
+
 fn step_failed(
+    mesh: &PeriodicMesh,
+    t_total: Instant,
     step: usize,
     halvings: usize,
     source: StepError,
     outcome: &FoldOutcome,
 ) -> FoldError {
+    let mut outcome = Box::new(outcome.clone());
+    outcome.stop = StopReason::StepFailed;
+    outcome.time_s = t_total.elapsed().as_secs_f64();
     FoldError::StepFailed {
         step,
         halvings,
         source,
-        outcome: Box::new(outcome.clone()),
+        peak_strain: StrainPeak::of(mesh, outcome.last_state()),
+        outcome,
     }
 }
 

@@ -111,6 +111,18 @@ pub enum PipelineError {
 /// failure): (L / h)^2 > 1e8 is beyond what the eigensolver resolves.
 pub const THIN_SHEET_H_OVER_L: f64 = 1e-4;
 
+impl PipelineError {
+    /// The fold up to its last good state, when folding failed at a step
+    /// ([`FoldError::StepFailed`], also under [`PipelineError::ThinSheet`]).
+    pub fn partial_fold(&self) -> Option<&FoldOutcome> {
+        match self {
+            PipelineError::Fold(FoldError::StepFailed { outcome, .. }) => Some(outcome),
+            PipelineError::ThinSheet { source, .. } => source.partial_fold(),
+            _ => None,
+        }
+    }
+}
+
 /// A fold failure of a sheet thinner than [`THIN_SHEET_H_OVER_L`] as
 /// [`PipelineError::ThinSheet`], anything else unchanged.
 fn thin_sheet_cause(e: PipelineError, mesh: &PeriodicMesh, material: &Material) -> PipelineError {

@@ -107,7 +107,8 @@ pub struct EigenSettings {
     /// dimension).
     pub subspace: Option<usize>,
     /// Most applications of the shift-inverted operator (one sparse solve each) before
-    /// [`EigenError::NotConverged`].
+    /// [`EigenError::NotConverged`], for `count` pairs (raised by 10 per pair when the Sturm
+    /// check finds a cluster that widens the count).
     pub max_operator_applications: usize,
     /// Verify by a Sturm (inertia) count that no eigenvalue below the returned ones was missed
     /// (one extra numeric factorization, more if one was missed). On by default.
@@ -140,6 +141,11 @@ impl EigenSettings {
         }
     }
 }
+
+/// Operator applications allowed per pair that the Sturm check adds to the target. A thick
+/// restart locks a cluster's pairs a basis at a time; Origami Simulator's `polygami.svg`
+/// (298 pairs added) converged within it.
+const APPLICATIONS_PER_WIDENED_PAIR: usize = 10;
 
 /// The Sturm count that verified a result: `below` eigenvalues lie below `point`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -542,6 +548,8 @@ struct Lanczos<'s> {
     locked: Vec<Pair>,
     /// How many pairs to lock before the Sturm check.
     target: usize,
+    /// The target before any Sturm check widened it.
+    initial_target: usize,
     /// Active orthonormal basis, orthogonal to the locked vectors.
     basis: Vec<Vec<f64>>,
     /// Ritz values of the kept basis vectors after a restart (diagonal of the projection).
@@ -571,6 +579,7 @@ impl<'s> Lanczos<'s> {
             rng: SplitMix(settings.seed),
             locked: Vec::new(),
             target,
+            initial_target: target,
             basis: Vec::new(),
             kept_theta: Vec::new(),
             couplings: Vec::new(),
@@ -579,6 +588,15 @@ impl<'s> Lanczos<'s> {
             pending_residual: f64::INFINITY,
             massive: vec![true; n],
         }
+    }
+
+    /// Most operator applications: [`EigenSettings::max_operator_applications`], plus
+    /// [`APPLICATIONS_PER_WIDENED_PAIR`] for every pair the Sturm check adds to the target (a
+    /// cluster of equal eigenvalues, such as a flat sheet's hundreds of independent
+    /// crease mechanisms, must be found whole).
+    fn budget(&self) -> usize {
+        let widened = self.target.saturating_sub(self.initial_target);
+        self.settings.max_operator_applications + APPLICATIONS_PER_WIDENED_PAIR * widened
     }
 
     fn subspace(&self) -> usize {
@@ -658,7 +676,7 @@ impl<'s> Lanczos<'s> {
                     }
                 }
             }
-            if op.applications >= self.settings.max_operator_applications {
+            if op.applications >= self.budget() {
                 return Err(EigenError::NotConverged {
                     requested: self.target,
                     converged: self.locked.len(),
@@ -709,7 +727,7 @@ impl<'s> Lanczos<'s> {
                     t[(j, j + 1)] = b;
                 }
                 beta_last = b;
-                if op.applications >= self.settings.max_operator_applications {
+                if op.applications >= self.budget() {
                     // Evaluate what there is, then stop at the top of the loop.
                     break;
                 }

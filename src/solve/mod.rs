@@ -15,7 +15,7 @@ pub use eigen::{
     smallest_eigenpairs_with,
 };
 pub use ldlt::{Inertia, SparseLdlt, SparserLdlt, SymmetricPattern};
-pub use newton::{NewtonError, NewtonReport, NewtonSettings, Objective, newton};
+pub use newton::{NewtonError, NewtonReport, NewtonSettings, Objective, newton, newton_counted};
 pub use ordering::{OrderingError, OrderingMethod};
 
 /// Failures of the linear solvers.

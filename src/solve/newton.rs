@@ -250,6 +250,20 @@ pub fn newton<O: Objective>(
     ldlt: &mut SparseLdlt,
     settings: &NewtonSettings,
 ) -> Result<(O::State, NewtonReport), NewtonError> {
+    let mut report = NewtonReport::default();
+    newton_counted(objective, state, ldlt, settings, &mut report).map(|s| (s, report))
+}
+
+/// [`newton`] that leaves its report in `report` whether it converges or fails, so that a
+/// caller retrying a failed call (a halved fold step) can count the work the failure cost.
+pub fn newton_counted<O: Objective>(
+    objective: &mut O,
+    state: O::State,
+    ldlt: &mut SparseLdlt,
+    settings: &NewtonSettings,
+    report: &mut NewtonReport,
+) -> Result<O::State, NewtonError> {
+    *report = NewtonReport::default();
     let n = objective.pattern().dim();
     let mut grad = vec![0.0; n];
     let mut hess = vec![0.0; objective.pattern().nnz()];
@@ -260,7 +274,6 @@ pub fn newton<O: Objective>(
     let mut dq = vec![0.0; n];
     let mut hd = vec![0.0; n];
     let mut r = vec![0.0; n];
-    let mut report = NewtonReport::default();
     let mut state = state;
     let mut shift = 0.0f64;
     // The smallest shift of the next fresh factorization (see `min_shift_floor`).
@@ -295,7 +308,7 @@ pub fn newton<O: Objective>(
                 if gradient <= settings.gradient_tolerance {
                     report.value = v;
                     report.gradient = gradient;
-                    return Ok((state, report));
+                    return Ok(state);
                 }
             }
         }
@@ -311,7 +324,7 @@ pub fn newton<O: Objective>(
             report.value = value;
             report.gradient = inf_norm(&grad);
             if report.gradient <= settings.gradient_tolerance {
-                return Ok((state, report));
+                return Ok(state);
             }
             if iteration == settings.max_iterations {
                 break;

@@ -227,3 +227,106 @@ fn a_ladder_that_reaches_the_vertex_budget_stops_not_met() {
     let e = run.estimate.expect("an estimate");
     assert!(e.relative.k.is_finite() && e.relative.k > 1e-9, "{e:?}");
 }
+
+/// A fold the sheet cannot follow without stretching (Origami Simulator's `scale.svg`: the tip
+/// of one scale touches the crossing of its neighbours, three curved creases through one
+/// point to the drawing's 10 um) stops at the step Newton cannot converge; the error keeps
+/// every step before it, says the fold stopped there, and names where the membrane strain
+/// peaks: at that point, at tens of percent, where the rest of the sheet strains 1e-3.
+#[test]
+fn a_fold_that_fails_at_a_step_keeps_the_steps_before_it_and_names_the_strain_peak() {
+    use foldmat::exchange::{ImportOptions, import_drawing, read_drawing};
+    use foldmat::fold::{FoldError, StopReason};
+    let path = format!(
+        "{}/tests/data/exchange/scale.svg",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let d = read_drawing(std::path::Path::new(&path)).unwrap();
+    let p = import_drawing(&d, &ImportOptions::default())
+        .unwrap()
+        .pattern;
+    let mut s = RunSettings::default();
+    s.mesh.edge_length = Some(4e-3);
+    s.fold.step_scale = 200.0;
+    s.fold.max_step_halvings = 1;
+    s.fold.newton.max_iterations = 20;
+    s.fold.snap_iterations = 0;
+    let m = pipeline::mesh(&p, &s).unwrap();
+    let err = pipeline::fold(&m.mesh, &p.material, &s, &mut |_, _| true).unwrap_err();
+    let text = err.to_string();
+    let PipelineError::Fold(FoldError::StepFailed {
+        step,
+        outcome,
+        peak_strain: Some(peak),
+        ..
+    }) = &err
+    else {
+        panic!("{text}")
+    };
+    assert!(*step >= 2, "{text}");
+    assert_eq!(outcome.steps.len(), *step, "{text}");
+    assert_eq!(outcome.states.len(), *step);
+    assert_eq!(outcome.stop, StopReason::StepFailed);
+    assert!(outcome.time_s > 0.0);
+    assert_eq!(err.partial_fold().map(|o| o.steps.len()), Some(*step));
+    // The scales' junction is at (22.81, 38.10) mm of the imported cell.
+    let junction = glam::DVec2::new(0.02281, 0.03810);
+    assert!((peak.at - junction).length() < 1e-3, "{text}");
+    let last = outcome.last_step();
+    assert!(
+        peak.strain > 0.05 && peak.strain >= last.strain.max * (1.0 - 1e-9),
+        "{text}"
+    );
+    assert!(last.strain.rms < 0.01 * peak.strain, "{text}");
+    assert!(text.contains("membrane strain peaks at"), "{text}");
+    // The failed step's tries count in the work reported: the same fold stopped before that
+    // step made at least one factorization fewer per try (two tries: the step and its half).
+    let mut before = s.clone();
+    before.fold.max_steps = step - 1;
+    let good = pipeline::fold(&m.mesh, &p.material, &before, &mut |_, _| true).unwrap();
+    assert_eq!(good.steps.len(), *step);
+    assert!(
+        outcome.factorizations >= good.factorizations + 2,
+        "{} against {} before the failed step",
+        outcome.factorizations,
+        good.factorizations
+    );
+}
+
+/// Origami Simulator's Huffman rectangular weave and its hinge sheet (`doc/hinges.svg`, hundreds
+/// of equal flat-state mechanisms, whose crease modes needed the eigensolver's widened
+/// budget): folded to 30 deg with the default settings, each reaches it or stops at a step
+/// after at least five good ones, keeping them, with the error naming the strain peak. The
+/// weave snaps through at 16.4 deg (its halved steps all fail there): it must reach 30 deg
+/// through the long last try, with that step recorded as a snap that lowers the energy.
+#[test]
+#[ignore = "two folds of 70-90 s each in release"]
+fn origami_simulators_hard_tessellations_fold_or_stop_with_their_steps() {
+    use foldmat::exchange::{ImportOptions, import_drawing, read_drawing};
+    for name in ["huffmanRectangularWeave.svg", "hinges.svg"] {
+        let path = format!("{}/tests/data/exchange/{name}", env!("CARGO_MANIFEST_DIR"));
+        let d = read_drawing(std::path::Path::new(&path)).unwrap();
+        let p = import_drawing(&d, &ImportOptions::default())
+            .unwrap()
+            .pattern;
+        let mut s = RunSettings::default();
+        s.fold.target_magnitude_deg = 30.0;
+        let m = pipeline::mesh(&p, &s).unwrap();
+        match pipeline::fold(&m.mesh, &p.material, &s, &mut |_, _| true) {
+            Ok(o) => {
+                assert!(o.last_step().fold_magnitude_deg > 29.9, "{name}");
+                if name.contains("Weave") {
+                    let snap = o.snaps.first().unwrap_or_else(|| panic!("{name}: no snap"));
+                    assert!(snap.to_deg > snap.from_deg + 1.0, "{snap:?}");
+                    assert!(snap.energy_j[1] < 0.8 * snap.energy_j[0], "{snap:?}");
+                }
+            }
+            Err(e) => {
+                let text = e.to_string();
+                let partial = e.partial_fold().unwrap_or_else(|| panic!("{name}: {text}"));
+                assert!(partial.steps.len() > 5, "{name}: {text}");
+                assert!(text.contains("membrane strain peaks at"), "{name}: {text}");
+            }
+        }
+    }
+}
