@@ -22,7 +22,7 @@ use super::worker::{
     ModesJob,
 };
 use crate::analysis::plot::{PlotCrease, PlotInput, write_plot};
-use crate::fold::{CreaseMode, FoldOutcome, FoldSettings, StopReason, trajectory};
+use crate::fold::{CreaseMode, FoldOutcome, FoldSettings, Snap, StopReason, trajectory};
 use crate::library;
 use crate::log::RunLogger;
 use crate::pattern::Pattern;
@@ -933,6 +933,7 @@ impl Session {
                 Some(Ok(())) => "; logged to rerun".to_owned(),
                 Some(Err(e)) => format!("; rerun logging stopped: {e}"),
             };
+            let logged = format!("{}{logged}", snaps_text(&f.snaps));
             match f.stop {
                 Ok(stop) => {
                     self.fold_stop = Some(stop);
@@ -1309,4 +1310,18 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<()
         w.write_image_data(rgba).map_err(|e| e.to_string())?;
     }
     crate::pattern::write_atomic(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// "; snapped through at step 12 (16.38 -> 20.31 deg)" for every step of a fold that left its
+/// branch for another (see [`Snap`]), nothing when none did.
+pub(super) fn snaps_text(snaps: &[Snap]) -> String {
+    let list: Vec<String> = snaps
+        .iter()
+        .map(|s| format!("step {} ({:.2} -> {:.2} deg)", s.step, s.from_deg, s.to_deg))
+        .collect();
+    if list.is_empty() {
+        String::new()
+    } else {
+        format!("; snapped through to another branch at {}", list.join(", "))
+    }
 }

@@ -1004,3 +1004,20 @@ fn sheet_scene_shows_a_plate_of_the_shown_step_and_follows_the_handle() {
             .is_none_or(|m| m.level != super::state::Level::Error)
     );
 }
+
+#[test]
+fn a_fold_that_snapped_through_says_where_in_its_message() {
+    use crate::fold::Snap;
+    assert_eq!(super::session::snaps_text(&[]), "");
+    let snap = |step, from_deg, to_deg| Snap {
+        step,
+        from_deg,
+        to_deg,
+        energy_j: [3.2e-3, 1.5e-3],
+        newton_iterations: 95,
+    };
+    assert_eq!(
+        super::session::snaps_text(&[snap(12, 16.384, 20.306), snap(20, 25.0, 27.5)]),
+        "; snapped through to another branch at step 12 (16.38 -> 20.31 deg), step 20 (25.00 -> 27.50 deg)"
+    );
+}

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use crate::analysis::Profiles;
 use crate::analysis::symmetry::SymmetryClass;
 use crate::fold::metrics::membrane_rest;
-use crate::fold::{CreaseMode, FoldOutcome, FoldStep, StopReason};
+use crate::fold::{CreaseMode, FoldOutcome, FoldStep, Snap, StopReason};
 use crate::homogenize::PlasticReset;
 use crate::log::RunLogger;
 use crate::mesh::PeriodicMesh;
@@ -62,6 +62,8 @@ pub struct FoldFinished {
     pub modes: Vec<CreaseMode>,
     /// Total wall time \[s\].
     pub time_s: f64,
+    /// The steps that snapped through to another branch (kept on a failure too).
+    pub snaps: Vec<Snap>,
     /// How logging to rerun went, when the fold was logged: `Ok` once everything reached the
     /// sink (the logger is finished before this event is sent), `Err` with the reason logging
     /// stopped (the fold itself is unaffected).
@@ -207,6 +209,7 @@ fn run_fold(
             stop: Ok(o.stop),
             modes: o.modes,
             time_s: o.time_s,
+            snaps: o.snaps,
             log,
         },
         Err(e) if e.partial_fold().is_some() => FoldFinished {
@@ -216,12 +219,17 @@ fn run_fold(
                 .map(|o| o.modes.clone())
                 .unwrap_or_default(),
             time_s: t.elapsed().as_secs_f64(),
+            snaps: e
+                .partial_fold()
+                .map(|o| o.snaps.clone())
+                .unwrap_or_default(),
             log,
         },
         Err(e) => FoldFinished {
             stop: Err(e.to_string()),
             modes: Vec::new(),
             time_s: t.elapsed().as_secs_f64(),
+            snaps: Vec::new(),
             log,
         },
     };

@@ -213,15 +213,7 @@ pub fn print_summary(outcome: &FoldOutcome) -> anyhow::Result<()> {
         );
     }
     for sn in &outcome.snaps {
-        outln!(
-            "snap-through at step {}: {:.2} -> {:.2} deg, elastic energy {:.4e} -> {:.4e} J, converged only in a last try of {} Newton iterations (the sheet left its branch for another)",
-            sn.step,
-            sn.from_deg,
-            sn.to_deg,
-            sn.energy_j[0],
-            sn.energy_j[1],
-            sn.newton_iterations
-        );
+        outln!("{sn}");
     }
     outln!(
         "stopped: {:?} after {:.2} s ({} factorizations, {:.2} s in factorization + solves)",

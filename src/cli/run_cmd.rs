@@ -270,15 +270,7 @@ fn run_logged(
             );
         }
         for d in &outcome.snaps {
-            outln!(
-                "snap-through at step {}: {:.2} -> {:.2} deg, elastic energy {:.4e} -> {:.4e} J (converged only in a last try of {} Newton iterations)",
-                d.step,
-                d.from_deg,
-                d.to_deg,
-                d.energy_j[0],
-                d.energy_j[1],
-                d.newton_iterations
-            );
+            outln!("{d}");
         }
         for d in &outcome.departures {
             outln!(

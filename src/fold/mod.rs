@@ -359,6 +359,22 @@ pub struct Snap {
     pub newton_iterations: usize,
 }
 
+impl std::fmt::Display for Snap {
+    /// One line: "snap-through at step 12: 16.38 -> 20.31 deg, elastic energy ... J (...)".
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "snap-through at step {}: {:.2} -> {:.2} deg, elastic energy {:.4e} -> {:.4e} J (converged only in a last try of {} Newton iterations: the sheet left its branch for another)",
+            self.step,
+            self.from_deg,
+            self.to_deg,
+            self.energy_j[0],
+            self.energy_j[1],
+            self.newton_iterations
+        )
+    }
+}
+
 /// A state farther than this (over the cell size) from its images under the group is off the
 /// symmetric states: symmetric folds on symmetric meshes stay within about 1e-8 (round-off
 /// grown over a trajectory: the Miura's 60 deg state 3.9e-8 at 15,508 vertices), a departed
