@@ -1112,6 +1112,21 @@ impl<'a> Finder<'a> {
 }
 
 /// Fractional part in [0, 1).
+/// The lattice with components below 1e-12 of their vector's length set to 0: a drawing's
+/// square cell comes out as (1, 0), (0, 1), not (1, -3.7e-19), and no component is a negated
+/// zero (written as -0.0 otherwise). The change is far below any matching tolerance.
+fn tidy_lattice(l: Lattice) -> Lattice {
+    let tidy = |v: DVec2| {
+        let small = 1e-12 * v.length();
+        let c = |x: f64| if x.abs() <= small { 0.0 } else { x };
+        DVec2::new(c(v.x), c(v.y))
+    };
+    Lattice {
+        a: tidy(l.a),
+        b: tidy(l.b),
+    }
+}
+
 fn frac(x: f64) -> f64 {
     let f = x - x.floor();
     if f >= 1.0 { 0.0 } else { f }
@@ -1357,11 +1372,7 @@ pub fn find_cell(
             if a.perp_dot(b) < 0.0 {
                 b = -b;
             }
-            // Adding zero turns a negated zero component into 0 (written as -0.0 otherwise).
-            let l = Lattice {
-                a: a + DVec2::ZERO,
-                b: b + DVec2::ZERO,
-            };
+            let l = tidy_lattice(Lattice { a, b });
             for (k, (t, side, c0)) in ts.iter().enumerate() {
                 if *side {
                     from_outline[k] = true;
@@ -1383,7 +1394,7 @@ pub fn find_cell(
         if let Some((fine, r)) = periodic.finer_lattice()
             && let Ok(mut again) = cut(
                 &f,
-                fine,
+                tidy_lattice(fine),
                 fixed_origin,
                 residual.max(r),
                 compared,

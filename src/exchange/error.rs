@@ -38,7 +38,7 @@ pub enum ExchangeError {
     },
     /// An SVG stroke colour that is none of the convention's colours.
     #[error(
-        "{file}: {element}: stroke colour {colour} is not one of the convention's (red #ff0000 mountain, blue #0000ff valley, black boundary, yellow #ffff00 flat, magenta #ff00ff undriven, green #00ff00 cut)"
+        "{file}: {element}: stroke colour {colour} is not one of the convention's (red #ff0000 mountain, blue #0000ff valley, black boundary, yellow #ffff00 flat, magenta #ff00ff undriven, green #00ff00 cut, gray #808080 flat)"
     )]
     UnknownColour {
         /// The file.

@@ -219,7 +219,8 @@ pub struct ImportReport {
     pub metres_per_unit: f64,
     /// Where the scale came from.
     pub units_source: String,
-    /// How the lattice was obtained: "detected", "given", "from the file (foldmat)".
+    /// How the lattice was obtained: "detected" (among the creases), "the outline" (either
+    /// vector, when the drawing holds one period), "given", "from the file (foldmat)".
     pub lattice_source: String,
     /// The cell's lattice \[m\].
     pub lattice: Lattice,
@@ -358,7 +359,18 @@ pub fn import_drawing(d: &Drawing, options: &ImportOptions) -> Result<Imported, 
     } else if d.lattice.is_some() {
         "from the file (foldmat:lattice)"
     } else {
-        "detected"
+        match found.from_outline {
+            [false, false] => "detected",
+            [true, true] => {
+                "the outline: no translation among the creases, and its opposite sides' crease ends match; the drawing is one cell"
+            }
+            [true, false] => {
+                "detected: b among the creases, a from the outline, along which the drawing holds one period"
+            }
+            [false, true] => {
+                "detected: a among the creases, b from the outline, along which the drawing holds one period"
+            }
+        }
     }
     .to_owned();
     let scale = pattern.cell_scale();

@@ -7,10 +7,12 @@
 //! `viewBox` with `width` / `height` (so coordinates come out in CSS px, 96 per inch); the
 //! stroke colour (attribute, `style`, or a `.class` rule of a `<style>` element; inherited
 //! from groups) gives the kind: red `#ff0000` mountain, blue `#0000ff` valley, black boundary,
-//! yellow `#ffff00` flat (a facet line), magenta `#ff00ff` undriven, green `#00ff00` cut (a
-//! colour within 80 of one of these, per channel, counts as it; any other is an error). These
+//! yellow `#ffff00` flat (a facet line), magenta `#ff00ff` undriven, green `#00ff00` cut, gray
+//! `#808080` flat (a colour within 80 of one of these, per channel, counts as it; any other is an error). These
 //! are the colours of Origami Simulator's importer (`typeForStroke` in its `js/pattern.js`, and
-//! its help page: "Cuts have green stroke", "Undriven creases have magenta stroke"). A stroke's opacity is its fold angle
+//! its help page: "Cuts have green stroke", "Undriven creases have magenta stroke"), and gray
+//! `#808080` flat: ORIPA writes its auxiliary (construction) lines gray, and flat-folder's
+//! reader (`SVGstyle_2_A` in its `src/io.js`) takes gray as `F`. A stroke's opacity is its fold angle
 //! (1 = 180 deg), kept as metadata. Shapes without a stroke, and `defs`, `metadata`,
 //! `clipPath`, `mask`, `symbol`, `pattern`, `marker` contents, are not drawn lines. The y
 //! axis is flipped (SVG y runs down, pattern Y up), so the pattern is seen as drawn.
@@ -122,13 +124,15 @@ fn parse_colour(v: &str) -> Option<Option<[u8; 3]>> {
 }
 
 fn kind_of_colour(c: [u8; 3]) -> Option<LineKind> {
-    let refs: [([u8; 3], LineKind); 6] = [
+    // Gray comes after black, so a dark gray (each channel 48-80) stays a boundary as before.
+    let refs: [([u8; 3], LineKind); 7] = [
         ([255, 0, 0], LineKind::Mountain),
         ([0, 0, 255], LineKind::Valley),
         ([0, 0, 0], LineKind::Boundary),
         ([255, 255, 0], LineKind::Flat),
         ([255, 0, 255], LineKind::Undriven),
         ([0, 255, 0], LineKind::Cut),
+        ([128, 128, 128], LineKind::Flat),
     ];
     refs.iter()
         .find(|(r, _)| (0..3).all(|k| (r[k] as i32 - c[k] as i32).abs() <= 80))

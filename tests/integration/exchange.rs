@@ -367,7 +367,7 @@ fn origami_simulator_svgs_import_into_cells_that_mesh() {
 /// Origami Simulator's importer (`typeForStroke` in its `js/pattern.js`) reads green as a cut
 /// and magenta as an undriven crease, in any CSS form of the colour: a drawing with green
 /// lines is a kirigami pattern, which foldmat refuses naming the first cut, and magenta lines
-/// are dropped as undriven.
+/// are dropped as undriven. ORIPA's gray auxiliary lines are dropped as flat.
 #[test]
 fn svg_colours_are_read_as_origami_simulator_reads_them() {
     // Vertical pleats, M V M V, 10 units apart, in a 40 x 20 outline, and one more line.
@@ -397,6 +397,25 @@ fn svg_colours_are_read_as_origami_simulator_reads_them() {
     let imp = import_drawing(&undriven, &ImportOptions::default()).unwrap();
     assert_eq!(imp.pattern.creases.len(), 2, "{:?}", imp.pattern.creases);
     assert!(imp.report.dropped.contains(&(LineKind::Undriven, 1)));
+    // ORIPA's auxiliary lines are gray, which flat-folder reads as flat: dropped.
+    for gray in ["gray", "#808080", "rgb(128,128,128)"] {
+        let aux = read_svg(
+            &pleats(&format!(
+                r#"<line x1="0" y1="10" x2="40" y2="10" style="stroke:{gray};stroke-width:1;"/>"#
+            )),
+            "oripa.svg",
+        )
+        .unwrap();
+        assert_eq!(aux.count(LineKind::Flat), 1, "{gray}");
+        let imp = import_drawing(&aux, &ImportOptions::default()).unwrap();
+        assert_eq!(
+            imp.pattern.creases.len(),
+            2,
+            "{gray}: {:?}",
+            imp.pattern.creases
+        );
+        assert!(imp.report.dropped.contains(&(LineKind::Flat, 1)), "{gray}");
+    }
     for green in ["#00ff00", "#0f0", "lime", "green", "rgb(0,255,0)"] {
         let cut = read_svg(
             &pleats(&format!(
@@ -858,4 +877,57 @@ fn svg_drawings_at_absurd_scales_or_with_invalid_opacities_are_handled() {
             .collect();
         assert_eq!(valleys, [valley_deg], "opacity {opacity}");
     }
+}
+
+/// A drawing that is one cell (Origami Simulator's and ORIPA's single sheets) takes its lattice
+/// from the outline, and the report says so, as it does for a strip that repeats along one
+/// vector only; coordinates that tools write 1e-19 off the axes give a lattice without them.
+#[test]
+fn a_lattice_from_the_outline_is_named_so_and_has_no_round_off() {
+    // Four creases from the corners to the middle (no smaller cell), the square's corners
+    // written as a tool writes them, a hair off the axes.
+    let star = serde_json::json!({
+        "file_spec": 1.1,
+        "vertices_coords": [[0.0, 0.0], [1.0, -3.7e-19], [1.0, 1.0], [-3.7e-19, 1.0], [0.5, 0.5]],
+        "edges_vertices": [[0, 1], [1, 2], [2, 3], [3, 0], [0, 4], [1, 4], [2, 4], [3, 4]],
+        "edges_assignment": ["B", "B", "B", "B", "M", "M", "V", "V"],
+    })
+    .to_string();
+    let imp = import_drawing(
+        &read_fold(&star, "star.fold").unwrap(),
+        &ImportOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        imp.report.lattice_source.starts_with("the outline"),
+        "{}",
+        imp.report.lattice_source
+    );
+    let l = imp.pattern.lattice;
+    assert_eq!((l.a.y, l.b.x), (0.0, 0.0), "{l:?}");
+    assert!(l.a.x > 0.0 && l.b.y > 0.0, "{l:?}");
+    // Vertical pleats M V M V, 10 apart, in a 40 x 20 outline: a from the creases, b the
+    // outline's height.
+    let mut body =
+        String::from(r##"<rect x="0" y="0" width="40" height="20" fill="none" stroke="#000"/>"##);
+    for (i, c) in ["#f00", "#00f", "#f00", "#00f"].iter().enumerate() {
+        let x = 5 + 10 * i;
+        body += &format!(r#"<line x1="{x}" y1="0" x2="{x}" y2="20" stroke="{c}"/>"#);
+    }
+    let svg =
+        format!(r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 40 20">{body}</svg>"#);
+    let imp = import_drawing(
+        &read_svg(&svg, "strip.svg").unwrap(),
+        &ImportOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        imp.report
+            .lattice_source
+            .starts_with("detected: a among the creases, b from the outline"),
+        "{}",
+        imp.report.lattice_source
+    );
+    let l = imp.pattern.lattice;
+    assert!((l.a.x - l.b.y).abs() < 1e-12 * l.a.x, "{l:?}");
 }
