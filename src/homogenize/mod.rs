@@ -414,16 +414,26 @@ fn homogenize_with_reset(
     // One system in the folding gauge for the relaxation and the fluctuation Hessian: the
     // latter is the former with the tiling unknowns held (DESIGN §6.4), so both share one
     // sparsity pattern and one symbolic factorization (kept across the reset attempts).
+    // The full pattern's symbolic analysis is built when a factorization first needs it: a
+    // flat cell in equilibrium needs none to relax and factors only its Hessian's non-zero
+    // part.
     let t = Instant::now();
     let force = force_scale(mesh, material);
     let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
-    let ldlt = relax::reusable(cache, system.pattern())?;
+    // The Hessian pattern is built on first use (or found kept for this mesh): here, so that it
+    // counts as symbolic work.
+    system.pattern();
     timings.symbolic = t.elapsed().as_secs_f64();
 
     // 2. Relax to equilibrium with the tiling vectors free.
     let t = Instant::now();
+    let mut analysis_s = 0.0;
     let (relaxed, relaxation, assembled) = if settings.skip_relaxation {
         (config.clone(), NewtonReport::default(), None)
+    } else if let Some((report, at_rest)) =
+        relax::flat_equilibrium(&mut system, force, &config, &settings.relax)?
+    {
+        (config.clone(), report, Some(at_rest))
     } else {
         // With a stress limit, stop relaxing once the minimum is sure to stay far above it
         // (the curved pleat's creases-only attempt relaxed 9.5e-4 -> 5.8e-4 J over 11 Newton
@@ -432,6 +442,9 @@ fn homogenize_with_reset(
             abandon_above: stress_limit.map(|l| STRESSED_MARGIN * l),
             ..settings.relax
         };
+        let ta = Instant::now();
+        let ldlt = relax::reusable(cache, system.pattern())?;
+        analysis_s = ta.elapsed().as_secs_f64();
         match relax::relax_system(&mut system, force, config.clone(), &relax_settings, ldlt) {
             Err(crate::solve::NewtonError::StaysAbove { model_minimum, .. }) => {
                 return Ok(Attempt::Stressed(model_minimum));
@@ -439,7 +452,8 @@ fn homogenize_with_reset(
             r => r?,
         }
     };
-    timings.relax = t.elapsed().as_secs_f64();
+    timings.relax = t.elapsed().as_secs_f64() - analysis_s;
+    timings.symbolic += analysis_s;
     let relaxation_max_displacement = relaxed
         .positions
         .iter()
@@ -472,13 +486,19 @@ fn homogenize_with_reset(
     // A flat, stress-free cell's in-plane and out-of-plane unknowns decouple exactly, and
     // its Hessian's non-zero part factors with a fraction of the fill.
     let t = Instant::now();
-    let mut sparser = ldlt.sparser_for(&hess)?;
+    let mut sparser = match cache
+        .as_ref()
+        .filter(|l| l.pattern().raw() == system.pattern().raw())
+    {
+        Some(full) => full.sparser_for(&hess)?,
+        None => SparseLdlt::sparser_of(system.pattern(), &hess)?,
+    };
     let (ldlt, hess) = match &mut sparser {
         Some(s) => {
             let values = s.gather(&hess);
             (&mut s.ldlt, values)
         }
-        None => (ldlt, hess),
+        None => (relax::reusable(cache, system.pattern())?, hess),
     };
     timings.symbolic += t.elapsed().as_secs_f64();
     let t = Instant::now();

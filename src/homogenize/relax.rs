@@ -99,6 +99,40 @@ pub fn relax_system(
     Ok((state, report, last))
 }
 
+/// What [`relax_system`] returns for a flat `config` (every vertex at one height) that is
+/// already in equilibrium, from one assembly and without a factorization: `None` for any
+/// other state. A flat, stress-free cell is such a state, and its homogenization factors only
+/// its Hessian's non-zero part (see [`SparseLdlt::sparser_of`]), so the full pattern's
+/// symbolic analysis, which [`relax_system`] needs first, is never built for it.
+pub fn flat_equilibrium(
+    system: &mut ShellSystem,
+    scale: f64,
+    config: &CellConfig,
+    settings: &NewtonSettings,
+) -> Result<Option<(NewtonReport, Assembled)>, ElementError> {
+    let z0 = config.positions.first().map_or(0.0, |p| p.z);
+    if config.positions.iter().any(|p| p.z != z0) {
+        return Ok(None);
+    }
+    let mut grad = vec![0.0; system.dofs().len()];
+    let mut hessian = vec![0.0; system.pattern().nnz()];
+    let t = std::time::Instant::now();
+    let value = system
+        .evaluate(config, Order::Hessian, &mut grad, Some(&mut hessian))?
+        .total();
+    let gradient = grad.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+    if !(gradient <= settings.gradient_tolerance * scale) {
+        return Ok(None);
+    }
+    let report = NewtonReport {
+        value,
+        gradient,
+        assembly_s: t.elapsed().as_secs_f64(),
+        ..NewtonReport::default()
+    };
+    Ok(Some((report, Assembled { value, hessian })))
+}
+
 /// A shell objective that keeps its last assembled derivatives and the state they are at.
 struct Recording<'a> {
     inner: ShellObjective<'a>,

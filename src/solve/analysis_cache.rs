@@ -29,23 +29,29 @@ impl<T> AnalysisCache<T> {
         }
     }
 
+    /// The kept analysis of `pattern`, if there is one (then the most recently used).
+    pub fn get(&self, pattern: &SymmetricPattern) -> Option<Arc<T>> {
+        let key = fingerprint(pattern);
+        let mut entries = self.entries.lock().ok()?;
+        let at = entries
+            .iter()
+            .position(|(k, p, _)| *k == key && **p == *pattern)?;
+        let entry = entries.remove(at);
+        let found = entry.2.clone();
+        entries.push(entry);
+        Some(found)
+    }
+
     /// The analysis of `pattern`, computed by `analyse` unless a kept one matches.
     pub fn get_or_try_insert<E>(
         &self,
         pattern: &SymmetricPattern,
         analyse: impl FnOnce() -> Result<T, E>,
     ) -> Result<Arc<T>, E> {
-        let key = fingerprint(pattern);
-        if let Ok(mut entries) = self.entries.lock()
-            && let Some(at) = entries
-                .iter()
-                .position(|(k, p, _)| *k == key && **p == *pattern)
-        {
-            let entry = entries.remove(at);
-            let found = entry.2.clone();
-            entries.push(entry);
+        if let Some(found) = self.get(pattern) {
             return Ok(found);
         }
+        let key = fingerprint(pattern);
         let analysis = Arc::new(analyse()?);
         if let Ok(mut entries) = self.entries.lock() {
             if entries.len() >= KEPT {
@@ -100,9 +106,11 @@ mod tests {
                 })
                 .unwrap()
         };
+        assert!(cache.get(&path(5)).is_none());
         assert_eq!(*analyse(&path(5)), 9);
         assert_eq!(*analyse(&path(5)), 9);
         assert_eq!(runs.get(), 1);
+        assert_eq!(cache.get(&path(5)).as_deref(), Some(&9));
         assert_eq!(*analyse(&path(6)), 11);
         assert_eq!(runs.get(), 2);
         // Beyond KEPT patterns the least recently used is dropped.

@@ -268,6 +268,12 @@ impl Analysis {
 /// the pattern's entries (a folded state's Hessian has almost none exactly zero).
 pub const SPARSER_MAX_ENTRIES: f64 = 0.9;
 
+/// [`SparseLdlt::sparser_of`] takes the non-zero part, when no analysis of the full pattern is
+/// at hand to compare its factor with, if it has at most this share of the pattern's entries:
+/// a flat, stress-free cell's Hessian keeps 28-34 % (paper and mid-edge operators), and its
+/// non-zero part's factor had 3.8x fewer non-zeros than the full pattern's at 21k vertices.
+pub const SPARSER_UNCOMPARED_MAX_ENTRIES: f64 = 0.5;
+
 /// Analyses of the non-zero parts [`SparseLdlt::sparser_for`] made (kept apart from
 /// [`ANALYSES`], whose patterns every fold step and homogenization reuses).
 static SPARSER_ANALYSES: AnalysisCache<Analysis> = AnalysisCache::new();
@@ -476,34 +482,75 @@ impl SparseLdlt {
     /// for the bending stencil's wider couplings). The values
     /// are the same matrix, so solutions agree with the full pattern's to rounding.
     pub fn sparser_for(&self, values: &[f64]) -> Result<Option<SparserLdlt>, SolveError> {
-        if values.len() != self.pattern.nnz() {
+        let Some(mut ldlt) = Self::nonzero_part_ldlt(
+            &self.pattern,
+            values,
+            SPARSER_MAX_ENTRIES,
+            Some(&self.analysis),
+        )?
+        else {
+            return Ok(None);
+        };
+        ldlt.ldlt.set_parallelism(self.par);
+        ldlt.ldlt.tree_parallel = self.tree_parallel;
+        ldlt.ldlt.zero_pivot_threshold = self.zero_pivot_threshold;
+        Ok(Some(ldlt))
+    }
+
+    /// [`SparseLdlt::sparser_for`] before any factorization of `pattern` is built: the
+    /// non-zero part's factor is compared with the full pattern's when a kept analysis of it
+    /// is at hand (see [`super::analysis_cache`]), and otherwise taken when it has at most
+    /// [`SPARSER_UNCOMPARED_MAX_ENTRIES`] of the pattern's entries (default settings of
+    /// [`SparseLdlt::new`]). A flat cell's homogenization, which factors only that part, so
+    /// skips the full pattern's analysis (nested dissection and faer's symbolic factorization:
+    /// about 1.3 s of CPU at 24k vertices with the mid-edge operator).
+    pub fn sparser_of(
+        pattern: &SymmetricPattern,
+        values: &[f64],
+    ) -> Result<Option<SparserLdlt>, SolveError> {
+        match ANALYSES.get(pattern) {
+            Some(full) => {
+                Self::nonzero_part_ldlt(pattern, values, SPARSER_MAX_ENTRIES, Some(&full))
+            }
+            None => Self::nonzero_part_ldlt(pattern, values, SPARSER_UNCOMPARED_MAX_ENTRIES, None),
+        }
+    }
+
+    /// The factorization of the non-zero part of `values` when that part has at most
+    /// `max_entries` of `pattern`'s entries and its factor fewer non-zeros than `full`'s.
+    fn nonzero_part_ldlt(
+        pattern: &SymmetricPattern,
+        values: &[f64],
+        max_entries: f64,
+        full: Option<&Analysis>,
+    ) -> Result<Option<SparserLdlt>, SolveError> {
+        if values.len() != pattern.nnz() {
             return Err(SolveError::Symbolic(format!(
                 "{} values for a pattern with {} entries",
                 values.len(),
-                self.pattern.nnz()
+                pattern.nnz()
             )));
         }
         // Counted first: a folded state's Hessian is rejected without building its pattern.
-        let (col_ptr, row_idx) = self.pattern.raw();
-        let kept = (0..self.pattern.dim())
+        let (col_ptr, row_idx) = pattern.raw();
+        let kept = (0..pattern.dim())
             .flat_map(|c| (col_ptr[c]..col_ptr[c + 1]).map(move |k| (k, c)))
             .filter(|&(k, c)| values[k] != 0.0 || row_idx[k] == c)
             .count();
-        if kept as f64 > SPARSER_MAX_ENTRIES * self.pattern.nnz() as f64 {
+        if kept as f64 > max_entries * pattern.nnz() as f64 {
             return Ok(None);
         }
-        let (part, from) = self.pattern.nonzero_part(values);
+        let (part, from) = pattern.nonzero_part(values);
         let analysis = SPARSER_ANALYSES.get_or_try_insert(&part, || {
             Analysis::new(&part, OrderingMethod::Amd, SupernodalThreshold::AUTO)
         })?;
-        if analysis.symbolic.len_val() >= self.analysis.symbolic.len_val() {
+        if full.is_some_and(|f| analysis.symbolic.len_val() >= f.symbolic.len_val()) {
             return Ok(None);
         }
-        let mut ldlt = Self::from_analysis(part, analysis);
-        ldlt.set_parallelism(self.par);
-        ldlt.tree_parallel = self.tree_parallel;
-        ldlt.zero_pivot_threshold = self.zero_pivot_threshold;
-        Ok(Some(SparserLdlt { ldlt, from }))
+        Ok(Some(SparserLdlt {
+            ldlt: Self::from_analysis(part, analysis),
+            from,
+        }))
     }
 
     /// Solves A X = B in place for the last factored A; `rhs` holds the columns of B
@@ -743,6 +790,64 @@ mod tests {
                 .fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
             assert!(err < 1e-12, "{name}: solve error {err:e}");
         }
+    }
+
+    /// Two independent chains interleaved (unknowns 2k and 2k + 1) on a band pattern of
+    /// half-width 5: only offsets 0 and 2 hold values (a third of the entries) unless `cross`
+    /// couples the chains at the odd offsets (five sixths).
+    fn interleaved_chains(n: usize, cross: f64) -> (SymmetricPattern, Vec<f64>) {
+        let mut entries = vec![];
+        let mut vals = vec![];
+        for i in 0..n {
+            for d in 0..=5.min(n - 1 - i) {
+                entries.push(((i + d) as u32, i as u32));
+                vals.push(match d {
+                    0 => 4.0,
+                    2 => -1.0,
+                    1 | 3 | 5 => cross,
+                    _ => 0.0,
+                });
+            }
+        }
+        let (p, slots) = SymmetricPattern::from_entries(n, &entries);
+        let mut values = vec![0.0; p.nnz()];
+        for (k, v) in slots.iter().zip(&vals) {
+            values[*k as usize] += v;
+        }
+        (p, values)
+    }
+
+    #[test]
+    fn the_nonzero_part_factors_before_the_full_pattern_is_analysed() {
+        // 37 unknowns: a pattern no other test analyses, so the first call finds no kept
+        // analysis of it and decides by the share of entries alone (a third of them here).
+        let (p, values) = interleaved_chains(37, 0.0);
+        let n = p.dim();
+        let mut first = SparseLdlt::sparser_of(&p, &values)
+            .unwrap()
+            .expect("a third of the entries: the non-zero part");
+        assert!(first.ldlt.pattern().nnz() < p.nnz() / 2);
+        let inertia = first.ldlt.factorize(&first.gather(&values)).unwrap();
+        assert!(inertia.is_positive_definite());
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.61).cos()).collect();
+        let mut b = vec![0.0; n];
+        p.mul_vec(&values, &x, &mut b);
+        first.ldlt.solve_vec(&mut b).unwrap();
+        let err = b
+            .iter()
+            .zip(&x)
+            .fold(0.0f64, |e, (a, b)| e.max((a - b).abs()));
+        assert!(err < 1e-13, "solve error {err:e}");
+        // Once the full pattern is analysed, the choice compares the two factors.
+        let full = SparseLdlt::new(p.clone()).unwrap();
+        let second = SparseLdlt::sparser_of(&p, &values)
+            .unwrap()
+            .expect("less fill");
+        assert!(second.ldlt.factor_nnz() < full.factor_nnz());
+        // Coupled chains (another size, so again no kept analysis) keep most entries: the full
+        // pattern.
+        let (q, coupled) = interleaved_chains(39, -0.1);
+        assert!(SparseLdlt::sparser_of(&q, &coupled).unwrap().is_none());
     }
 
     #[test]
