@@ -193,7 +193,7 @@ pub fn print_summary(outcome: &FoldOutcome) -> anyhow::Result<()> {
             m.rank,
             m.eigenvalue,
             m.agreement,
-            m.picture
+            foldmat::fold::modes::short_picture(&m.picture)
         );
     }
     outln!(

@@ -80,8 +80,31 @@ pub struct CreaseMode {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub symmetric_fraction: Option<f64>,
     /// A one-line picture: per pattern crease, its assignment letter when it moves as assigned
-    /// (upper case), lower case when it moves against it, '.' when it barely moves.
+    /// (upper case), lower case when it moves against it, '.' when it barely moves (see
+    /// [`short_picture`] for text).
     pub picture: String,
+}
+
+/// Longest [`CreaseMode::picture`] that [`short_picture`] shows letter by letter.
+pub const PICTURE_LETTERS: usize = 64;
+
+/// A mode's picture for a line of text: the picture itself up to [`PICTURE_LETTERS`] creases,
+/// else its counts ("1,204 M + 812 V as assigned, 37 m + 20 v against, 951 barely move, of
+/// 3,024"), since a drawing with thousands of creases makes a line no one can read.
+pub fn short_picture(picture: &str) -> String {
+    let n = picture.chars().count();
+    if n <= PICTURE_LETTERS {
+        return picture.to_owned();
+    }
+    let count = |c: char| picture.chars().filter(|&x| x == c).count();
+    format!(
+        "{} M + {} V as assigned, {} m + {} v against, {} barely move, of {n}",
+        count('M'),
+        count('V'),
+        count('m'),
+        count('v'),
+        count('.')
+    )
 }
 
 /// Where a crease mode comes from.
@@ -526,4 +549,20 @@ fn solve_small_spd(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
         b[i] /= a[i][i];
     }
     Some(b)
+}
+
+#[cfg(test)]
+mod picture_tests {
+    use super::{PICTURE_LETTERS, short_picture};
+
+    #[test]
+    fn a_long_picture_is_told_by_its_counts() {
+        assert_eq!(short_picture("MVVmMv."), "MVVmMv.");
+        let long = format!("{}{}{}", "M".repeat(40), "v".repeat(20), ".".repeat(10));
+        assert!(long.len() > PICTURE_LETTERS);
+        assert_eq!(
+            short_picture(&long),
+            "40 M + 0 V as assigned, 0 m + 20 v against, 10 barely move, of 70"
+        );
+    }
 }

@@ -86,7 +86,10 @@ pub fn ui(ui: &mut egui::Ui, session: &Session, frame: FrameStats, cmds: &mut Ve
             st.modes.get(i).map_or(format!("{i}"), |m| {
                 format!(
                     "{}: {}  agreement {:.3}  \u{3bb} {:.2e}",
-                    m.rank, m.picture, m.agreement, m.eigenvalue
+                    m.rank,
+                    crate::fold::modes::short_picture(&m.picture),
+                    m.agreement,
+                    m.eigenvalue
                 )
             })
         };
