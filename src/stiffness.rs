@@ -71,11 +71,11 @@ pub enum InverseFailure {
     #[error("K has non-finite entries")]
     NonFinite,
     /// A diagonal entry is not positive (index given), so the matrix is not positive definite.
-    #[error("diagonal entry {0} of K is {1:e}: K is not positive definite")]
+    #[error("diagonal entry {0} of K is {1:.3e}: K is not positive definite")]
     NonPositiveDiagonal(usize, f64),
     /// A Cholesky pivot of the diagonally scaled matrix fell below the tolerance.
     #[error(
-        "pivot {0} of K scaled to unit diagonal is {1:e}: K is singular or not positive definite"
+        "pivot {0} of K scaled to unit diagonal is {1:.3e}: K is singular or not positive definite"
     )]
     SmallPivot(usize, f64),
 }

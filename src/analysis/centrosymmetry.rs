@@ -122,7 +122,7 @@ pub enum CentrosymmetryError {
     #[error("non-finite vertex position or tiling vector")]
     NonFinite,
     /// The tiling vectors are (nearly) parallel or zero.
-    #[error("the tiling vectors t_a, t_b are degenerate (|t_a x t_b| = {area:e} m^2)")]
+    #[error("the tiling vectors t_a, t_b are degenerate (|t_a x t_b| = {area:.3e} m^2)")]
     DegenerateTiling {
         /// |t_a x t_b| \[m^2\].
         area: f64,

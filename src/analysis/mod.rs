@@ -76,7 +76,7 @@ pub enum AnalysisError {
     NonFiniteStiffness,
     /// K is not positive definite (a negative or zero diagonal entry or pivot).
     #[error(
-        "the stiffness matrix K is not positive definite (entry/pivot {index} is {value:e}); the folded state is not a stable equilibrium or K is wrong"
+        "the stiffness matrix K is not positive definite (entry/pivot {index} is {value:.3e}); the folded state is not a stable equilibrium or K is wrong"
     )]
     NotPositiveDefinite {
         /// Index (0..6) of the offending diagonal entry or pivot.
@@ -87,7 +87,7 @@ pub enum AnalysisError {
     /// K is singular to the given tolerance: some macro strain costs no energy (a mechanism),
     /// so directional stiffnesses vanish or are undefined.
     #[error(
-        "the stiffness matrix K is singular: pivot {index} of the unit-diagonal scaled K is {pivot:e} < {tolerance:e} (a zero-energy mechanism)"
+        "the stiffness matrix K is singular: pivot {index} of the unit-diagonal scaled K is {pivot:.3e} < {tolerance:.3e} (a zero-energy mechanism)"
     )]
     SingularStiffness {
         /// Index (0..6) of the pivot.
@@ -103,7 +103,7 @@ pub enum AnalysisError {
     /// A result came out NaN or infinite (K within floating-point range, but a profile or
     /// norm of it beyond it): reported instead of printing NaN.
     #[error(
-        "the analysis of K gave a non-finite {quantity}; K's entries (A up to {a:e} N/m, D up to {d:e} N m) are beyond what can be analysed"
+        "the analysis of K gave a non-finite {quantity}; K's entries (A up to {a:.3e} N/m, D up to {d:.3e} N m) are beyond what can be analysed"
     )]
     NonFiniteResult {
         /// Which result.

@@ -50,7 +50,7 @@ pub enum ExchangeError {
     },
     /// The file's geometry is folded (not planar) and it has no crease-pattern frame.
     #[error(
-        "{file}: {frame}: the vertices are not in one plane (largest distance {distance:e} of a size {size:e}): a folded form, not a crease pattern; export the crease pattern frame from the source tool"
+        "{file}: {frame}: the vertices are not in one plane (largest distance {distance:.3e} of a size {size:.3e}): a folded form, not a crease pattern; export the crease pattern frame from the source tool"
     )]
     NotFlat {
         /// The file.

@@ -231,7 +231,7 @@ pub enum HomogenizeError {
     #[error("the cell state holds NaN or infinite coordinates")]
     NonFiniteState,
     /// The tiling vectors are degenerate.
-    #[error("the tiling vectors are parallel or zero (projected cell area {area:e} m^2)")]
+    #[error("the tiling vectors are parallel or zero (projected cell area {area:.3e} m^2)")]
     DegenerateTiling {
         /// |t_a x t_b|.
         area: f64,

@@ -106,7 +106,7 @@ pub enum MeshingError {
     /// The mesh would have more vertices than the budget allows (estimated before meshing
     /// from the cell area and the target edge length, or counted during refinement).
     #[error(
-        "the mesh would have {how} {vertices} vertices, over the budget of {limit}; raise target_edge_length (now {edge_length:e} m; the count goes as 1 / edge_length^2), or raise the budget with --max-vertices (memory and time grow about linearly with it)"
+        "the mesh would have {how} {vertices} vertices, over the budget of {limit}; raise target_edge_length (now {edge_length:.3e} m; the count goes as 1 / edge_length^2), or raise the budget with --max-vertices (memory and time grow about linearly with it)"
     )]
     VertexBudget {
         /// "about" (estimated) or "at least" (counted during refinement).

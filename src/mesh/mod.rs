@@ -27,7 +27,7 @@ pub enum MeshError {
     #[error("triangle {triangle} refers to a vertex index out of range")]
     BadVertexIndex { triangle: usize },
     /// A triangle has zero or negative rest area (degenerate or clockwise).
-    #[error("triangle {triangle} is degenerate or clockwise (rest area {area:e} m^2)")]
+    #[error("triangle {triangle} is degenerate or clockwise (rest area {area:.3e} m^2)")]
     DegenerateTriangle { triangle: usize, area: f64 },
     /// An edge joins a vertex to its own periodic copy: the mesh is too coarse for the cell.
     #[error(

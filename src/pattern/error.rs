@@ -76,7 +76,7 @@ pub enum PatternError {
         value: f64,
     },
     /// The lattice vectors span no cell, or a left-handed one.
-    #[error("{file}: lattice cell area a x b = {area:e} m^2 must be positive{hint}")]
+    #[error("{file}: lattice cell area a x b = {area:.3e} m^2 must be positive{hint}")]
     LatticeArea {
         file: String,
         area: f64,

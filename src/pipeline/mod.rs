@@ -75,7 +75,7 @@ pub enum PipelineError {
         refinement: f64,
     },
     /// One level of a convergence study failed: which mesh, and why.
-    #[error("level {level} (edge length {edge_length:e} m, {vertices} vertices): {source}")]
+    #[error("level {level} (edge length {edge_length:.3e} m, {vertices} vertices): {source}")]
     StudyLevel {
         /// Index of the level, 0 the coarsest.
         level: usize,

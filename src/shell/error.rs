@@ -11,14 +11,14 @@ pub enum ShellError {
     /// A rest triangle has zero, negative (clockwise) or non-finite area, or is so thin that its
     /// area is below round-off of its edge lengths.
     #[error(
-        "degenerate rest triangle: area {area:e} m^2 (must be positive and well above round-off)"
+        "degenerate rest triangle: area {area:.3e} m^2 (must be positive and well above round-off)"
     )]
     DegenerateRest {
         /// Signed rest area \[m^2\].
         area: f64,
     },
     /// A rest edge has zero or non-finite length.
-    #[error("degenerate rest edge: length {length:e} m")]
+    #[error("degenerate rest edge: length {length:.3e} m")]
     DegenerateEdge {
         /// Rest edge length \[m\].
         length: f64,
@@ -30,7 +30,7 @@ pub enum ShellError {
         angle: f64,
     },
     /// A stiffness parameter is negative or not finite.
-    #[error("stiffness {value:e} must be finite and non-negative")]
+    #[error("stiffness {value:.3e} must be finite and non-negative")]
     BadStiffness {
         /// The offending value (units of the parameter).
         value: f64,
@@ -38,7 +38,7 @@ pub enum ShellError {
     /// A deformed hinge has a collapsed edge or a collapsed triangle, so its dihedral angle
     /// (and its derivatives) are undefined.
     #[error(
-        "degenerate deformed hinge: edge length {edge_length:e} m, triangle areas {area_a:e} and {area_b:e} m^2"
+        "degenerate deformed hinge: edge length {edge_length:.3e} m, triangle areas {area_a:.3e} and {area_b:.3e} m^2"
     )]
     DegenerateHinge {
         /// Current length of the shared edge \[m\].

@@ -139,7 +139,7 @@ impl Default for NewtonSettings {
 pub enum NewtonError {
     /// The iteration limit was reached.
     #[error(
-        "Newton did not converge in {iterations} iterations (largest gradient entry {gradient:e})"
+        "Newton did not converge in {iterations} iterations (largest gradient entry {gradient:.3e})"
     )]
     MaxIterations {
         /// Iterations done.
@@ -165,7 +165,7 @@ pub enum NewtonError {
     },
     /// No step length decreased the objective.
     #[error(
-        "Newton iteration {iteration}: the line search found no decrease (directional derivative {slope:e})"
+        "Newton iteration {iteration}: the line search found no decrease (directional derivative {slope:.3e})"
     )]
     LineSearch {
         /// Iteration.
@@ -175,7 +175,7 @@ pub enum NewtonError {
     },
     /// The quadratic model's minimum stays above [`NewtonSettings::abandon_above`].
     #[error(
-        "Newton iteration {iteration}: the minimum stays above the threshold (value {value:e}, model minimum {model_minimum:e})"
+        "Newton iteration {iteration}: the minimum stays above the threshold (value {value:.3e}, model minimum {model_minimum:.3e})"
     )]
     StaysAbove {
         /// Iteration.
