@@ -1235,6 +1235,9 @@ fn split_pieces(nodes: &mut Nodes, dom: &Domain, pieces: Vec<Piece>) -> Vec<Piec
 struct TorusPoints {
     lattice: Lattice,
     tol: f64,
+    /// The tolerance in lattice coordinates, per axis: |du| <= tol |b| / |a x b|,
+    /// |dv| <= tol |a| / |a x b|.
+    tol_uv: DVec2,
     cells: usize,
     grid: HashMap<(usize, usize), Vec<u32>>,
 }
@@ -1249,6 +1252,10 @@ impl TorusPoints {
             // mesh's clusters at the creases stay a few points per bucket (64 buckets put
             // hundreds in each near a crease: 67 % of a 16k-vertex symmetric mesh's time).
             cells: 4096,
+            tol_uv: {
+                let area = lattice.signed_area().abs();
+                DVec2::new(tol * lattice.b.length(), tol * lattice.a.length()) / area
+            },
             grid: HashMap::default(),
         }
     }
@@ -1259,20 +1266,44 @@ impl TorusPoints {
         (k(uv.x), k(uv.y))
     }
 
+    /// The point within the tolerance of `y` modulo the lattice. Only the buckets the
+    /// tolerance reaches are searched (the point's own, and a neighbour when `y` lies within
+    /// the tolerance of that side: about one lookup in 10^5 at 4096 buckets per axis), and
+    /// a point is within the tolerance when its nearest image by rounding the lattice
+    /// coordinates is: the tolerance is far below half the shortest lattice vector, so no
+    /// other image can be that close.
     fn find(&self, y: DVec2, rest: &[DVec2]) -> Option<u32> {
         let uv = geometry::reduce_uv(self.lattice.to_lattice(y));
         let (i, j) = self.key(uv);
         let n = self.cells;
-        for di in [n - 1, 0, 1] {
-            for dj in [n - 1, 0, 1] {
+        let nf = n as f64;
+        // The bucket offsets to search along one axis: 0, and n - 1 (the previous bucket, on
+        // the torus) or 1 when x lies within t of that side of its bucket.
+        let reach = |x: f64, t: f64| {
+            let f = x * nf - (x * nf).floor();
+            let mut r = [0; 3];
+            let mut len = 1;
+            if f < t * nf {
+                r[len] = n - 1;
+                len += 1;
+            }
+            if f > 1.0 - t * nf {
+                r[len] = 1;
+                len += 1;
+            }
+            (r, len)
+        };
+        let near = |x: DVec2| {
+            let d = self.lattice.to_lattice(y - x);
+            let r = DVec2::new(d.x - d.x.round(), d.y - d.y.round());
+            self.lattice.from_lattice(r).length() <= self.tol
+        };
+        let ((ri, ni), (rj, nj)) = (reach(uv.x, self.tol_uv.x), reach(uv.y, self.tol_uv.y));
+        for &di in &ri[..ni] {
+            for &dj in &rj[..nj] {
                 if let Some(list) = self.grid.get(&((i + di) % n, (j + dj) % n)) {
                     for &v in list {
-                        if crate::pattern::symmetry::torus_distance(
-                            &self.lattice,
-                            rest[v as usize],
-                            y,
-                        ) <= self.tol
-                        {
+                        if near(rest[v as usize]) {
                             return Some(v);
                         }
                     }

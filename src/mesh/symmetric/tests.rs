@@ -172,3 +172,45 @@ fn graded_symmetric_meshes_follow_the_size_field() {
         q.min_angle_deg
     );
 }
+
+/// The point lookup finds a point across a bucket's side and across the cell's boundary (where
+/// the lattice coordinates wrap from 1 to 0), within its tolerance and not beyond it.
+#[test]
+fn torus_points_are_found_across_bucket_sides_and_the_cell_boundary() {
+    let lattice = Lattice {
+        a: DVec2::new(0.02, 0.0),
+        b: DVec2::new(0.007, 0.015),
+    };
+    let tol = 1e-9 * 0.02;
+    let mut torus = TorusPoints::new(&lattice, tol);
+    // On the cell's side u = 0, on a bucket side (v = 1 / 4096 exactly), just below one (by
+    // a quarter of the tolerance in v, 1.3e-9 here), and inside.
+    let rest: Vec<DVec2> = [
+        (0.0, 0.3),
+        (0.5, 1.0 / 4096.0),
+        (0.25, 2.0 / 4096.0 - 3e-10),
+        (0.37, 0.61),
+    ]
+    .iter()
+    .map(|&(u, v)| lattice.from_lattice(DVec2::new(u, v)))
+    .collect();
+    for (v, x) in rest.iter().enumerate() {
+        torus.insert(v as u32, *x);
+    }
+    let along_a = lattice.a / lattice.a.length();
+    let up = lattice.b / lattice.b.length();
+    for (v, x) in rest.iter().enumerate() {
+        for shift in [
+            0.3 * tol * along_a,
+            -0.3 * tol * along_a,
+            0.3 * tol * up,
+            -0.3 * tol * up,
+        ] {
+            // The point itself, nudged, and its image one cell over.
+            for y in [*x + shift, *x + shift + lattice.a, *x + shift - lattice.b] {
+                assert_eq!(torus.find(y, &rest), Some(v as u32), "{v}: {y}");
+            }
+        }
+        assert_eq!(torus.find(*x + 3.0 * tol * along_a, &rest), None, "{v}");
+    }
+}
