@@ -214,7 +214,7 @@ fn run_logged(
             "pattern_symmetry": symmetry_line,
             "asymmetry_m": outcome.steps.iter().filter_map(|s| s.asymmetry.map(|a| json!([s.step, s.fold_magnitude_deg, a]))).collect::<Vec<_>>(),
             "departures": outcome.departures.iter().map(|d| json!({"step": d.step, "from_deg": d.from_deg, "to_deg": d.to_deg, "asymmetry": d.asymmetry})).collect::<Vec<_>>(),
-            "snaps": outcome.snaps.iter().map(|d| json!({"step": d.step, "from_deg": d.from_deg, "to_deg": d.to_deg, "energy_j": d.energy_j, "newton_iterations": d.newton_iterations})).collect::<Vec<_>>(),
+            "snaps": outcome.snaps,
             "bifurcations": outcome.bifurcations.iter().map(|b| json!({"step": b.step, "from_deg": b.from_deg, "to_deg": b.to_deg, "negative": b.negative, "symmetric_fraction": b.symmetric_fraction.filter(|f| f.is_finite()), "followed": b.followed.unwrap_or(0)})).collect::<Vec<_>>(),
             "renewals": outcome.renewals.iter().map(|r| json!({"step": r.step, "magnitude_deg": r.magnitude_deg, "overlap": r.overlap, "rank": r.rank})).collect::<Vec<_>>(),
             "negative_eigenvalues": outcome.steps.iter().filter_map(|s| s.negative_eigenvalues.map(|n| json!([s.step, s.fold_magnitude_deg, n]))).collect::<Vec<_>>(),

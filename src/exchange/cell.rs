@@ -1111,7 +1111,6 @@ impl<'a> Finder<'a> {
     }
 }
 
-/// Fractional part in [0, 1).
 /// The lattice with components below 1e-12 of their vector's length set to 0: a drawing's
 /// square cell comes out as (1, 0), (0, 1), not (1, -3.7e-19), and no component is a negated
 /// zero (written as -0.0 otherwise). The change is far below any matching tolerance.
@@ -1127,6 +1126,7 @@ fn tidy_lattice(l: Lattice) -> Lattice {
     }
 }
 
+/// Fractional part in [0, 1).
 fn frac(x: f64) -> f64 {
     let f = x - x.floor();
     if f >= 1.0 { 0.0 } else { f }

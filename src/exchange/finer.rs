@@ -89,22 +89,24 @@ impl PeriodicCreases {
     }
 
     /// The distance from `q` to the nearest crease of assignment `asg` (modulo the lattice),
-    /// if one is within the tolerance.
+    /// if one is within the tolerance. A segment is in every grid cell its box grown by the
+    /// tolerance touches, so `q`'s own cell holds every segment within the tolerance of it.
     fn near(&self, q: DVec2, asg: Assignment) -> Option<f64> {
         let q = self.wrap(q);
         let k = (q / self.h).floor();
         let mut best: Option<f64> = None;
-        for x in k.x as i64 - 1..=k.x as i64 + 1 {
-            for y in k.y as i64 - 1..=k.y as i64 + 1 {
-                for &(a, b, s) in self.grid.get(&(x, y)).into_iter().flatten() {
-                    if s != asg {
-                        continue;
-                    }
-                    let d = geometry::point_segment_distance(q, a, b).0;
-                    if d <= self.tol && best.is_none_or(|e| d < e) {
-                        best = Some(d);
-                    }
-                }
+        for &(a, b, s) in self
+            .grid
+            .get(&(k.x as i64, k.y as i64))
+            .into_iter()
+            .flatten()
+        {
+            if s != asg {
+                continue;
+            }
+            let d = geometry::point_segment_distance(q, a, b).0;
+            if d <= self.tol && best.is_none_or(|e| d < e) {
+                best = Some(d);
             }
         }
         best

@@ -136,9 +136,10 @@ pub struct FoldSettings {
     pub max_step_halvings: usize,
     /// When every halving has failed, one last try of the whole step with this many Newton
     /// iterations (0: none; below `newton.max_iterations`: none): a sheet that snaps to a
-    /// lower branch needs many iterations to get there (Huffman's rectangular weave at 16 deg:
-    /// 99, its membrane energy falling from 1.5e-3 to 5.8e-4 J). A step it converges is
-    /// recorded as a [`Snap`].
+    /// lower branch needs many iterations to get there (Origami Simulator's Huffman
+    /// rectangular weave at its default mesh, 16.38 -> 20.31 deg: 95, its elastic energy
+    /// falling from 3.24e-3 to 1.46e-3 J, the membrane part from 1.65e-3 to 6.1e-4 J). A step
+    /// it converges is recorded as a [`Snap`].
     pub snap_iterations: usize,
     /// Refine the last step so the fold lands on the target magnitude (within 0.05 deg).
     pub land_on_target: bool,

@@ -587,6 +587,17 @@ impl SparseLdlt {
 mod tests {
     use super::*;
 
+    /// The pattern of `entries` (lower triangle, repeats allowed) and its values, repeated
+    /// entries summed.
+    fn assembled(n: usize, entries: &[(u32, u32)], vals: &[f64]) -> (SymmetricPattern, Vec<f64>) {
+        let (p, slots) = SymmetricPattern::from_entries(n, entries);
+        let mut values = vec![0.0; p.nnz()];
+        for (k, v) in slots.iter().zip(vals) {
+            values[*k as usize] += v;
+        }
+        (p, values)
+    }
+
     /// Tridiagonal test matrix with the given diagonal and off-diagonal `off`.
     fn tridiagonal(diag: &[f64], off: f64) -> (SymmetricPattern, Vec<f64>) {
         let n = diag.len();
@@ -600,12 +611,7 @@ mod tests {
                 vals.push(off);
             }
         }
-        let (p, slots) = SymmetricPattern::from_entries(n, &entries);
-        let mut values = vec![0.0; p.nnz()];
-        for (k, v) in slots.iter().zip(&vals) {
-            values[*k as usize] += v;
-        }
-        (p, values)
+        assembled(n, &entries, &vals)
     }
 
     #[test]
@@ -654,11 +660,7 @@ mod tests {
                 vals.push(v);
             }
         }
-        let (p, slots) = SymmetricPattern::from_entries(n, &entries);
-        let mut values = vec![0.0; p.nnz()];
-        for (k, v) in slots.iter().zip(&vals) {
-            values[*k as usize] += v;
-        }
+        let (p, values) = assembled(n, &entries, &vals);
         let mut ldlt = SparseLdlt::new(p).unwrap();
         match ldlt.factorize(&values) {
             Ok(inertia) => assert!(!inertia.is_positive_definite(), "{inertia:?}"),
@@ -690,11 +692,7 @@ mod tests {
                 }
             }
         }
-        let (p, slots) = SymmetricPattern::from_entries(m * m, &entries);
-        let mut values = vec![0.0; p.nnz()];
-        for (k, v) in slots.iter().zip(&vals) {
-            values[*k as usize] += v;
-        }
+        let (p, values) = assembled(m * m, &entries, &vals);
         let mut expected_negative = 0;
         let h = std::f64::consts::PI / (m as f64 + 1.0);
         for i in 1..=m {
@@ -809,12 +807,7 @@ mod tests {
                 });
             }
         }
-        let (p, slots) = SymmetricPattern::from_entries(n, &entries);
-        let mut values = vec![0.0; p.nnz()];
-        for (k, v) in slots.iter().zip(&vals) {
-            values[*k as usize] += v;
-        }
-        (p, values)
+        assembled(n, &entries, &vals)
     }
 
     #[test]
