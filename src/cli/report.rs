@@ -134,7 +134,7 @@ pub fn stiffness_json(
     accuracy: &Accuracy,
 ) -> Value {
     let k = &h.stiffness;
-    json!({
+    let mut out = json!({
         "error_estimate": accuracy.json(),
         "A": k.a(),
         "B": k.b(),
@@ -168,7 +168,15 @@ pub fn stiffness_json(
             "integrate": h.timings.integrate,
             "homogenize": h.timings.total,
         },
-    })
+    });
+    // Present only where they apply (the JSON writer takes no nulls).
+    if let Some(s) = &h.symmetry {
+        out["fluctuation"]["symmetry"] = json!(s);
+    }
+    if let Some(why) = &h.symmetry_fallback {
+        out["fluctuation"]["symmetry_fallback"] = json!(why);
+    }
+    out
 }
 
 /// A 3x3 block with `digits` significant digits.

@@ -156,6 +156,36 @@ impl StateSymmetry {
         (q3, d / nv as f64, q)
     }
 
+    /// Vertex permutation of element `k`: it maps vertex `v` onto `perm[v]` (plus a lattice
+    /// offset).
+    pub(crate) fn vertex_perm(&self, k: usize) -> &[u32] {
+        &self.actions[k].perm
+    }
+
+    /// Whether element `k` reverses orientation (a reflection or glide).
+    pub(crate) fn reverses(&self, k: usize) -> bool {
+        self.actions[k].reverses
+    }
+
+    /// The image of a corner under element `k`: `g(X_v + o . (a, b)) = X_pi(v) + (o_v + N o) . (a, b)`.
+    pub(crate) fn image_corner(&self, k: usize, c: crate::mesh::Corner) -> crate::mesh::Corner {
+        let act = &self.actions[k];
+        let o = act.offsets[c.vertex as usize];
+        let (n1, n2) = (act.n.x_axis, act.n.y_axis);
+        let (i, j) = (c.offset[0] as f64, c.offset[1] as f64);
+        let shift = n1 * i + n2 * j;
+        crate::mesh::Corner::new(
+            act.perm[c.vertex as usize],
+            [o[0] + shift.x.round() as i32, o[1] + shift.y.round() as i32],
+        )
+    }
+
+    /// The linear part `Q` of the 3D isometry by which element `k` maps the state `x` onto
+    /// itself (an in-plane rotation or a reflection in a vertical plane).
+    pub(crate) fn linear_part(&self, k: usize, x: &CellConfig) -> DMat3 {
+        self.isometry(k, x).0
+    }
+
     /// The projection of `x` onto the symmetric states, in the folding gauge. Edge unknowns
     /// (mid-edge operator) are dropped: the fold's paper operator has none.
     pub fn symmetrize(&self, x: &CellConfig) -> CellConfig {

@@ -13,7 +13,7 @@
 
 use glam::DVec2;
 
-use super::{HomogenizeError, Homogenized, fluctuations, for_each_share};
+use super::{HomogenizeError, Homogenized, fluctuation_rhs, for_each_share};
 use crate::mesh::PeriodicMesh;
 use crate::shell::Order;
 use crate::shell::dofs::Gauge;
@@ -86,7 +86,8 @@ pub fn energy_map(
     system.evaluate(relaxed, Order::Hessian, &mut grad, Some(&mut hess))?;
     let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
     ldlt.factorize(&hess)?;
-    let fields = fluctuations(&system, mesh, relaxed, &mut ldlt)?;
+    let (mut fields, _) = fluctuation_rhs(&system, mesh, relaxed)?;
+    ldlt.solve_in_place(fields.as_mut())?;
     let creases = CreaseGeometry::of(mesh);
     let area = homogenized.cell_area;
     let mut out = Vec::new();

@@ -5,6 +5,7 @@
 pub mod energy_map;
 pub mod macro_fields;
 pub mod relax;
+pub mod symmetric;
 
 use std::time::Instant;
 
@@ -42,6 +43,10 @@ pub struct HomogenizeSettings {
     /// Which plastic reset is applied before relaxing (DESIGN §6.1); [`PlasticReset::Auto`] by
     /// default.
     pub reset: PlasticReset,
+    /// Solve the fluctuations in the symmetry blocks the loads excite where the mesh and the
+    /// state are symmetric ([`symmetric`]; on by default); off, one factorization of the
+    /// whole fluctuation Hessian.
+    pub symmetric_solve: bool,
 }
 
 /// How creases resist folding after the plastic reset (`crease_model`, `--crease-model`).
@@ -133,6 +138,7 @@ impl Default for HomogenizeSettings {
             },
             skip_relaxation: false,
             reset: PlasticReset::Auto,
+            symmetric_solve: true,
         }
     }
 }
@@ -186,8 +192,14 @@ pub struct Homogenized {
     pub fluctuation_inertia: Inertia,
     /// Unknowns of the fluctuation system.
     pub fluctuation_unknowns: usize,
-    /// Non-zeros of its factor L.
+    /// Non-zeros of its factor L (summed over the symmetry blocks, where they were used).
     pub factor_nnz: usize,
+    /// The symmetry-adapted solve, where the mesh and the state are symmetric
+    /// ([`symmetric`]): the fluctuation inertia and the factor then cover the subspaces the
+    /// six loads excite.
+    pub symmetry: Option<symmetric::SymmetricSolveReport>,
+    /// Why a symmetric state's fluctuations were solved in full after all, if they were.
+    pub symmetry_fallback: Option<String>,
     /// Timings.
     pub timings: HomogenizeTimings,
     /// The reset that was applied ([`PlasticReset::CreasesOnly`] or [`PlasticReset::Full`]).
@@ -398,6 +410,15 @@ fn homogenize_with_reset(
     // 1. Plastic reset: crease rest angles := current angles.
     let t = Instant::now();
     let config = canonicalize(mesh, state);
+    // A symmetric state (to round-off) is made symmetric exactly, and its fluctuations are
+    // solved in the symmetry blocks the loads excite.
+    let hinge_active = settings.crease_model == ResetCreaseModel::Hinge;
+    let (config, symmetry) = match symmetric::project(mesh, &config, |e| {
+        hinge_active && mesh.edges[e].crease.is_some()
+    }) {
+        Some((sym, projected)) => (projected, Some(sym)),
+        None => (config, None),
+    };
     let angles = crease_angles(mesh, &config, settings.bending)?;
     let mut energy = ShellEnergy::with_bending(
         mesh,
@@ -430,9 +451,11 @@ fn homogenize_with_reset(
     let mut analysis_s = 0.0;
     let (relaxed, relaxation, assembled) = if settings.skip_relaxation {
         (config.clone(), NewtonReport::default(), None)
-    } else if let Some((report, at_rest)) =
+    } else if let Some((report, at_rest)) = if symmetry.is_some() {
+        relax::equilibrium(&mut system, force, &config, &settings.relax)?
+    } else {
         relax::flat_equilibrium(&mut system, force, &config, &settings.relax)?
-    {
+    } {
         (config.clone(), report, Some(at_rest))
     } else {
         // With a stress limit, stop relaxing once the minimum is sure to stay far above it
@@ -483,50 +506,41 @@ fn homogenize_with_reset(
     }
     let held = hold_tiling(&system, &mut hess);
     let unknowns = ndofs - held;
-    // A flat, stress-free cell's in-plane and out-of-plane unknowns decouple exactly, and
-    // its Hessian's non-zero part factors with a fraction of the fill.
-    let t = Instant::now();
-    let mut sparser = match cache
-        .as_ref()
-        .filter(|l| l.pattern().raw() == system.pattern().raw())
-    {
-        Some(full) => full.sparser_for(&hess)?,
-        None => SparseLdlt::sparser_of(system.pattern(), &hess)?,
-    };
-    let (ldlt, hess) = match &mut sparser {
-        Some(s) => {
-            let values = s.gather(&hess);
-            (&mut s.ldlt, values)
-        }
-        None => (relax::reusable(cache, system.pattern())?, hess),
-    };
-    timings.symbolic += t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let inertia = match ldlt.factorize(&hess) {
-        Ok(i) => Inertia {
-            positive: i.positive.saturating_sub(held),
-            ..i
-        },
-        Err(SolveError::ZeroPivot(_)) => {
-            return Err(HomogenizeError::Indefinite {
-                inertia: Inertia {
-                    positive: 0,
-                    negative: 0,
-                    zero: unknowns,
-                },
-            });
-        }
-        Err(e) => return Err(e.into()),
-    };
-    if !inertia.is_positive_definite() {
-        return Err(HomogenizeError::Indefinite { inertia });
-    }
-    timings.factorize = t.elapsed().as_secs_f64();
 
-    // 4. Macro fields at every corner, right-hand sides -H u_bar, six solves.
+    // 4. Macro fields at every corner, right-hand sides -H u_bar (element loop).
     let t = Instant::now();
-    let fields = fluctuations(&system, mesh, &relaxed, ldlt)?;
+    let (rhs, force_size) = fluctuation_rhs(&system, mesh, &relaxed)?;
     timings.solve = t.elapsed().as_secs_f64();
+
+    // 4a. On a symmetric mesh and state: the six solves in the symmetry-adapted subspaces the
+    // loads excite (one or two blocks of about 1/|H| of the unknowns each).
+    let by_symmetry = match &symmetry {
+        Some(sym) if settings.symmetric_solve => symmetric::solve(
+            mesh,
+            sym,
+            system.dofs(),
+            system.pattern(),
+            &relaxed,
+            &hess,
+            (&rhs, &force_size),
+        )?,
+        _ => Err(symmetric::NotUsed::NotApplicable),
+    };
+    let (fields, inertia, factor_nnz, symmetry_report, symmetry_fallback) = match by_symmetry {
+        Ok(s) => {
+            timings.symbolic += s.symbolic_s;
+            timings.factorize = s.factorize_s;
+            timings.solve += s.solve_s;
+            (s.fields, s.inertia, s.factor_nnz, Some(s.report), None)
+        }
+        Err(why) => {
+            let (fields, inertia, nnz) =
+                full_solve(&system, cache, &mut hess, held, unknowns, rhs, &mut timings)?;
+            let fallback =
+                (symmetry.is_some() && settings.symmetric_solve).then(|| why.to_string());
+            (fields, inertia, nnz, None, fallback)
+        }
+    };
 
     // 5. K_ij = u_i^T H u_j / area with u = u_bar + u_tilde at every corner (paper eq. 20).
     let t = Instant::now();
@@ -557,7 +571,9 @@ fn homogenize_with_reset(
         relaxation,
         fluctuation_inertia: inertia,
         fluctuation_unknowns: unknowns,
-        factor_nnz: ldlt.factor_nnz(),
+        factor_nnz,
+        symmetry: symmetry_report,
+        symmetry_fallback,
         timings,
         reset: if full_reset {
             PlasticReset::Full
@@ -569,15 +585,16 @@ fn homogenize_with_reset(
     })))
 }
 
-/// The six fluctuation fields u~_k (paper eq. 19): H u~_k = -H u_bar_k for the macro fields
-/// u_bar_k of [`macro_displacement`] about the cell centroid, one column per unit strain, on
-/// the reduced unknowns of `system` (factorized in `ldlt`).
-fn fluctuations(
+/// The right-hand sides `-H u_bar_k` of the six fluctuation fields (paper eq. 19), for the
+/// macro fields u_bar_k of [`macro_displacement`] about the cell centroid, one column per unit
+/// strain, on the reduced unknowns of `system`; and per load the size of the element forces
+/// that sum to it, `sqrt(sum over elements and rows of (|H_e| |u_bar_k|)^2)`: the scale of its
+/// round-off (a uniform strain of a flat cell has no fluctuation, and its `f` is only that).
+fn fluctuation_rhs(
     system: &ShellSystem,
     mesh: &PeriodicMesh,
     relaxed: &CellConfig,
-    ldlt: &mut SparseLdlt,
-) -> Result<faer::Mat<f64>, HomogenizeError> {
+) -> Result<(faer::Mat<f64>, [f64; 6]), HomogenizeError> {
     let n = system.dofs().len();
     let fields = MacroFields::new(system, mesh, relaxed);
     // Elements in parallel, each chunk into its own right-hand sides, summed in chunk order
@@ -585,8 +602,8 @@ fn fluctuations(
     let parts = system.energy().fold_hessians_in_chunks(
         relaxed,
         RHS_CHUNKS_PER_KIND,
-        || vec![0.0f64; 6 * n],
-        |part, corners, slots, h, m| {
+        || (vec![0.0f64; 6 * n], [0.0f64; 6]),
+        |(part, size), corners, slots, h, m| {
             for k in 0..6 {
                 // At most 6 corners and 3 slots: fixed buffers, no allocation per element.
                 // The edge unknowns have no macro part.
@@ -596,23 +613,90 @@ fn fluctuations(
                 for l in 0..m {
                     if let Some(d) = fields.local_dof(corners, slots, l) {
                         let row = &h[l * m..(l + 1) * m];
-                        let f: f64 = row.iter().zip(u).map(|(a, b)| a * b).sum();
+                        let (f, a) = row
+                            .iter()
+                            .zip(u)
+                            .fold((0.0, 0.0), |(f, a), (h, u)| (f + h * u, a + (h * u).abs()));
                         part[k * n + d] -= f;
+                        size[k] += a * a;
                     }
                 }
             }
         },
     )?;
     let mut rhs = faer::Mat::<f64>::zeros(n, 6);
-    for part in &parts {
+    let mut size = [0.0f64; 6];
+    for (part, s) in &parts {
         for k in 0..6 {
+            size[k] += s[k];
             for (d, v) in part[k * n..(k + 1) * n].iter().enumerate() {
                 rhs[(d, k)] += v;
             }
         }
     }
+    Ok((rhs, size.map(f64::sqrt)))
+}
+
+/// The six fluctuation fields from one factorization of the whole fluctuation Hessian `hess`
+/// (tiling held): of its non-zero part where that is sparser (a flat, stress-free cell), with
+/// the full pattern's analysis otherwise (kept in `cache`). Returns the fields, the inertia
+/// of the fluctuation unknowns and the factor's non-zeros; adds to the timings' symbolic,
+/// factorize and solve stages.
+fn full_solve(
+    system: &ShellSystem,
+    cache: &mut Option<SparseLdlt>,
+    hess: &mut Vec<f64>,
+    held: usize,
+    unknowns: usize,
+    mut rhs: faer::Mat<f64>,
+    timings: &mut HomogenizeTimings,
+) -> Result<(faer::Mat<f64>, Inertia, usize), HomogenizeError> {
+    // A flat, stress-free cell's in-plane and out-of-plane unknowns decouple exactly, and
+    // its Hessian's non-zero part factors with a fraction of the fill.
+    let t = Instant::now();
+    let mut sparser = match cache
+        .as_ref()
+        .filter(|l| l.pattern().raw() == system.pattern().raw())
+    {
+        Some(full) => full.sparser_for(hess)?,
+        None => SparseLdlt::sparser_of(system.pattern(), hess)?,
+    };
+    let (ldlt, values) = match &mut sparser {
+        Some(s) => {
+            let values = s.gather(hess);
+            (&mut s.ldlt, values)
+        }
+        None => (
+            relax::reusable(cache, system.pattern())?,
+            std::mem::take(hess),
+        ),
+    };
+    timings.symbolic += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let inertia = match ldlt.factorize(&values) {
+        Ok(i) => Inertia {
+            positive: i.positive.saturating_sub(held),
+            ..i
+        },
+        Err(SolveError::ZeroPivot(_)) => {
+            return Err(HomogenizeError::Indefinite {
+                inertia: Inertia {
+                    positive: 0,
+                    negative: 0,
+                    zero: unknowns,
+                },
+            });
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if !inertia.is_positive_definite() {
+        return Err(HomogenizeError::Indefinite { inertia });
+    }
+    timings.factorize = t.elapsed().as_secs_f64();
+    let t = Instant::now();
     ldlt.solve_in_place(rhs.as_mut())?;
-    Ok(rhs)
+    timings.solve += t.elapsed().as_secs_f64();
+    Ok((rhs, inertia, ldlt.factor_nnz()))
 }
 
 /// Visits every element with its share of `K * area`: `share[i][j] = u_i^T H_e u_j` with

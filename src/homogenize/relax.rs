@@ -114,6 +114,19 @@ pub fn flat_equilibrium(
     if config.positions.iter().any(|p| p.z != z0) {
         return Ok(None);
     }
+    equilibrium(system, scale, config, settings)
+}
+
+/// What [`relax_system`] returns for a `config` that is already in equilibrium (the gradient
+/// within the tolerance), from one assembly and without a factorization: `None` otherwise,
+/// at the cost of that assembly. A symmetric cell's fluctuations are solved in its symmetry
+/// blocks ([`super::symmetric`]), so the full pattern's analysis is not needed for it either.
+pub fn equilibrium(
+    system: &mut ShellSystem,
+    scale: f64,
+    config: &CellConfig,
+    settings: &NewtonSettings,
+) -> Result<Option<(NewtonReport, Assembled)>, ElementError> {
     let mut grad = vec![0.0; system.dofs().len()];
     let mut hessian = vec![0.0; system.pattern().nnz()];
     let t = std::time::Instant::now();

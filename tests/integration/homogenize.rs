@@ -131,7 +131,10 @@ fn a_flat_cell_factors_its_decoupled_hessian_and_matches_the_turned_cell() {
     use foldmat::pipeline::{self, RunSettings};
     use foldmat::shell::config::CellConfig;
     use glam::{DQuat, DVec3};
-    let settings = RunSettings::default();
+    // The whole Hessian's factorization is what this is about: the symmetry blocks (which
+    // skip exact zeros too) are checked on their own below.
+    let mut settings = RunSettings::default();
+    settings.homogenize.symmetric_solve = false;
     for name in ["miura", "curved-pleat"] {
         let p = Pattern::load(format!(
             "{}/patterns/{name}.toml",
@@ -171,6 +174,66 @@ fn a_flat_cell_factors_its_decoupled_hessian_and_matches_the_turned_cell() {
         println!("{name}: relative A, B, D differences {errs:?}");
         for e in errs {
             assert!(e < 1e-9, "{name}: {errs:?}");
+        }
+    }
+}
+
+/// The symmetry-blocked fluctuation solve (`homogenize::symmetric`) gives the K of one
+/// factorization of the whole Hessian, on a folded Miura-ori (group of order 4 modulo the
+/// lattice: a half turn and two mirrors) with both bending operators, and is the path taken.
+/// A sign wrong in the action on the mid-edge unknowns, a missing stabilizer constraint or a
+/// gauge column left in would leave a residual of order one and the fallback would be taken
+/// (or K would differ). Measured: K agrees to 6e-12 of sqrt(K_ii K_jj); the bound leaves room
+/// for the reordered round-off.
+#[test]
+fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
+    use foldmat::pattern::Pattern;
+    use foldmat::pipeline::{self, RunSettings};
+    use foldmat::shell::energy::BendingModel;
+    let p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
+    let mut s = RunSettings::default();
+    s.mesh.edge_length = Some(1.5e-3);
+    s.mesh.crease_refinement = Some(1.0);
+    s.mesh.vertex_refinement = Some(1.0);
+    s.fold.target_magnitude_deg = 30.0;
+    let m = pipeline::mesh(&p, &s).unwrap();
+    let folded = pipeline::fold(&m.mesh, &p.material, &s, &mut |_, _| true).unwrap();
+    for bending in [BendingModel::Midedge, BendingModel::Paper] {
+        let mut settings = HomogenizeSettings {
+            bending,
+            ..HomogenizeSettings::default()
+        };
+        let blocked = homogenize(&m.mesh, &p.material, folded.last_state(), &settings).unwrap();
+        settings.symmetric_solve = false;
+        let full = homogenize(&m.mesh, &p.material, folded.last_state(), &settings).unwrap();
+        let report = blocked.symmetry.as_ref().unwrap_or_else(|| {
+            panic!(
+                "{bending:?}: not solved by symmetry: {:?}",
+                blocked.symmetry_fallback
+            )
+        });
+        assert_eq!(report.order, 4, "{bending:?}");
+        assert_eq!(report.blocks.len(), 2, "{bending:?}");
+        assert!(full.symmetry.is_none() && full.symmetry_fallback.is_none());
+        // Each block holds about a quarter of the unknowns.
+        for b in &report.blocks {
+            let share = b.unknowns as f64 / full.fluctuation_unknowns as f64;
+            assert!(
+                (0.2..0.3).contains(&share),
+                "{bending:?}: block share {share}"
+            );
+        }
+        let (kb, kf) = (blocked.stiffness.k, full.stiffness.k);
+        for i in 0..6 {
+            for j in 0..6 {
+                let d = (kb[i][j] - kf[i][j]).abs() / (kf[i][i] * kf[j][j]).sqrt();
+                assert!(
+                    d < 1e-9,
+                    "{bending:?}: K[{i}][{j}] {} vs {} ({d:e})",
+                    kb[i][j],
+                    kf[i][j]
+                );
+            }
         }
     }
 }

@@ -4,7 +4,8 @@
 //!
 //! Every front end fills the same `RunSettings` and calls the same stage functions, so the
 //! numbers agree to round-off: the tolerance 1e-12 relative to |K| (max norm of the scaled
-//! entries) allows only for summation order in the parallel assembly.
+//! entries) allows only for summation order in the parallel assembly. `analyze` of a written
+//! state is the exception (1e-8, below): a state file carries no mesh symmetry.
 
 use std::time::Duration;
 
@@ -89,8 +90,12 @@ fn check_one_road(stem: &str, edge: &str, reset: PlasticReset) -> String {
         reset.name(),
     ]);
     let k_analyze = k_of(&analyzed["K"]);
+    // run homogenizes on its symmetric mesh, where the folded state (symmetric to its Newton
+    // tolerance) is first projected onto the symmetric states (homogenize::symmetric); a
+    // state file carries no mesh symmetry, so analyze homogenizes the state as written. They
+    // differ by that projection: 1.6e-9 measured (Miura, 30 deg, 4 mm edges).
     assert!(
-        scaled_difference(&k_run, &k_analyze) < 1e-12,
+        scaled_difference(&k_run, &k_analyze) < 1e-8,
         "{reset:?}: run vs analyze {:e}",
         scaled_difference(&k_run, &k_analyze)
     );
