@@ -514,8 +514,15 @@ fn homogenize_with_reset(
 
     // 4a. On a symmetric mesh and state: the six solves in the symmetry-adapted subspaces the
     // loads excite (one or two blocks of about 1/|H| of the unknowns each).
+    // A flat cell's decoupled Hessian factors faster whole (its non-zero part, 1.0 s against
+    // 1.3 s for the two blocks on the flat 21k-vertex Miura, paper operator; 1.7 against 2.3
+    // s mid-edge): the blocks are for folded cells.
+    let flat = relaxed
+        .positions
+        .iter()
+        .all(|p| p.z == relaxed.positions[0].z);
     let by_symmetry = match &symmetry {
-        Some(sym) if settings.symmetric_solve => symmetric::solve(
+        Some(sym) if settings.symmetric_solve && !flat => symmetric::solve(
             mesh,
             sym,
             system.dofs(),
@@ -537,7 +544,7 @@ fn homogenize_with_reset(
             let (fields, inertia, nnz) =
                 full_solve(&system, cache, &mut hess, held, unknowns, rhs, &mut timings)?;
             let fallback =
-                (symmetry.is_some() && settings.symmetric_solve).then(|| why.to_string());
+                (symmetry.is_some() && settings.symmetric_solve && !flat).then(|| why.to_string());
             (fields, inertia, nnz, None, fallback)
         }
     };

@@ -460,6 +460,10 @@ fn basis(
     b
 }
 
+/// One block before its factorization: its basis, the analysis of its reduced matrix and the
+/// reduced matrix's values.
+type Block = (Basis, SparseLdlt, Vec<f64>);
+
 /// `C^T H C` (lower triangle) for the system matrix `hess` on `pattern`, skipping its exact
 /// zeros (a flat cell's decoupled parts stay apart).
 fn reduce(pattern: &SymmetricPattern, hess: &[f64], b: &Basis) -> (SymmetricPattern, Vec<f64>) {
@@ -616,12 +620,24 @@ pub(crate) fn solve(
     let mut blocks = Vec::new();
     let mut factor_nnz = 0;
     let (mut symbolic_s, mut factorize_s, mut solve_s) = (t.elapsed().as_secs_f64(), 0.0, 0.0);
-    for (shear, loads) in classes {
-        let t = Instant::now();
+    // The blocks' bases, reduced matrices and analyses are independent: both at once (two
+    // cores), then each block factored and solved in turn.
+    let t = Instant::now();
+    let build = |shear: bool| -> Result<Block, SolveError> {
         let b = basis(mesh, dofs, sym, &elements, &edges, shear);
         let (reduced, values) = reduce(pattern, hess, &b);
-        let mut ldlt = SparseLdlt::new(reduced)?;
-        symbolic_s += t.elapsed().as_secs_f64();
+        Ok((b, SparseLdlt::new(reduced)?, values))
+    };
+    let built: Vec<Result<Block, SolveError>> = match classes.as_slice() {
+        [(a, _), (b, _)] => {
+            let (x, y) = rayon::join(|| build(*a), || build(*b));
+            vec![x, y]
+        }
+        _ => classes.iter().map(|(shear, _)| build(*shear)).collect(),
+    };
+    symbolic_s += t.elapsed().as_secs_f64();
+    for ((_, loads), block) in classes.into_iter().zip(built) {
+        let (b, mut ldlt, values) = block?;
         let t = Instant::now();
         let block_inertia = match ldlt.factorize(&values) {
             Ok(i) => i,
