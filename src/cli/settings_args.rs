@@ -222,6 +222,11 @@ pub struct HomogenizeArgs {
     /// on any mesh of a flat sheet) or `paper` (the paper's eq. 2, biased on Delaunay meshes).
     #[arg(long, value_enum, default_value_t = HomogenizeSettings::default().bending)]
     pub bending: BendingModel,
+    /// Solve the fluctuations with one factorization of the whole Hessian even where the mesh
+    /// and the folded cell are symmetric (by default they are solved in the symmetry blocks
+    /// the six loads excite, about 1/|H| of the unknowns each; the same K).
+    #[arg(long)]
+    pub no_symmetric_solve: bool,
 }
 
 impl HomogenizeArgs {
@@ -234,6 +239,7 @@ impl HomogenizeArgs {
         };
         s.homogenize.crease_model = self.crease_model;
         s.homogenize.bending = self.bending;
+        s.homogenize.symmetric_solve = !self.no_symmetric_solve;
     }
 }
 

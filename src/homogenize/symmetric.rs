@@ -64,6 +64,14 @@ pub const RESIDUAL_TOL: f64 = 1e-4;
 /// residual means nothing. A direct solve leaves about 1e-16 of them.
 pub const FORCE_RESIDUAL_TOL: f64 = 1e-10;
 
+/// The largest estimated share of the whole factorization's work, `blocks * |H|^{-3/2}`, at
+/// which the blocks are used: a subgroup of order 4 (0.25, two blocks) or more. A subgroup
+/// of order 2 (a half turn: one block, 0.35; a mirror: two, 0.71) saved nothing on the shipped
+/// patterns at their default meshes (8 of them, 2-5k vertices: 0.25-0.44 s homogenizations,
+/// 5-50 % slower for the symmetry's set-up and the blocks' analyses), the Miura-ori
+/// (order 4) gained 1.7-2.5x.
+pub const MAX_BLOCK_WORK: f64 = 0.3;
+
 /// How the symmetric solve went (the homogenization report's `symmetry`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SymmetricSolveReport {
@@ -129,7 +137,8 @@ pub(crate) enum NotUsed {
 /// Hessians magnify it by the cell / element size: 2e-7 of the right-hand sides on a 5k-vertex
 /// Miura). `two_sided(e)`: edge `e` has an unknown per side (a crease with its own hinge);
 /// the others have one, in slot `2e`. `None` where there is no group, the mesh is not
-/// invariant under it, or the state is farther away.
+/// invariant under it, the state is farther away, or the blocks would not pay
+/// ([`MAX_BLOCK_WORK`]).
 pub(crate) fn project(
     mesh: &PeriodicMesh,
     state: &CellConfig,
@@ -139,6 +148,17 @@ pub(crate) fn project(
     let sym = StateSymmetry::new(mesh, group, &mesh.crease_edges()).ok()?;
     let size = state.projected_area().sqrt();
     if !(sym.asymmetry(state) <= ASYMMETRY_TOL * size) {
+        return None;
+    }
+    // Only where the blocks pay: their factorizations' share of the whole one, about
+    // blocks * |H|^{-3/2}.
+    let elements = load_subgroup(&sym, state);
+    let blocks = if elements.iter().all(|e| e.shear > 0.0) {
+        1.0
+    } else {
+        2.0
+    };
+    if blocks * (elements.len() as f64).powf(-1.5) > MAX_BLOCK_WORK {
         return None;
     }
     let mut projected = sym.symmetrize(state);

@@ -223,6 +223,16 @@ fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
                 "{bending:?}: block share {share}"
             );
         }
+        // A state moved off the symmetric ones by far more than a fold's round-off (1e-5 of
+        // the cell at one vertex) is homogenized as it is, in full.
+        let mut moved = folded.last_state().clone();
+        moved.positions[7].x += 1e-5 * moved.projected_area().sqrt();
+        settings.symmetric_solve = true;
+        let asym = homogenize(&m.mesh, &p.material, &moved, &settings).unwrap();
+        assert!(
+            asym.symmetry.is_none(),
+            "{bending:?}: an asymmetric state was blocked"
+        );
         let (kb, kf) = (blocked.stiffness.k, full.stiffness.k);
         for i in 0..6 {
             for j in 0..6 {
