@@ -32,10 +32,13 @@
 //! of that orbit's basis, so `C^T H C` is definite where `H` is. Those few columns are dense;
 //! they are applied by products with `H`.
 //!
-//! The state must be symmetric (its distance from the symmetric states at most
-//! [`ASYMMETRY_TOL`] of the cell size), and the six fields are checked in the full system:
-//! where `|H u - f| > RESIDUAL_TOL |f|` in any column the caller solves the full system
-//! instead.
+//! The state must be symmetric: one within [`ASYMMETRY_TOL`] of the cell size of the
+//! symmetric states is projected onto them first ([`project`], before the plastic reset),
+//! because the element Hessians magnify a fold's round-off asymmetry by the cell / element
+//! size ratio. What remains outside `V_chi` is the part of `-H u_bar` that the relaxation's
+//! gradient tolerance leaves (the bending fields' rigid-rotation part acts on the residual
+//! forces). The six fields are checked in the full system: where `|H u - f| >
+//! RESIDUAL_TOL |f|` in any column the caller solves the full system instead.
 
 use std::time::Instant;
 
@@ -56,7 +59,9 @@ use crate::solve::{Inertia, SolveError, SparseLdlt, SymmetricPattern};
 pub const ASYMMETRY_TOL: f64 = 1e-7;
 
 /// Largest relative residual `|H u - f| / |f|` of a field from the symmetric solve in the full
-/// system: above it the full system is solved instead.
+/// system: above it the full system is solved instead. The solve is a Galerkin projection,
+/// so K's error is quadratic in the dropped part of `f` (`r^T H^-1 r`): measured residuals of
+/// 3e-13 to 6.4e-7 (the 24k-vertex Miura at 10 deg) left K within 3.5e-11 of the full solve.
 pub const RESIDUAL_TOL: f64 = 1e-4;
 
 /// The residual may also be this fraction of the element forces that sum to `f`
