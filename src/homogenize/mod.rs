@@ -557,6 +557,21 @@ fn homogenize_with_reset(
             kmat[i][j] = kmat[j][i];
         }
     }
+    // Loads of different characters of the symmetry are uncoupled exactly (the equivariant
+    // Hessian pairs nothing across isotypic subspaces): the integration leaves round-off there
+    // (the Miura's A_13 came out 5.7e-11 N/m of A_11 = 4.9e5), K takes the zero.
+    if let Some(report) = &symmetry_report {
+        for (a, first) in report.blocks.iter().enumerate() {
+            for second in &report.blocks[a + 1..] {
+                for &i in &first.loads {
+                    for &j in &second.loads {
+                        kmat[i][j] = 0.0;
+                        kmat[j][i] = 0.0;
+                    }
+                }
+            }
+        }
+    }
     let cell_area = relaxed.projected_area();
     for row in kmat.iter_mut() {
         for v in row.iter_mut() {

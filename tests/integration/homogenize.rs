@@ -183,8 +183,10 @@ fn a_flat_cell_factors_its_decoupled_hessian_and_matches_the_turned_cell() {
 /// lattice: a half turn and two mirrors) with both bending operators, and is the path taken.
 /// A sign wrong in the action on the mid-edge unknowns, a missing stabilizer constraint or a
 /// gauge column left in would leave a residual of order one and the fallback would be taken
-/// (or K would differ). Measured: K agrees to 6e-12 of sqrt(K_ii K_jj); the bound leaves room
-/// for the reordered round-off.
+/// (or K would differ). Measured: K agrees to 6e-12 of sqrt(K_ii K_jj) within the characters
+/// (bound 1e-9); across them the blocked K is zero and the full solve leaves its rounding, up
+/// to 4.2e-8 (mid-edge D_{xx,xy}: the factorization mixes A, 12 / h^2 times larger, into D;
+/// bound 1e-7).
 #[test]
 fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
     use foldmat::pattern::Pattern;
@@ -234,11 +236,20 @@ fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
             "{bending:?}: an asymmetric state was blocked"
         );
         let (kb, kf) = (blocked.stiffness.k, full.stiffness.k);
+        // The shear and twist are uncoupled from the normal loads and bendings exactly (the
+        // full solve leaves round-off there).
+        for i in [0, 1, 3, 4] {
+            for j in [2, 5] {
+                assert_eq!((kb[i][j], kb[j][i]), (0.0, 0.0), "{bending:?}: K[{i}][{j}]");
+            }
+        }
+        let odd = |k: usize| k == 2 || k == 5;
         for i in 0..6 {
             for j in 0..6 {
                 let d = (kb[i][j] - kf[i][j]).abs() / (kf[i][i] * kf[j][j]).sqrt();
+                let bound = if odd(i) == odd(j) { 1e-9 } else { 1e-7 };
                 assert!(
-                    d < 1e-9,
+                    d < bound,
                     "{bending:?}: K[{i}][{j}] {} vs {} ({d:e})",
                     kb[i][j],
                     kf[i][j]
