@@ -33,7 +33,7 @@
 //! they are applied by products with `H`.
 //!
 //! The state must be symmetric: one within [`ASYMMETRY_TOL`] of the cell size of the
-//! symmetric states is projected onto them first ([`project`], before the plastic reset),
+//! symmetric states is projected onto them first (`project`, before the plastic reset),
 //! because the element Hessians magnify a fold's round-off asymmetry by the cell / element
 //! size ratio. What remains outside `V_chi` is the part of `-H u_bar` that the relaxation's
 //! gradient tolerance leaves (the bending fields' rigid-rotation part acts on the residual
