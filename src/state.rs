@@ -140,10 +140,15 @@ impl CellState {
                 version: file.version,
             });
         }
-        let mesh = file.mesh.to_mesh().map_err(|source| StateError::Mesh {
+        let mut mesh = file.mesh.to_mesh().map_err(|source| StateError::Mesh {
             path: path.clone(),
             source,
         })?;
+        // The mesh's symmetry is not written; a symmetric mesh of a known pattern gets it back
+        // (homogenization solves a symmetric cell in its symmetry blocks).
+        if let Some(pattern) = &file.pattern {
+            crate::mesh::symmetric::restore_symmetry(&mut mesh, pattern);
+        }
         file.material
             .validate()
             .map_err(|message| StateError::Config {

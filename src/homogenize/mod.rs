@@ -44,7 +44,8 @@ pub struct HomogenizeSettings {
     /// default.
     pub reset: PlasticReset,
     /// Solve the fluctuations in the symmetry blocks the loads excite where the mesh and the
-    /// state are symmetric ([`symmetric`]; on by default); off, one factorization of the
+    /// folded state are symmetric, after projecting the state onto the symmetric states
+    /// ([`symmetric`]; on by default); off, the state as given and one factorization of the
     /// whole fluctuation Hessian.
     pub symmetric_solve: bool,
 }
@@ -410,12 +411,18 @@ fn homogenize_with_reset(
     // 1. Plastic reset: crease rest angles := current angles.
     let t = Instant::now();
     let config = canonicalize(mesh, state);
-    // A symmetric state (to round-off) is made symmetric exactly, and its fluctuations are
-    // solved in the symmetry blocks the loads excite.
+    // A folded state symmetric to round-off is made symmetric exactly, and its fluctuations
+    // are solved in the symmetry blocks the loads excite (where they pay).
     let hinge_active = settings.crease_model == ResetCreaseModel::Hinge;
-    let (config, symmetry) = match symmetric::project(mesh, &config, |e| {
-        hinge_active && mesh.edges[e].crease.is_some()
-    }) {
+    let projected = settings
+        .symmetric_solve
+        .then(|| {
+            symmetric::project(mesh, &config, |e| {
+                hinge_active && mesh.edges[e].crease.is_some()
+            })
+        })
+        .flatten();
+    let (config, symmetry) = match projected {
         Some((sym, projected)) => (projected, Some(sym)),
         None => (config, None),
     };
@@ -512,17 +519,10 @@ fn homogenize_with_reset(
     let (rhs, force_size) = fluctuation_rhs(&system, mesh, &relaxed)?;
     timings.solve = t.elapsed().as_secs_f64();
 
-    // 4a. On a symmetric mesh and state: the six solves in the symmetry-adapted subspaces the
-    // loads excite (one or two blocks of about 1/|H| of the unknowns each).
-    // A flat cell's decoupled Hessian factors faster whole (its non-zero part, 1.0 s against
-    // 1.3 s for the two blocks on the flat 21k-vertex Miura, paper operator; 1.7 against 2.3
-    // s mid-edge): the blocks are for folded cells.
-    let flat = relaxed
-        .positions
-        .iter()
-        .all(|p| p.z == relaxed.positions[0].z);
+    // 4a. On a symmetric mesh and folded state: the six solves in the symmetry-adapted
+    // subspaces the loads excite (one or two blocks of about 1/|H| of the unknowns each).
     let by_symmetry = match &symmetry {
-        Some(sym) if settings.symmetric_solve && !flat => symmetric::solve(
+        Some(sym) => symmetric::solve(
             mesh,
             sym,
             system.dofs(),
@@ -543,8 +543,7 @@ fn homogenize_with_reset(
         Err(why) => {
             let (fields, inertia, nnz) =
                 full_solve(&system, cache, &mut hess, held, unknowns, rhs, &mut timings)?;
-            let fallback =
-                (symmetry.is_some() && settings.symmetric_solve && !flat).then(|| why.to_string());
+            let fallback = symmetry.is_some().then(|| why.to_string());
             (fields, inertia, nnz, None, fallback)
         }
     };

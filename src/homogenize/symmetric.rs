@@ -72,9 +72,9 @@ pub const FORCE_RESIDUAL_TOL: f64 = 1e-10;
 /// The largest estimated share of the whole factorization's work, `blocks * |H|^{-3/2}`, at
 /// which the blocks are used: a subgroup of order 4 (0.25, two blocks) or more. A subgroup
 /// of order 2 (a half turn: one block, 0.35; a mirror: two, 0.71) saved nothing on the shipped
-/// patterns at their default meshes (8 of them, 2-5k vertices: 0.25-0.44 s homogenizations,
-/// 5-50 % slower for the symmetry's set-up and the blocks' analyses), the Miura-ori
-/// (order 4) gained 1.7-2.5x.
+/// patterns at their default meshes (8 of them: 0.25-0.44 s homogenizations, 6-49 % slower
+/// for the symmetry's set-up and the blocks' analyses); the Miura-ori (order 4) gained
+/// 1.4-2.7x from 1k to 21k vertices.
 pub const MAX_BLOCK_WORK: f64 = 0.3;
 
 /// How the symmetric solve went (the homogenization report's `symmetry`).
@@ -148,16 +148,23 @@ pub(crate) fn project(
     mesh: &PeriodicMesh,
     state: &CellConfig,
     two_sided: impl Fn(usize) -> bool,
-) -> Option<(StateSymmetry, CellConfig)> {
+) -> Option<(CellSymmetry, CellConfig)> {
+    // A flat cell's decoupled Hessian factors faster whole (its non-zero part, 1.0 s against
+    // 1.3 s for the two blocks on the flat 21k-vertex Miura, paper operator; 1.7 against 2.3
+    // s mid-edge): the blocks are for folded cells.
+    let z0 = state.positions.first()?.z;
+    if state.positions.iter().all(|p| p.z == z0) {
+        return None;
+    }
     let group = mesh.symmetry.as_ref().filter(|g| g.order() > 1)?;
-    let sym = StateSymmetry::new(mesh, group, &mesh.crease_edges()).ok()?;
+    let action = StateSymmetry::new(mesh, group, &mesh.crease_edges()).ok()?;
     let size = state.projected_area().sqrt();
-    if !(sym.asymmetry(state) <= ASYMMETRY_TOL * size) {
+    if !(action.asymmetry(state) <= ASYMMETRY_TOL * size) {
         return None;
     }
     // Only where the blocks pay: their factorizations' share of the whole one, about
     // blocks * |H|^{-3/2}.
-    let elements = load_subgroup(&sym, state);
+    let elements = load_subgroup(&action, state);
     let blocks = if elements.iter().all(|e| e.shear > 0.0) {
         1.0
     } else {
@@ -166,17 +173,20 @@ pub(crate) fn project(
     if blocks * (elements.len() as f64).powf(-1.5) > MAX_BLOCK_WORK {
         return None;
     }
-    let mut projected = sym.symmetrize(state);
+    let sym = CellSymmetry {
+        edges: edge_images(mesh, &action).ok()?,
+        action,
+    };
+    let mut projected = sym.action.symmetrize(state);
     if !state.edges.is_empty() {
         // phi_s := mean over g of sigma_g(s) phi_{g(s)}.
-        let images = edge_images(mesh, &sym, 0..sym.order()).ok()?;
         let mut edges = state.edges.clone();
-        let w = 1.0 / sym.order() as f64;
+        let w = 1.0 / sym.action.order() as f64;
         for e in 0..mesh.edges.len() {
             let sides = if two_sided(e) { 2 } else { 1 };
             for side in 0..sides {
                 let mut sum = 0.0;
-                for im in &images {
+                for im in &sym.edges {
                     let (f, same) = im[e];
                     let f = f as usize;
                     sum += if sides == 2 {
@@ -193,6 +203,14 @@ pub(crate) fn project(
         projected.edges = edges;
     }
     Some((sym, projected))
+}
+
+/// The group acting on a mesh's states ([`StateSymmetry`]) and on its edges: per group
+/// element, per edge, the image edge and whether the edge's first side maps onto the image's
+/// first side (which fixes how the mid-edge unknowns map).
+pub(crate) struct CellSymmetry {
+    action: StateSymmetry,
+    edges: Vec<Vec<(u32, bool)>>,
 }
 
 /// One element of the subgroup: its index in the group, `Q_g`, and the character of the shear
@@ -303,20 +321,16 @@ impl Basis {
     }
 }
 
-/// The action of the subgroup on the mid-edge unknowns: per element, per edge, the image edge
-/// and whether the first side maps onto the image's first side.
-fn edge_images(
-    mesh: &PeriodicMesh,
-    sym: &StateSymmetry,
-    elements: impl Iterator<Item = usize>,
-) -> Result<Vec<Vec<(u32, bool)>>, ()> {
+/// The group's action on the edges: per element, per edge, the image edge and whether the
+/// first side maps onto the image's first side.
+fn edge_images(mesh: &PeriodicMesh, sym: &StateSymmetry) -> Result<Vec<Vec<(u32, bool)>>, ()> {
     let edge_of: rustc_hash::FxHashMap<EdgeKey, u32> = mesh
         .edges
         .iter()
         .enumerate()
         .map(|(i, e)| (EdgeKey::new(e.ends[0], e.ends[1]), i as u32))
         .collect();
-    elements
+    (0..sym.order())
         .map(|index| {
             mesh.edges
                 .iter()
@@ -342,11 +356,11 @@ fn edge_images(
 fn basis(
     mesh: &PeriodicMesh,
     dofs: &DofMap,
-    sym: &StateSymmetry,
+    sym: &CellSymmetry,
     elements: &[Element],
-    edges: &[Vec<(u32, bool)>],
     shear: bool,
 ) -> Basis {
+    let action = &sym.action;
     let chi = |el: &Element| if shear { el.shear } else { 1.0 };
     let n = dofs.len();
     let nv = mesh.vertex_count();
@@ -368,7 +382,7 @@ fn basis(
         let mut stab = DMat3::ZERO;
         let mut stab_n = 0.0;
         for el in elements {
-            if sym.vertex_perm(el.index)[v] as usize == v {
+            if action.vertex_perm(el.index)[v] as usize == v {
                 stab += el.q * chi(el);
                 stab_n += 1.0;
             }
@@ -376,7 +390,7 @@ fn basis(
         let mut projector = stab * (1.0 / stab_n);
         let pinned_orbit = elements
             .iter()
-            .any(|el| Some(sym.vertex_perm(el.index)[v] as usize) == pinned);
+            .any(|el| Some(action.vertex_perm(el.index)[v] as usize) == pinned);
         if pinned_orbit {
             // Leave out the periodic translations of V_chi.
             let mut t = DMat3::ZERO;
@@ -388,7 +402,7 @@ fn basis(
         let directions = range_basis(projector);
         let mut images: Vec<(usize, &Element)> = Vec::new();
         for el in elements {
-            let w = sym.vertex_perm(el.index)[v] as usize;
+            let w = action.vertex_perm(el.index)[v] as usize;
             if !seen[w] {
                 seen[w] = true;
                 images.push((w, el));
@@ -448,8 +462,8 @@ fn basis(
         }
         let (e, side) = (s / 2, s % 2);
         let crease = dofs.edge_dof((2 * e + 1) as u32).is_some();
-        let image = |k: usize| {
-            let (f, same) = edges[k][e];
+        let image = |el: &Element| {
+            let (f, same) = sym.edges[el.index][e];
             if crease {
                 let side = if same { side } else { 1 - side };
                 (2 * f as usize + side, 1.0)
@@ -458,15 +472,15 @@ fn basis(
             }
         };
         let mut allowed = true;
-        for (k, el) in elements.iter().enumerate() {
-            let (t, sign) = image(k);
+        for el in elements {
+            let (t, sign) = image(el);
             if t == s && sign * chi(el) < 0.0 {
                 allowed = false;
             }
         }
         let node = b.first.len() as u32;
-        for (k, el) in elements.iter().enumerate() {
-            let (t, sign) = image(k);
+        for el in elements {
+            let (t, sign) = image(el);
             if seen[t] {
                 continue;
             }
@@ -606,7 +620,7 @@ fn dense_entry_count(b: &Basis) -> usize {
 /// the size of the element forces behind each `f_k` (the scale of its round-off).
 pub(crate) fn solve(
     mesh: &PeriodicMesh,
-    sym: &StateSymmetry,
+    sym: &CellSymmetry,
     dofs: &DofMap,
     pattern: &SymmetricPattern,
     relaxed: &CellConfig,
@@ -615,21 +629,13 @@ pub(crate) fn solve(
 ) -> Result<Result<SymmetricSolution, NotUsed>, SolveError> {
     let t = Instant::now();
     let size = relaxed.projected_area().sqrt();
-    if !(sym.asymmetry(relaxed) <= ASYMMETRY_TOL * size) {
+    if !(sym.action.asymmetry(relaxed) <= ASYMMETRY_TOL * size) {
         return Ok(Err(NotUsed::NotApplicable));
     }
-    let elements = load_subgroup(sym, relaxed);
+    let elements = load_subgroup(&sym.action, relaxed);
     if elements.len() <= 1 {
         return Ok(Err(NotUsed::NotApplicable));
     }
-    let edges = if dofs.edge_slot_count() > 0 {
-        match edge_images(mesh, sym, elements.iter().map(|e| e.index)) {
-            Ok(e) => e,
-            Err(()) => return Ok(Err(NotUsed::NotApplicable)),
-        }
-    } else {
-        Vec::new()
-    };
     let classes: Vec<(bool, Vec<usize>)> = if elements.iter().all(|e| e.shear > 0.0) {
         vec![(false, (0..6).collect())]
     } else {
@@ -649,7 +655,7 @@ pub(crate) fn solve(
     // cores), then each block factored and solved in turn.
     let t = Instant::now();
     let build = |shear: bool| -> Result<Block, SolveError> {
-        let b = basis(mesh, dofs, sym, &elements, &edges, shear);
+        let b = basis(mesh, dofs, sym, &elements, shear);
         let (reduced, values) = reduce(pattern, hess, &b);
         Ok((b, SparseLdlt::new(reduced)?, values))
     };

@@ -325,6 +325,12 @@ fn metis_node_nd(
     }
     let mut perm = vec![0i32; vwgt.len()];
     let mut iperm = vec![0i32; vwgt.len()];
+    // METIS keeps its random generator in process-wide state (reseeded at each call): two
+    // calls at once draw from one stream and give orders that differ from run to run (the
+    // homogenization's two symmetry blocks, analysed together, came out 1e-12 apart between
+    // runs). One call at a time keeps every ordering reproducible.
+    static METIS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = METIS.lock().unwrap_or_else(|e| e.into_inner());
     // SAFETY: the arrays are a valid CSR graph of `nvtxs` vertices (xadj has nvtxs + 1
     // non-decreasing offsets into adjncy, whose entries are vertex indices in 0..nvtxs) and
     // vwgt, perm, iperm hold nvtxs entries; a null options pointer selects METIS's defaults.

@@ -183,10 +183,11 @@ fn a_flat_cell_factors_its_decoupled_hessian_and_matches_the_turned_cell() {
 /// lattice: a half turn and two mirrors) with both bending operators, and is the path taken.
 /// A sign wrong in the action on the mid-edge unknowns, a missing stabilizer constraint or a
 /// gauge column left in would leave a residual of order one and the fallback would be taken
-/// (or K would differ). Measured: K agrees to 6e-12 of sqrt(K_ii K_jj) within the characters
-/// (bound 1e-9); across them the blocked K is zero and the full solve leaves its rounding, up
-/// to 4.2e-8 (mid-edge D_{xx,xy}: the factorization mixes A, 12 / h^2 times larger, into D;
-/// bound 1e-7).
+/// (or K would differ). Measured: K agrees to 4.5e-11 (mid-edge) and 3.5e-11 (paper) of
+/// sqrt(K_ii K_jj) within the characters (bound 1e-9; the full solve takes the state as
+/// folded, the blocks its projection); across them the blocked K is zero and the full solve
+/// leaves its rounding, up to 4.2e-8 (mid-edge D_{xx,xy}: the factorization mixes A, 12 / h^2
+/// times larger, into D; bound 1e-7).
 #[test]
 fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
     use foldmat::pattern::Pattern;
@@ -244,10 +245,13 @@ fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
             }
         }
         let odd = |k: usize| k == 2 || k == 5;
+        let mut worst = [0.0f64; 2];
         for i in 0..6 {
             for j in 0..6 {
                 let d = (kb[i][j] - kf[i][j]).abs() / (kf[i][i] * kf[j][j]).sqrt();
-                let bound = if odd(i) == odd(j) { 1e-9 } else { 1e-7 };
+                let across = usize::from(odd(i) != odd(j));
+                worst[across] = worst[across].max(d);
+                let bound = if across == 0 { 1e-9 } else { 1e-7 };
                 assert!(
                     d < bound,
                     "{bending:?}: K[{i}][{j}] {} vs {} ({d:e})",
@@ -256,5 +260,9 @@ fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
                 );
             }
         }
+        eprintln!(
+            "{bending:?}: K blocked - full, within the characters {:.1e}, across {:.1e}",
+            worst[0], worst[1]
+        );
     }
 }

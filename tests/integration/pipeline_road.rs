@@ -4,8 +4,7 @@
 //!
 //! Every front end fills the same `RunSettings` and calls the same stage functions, so the
 //! numbers agree to round-off: the tolerance 1e-12 relative to |K| (max norm of the scaled
-//! entries) allows only for summation order in the parallel assembly. `analyze` of a written
-//! state is the exception (3e-7, below): a state file carries no mesh symmetry.
+//! entries) allows only for summation order in the parallel assembly.
 
 use std::time::Duration;
 
@@ -90,15 +89,8 @@ fn check_one_road(stem: &str, edge: &str, reset: PlasticReset) -> String {
         reset.name(),
     ]);
     let k_analyze = k_of(&analyzed["K"]);
-    // run homogenizes on its symmetric mesh, where the folded state (symmetric to its Newton
-    // tolerance) is first projected onto the symmetric states and solved in symmetry blocks
-    // (homogenize::symmetric), which give the entries the symmetry makes zero as zero; a
-    // state file carries no mesh symmetry, so analyze solves the state as written in full
-    // and leaves its rounding there: 8.5e-8 measured (Miura, 30 deg, 4 mm edges; D's
-    // across-character entries, where the factorization mixes in A, 12 / h^2 times larger),
-    // 1.6e-9 elsewhere.
     assert!(
-        scaled_difference(&k_run, &k_analyze) < 3e-7,
+        scaled_difference(&k_run, &k_analyze) < 1e-12,
         "{reset:?}: run vs analyze {:e}",
         scaled_difference(&k_run, &k_analyze)
     );
