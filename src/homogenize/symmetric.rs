@@ -61,7 +61,8 @@ pub const ASYMMETRY_TOL: f64 = 1e-7;
 /// Largest relative residual `|H u - f| / |f|` of a field from the symmetric solve in the full
 /// system: above it the full system is solved instead. The solve is a Galerkin projection,
 /// so K's error is quadratic in the dropped part of `f` (`r^T H^-1 r`): measured residuals of
-/// 3e-13 to 6.4e-7 (the 24k-vertex Miura at 10 deg) left K within 3.5e-11 of the full solve.
+/// 3e-13 to 6.4e-7 (the 24k-vertex Miura at 10 deg) left K within 3.5e-11 of the full solve
+/// of the same projected state.
 pub const RESIDUAL_TOL: f64 = 1e-4;
 
 /// The residual may also be this fraction of the element forces that sum to `f`
