@@ -89,6 +89,9 @@ struct Row {
     /// Stage timings of the folded-state homogenization and whether it fell back to the full
     /// reset.
     homogenize_split: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
+    /// The same, homogenizing the folded state a second time (the mesh's patterns and
+    /// analyses kept from the first).
+    homogenize_again: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
 }
 
 fn uptime() -> String {
@@ -174,9 +177,16 @@ pub fn issue_table(homogenize: bool) {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
-        if let Some((t, fallback)) = &r.homogenize_split {
+        let runs = [
+            ("first", &r.homogenize_split),
+            ("again", &r.homogenize_again),
+        ];
+        for (run, (t, fallback)) in runs
+            .into_iter()
+            .filter_map(|(run, t)| t.as_ref().map(|t| (run, t)))
+        {
             println!(
-                "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
+                "| {} ({run}) | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
                 r.bending.name(),
                 r.vertices,
                 t.total,
@@ -285,6 +295,7 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         .sum());
     let (unknowns, factor_nnz, floor) = floor(&mesh, pattern, bending, out.last_state());
     let mut homogenize_split = None;
+    let mut homogenize_again = None;
     let (homogenize_flat, homogenize_folded) = if homog {
         let h = |state: &CellConfig| {
             WallCpu::measure(|| {
@@ -294,6 +305,8 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         let flat = h(&CellConfig::flat(&mesh)).1;
         let (folded, t) = h(out.last_state());
         homogenize_split = Some((folded.timings, folded.reset_fallback.is_some()));
+        let again = h(out.last_state()).0;
+        homogenize_again = Some((again.timings, again.reset_fallback.is_some()));
         (flat, t)
     } else {
         Default::default()
@@ -316,6 +329,7 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         modes,
         setup: out.setup_s,
         homogenize_split,
+        homogenize_again,
     }
 }
 

@@ -86,7 +86,7 @@ pub fn energy_map(
     system.evaluate(relaxed, Order::Hessian, &mut grad, Some(&mut hess))?;
     let mut ldlt = SparseLdlt::new(system.pattern().clone())?;
     ldlt.factorize(&hess)?;
-    let (mut fields, _) = fluctuation_rhs(&system, mesh, relaxed)?;
+    let (mut fields, _) = fluctuation_rhs(&system, mesh, relaxed, &hess)?;
     ldlt.solve_in_place(fields.as_mut())?;
     let creases = CreaseGeometry::of(mesh);
     let area = homogenized.cell_area;

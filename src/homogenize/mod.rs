@@ -516,7 +516,7 @@ fn homogenize_with_reset(
 
     // 4. Macro fields at every corner, right-hand sides -H u_bar (element loop).
     let t = Instant::now();
-    let (rhs, force_size) = fluctuation_rhs(&system, mesh, &relaxed)?;
+    let (rhs, force_size) = fluctuation_rhs(&system, mesh, &relaxed, &hess)?;
     timings.solve = t.elapsed().as_secs_f64();
 
     // 4a. On a symmetric mesh and folded state: the six solves in the symmetry-adapted
@@ -608,51 +608,100 @@ fn homogenize_with_reset(
 
 /// The right-hand sides `-H u_bar_k` of the six fluctuation fields (paper eq. 19), for the
 /// macro fields u_bar_k of [`macro_displacement`] about the cell centroid, one column per unit
-/// strain, on the reduced unknowns of `system`; and per load the size of the element forces
-/// that sum to it, `sqrt(sum over elements and rows of (|H_e| |u_bar_k|)^2)`: the scale of its
-/// round-off (a uniform strain of a flat cell has no fluctuation, and its `f` is only that).
+/// strain, on the reduced unknowns of `system`; and per load the size of the terms summed
+/// into it, `sqrt(sum over rows of (sum of |terms|)^2)`: the scale of its round-off (a uniform
+/// strain of a flat cell has no fluctuation, and its `f` is only that).
+///
+/// `f_k = -sum_e P_e^T H_e u_bar_k|e` over the elements e (P_e: an element's local unknowns
+/// among the reduced ones). With `w_k`, the macro field at each master vertex's position,
+/// an element whose corners all sit at their master vertices (lattice offset 0) and carry
+/// unknowns has `u_bar_k|e = P_e w_k` exactly, so
+/// `f_k = -H w_k - sum_{e special} P_e^T H_e (u_bar_k|e - P_e w_k)`, with `H` the assembled
+/// Hessian `hess` (its tiling unknowns held: `w_k` is zero there) and the sum over the few
+/// elements across the cell's boundary or at the pinned vertex: one product with `H` and those
+/// elements' Hessians instead of every element's (at 21k vertices, mid-edge, 0.02 s against
+/// 0.15-0.25 s).
 fn fluctuation_rhs(
     system: &ShellSystem,
     mesh: &PeriodicMesh,
     relaxed: &CellConfig,
+    hess: &[f64],
 ) -> Result<(faer::Mat<f64>, [f64; 6]), HomogenizeError> {
-    let n = system.dofs().len();
+    let dofs = system.dofs();
+    let n = dofs.len();
     let fields = MacroFields::new(system, mesh, relaxed);
-    // Elements in parallel, each chunk into its own right-hand sides, summed in chunk order
-    // (the same bits on every run).
-    let parts = system.energy().fold_hessians_in_chunks(
+    let mut w = vec![[0.0f64; 6]; n];
+    for (v, &x) in relaxed.positions.iter().enumerate() {
+        if let Some(b) = dofs.vertex_dof(v as u32) {
+            for k in 0..6 {
+                let u = macro_displacement(k, x - fields.centroid).to_array();
+                for (i, u) in u.into_iter().enumerate() {
+                    w[b as usize + i][k] = u;
+                }
+            }
+        }
+    }
+    let (hw, mut sizes) = system.pattern().mul_rows(hess, &w, true);
+    let special = |corners: &[crate::mesh::Corner]| {
+        corners
+            .iter()
+            .any(|c| c.offset != [0, 0] || dofs.vertex_dof(c.vertex).is_none())
+    };
+    // Each chunk lists its rows' terms in element order; the chunks are summed in order (the
+    // same bits on every run).
+    type Terms = Vec<(usize, [f64; 6], [f64; 6])>;
+    let parts = system.energy().fold_hessians_in_chunks_where(
         relaxed,
         RHS_CHUNKS_PER_KIND,
-        || (vec![0.0f64; 6 * n], [0.0f64; 6]),
-        |(part, size), corners, slots, h, m| {
-            for k in 0..6 {
-                // At most 6 corners and 3 slots: fixed buffers, no allocation per element.
-                // The edge unknowns have no macro part.
-                let mut u = [0.0f64; 21];
-                fields.fill_macro(corners, k, &mut u);
-                let u = &u[..m];
-                for l in 0..m {
-                    if let Some(d) = fields.local_dof(corners, slots, l) {
-                        let row = &h[l * m..(l + 1) * m];
-                        let (f, a) = row
-                            .iter()
-                            .zip(u)
-                            .fold((0.0, 0.0), |(f, a), (h, u)| (f + h * u, a + (h * u).abs()));
-                        part[k * n + d] -= f;
-                        size[k] += a * a;
+        special,
+        Terms::new,
+        |terms, corners, slots, h, m| {
+            // u_bar_k|e - P_e w_k (at most 6 corners and 3 slots: fixed buffers; the edge
+            // unknowns have no macro part).
+            let mut d = [[0.0f64; 21]; 6];
+            for (k, d) in d.iter_mut().enumerate() {
+                fields.fill_macro(corners, k, d);
+            }
+            for (l, c) in corners.iter().enumerate() {
+                if let Some(b) = dofs.vertex_dof(c.vertex) {
+                    for i in 0..3 {
+                        for (k, d) in d.iter_mut().enumerate() {
+                            d[3 * l + i] -= w[b as usize + i][k];
+                        }
                     }
+                }
+            }
+            for l in 0..m {
+                if let Some(row_dof) = fields.local_dof(corners, slots, l) {
+                    let row = &h[l * m..(l + 1) * m];
+                    let (mut f, mut a) = ([0.0f64; 6], [0.0f64; 6]);
+                    for k in 0..6 {
+                        for (h, d) in row.iter().zip(&d[k][..m]) {
+                            f[k] += h * d;
+                            a[k] += (h * d).abs();
+                        }
+                    }
+                    terms.push((row_dof, f, a));
                 }
             }
         },
     )?;
     let mut rhs = faer::Mat::<f64>::zeros(n, 6);
-    let mut size = [0.0f64; 6];
-    for (part, s) in &parts {
+    for (d, hw) in hw.iter().enumerate() {
         for k in 0..6 {
-            size[k] += s[k];
-            for (d, v) in part[k * n..(k + 1) * n].iter().enumerate() {
-                rhs[(d, k)] += v;
-            }
+            rhs[(d, k)] = -hw[k];
+        }
+    }
+    for &(d, f, a) in parts.iter().flatten() {
+        for k in 0..6 {
+            rhs[(d, k)] -= f[k];
+            sizes[d][k] += a[k];
+        }
+    }
+    let mut size = [0.0f64; 6];
+    for row in &sizes {
+        for k in 0..6 {
+            size[k] += row[k] * row[k];
         }
     }
     Ok((rhs, size.map(f64::sqrt)))

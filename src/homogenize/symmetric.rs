@@ -52,6 +52,8 @@ use crate::shell::config::CellConfig;
 use crate::shell::dofs::DofMap;
 use crate::solve::{Inertia, SolveError, SparseLdlt, SymmetricPattern};
 
+mod reduction;
+
 /// Largest distance of a state from the symmetric states, per cell size (`sqrt(|cell|)`), at
 /// which it is projected onto them and solved by symmetry: a symmetric fold's Newton leaves
 /// 1.6e-9 (5k-vertex Miura, mid-edge, 1.7 deg); a fold that broke its symmetry is far
@@ -65,7 +67,7 @@ pub const ASYMMETRY_TOL: f64 = 1e-7;
 /// of the same projected state.
 pub const RESIDUAL_TOL: f64 = 1e-4;
 
-/// The residual may also be this fraction of the element forces that sum to `f`
+/// The residual may also be this fraction of the size of the terms summed into `f`
 /// (`force_size`): where `f` is round-off (a uniform strain of a flat cell), its relative
 /// residual means nothing. A direct solve leaves about 1e-16 of them.
 pub const FORCE_RESIDUAL_TOL: f64 = 1e-10;
@@ -504,121 +506,10 @@ fn basis(
 /// reduced matrix's values.
 type Block = (Basis, SparseLdlt, Vec<f64>);
 
-/// `C^T H C` (lower triangle) for the system matrix `hess` on `pattern`, skipping its exact
-/// zeros (a flat cell's decoupled parts stay apart).
-fn reduce(pattern: &SymmetricPattern, hess: &[f64], b: &Basis) -> (SymmetricPattern, Vec<f64>) {
-    let (col_ptr, row_idx) = pattern.raw();
-    let nodes = b.first.len();
-    // Node pairs of the non-zero entries, and their node-level slots.
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    for c in 0..pattern.dim() {
-        let nc = b.node[c];
-        if nc == u32::MAX {
-            continue;
-        }
-        for k in col_ptr[c]..col_ptr[c + 1] {
-            let nr = b.node[row_idx[k]];
-            if nr != u32::MAX && hess[k] != 0.0 {
-                pairs.push((nr, nc));
-            }
-        }
-    }
-    let (node_pattern, pair_slot) = SymmetricPattern::from_entries(nodes, &pairs);
-    drop(pairs);
-    // Scalar entries: every column pair of every node pair (lower), then the dense columns.
-    let (np, nr) = node_pattern.raw();
-    let mut entries: Vec<(u32, u32)> = Vec::new();
-    let mut block_start = vec![0usize; node_pattern.nnz()];
-    for c in 0..nodes {
-        for k in np[c]..np[c + 1] {
-            let r = nr[k];
-            block_start[k] = entries.len();
-            let (fr, fc) = (b.first[r], b.first[c]);
-            for i in 0..b.count[r] as u32 {
-                for j in 0..b.count[c] as u32 {
-                    entries.push((fr + i, fc + j));
-                }
-            }
-        }
-    }
-    let dim = b.dim() as u32;
-    let sparse = b.sparse as u32;
-    for d in sparse..dim {
-        for j in 0..=d {
-            entries.push((d, j));
-        }
-    }
-    let (reduced, slots) = SymmetricPattern::from_entries(b.dim(), &entries);
-    let mut values = vec![0.0; reduced.nnz()];
-    // Sparse-sparse part: R_ij = sum over ordered (a, b) of C_ai H_ab C_bj, one slot per
-    // unordered {i, j}.
-    let mut at = 0usize;
-    for c in 0..pattern.dim() {
-        let nc = b.node[c];
-        if nc == u32::MAX {
-            continue;
-        }
-        for k in col_ptr[c]..col_ptr[c + 1] {
-            let r = row_idx[k];
-            let nrow = b.node[r];
-            if nrow == u32::MAX || hess[k] == 0.0 {
-                continue;
-            }
-            let h = hess[k];
-            let ps = pair_slot[at] as usize;
-            at += 1;
-            let start = block_start[ps];
-            // The node pattern stores (max, min): orient the entry the same way.
-            let (hi_dof, lo_dof, hi, lo) = if nrow >= nc {
-                (r, c, nrow, nc)
-            } else {
-                (c, r, nc, nrow)
-            };
-            let (ch, cl) = (b.count[hi as usize] as usize, b.count[lo as usize] as usize);
-            let (xh, xl) = (&b.coef[hi_dof], &b.coef[lo_dof]);
-            if hi != lo {
-                for i in 0..ch {
-                    for j in 0..cl {
-                        values[slots[start + i * cl + j] as usize] += h * xh[i] * xl[j];
-                    }
-                }
-            } else {
-                for i in 0..ch {
-                    for j in 0..=i {
-                        let v = if r == c {
-                            h * xh[i] * xh[j]
-                        } else {
-                            h * (xh[i] * xl[j] + xl[i] * xh[j])
-                        };
-                        values[slots[start + i * cl + j] as usize] += v;
-                    }
-                }
-            }
-        }
-    }
-    // Dense columns: C^T (H c_d), listed last (column d: rows 0..=d).
-    let mut hd = vec![0.0; pattern.dim()];
-    let mut at = entries.len() - dense_entry_count(b);
-    for (d, col) in b.dense.iter().enumerate() {
-        pattern.mul_vec(hess, col, &mut hd);
-        let g = b.restrict(&hd);
-        for &gj in &g[..=b.sparse + d] {
-            values[slots[at] as usize] += gj;
-            at += 1;
-        }
-    }
-    (reduced, values)
-}
-
-/// Entries [`reduce`] lists for the dense columns (column d: rows 0..=d of the reduced system).
-fn dense_entry_count(b: &Basis) -> usize {
-    (0..b.dense.len()).map(|d| b.sparse + d + 1).sum()
-}
-
 /// Solves the six fluctuation fields `H u_k = f_k` (`rhs`, one column per load) in the
 /// symmetry-adapted subspaces (module docs). `hess` holds the system's Hessian on
 /// `pattern` with the tiling unknowns held (decoupled, zero right-hand side); `force_size`
-/// the size of the element forces behind each `f_k` (the scale of its round-off).
+/// the size of the terms summed into each `f_k` (the scale of its round-off).
 pub(crate) fn solve(
     mesh: &PeriodicMesh,
     sym: &CellSymmetry,
@@ -657,8 +548,8 @@ pub(crate) fn solve(
     let t = Instant::now();
     let build = |shear: bool| -> Result<Block, SolveError> {
         let b = basis(mesh, dofs, sym, &elements, shear);
-        let (reduced, values) = reduce(pattern, hess, &b);
-        Ok((b, SparseLdlt::new(reduced)?, values))
+        let (plan, values) = reduction::reduce(pattern, hess, &b);
+        Ok((b, SparseLdlt::new(plan.pattern().clone())?, values))
     };
     let built: Vec<Result<Block, SolveError>> = match classes.as_slice() {
         [(a, _), (b, _)] => {
@@ -706,25 +597,28 @@ pub(crate) fn solve(
             factor_nnz: ldlt.factor_nnz(),
         });
     }
-    // The fields must solve the full system.
+    // The fields must solve the full system (the six products in one pass over H).
     let t = Instant::now();
-    let mut residual = 0.0f64;
-    let mut hx = vec![0.0; n];
-    for k in 0..6 {
-        let x: Vec<f64> = (0..n).map(|a| fields[(a, k)]).collect();
-        pattern.mul_vec(hess, &x, &mut hx);
-        let (mut r2, mut f2) = (0.0, 0.0);
-        for (a, &h) in hx.iter().enumerate() {
+    let x: Vec<[f64; 6]> = (0..n)
+        .map(|a| std::array::from_fn(|k| fields[(a, k)]))
+        .collect();
+    let (hx, _) = pattern.mul_rows(hess, &x, false);
+    let (mut r2, mut f2) = ([0.0f64; 6], [0.0f64; 6]);
+    for (a, hx) in hx.iter().enumerate() {
+        for k in 0..6 {
             let f = rhs[(a, k)];
-            r2 += (h - f) * (h - f);
-            f2 += f * f;
+            r2[k] += (hx[k] - f) * (hx[k] - f);
+            f2[k] += f * f;
         }
-        // Relative to |f|, or to the element forces where f is only their round-off.
-        let scale = f2
+    }
+    let mut residual = 0.0f64;
+    for k in 0..6 {
+        // Relative to |f|, or to the terms summed into f where f is only their round-off.
+        let scale = f2[k]
             .sqrt()
             .max(force_size[k] * FORCE_RESIDUAL_TOL / RESIDUAL_TOL);
-        if r2 > 0.0 {
-            residual = residual.max(r2.sqrt() / scale);
+        if r2[k] > 0.0 {
+            residual = residual.max(r2[k].sqrt() / scale);
         }
     }
     solve_s += t.elapsed().as_secs_f64();

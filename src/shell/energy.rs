@@ -500,7 +500,7 @@ impl ShellEnergy {
         mut visit: impl FnMut(&[Corner], &[u32], &[f64], usize),
     ) -> Result<(), ElementError> {
         for kind in HessianKind::ALL {
-            self.visit_hessians(config, kind, 0..self.kind_len(kind), &mut visit)?;
+            self.visit_hessians(config, kind, 0..self.kind_len(kind), &|_| true, &mut visit)?;
         }
         Ok(())
     }
@@ -517,6 +517,19 @@ impl ShellEnergy {
         init: impl Fn() -> A + Sync,
         visit: impl Fn(&mut A, &[Corner], &[u32], &[f64], usize) + Sync,
     ) -> Result<Vec<A>, ElementError> {
+        self.fold_hessians_in_chunks_where(config, chunks_per_kind, |_| true, init, visit)
+    }
+
+    /// [`ShellEnergy::fold_hessians_in_chunks`] over the elements whose corners `keep` accepts;
+    /// the others' Hessians are not evaluated.
+    pub fn fold_hessians_in_chunks_where<A: Send>(
+        &self,
+        config: &CellConfig,
+        chunks_per_kind: usize,
+        keep: impl Fn(&[Corner]) -> bool + Sync,
+        init: impl Fn() -> A + Sync,
+        visit: impl Fn(&mut A, &[Corner], &[u32], &[f64], usize) + Sync,
+    ) -> Result<Vec<A>, ElementError> {
         let mut jobs = Vec::new();
         for kind in HessianKind::ALL {
             let len = self.kind_len(kind);
@@ -528,7 +541,7 @@ impl ShellEnergy {
         jobs.into_par_iter()
             .map(|(kind, range)| {
                 let mut acc = init();
-                self.visit_hessians(config, kind, range, &mut |c, s, h, n| {
+                self.visit_hessians(config, kind, range, &keep, &mut |c, s, h, n| {
                     visit(&mut acc, c, s, h, n)
                 })?;
                 Ok(acc)
@@ -545,12 +558,14 @@ impl ShellEnergy {
         }
     }
 
-    /// Visits the elements `range` of one kind (see [`ShellEnergy::for_each_hessian`]).
+    /// Visits the elements `range` of one kind whose corners `keep` accepts (see
+    /// [`ShellEnergy::for_each_hessian`]).
     fn visit_hessians(
         &self,
         config: &CellConfig,
         kind: HessianKind,
         range: std::ops::Range<usize>,
+        keep: &impl Fn(&[Corner]) -> bool,
         visit: &mut impl FnMut(&[Corner], &[u32], &[f64], usize),
     ) -> Result<(), ElementError> {
         let p = Projection::None;
@@ -566,6 +581,9 @@ impl ShellEnergy {
             match kind {
                 HessianKind::Membrane => {
                     let cs = &self.membrane_corners[e];
+                    if !keep(cs) {
+                        continue;
+                    }
                     let x = config.corners(cs);
                     let l = membrane::evaluate(&self.membrane[e], m, &x, Order::Hessian, p)
                         .map_err(failed("membrane", e))?;
@@ -573,6 +591,9 @@ impl ShellEnergy {
                 }
                 HessianKind::Midedge => {
                     let (cs, slots) = (&self.bending_corners[e], &self.midedge_slots[e]);
+                    if !keep(cs) {
+                        continue;
+                    }
                     let phi = slots.map(|s| config.edge(s));
                     let x = config.corners(cs);
                     let l = midedge::evaluate(&self.midedge[e], m, &x, &phi, Order::Hessian, p)
@@ -581,6 +602,9 @@ impl ShellEnergy {
                 }
                 HessianKind::Bending => {
                     let cs = &self.bending_corners[e];
+                    if !keep(cs) {
+                        continue;
+                    }
                     let x = config.corners(cs);
                     let l = bending::evaluate(&self.bending[e], m, &x, Order::Hessian, p)
                         .map_err(failed("bending", e))?;
@@ -588,6 +612,9 @@ impl ShellEnergy {
                 }
                 HessianKind::Hinge => {
                     let (rest, cs) = (&self.hinges[e], &self.hinge_corners[e]);
+                    if !keep(cs) {
+                        continue;
+                    }
                     let x = config.corners(cs);
                     match self.hinge_slots.get(e) {
                         Some(slots) => {

@@ -70,7 +70,7 @@ impl<T> Default for AnalysisCache<T> {
 }
 
 /// FNV-1a over the pattern's dimension and compressed columns.
-fn fingerprint(pattern: &SymmetricPattern) -> u64 {
+pub(crate) fn fingerprint(pattern: &SymmetricPattern) -> u64 {
     let (col_ptr, row_idx) = pattern.raw();
     let mut h = 0xcbf2_9ce4_8422_2325u64;
     for &v in std::iter::once(&pattern.dim())

@@ -22,6 +22,10 @@ use super::ordering::{NESTED_DISSECTION_MIN_DIM, OrderingMethod, nested_dissecti
 use super::tree_ldlt::TreeLdlt;
 use std::sync::Arc;
 
+/// Column ranges [`SymmetricPattern::mul_rows`] splits a product into (fixed, for the same bits
+/// on every machine).
+pub const MUL_CHUNKS: usize = 4;
+
 /// The lower triangle (row >= column) of a symmetric sparsity pattern in compressed columns.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct SymmetricPattern {
@@ -135,6 +139,78 @@ impl SymmetricPattern {
                 }
             }
         }
+    }
+
+    /// `Y = A X` for the symmetric matrix with lower-triangle `values` and `K` columns at
+    /// once (rows of `X` and `Y` as arrays: one pass over the matrix), and with `sizes` also
+    /// `|A| |X|` entrywise, the size of the terms each entry of `Y` sums (the scale of its
+    /// round-off; empty without `sizes`). The columns of `A` are split into [`MUL_CHUNKS`] fixed ranges of about
+    /// equal entries, done in parallel into their own `Y` and summed in order, so the bits are
+    /// the same on every run.
+    pub fn mul_rows<const K: usize>(
+        &self,
+        values: &[f64],
+        x: &[[f64; K]],
+        sizes: bool,
+    ) -> (Vec<[f64; K]>, Vec<[f64; K]>) {
+        use rayon::prelude::*;
+        let n = self.n;
+        let nnz = self.nnz().max(1);
+        // Chunk i starts at the first column with i/MUL_CHUNKS of the entries before it.
+        let cut = |i: usize| match i {
+            MUL_CHUNKS => n,
+            _ => self.col_ptr.partition_point(|&p| p * MUL_CHUNKS < i * nnz),
+        };
+        let ranges: Vec<(usize, usize)> = (0..MUL_CHUNKS)
+            .map(|i| (cut(i).min(n), cut(i + 1).min(n)))
+            .collect();
+        type Rows<const K: usize> = Vec<[f64; K]>;
+        let parts: Vec<(Rows<K>, Rows<K>)> = ranges
+            .into_par_iter()
+            .map(|(from, to)| {
+                let mut y = vec![[0.0; K]; n];
+                let mut a = if sizes { vec![[0.0; K]; n] } else { Vec::new() };
+                for c in from..to {
+                    for k in self.col_ptr[c]..self.col_ptr[c + 1] {
+                        let (r, v) = (self.row_idx[k], values[k]);
+                        for j in 0..K {
+                            y[r][j] += v * x[c][j];
+                        }
+                        if r != c {
+                            for j in 0..K {
+                                y[c][j] += v * x[r][j];
+                            }
+                        }
+                        if sizes {
+                            for j in 0..K {
+                                a[r][j] += (v * x[c][j]).abs();
+                            }
+                            if r != c {
+                                for j in 0..K {
+                                    a[c][j] += (v * x[r][j]).abs();
+                                }
+                            }
+                        }
+                    }
+                }
+                (y, a)
+            })
+            .collect();
+        let mut parts = parts.into_iter();
+        let (mut y, mut a) = parts.next().unwrap_or_default();
+        for (py, pa) in parts {
+            for (t, s) in y.iter_mut().zip(&py) {
+                for j in 0..K {
+                    t[j] += s[j];
+                }
+            }
+            for (t, s) in a.iter_mut().zip(&pa) {
+                for j in 0..K {
+                    t[j] += s[j];
+                }
+            }
+        }
+        (y, a)
     }
 
     /// The part of the matrix with lower-triangle `values` that is not exactly zero: the
@@ -637,6 +713,53 @@ mod tests {
         for (bi, xi) in b.iter().zip(&x) {
             assert!((bi - xi).abs() < 1e-12, "{bi} vs {xi}");
         }
+    }
+
+    #[test]
+    fn a_product_of_several_columns_is_the_columns_products_with_their_term_sizes() {
+        // A scattered 40 x 40 pattern (more columns than chunks, some columns empty below the
+        // diagonal) with signed values, against mul_vec column by column and against the
+        // dense |A| |x| computed here.
+        let n = 40u32;
+        let mut entries = vec![];
+        let mut vals = vec![];
+        for c in 0..n {
+            entries.push((c, c));
+            vals.push(3.0 + c as f64);
+            for r in (c + 1..n).filter(|r| (r * 7 + c * 3) % 5 == 0) {
+                entries.push((r, c));
+                vals.push(if (r + c) % 2 == 0 { 0.5 } else { -1.25 });
+            }
+        }
+        let (p, values) = assembled(n as usize, &entries, &vals);
+        let x: Vec<[f64; 3]> = (0..n)
+            .map(|i| [1.0 + i as f64, (i as f64).sin(), -0.5 * i as f64])
+            .collect();
+        let (y, sizes) = p.mul_rows(&values, &x, true);
+        let mut dense = vec![vec![0.0; n as usize]; n as usize];
+        let (col_ptr, row_idx) = p.raw();
+        for c in 0..n as usize {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                dense[row_idx[k]][c] = values[k];
+                dense[c][row_idx[k]] = values[k];
+            }
+        }
+        for j in 0..3 {
+            let col: Vec<f64> = x.iter().map(|r| r[j]).collect();
+            let mut expected = vec![0.0; n as usize];
+            p.mul_vec(&values, &col, &mut expected);
+            for i in 0..n as usize {
+                // The same terms, summed in another order: a few ulps of the term sizes.
+                let size: f64 = (0..n as usize).map(|c| (dense[i][c] * col[c]).abs()).sum();
+                assert!(
+                    (y[i][j] - expected[i]).abs() <= 1e-14 * size,
+                    "row {i} col {j}"
+                );
+                assert!((sizes[i][j] - size).abs() <= 1e-14 * size, "size {i} {j}");
+            }
+        }
+        let (_, none) = p.mul_rows(&values, &x, false);
+        assert!(none.is_empty());
     }
 
     #[test]
