@@ -229,3 +229,60 @@ fn relaxation_returns_the_hessian_at_its_equilibrium() {
     assert_eq!(assembled.value, e.total());
     assert_eq!(assembled.hessian, h);
 }
+
+/// The right-hand sides from one product with the assembled Hessian and the elements across
+/// the boundary are the element sums `-sum_e P_e^T H_e u_bar_k|e` of paper eq. 19, in both
+/// gauges (folding with the tiling held, and fluctuation), to the round-off of the terms.
+#[test]
+fn the_right_hand_sides_are_the_sums_over_the_elements() {
+    let (mesh, energy, config) = bent_sheet();
+    for gauge in [Gauge::Folding, Gauge::Fluctuation { pinned: 0 }] {
+        let mut system = ShellSystem::new(energy.clone(), &mesh, gauge);
+        let n = system.dofs().len();
+        let mut g = vec![0.0; n];
+        let mut h = vec![0.0; system.pattern().nnz()];
+        system
+            .evaluate(&config, Order::Hessian, &mut g, Some(&mut h))
+            .unwrap();
+        hold_tiling(&system, &mut h);
+        let (rhs, size) = fluctuation_rhs(&system, &mesh, &config, &h).unwrap();
+        let fields = MacroFields::new(&system, &mesh, &config);
+        let mut expected = vec![[0.0f64; 6]; n];
+        let mut across = 0;
+        system
+            .energy()
+            .for_each_hessian(&config, |corners, slots, he, m| {
+                across += corners.iter().any(|c| c.offset != [0, 0]) as usize;
+                for k in 0..6 {
+                    let mut u = [0.0f64; 21];
+                    fields.fill_macro(corners, k, &mut u);
+                    for l in 0..m {
+                        if let Some(d) = fields.local_dof(corners, slots, l) {
+                            let f: f64 = (0..m).map(|j| he[l * m + j] * u[j]).sum();
+                            expected[d][k] -= f;
+                        }
+                    }
+                }
+            })
+            .unwrap();
+        assert!(across > 0, "some elements cross the cell's boundary");
+        for k in 0..6 {
+            assert!(size[k] > 0.0);
+            let norm = (0..n).map(|d| expected[d][k].powi(2)).sum::<f64>().sqrt();
+            let err = (0..n)
+                .map(|d| (rhs[(d, k)] - expected[d][k]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            // Round-off of sums of terms of total size `size`: 1e-14 of it is ~100 ulps.
+            assert!(
+                err <= 1e-14 * size[k],
+                "{gauge:?} load {k}: |f| {norm:e}, difference {err:e}, term size {:e}",
+                size[k]
+            );
+            assert!(
+                norm > 1e-6 * size[k],
+                "{gauge:?} load {k}: f is not round-off"
+            );
+        }
+    }
+}

@@ -207,6 +207,10 @@ fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
             ..HomogenizeSettings::default()
         };
         let blocked = homogenize(&m.mesh, &p.material, folded.last_state(), &settings).unwrap();
+        // Again, with the blocks' reduction plans and analyses kept from the first: the same
+        // bits.
+        let again = homogenize(&m.mesh, &p.material, folded.last_state(), &settings).unwrap();
+        assert_eq!(again.stiffness.k, blocked.stiffness.k, "{bending:?}");
         settings.symmetric_solve = false;
         let full = homogenize(&m.mesh, &p.material, folded.last_state(), &settings).unwrap();
         let report = blocked.symmetry.as_ref().unwrap_or_else(|| {
