@@ -306,6 +306,13 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         let (folded, t) = h(out.last_state());
         homogenize_split = Some((folded.timings, folded.reset_fallback.is_some()));
         let again = h(out.last_state()).0;
+        for _ in 0..std::env::var("PROBE_REPEAT")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0usize)
+        {
+            h(out.last_state());
+        }
         homogenize_again = Some((again.timings, again.reset_fallback.is_some()));
         (flat, t)
     } else {

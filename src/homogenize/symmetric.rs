@@ -40,6 +40,7 @@
 //! forces). The six fields are checked in the full system: where `|H u - f| >
 //! RESIDUAL_TOL |f|` in any column the caller solves the full system instead.
 
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use glam::{DMat3, DVec3};
@@ -48,6 +49,7 @@ use serde::Serialize;
 use crate::fold::symmetric::StateSymmetry;
 use crate::mesh::PeriodicMesh;
 use crate::mesh::torus::EdgeKey;
+use crate::pattern::symmetry::SymmetryGroup;
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::DofMap;
 use crate::solve::{Inertia, SolveError, SparseLdlt, SymmetricPattern};
@@ -151,7 +153,7 @@ pub(crate) fn project(
     mesh: &PeriodicMesh,
     state: &CellConfig,
     two_sided: impl Fn(usize) -> bool,
-) -> Option<(CellSymmetry, CellConfig)> {
+) -> Option<(Arc<CellSymmetry>, CellConfig)> {
     // A flat cell's decoupled Hessian factors faster whole (its non-zero part, 1.0 s against
     // 1.3 s for the two blocks on the flat 21k-vertex Miura, paper operator; 1.7 against 2.3
     // s mid-edge): the blocks are for folded cells.
@@ -160,14 +162,15 @@ pub(crate) fn project(
         return None;
     }
     let group = mesh.symmetry.as_ref().filter(|g| g.order() > 1)?;
-    let action = StateSymmetry::new(mesh, group, &mesh.crease_edges()).ok()?;
+    let sym = CellSymmetry::of(mesh, group)?;
+    let action = &sym.action;
     let size = state.projected_area().sqrt();
     if !(action.asymmetry(state) <= ASYMMETRY_TOL * size) {
         return None;
     }
     // Only where the blocks pay: their factorizations' share of the whole one, about
     // blocks * |H|^{-3/2}.
-    let elements = load_subgroup(&action, state);
+    let elements = load_subgroup(action, state);
     let blocks = if elements.iter().all(|e| e.shear > 0.0) {
         1.0
     } else {
@@ -176,10 +179,6 @@ pub(crate) fn project(
     if blocks * (elements.len() as f64).powf(-1.5) > MAX_BLOCK_WORK {
         return None;
     }
-    let sym = CellSymmetry {
-        edges: edge_images(mesh, &action).ok()?,
-        action,
-    };
     let mut projected = sym.action.symmetrize(state);
     if !state.edges.is_empty() {
         // phi_s := mean over g of sigma_g(s) phi_{g(s)}.
@@ -214,6 +213,80 @@ pub(crate) fn project(
 pub(crate) struct CellSymmetry {
     action: StateSymmetry,
     edges: Vec<Vec<(u32, bool)>>,
+}
+
+/// How many meshes' [`CellSymmetry`] are kept.
+const KEPT_SYMMETRIES: usize = 2;
+
+/// What a mesh's [`CellSymmetry`] depends on: its vertex and triangle counts and a fingerprint
+/// of the mesh and the group ([`mesh_key`]).
+type MeshKey = (usize, usize, u64);
+
+/// The kept actions, least recently used first.
+static SYMMETRIES: Mutex<Vec<(MeshKey, Arc<CellSymmetry>)>> = Mutex::new(Vec::new());
+
+impl CellSymmetry {
+    /// The action of `group` on `mesh`: kept for the mesh's later homogenizations (mapping
+    /// every vertex and edge through every element took 0.03-0.05 s at 21k vertices, each
+    /// time).
+    fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Option<Arc<Self>> {
+        let key = mesh_key(mesh, group);
+        let mut kept = SYMMETRIES.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(at) = kept.iter().position(|(k, _)| *k == key) {
+            let entry = kept.remove(at);
+            let found = entry.1.clone();
+            kept.push(entry);
+            return Some(found);
+        }
+        drop(kept);
+        let action = StateSymmetry::new(mesh, group, &mesh.crease_edges()).ok()?;
+        let sym = Arc::new(Self {
+            edges: edge_images(mesh, &action).ok()?,
+            action,
+        });
+        let mut kept = SYMMETRIES.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.len() >= KEPT_SYMMETRIES {
+            kept.remove(0);
+        }
+        kept.push((key, sym.clone()));
+        Some(sym)
+    }
+}
+
+/// FNV-1a over the bits of the mesh's lattice, rest positions, triangles and crease edges
+/// (with their assignments) and of the group's lattice and elements.
+fn mesh_key(mesh: &PeriodicMesh, group: &SymmetryGroup) -> MeshKey {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |v: u64| h = (h ^ v).wrapping_mul(0x0100_0000_01b3);
+    for p in &mesh.rest_positions {
+        eat(p.x.to_bits());
+        eat(p.y.to_bits());
+    }
+    for t in &mesh.triangles {
+        for c in t {
+            eat(c.vertex as u64);
+            eat(c.offset[0] as u64);
+            eat(c.offset[1] as u64);
+        }
+    }
+    for (e, edge) in mesh.edges.iter().enumerate() {
+        if let Some(tag) = edge.crease {
+            eat(e as u64);
+            eat(tag.crease as u64);
+            eat(tag.assignment as u64);
+        }
+    }
+    for l in [&mesh.lattice, &group.lattice] {
+        for v in [l.a.x, l.a.y, l.b.x, l.b.y] {
+            eat(v.to_bits());
+        }
+    }
+    for g in &group.elements {
+        for v in g.m.to_cols_array().into_iter().chain([g.t.x, g.t.y]) {
+            eat(v.to_bits());
+        }
+    }
+    (mesh.vertex_count(), mesh.triangles.len(), h)
 }
 
 /// One element of the subgroup: its index in the group, `Q_g`, and the character of the shear
@@ -502,9 +575,71 @@ fn basis(
     b
 }
 
-/// One block before its factorization: its basis, the analysis of its reduced matrix and the
-/// reduced matrix's values.
-type Block = (Basis, SparseLdlt, Vec<f64>);
+/// One block's solve: its report, the positive pivots of its factor, its loads' fields (on
+/// the system unknowns) and its stages' wall seconds (symbolic, factorize, solve).
+struct BlockSolve {
+    report: SymmetryBlock,
+    positive: usize,
+    fields: Vec<Vec<f64>>,
+    seconds: [f64; 3],
+}
+
+/// Reduces, analyses, factors and solves the block of character `shear` (see [`solve`]).
+#[allow(clippy::too_many_arguments)]
+fn solve_block(
+    mesh: &PeriodicMesh,
+    sym: &CellSymmetry,
+    dofs: &DofMap,
+    elements: &[Element],
+    pattern: &SymmetricPattern,
+    hess: &[f64],
+    rhs: &faer::Mat<f64>,
+    (shear, loads): (bool, &[usize]),
+) -> Result<Result<BlockSolve, NotUsed>, SolveError> {
+    let t = Instant::now();
+    let b = basis(mesh, dofs, sym, elements, shear);
+    let (plan, values) = reduction::reduce(pattern, hess, &b);
+    let mut ldlt = SparseLdlt::new(plan.pattern().clone())?;
+    let symbolic_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let inertia = match ldlt.factorize(&values) {
+        Ok(i) => i,
+        Err(SolveError::ZeroPivot(_)) => return Ok(Err(NotUsed::Indefinite)),
+        Err(e) => return Err(e),
+    };
+    if !inertia.is_positive_definite() {
+        return Ok(Err(NotUsed::Indefinite));
+    }
+    let factorize_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let n = dofs.len();
+    let mut g = faer::Mat::<f64>::zeros(b.dim(), loads.len());
+    for (c, &k) in loads.iter().enumerate() {
+        let col: Vec<f64> = (0..n).map(|a| rhs[(a, k)]).collect();
+        for (i, v) in b.restrict(&col).into_iter().enumerate() {
+            g[(i, c)] = v;
+        }
+    }
+    ldlt.solve_in_place(g.as_mut())?;
+    let fields = (0..loads.len())
+        .map(|c| {
+            let y: Vec<f64> = (0..b.dim()).map(|i| g[(i, c)]).collect();
+            let mut out = vec![0.0; n];
+            b.expand(&y, &mut out);
+            out
+        })
+        .collect();
+    Ok(Ok(BlockSolve {
+        report: SymmetryBlock {
+            loads: loads.to_vec(),
+            unknowns: b.dim(),
+            factor_nnz: ldlt.factor_nnz(),
+        },
+        positive: inertia.positive,
+        fields,
+        seconds: [symbolic_s, factorize_s, t.elapsed().as_secs_f64()],
+    }))
+}
 
 /// Solves the six fluctuation fields `H u_k = f_k` (`rhs`, one column per load) in the
 /// symmetry-adapted subspaces (module docs). `hess` holds the system's Hessian on
@@ -543,60 +678,53 @@ pub(crate) fn solve(
     let mut blocks = Vec::new();
     let mut factor_nnz = 0;
     let (mut symbolic_s, mut factorize_s, mut solve_s) = (t.elapsed().as_secs_f64(), 0.0, 0.0);
-    // The blocks' bases, reduced matrices and analyses are independent: both at once (two
-    // cores), then each block factored and solved in turn.
+    // The blocks are independent: both at once (two cores; one's factorization overlaps the
+    // other's analysis, whose nested dissection takes one call at a time).
     let t = Instant::now();
-    let build = |shear: bool| -> Result<Block, SolveError> {
-        let b = basis(mesh, dofs, sym, &elements, shear);
-        let (plan, values) = reduction::reduce(pattern, hess, &b);
-        Ok((b, SparseLdlt::new(plan.pattern().clone())?, values))
+    let run = |(shear, loads): &(bool, Vec<usize>)| {
+        solve_block(
+            mesh,
+            sym,
+            dofs,
+            &elements,
+            pattern,
+            hess,
+            rhs,
+            (*shear, loads),
+        )
     };
-    let built: Vec<Result<Block, SolveError>> = match classes.as_slice() {
-        [(a, _), (b, _)] => {
-            let (x, y) = rayon::join(|| build(*a), || build(*b));
+    let solved = match classes.as_slice() {
+        [a, b] => {
+            let (x, y) = rayon::join(|| run(a), || run(b));
             vec![x, y]
         }
-        _ => classes.iter().map(|(shear, _)| build(*shear)).collect(),
+        _ => classes.iter().map(run).collect(),
     };
-    symbolic_s += t.elapsed().as_secs_f64();
-    for ((_, loads), block) in classes.into_iter().zip(built) {
-        let (b, mut ldlt, values) = block?;
-        let t = Instant::now();
-        let block_inertia = match ldlt.factorize(&values) {
-            Ok(i) => i,
-            Err(SolveError::ZeroPivot(_)) => return Ok(Err(NotUsed::Indefinite)),
-            Err(e) => return Err(e),
+    let wall = t.elapsed().as_secs_f64();
+    let mut seconds = [0.0f64; 3];
+    for block in solved {
+        let block = match block? {
+            Ok(b) => b,
+            Err(why) => return Ok(Err(why)),
         };
-        factorize_s += t.elapsed().as_secs_f64();
-        if !block_inertia.is_positive_definite() {
-            return Ok(Err(NotUsed::Indefinite));
-        }
-        let t = Instant::now();
-        let mut g = faer::Mat::<f64>::zeros(b.dim(), loads.len());
-        for (c, &k) in loads.iter().enumerate() {
-            let col: Vec<f64> = (0..n).map(|a| rhs[(a, k)]).collect();
-            for (i, v) in b.restrict(&col).into_iter().enumerate() {
-                g[(i, c)] = v;
+        for (k, column) in block.report.loads.iter().zip(&block.fields) {
+            for (a, &v) in column.iter().enumerate() {
+                fields[(a, *k)] = v;
             }
         }
-        ldlt.solve_in_place(g.as_mut())?;
-        let mut out = vec![0.0; n];
-        for (c, &k) in loads.iter().enumerate() {
-            let y: Vec<f64> = (0..b.dim()).map(|i| g[(i, c)]).collect();
-            b.expand(&y, &mut out);
-            for (a, &v) in out.iter().enumerate() {
-                fields[(a, k)] = v;
-            }
+        for (s, b) in seconds.iter_mut().zip(block.seconds) {
+            *s += b;
         }
-        solve_s += t.elapsed().as_secs_f64();
-        inertia.positive += block_inertia.positive;
-        factor_nnz += ldlt.factor_nnz();
-        blocks.push(SymmetryBlock {
-            loads,
-            unknowns: b.dim(),
-            factor_nnz: ldlt.factor_nnz(),
-        });
+        inertia.positive += block.positive;
+        factor_nnz += block.report.factor_nnz;
+        blocks.push(block.report);
     }
+    // The stages overlap: the wall time is shared out in proportion to the blocks' own.
+    let busy: f64 = seconds.iter().sum();
+    let share = |s: f64| if busy > 0.0 { wall * s / busy } else { 0.0 };
+    symbolic_s += share(seconds[0]);
+    factorize_s += share(seconds[1]);
+    solve_s += share(seconds[2]);
     // The fields must solve the full system (the six products in one pass over H).
     let t = Instant::now();
     let x: Vec<[f64; 6]> = (0..n)
