@@ -798,7 +798,9 @@ fn integrate(
     fluctuation: &faer::Mat<f64>,
 ) -> Result<[[f64; 6]; 6], HomogenizeError> {
     let fields = MacroFields::new(system, mesh, relaxed);
-    let parts = system.energy().fold_hessians_in_chunks(
+    // The element Hessians of the assembly at `relaxed` (the relaxation's or the fluctuation
+    // Hessian's), where the blocks are them.
+    let (parts, _) = system.fold_local_hessians_in_chunks(
         relaxed,
         INTEGRATE_CHUNKS_PER_KIND,
         || [[0.0f64; 6]; 6],
@@ -827,7 +829,9 @@ const RHS_CHUNKS_PER_KIND: usize = 2;
 /// Chunks per element kind of the K integration.
 const INTEGRATE_CHUNKS_PER_KIND: usize = 8;
 
-/// One element's share of `K * area` (see [`for_each_share`]).
+/// One element's share of `K * area` (see [`for_each_share`]): `U^T H_e U` for the six
+/// fields `U` (n x 6) at its unknowns, with the six loads innermost (independent sums, which
+/// vectorize; a dot product per entry is one chain of dependent additions).
 fn element_share(
     fields: &MacroFields<'_>,
     fluctuation: &faer::Mat<f64>,
@@ -836,31 +840,29 @@ fn element_share(
     h: &[f64],
     n: usize,
 ) -> [[f64; 6]; 6] {
-    let mut u = [[0.0f64; 21]; 6];
-    let mut hu = [[0.0f64; 21]; 6];
+    let mut column = [0.0f64; 21];
+    let mut u = [[0.0f64; 6]; 21];
     for k in 0..6 {
-        fields.fill_macro(corners, k, &mut u[k]);
+        fields.fill_macro(corners, k, &mut column);
         for l in 0..n {
+            u[l][k] = column[l];
             if let Some(d) = fields.local_dof(corners, slots, l) {
-                u[k][l] += fluctuation[(d, k)];
+                u[l][k] += fluctuation[(d, k)];
             }
-        }
-        for r in 0..n {
-            hu[k][r] = h[r * n..(r + 1) * n]
-                .iter()
-                .zip(&u[k][..n])
-                .map(|(a, b)| a * b)
-                .sum();
         }
     }
     let mut share = [[0.0f64; 6]; 6];
-    for i in 0..6 {
-        for j in i..6 {
-            share[i][j] = u[i][..n]
-                .iter()
-                .zip(&hu[j][..n])
-                .map(|(a, b)| a * b)
-                .sum::<f64>();
+    for (r, ur) in u[..n].iter().enumerate() {
+        let mut hu = [0.0f64; 6];
+        for (hv, uc) in h[r * n..(r + 1) * n].iter().zip(&u[..n]) {
+            for k in 0..6 {
+                hu[k] += hv * uc[k];
+            }
+        }
+        for i in 0..6 {
+            for j in i..6 {
+                share[i][j] += ur[i] * hu[j];
+            }
         }
     }
     share

@@ -286,3 +286,73 @@ fn the_right_hand_sides_are_the_sums_over_the_elements() {
         }
     }
 }
+
+/// The element Hessians taken from the last assembly's blocks are the evaluated ones (to the
+/// round-off of their symmetric part), and are taken only while they are the state's and the
+/// energy's: at another state, or after the energy changed, every element is evaluated.
+#[test]
+fn the_kept_element_hessians_are_the_evaluated_ones() {
+    use crate::mesh::Corner;
+    type Element = (Vec<(u32, [i32; 2])>, Vec<u32>, Vec<f64>);
+    let (mesh, energy, config) = bent_sheet();
+    let mut system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+    let visit = |acc: &mut Vec<Element>, cs: &[Corner], slots: &[u32], h: &[f64], _: usize| {
+        let key = cs.iter().map(|c| (c.vertex, c.offset)).collect();
+        acc.push((key, slots.to_vec(), h.to_vec()));
+    };
+    let sorted = |parts: Vec<Vec<Element>>| {
+        let mut all: Vec<Element> = parts.into_iter().flatten().collect();
+        all.sort_by(|a, b| (&a.0, &a.1).cmp(&(&b.0, &b.1)));
+        all
+    };
+    let local = |s: &ShellSystem, c: &CellConfig| {
+        let (parts, taken) = s
+            .fold_local_hessians_in_chunks(c, 3, Vec::new, visit)
+            .unwrap();
+        (sorted(parts), taken)
+    };
+    let evaluated = |s: &ShellSystem, c: &CellConfig| {
+        sorted(
+            s.energy()
+                .fold_hessians_in_chunks(c, 3, Vec::new, visit)
+                .unwrap(),
+        )
+    };
+    let assemble = |s: &mut ShellSystem, c: &CellConfig| {
+        let mut g = vec![0.0; s.dofs().len()];
+        let mut h = vec![0.0; s.pattern().nnz()];
+        s.evaluate(c, Order::Hessian, &mut g, Some(&mut h)).unwrap();
+    };
+    // Before any assembly: all evaluated.
+    let (before, taken) = local(&system, &config);
+    assert_eq!(taken, 0);
+    assert_eq!(before, evaluated(&system, &config));
+    assemble(&mut system, &config);
+    let (kept, taken) = local(&system, &config);
+    let fresh = evaluated(&system, &config);
+    // The interior elements (no lattice offset in the folding gauge, not at the pinned vertex).
+    assert!(
+        taken > 0 && taken < fresh.len(),
+        "{taken} of {}",
+        fresh.len()
+    );
+    assert_eq!(kept.len(), fresh.len());
+    for (k, f) in kept.iter().zip(&fresh) {
+        assert_eq!((&k.0, &k.1), (&f.0, &f.1));
+        let scale = f.2.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (a, b) in k.2.iter().zip(&f.2) {
+            assert!((a - b).abs() <= 1e-12 * scale, "{a} vs {b}");
+        }
+    }
+    // Another state: the blocks are not its.
+    let mut moved = config.clone();
+    moved.positions[3].z += 1e-4;
+    let (other, taken) = local(&system, &moved);
+    assert_eq!(taken, 0);
+    assert_eq!(other, evaluated(&system, &moved));
+    // A changed energy: not its either.
+    system.energy_mut().material.youngs_modulus *= 2.0;
+    let (changed, taken) = local(&system, &config);
+    assert_eq!(taken, 0);
+    assert_eq!(changed, evaluated(&system, &config));
+}

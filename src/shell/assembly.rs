@@ -143,6 +143,13 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
         (self.trip_start[0], *self.trip_start.last().unwrap())
     }
 
+    /// The triplets of element e's block where that block is the element's local Hessian (the
+    /// symmetric part of it, lower triangle row-major: local unknown l is its unique unknown
+    /// l, with no lattice-offset term and no repeated or held unknown).
+    pub fn local_block(&self, e: usize) -> Option<std::ops::Range<usize>> {
+        self.identity[e].then(|| self.trip_start[e]..self.trip_start[e + 1])
+    }
+
     /// Corners of element e.
     pub fn corners(&self, e: usize) -> &[Corner; C] {
         &self.corners[e]

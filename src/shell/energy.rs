@@ -500,7 +500,13 @@ impl ShellEnergy {
         mut visit: impl FnMut(&[Corner], &[u32], &[f64], usize),
     ) -> Result<(), ElementError> {
         for kind in HessianKind::ALL {
-            self.visit_hessians(config, kind, 0..self.kind_len(kind), &|_| true, &mut visit)?;
+            self.visit_hessians(
+                config,
+                kind,
+                0..self.kind_len(kind),
+                &|_, _| true,
+                &mut visit,
+            )?;
         }
         Ok(())
     }
@@ -541,7 +547,7 @@ impl ShellEnergy {
         jobs.into_par_iter()
             .map(|(kind, range)| {
                 let mut acc = init();
-                self.visit_hessians(config, kind, range, &keep, &mut |c, s, h, n| {
+                self.visit_hessians(config, kind, range, &|_, c| keep(c), &mut |c, s, h, n| {
                     visit(&mut acc, c, s, h, n)
                 })?;
                 Ok(acc)
@@ -558,14 +564,14 @@ impl ShellEnergy {
         }
     }
 
-    /// Visits the elements `range` of one kind whose corners `keep` accepts (see
+    /// Visits the elements `range` of one kind that `keep(element, corners)` accepts (see
     /// [`ShellEnergy::for_each_hessian`]).
     fn visit_hessians(
         &self,
         config: &CellConfig,
         kind: HessianKind,
         range: std::ops::Range<usize>,
-        keep: &impl Fn(&[Corner]) -> bool,
+        keep: &impl Fn(usize, &[Corner]) -> bool,
         visit: &mut impl FnMut(&[Corner], &[u32], &[f64], usize),
     ) -> Result<(), ElementError> {
         let p = Projection::None;
@@ -581,7 +587,7 @@ impl ShellEnergy {
             match kind {
                 HessianKind::Membrane => {
                     let cs = &self.membrane_corners[e];
-                    if !keep(cs) {
+                    if !keep(e, cs) {
                         continue;
                     }
                     let x = config.corners(cs);
@@ -591,7 +597,7 @@ impl ShellEnergy {
                 }
                 HessianKind::Midedge => {
                     let (cs, slots) = (&self.bending_corners[e], &self.midedge_slots[e]);
-                    if !keep(cs) {
+                    if !keep(e, cs) {
                         continue;
                     }
                     let phi = slots.map(|s| config.edge(s));
@@ -602,7 +608,7 @@ impl ShellEnergy {
                 }
                 HessianKind::Bending => {
                     let cs = &self.bending_corners[e];
-                    if !keep(cs) {
+                    if !keep(e, cs) {
                         continue;
                     }
                     let x = config.corners(cs);
@@ -612,7 +618,7 @@ impl ShellEnergy {
                 }
                 HessianKind::Hinge => {
                     let (rest, cs) = (&self.hinges[e], &self.hinge_corners[e]);
-                    if !keep(cs) {
+                    if !keep(e, cs) {
                         continue;
                     }
                     let x = config.corners(cs);
@@ -684,6 +690,9 @@ pub struct ShellSystem {
     pattern: std::sync::OnceLock<std::sync::Arc<GlobalPattern>>,
     /// Triplet buffer of the Hessian (allocated on the first Hessian evaluation).
     triplets: Vec<f64>,
+    /// The state of the last Hessian evaluation that wrote `triplets` whole (`None` after a
+    /// failed one or a change of the energy).
+    hessian_at: Option<CellConfig>,
     /// Number of triplets of all plans.
     triplet_count: usize,
 }
@@ -743,6 +752,7 @@ impl ShellSystem {
             crease_edges,
             pattern: std::sync::OnceLock::new(),
             triplets: Vec::new(),
+            hessian_at: None,
             triplet_count,
         }
     }
@@ -821,9 +831,100 @@ impl ShellSystem {
         self.energy
     }
 
-    /// Mutable rest data (e.g. to switch the Hessian projection).
+    /// Mutable rest data (e.g. to switch the Hessian projection; the last Hessian's blocks
+    /// are no longer its elements').
     pub fn energy_mut(&mut self) -> &mut ShellEnergy {
+        self.hessian_at = None;
         &mut self.energy
+    }
+
+    /// [`ShellEnergy::fold_hessians_in_chunks`] at `config`, with each element's local
+    /// Hessian taken from the last Hessian evaluation where that was at `config`, without
+    /// projection, and the element's block is its local Hessian ([`ScatterPlan::local_block`]:
+    /// no lattice-offset term, no repeated or held unknown; there the symmetric part); the
+    /// other elements are evaluated. In a chunk the taken elements come first, then the
+    /// evaluated ones, each in element order. Returns the accumulators and how many elements
+    /// were taken.
+    pub fn fold_local_hessians_in_chunks<A: Send>(
+        &self,
+        config: &CellConfig,
+        chunks_per_kind: usize,
+        init: impl Fn() -> A + Sync,
+        visit: impl Fn(&mut A, &[Corner], &[u32], &[f64], usize) + Sync,
+    ) -> Result<(Vec<A>, usize), ElementError> {
+        let e = &self.energy;
+        let kept = e.projection == Projection::None && self.hessian_at.as_ref() == Some(config);
+        let slotted_hinges = !e.hinge_slots.is_empty();
+        // The plan of each kind's elements, where it holds them all in the same order.
+        let block = |kind: HessianKind, i: usize| -> Option<std::ops::Range<usize>> {
+            if !kept {
+                return None;
+            }
+            let (len, range) = match kind {
+                HessianKind::Membrane => {
+                    (self.membrane_plan.len(), self.membrane_plan.local_block(i))
+                }
+                HessianKind::Midedge => (self.midedge_plan.len(), self.midedge_plan.local_block(i)),
+                HessianKind::Bending => (self.bending_plan.len(), self.bending_plan.local_block(i)),
+                HessianKind::Hinge if slotted_hinges => (
+                    self.midedge_hinge_plan.len(),
+                    self.midedge_hinge_plan.local_block(i),
+                ),
+                HessianKind::Hinge => (self.hinge_plan.len(), self.hinge_plan.local_block(i)),
+            };
+            (len == e.kind_len(kind)).then_some(range).flatten()
+        };
+        let mut jobs = Vec::new();
+        for kind in HessianKind::ALL {
+            let len = e.kind_len(kind);
+            let size = len.div_ceil(chunks_per_kind.max(1)).max(1);
+            for start in (0..len).step_by(size) {
+                jobs.push((kind, start..(start + size).min(len)));
+            }
+        }
+        jobs.into_par_iter()
+            .map(|(kind, range)| {
+                let mut acc = init();
+                let mut taken = 0usize;
+                let mut full = [0.0f64; 21 * 21];
+                for i in range.clone() {
+                    let Some(r) = block(kind, i) else { continue };
+                    taken += 1;
+                    let (corners, slots, n): (&[Corner], &[u32], usize) = match kind {
+                        HessianKind::Membrane => (&e.membrane_corners[i], &[], 9),
+                        HessianKind::Midedge => (&e.bending_corners[i], &e.midedge_slots[i], 21),
+                        HessianKind::Bending => (&e.bending_corners[i], &[], 18),
+                        HessianKind::Hinge if slotted_hinges => {
+                            (&e.hinge_corners[i], &e.hinge_slots[i], 14)
+                        }
+                        HessianKind::Hinge => (&e.hinge_corners[i], &[], 12),
+                    };
+                    let packed = &self.triplets[r];
+                    debug_assert_eq!(packed.len(), n * (n + 1) / 2);
+                    let mut t = 0;
+                    for a in 0..n {
+                        for b in 0..=a {
+                            full[a * n + b] = packed[t];
+                            full[b * n + a] = packed[t];
+                            t += 1;
+                        }
+                    }
+                    visit(&mut acc, corners, slots, &full[..n * n], n);
+                }
+                e.visit_hessians(
+                    config,
+                    kind,
+                    range,
+                    &|i, _| block(kind, i).is_none(),
+                    &mut |c, s, h, n| visit(&mut acc, c, s, h, n),
+                )?;
+                Ok((acc, taken))
+            })
+            .collect::<Result<Vec<_>, ElementError>>()
+            .map(|parts| {
+                let taken = parts.iter().map(|p| p.1).sum();
+                (parts.into_iter().map(|p| p.0).collect(), taken)
+            })
     }
 
     /// The DOF map.
@@ -870,6 +971,7 @@ impl ShellSystem {
             if self.triplets.len() != total {
                 self.triplets = vec![0.0; total];
             }
+            self.hessian_at = None;
         }
         let e = &self.energy;
         let (m, p) = (&e.material, e.projection);
@@ -971,6 +1073,7 @@ impl ShellSystem {
         if let Some(h) = hessian {
             let pattern = self.pattern.get().expect("built for the Hessian above");
             pattern.gather(trip, h);
+            self.hessian_at = Some(config.clone());
         }
         Ok((
             EnergySplit {
