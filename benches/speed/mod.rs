@@ -4,7 +4,9 @@
 //! step with its Newton iterations and factorizations, its ratio to the floor (one numeric
 //! factorization + one solve of the same Hessian, best of 3), the step's time split
 //! (factorization, solves, assembly, other) and the crease-mode computation against a step, with
-//! and without the setup it shares with the steps (patterns, symbolic analyses).
+//! and without the setup it shares with the steps (patterns, symbolic analyses); and the
+//! homogenization stages of the flat and of the folded state, the first time on the mesh and
+//! again (its patterns, symmetry action, reduction plans and analyses kept from the first).
 //! Wall and CPU seconds (`getrusage`, all threads) side by side; `uptime` before and after.
 //!
 //! Environment: `FOLDMAT_BENCH_QUICK=1` skips ~20k; `FOLDMAT_BENCH_SIZES=0,2` picks sizes (0:
@@ -92,6 +94,9 @@ struct Row {
     /// The same, homogenizing the folded state a second time (the mesh's patterns and
     /// analyses kept from the first).
     homogenize_again: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
+    /// The flat state's, the first time and again.
+    flat_split: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
+    flat_again: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
 }
 
 fn uptime() -> String {
@@ -171,15 +176,17 @@ pub fn issue_table(homogenize: bool) {
     if !homogenize {
         return;
     }
-    println!("\n### Homogenization of the folded state: stages (wall s)");
+    println!("\n### Homogenization of the flat and of the folded state: stages (wall s)");
     println!(
         "| bending | vertices | total | reset | relax | assemble | symbolic | factorize | solves | integrate | fell back to full reset |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         let runs = [
-            ("first", &r.homogenize_split),
-            ("again", &r.homogenize_again),
+            ("flat, first", &r.flat_split),
+            ("flat, again", &r.flat_again),
+            ("folded, first", &r.homogenize_split),
+            ("folded, again", &r.homogenize_again),
         ];
         for (run, (t, fallback)) in runs
             .into_iter()
@@ -296,13 +303,17 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
     let (unknowns, factor_nnz, floor) = floor(&mesh, pattern, bending, out.last_state());
     let mut homogenize_split = None;
     let mut homogenize_again = None;
+    let (mut flat_split, mut flat_again) = (None, None);
     let (homogenize_flat, homogenize_folded) = if homog {
         let h = |state: &CellConfig| {
             WallCpu::measure(|| {
                 pipeline::homogenize(&mesh, &pattern.material, state, &settings).unwrap()
             })
         };
-        let flat = h(&CellConfig::flat(&mesh)).1;
+        let (first, flat) = h(&CellConfig::flat(&mesh));
+        flat_split = Some((first.timings, first.reset_fallback.is_some()));
+        let again = h(&CellConfig::flat(&mesh)).0;
+        flat_again = Some((again.timings, again.reset_fallback.is_some()));
         let (folded, t) = h(out.last_state());
         homogenize_split = Some((folded.timings, folded.reset_fallback.is_some()));
         let again = h(out.last_state()).0;
@@ -337,6 +348,8 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         setup: out.setup_s,
         homogenize_split,
         homogenize_again,
+        flat_split,
+        flat_again,
     }
 }
 
