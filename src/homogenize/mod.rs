@@ -619,8 +619,8 @@ fn homogenize_with_reset(
 /// `f_k = -H w_k - sum_{e special} P_e^T H_e (u_bar_k|e - P_e w_k)`, with `H` the assembled
 /// Hessian `hess` (its tiling unknowns held: `w_k` is zero there) and the sum over the few
 /// elements across the cell's boundary or at the pinned vertex: one product with `H` and those
-/// elements' Hessians instead of every element's (at 21k vertices, mid-edge, 0.02 s against
-/// 0.15-0.25 s).
+/// elements' Hessians instead of every element's (the element loop took 0.15-0.25 s at 21k
+/// vertices, mid-edge; the solve stage it is part of went 0.26-0.33 -> 0.11-0.13 s).
 fn fluctuation_rhs(
     system: &ShellSystem,
     mesh: &PeriodicMesh,
