@@ -218,9 +218,30 @@ pub(crate) struct CellSymmetry {
 /// How many meshes' [`CellSymmetry`] are kept.
 const KEPT_SYMMETRIES: usize = 2;
 
-/// What a mesh's [`CellSymmetry`] depends on: its vertex and triangle counts and a fingerprint
-/// of the mesh and the group ([`mesh_key`]).
-type MeshKey = (usize, usize, u64);
+/// What a mesh's [`CellSymmetry`] depends on, compared whole: the mesh's lattice, rest
+/// positions, triangles and crease edges (with their assignments) and the group.
+#[derive(PartialEq)]
+struct MeshKey {
+    lattice: crate::pattern::lattice::Lattice,
+    rest_positions: Vec<glam::DVec2>,
+    triangles: Vec<[crate::mesh::Corner; 3]>,
+    creases: Vec<(usize, crate::mesh::torus::CreaseTag)>,
+    group: SymmetryGroup,
+}
+
+impl MeshKey {
+    fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Self {
+        Self {
+            lattice: mesh.lattice,
+            rest_positions: mesh.rest_positions.clone(),
+            triangles: mesh.triangles.clone(),
+            creases: (mesh.edges.iter().enumerate())
+                .filter_map(|(e, edge)| edge.crease.map(|tag| (e, tag)))
+                .collect(),
+            group: group.clone(),
+        }
+    }
+}
 
 /// The kept actions, least recently used first.
 static SYMMETRIES: Mutex<Vec<(MeshKey, Arc<CellSymmetry>)>> = Mutex::new(Vec::new());
@@ -230,7 +251,7 @@ impl CellSymmetry {
     /// every vertex and edge through every element took 0.03-0.05 s at 21k vertices, each
     /// time).
     fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Option<Arc<Self>> {
-        let key = mesh_key(mesh, group);
+        let key = MeshKey::of(mesh, group);
         let mut kept = SYMMETRIES.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(at) = kept.iter().position(|(k, _)| *k == key) {
             let entry = kept.remove(at);
@@ -251,42 +272,6 @@ impl CellSymmetry {
         kept.push((key, sym.clone()));
         Some(sym)
     }
-}
-
-/// FNV-1a over the bits of the mesh's lattice, rest positions, triangles and crease edges
-/// (with their assignments) and of the group's lattice and elements.
-fn mesh_key(mesh: &PeriodicMesh, group: &SymmetryGroup) -> MeshKey {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    let mut eat = |v: u64| h = (h ^ v).wrapping_mul(0x0100_0000_01b3);
-    for p in &mesh.rest_positions {
-        eat(p.x.to_bits());
-        eat(p.y.to_bits());
-    }
-    for t in &mesh.triangles {
-        for c in t {
-            eat(c.vertex as u64);
-            eat(c.offset[0] as u64);
-            eat(c.offset[1] as u64);
-        }
-    }
-    for (e, edge) in mesh.edges.iter().enumerate() {
-        if let Some(tag) = edge.crease {
-            eat(e as u64);
-            eat(tag.crease as u64);
-            eat(tag.assignment as u64);
-        }
-    }
-    for l in [&mesh.lattice, &group.lattice] {
-        for v in [l.a.x, l.a.y, l.b.x, l.b.y] {
-            eat(v.to_bits());
-        }
-    }
-    for g in &group.elements {
-        for v in g.m.to_cols_array().into_iter().chain([g.t.x, g.t.y]) {
-            eat(v.to_bits());
-        }
-    }
-    (mesh.vertex_count(), mesh.triangles.len(), h)
 }
 
 /// One element of the subgroup: its index in the group, `Q_g`, and the character of the shear
