@@ -173,7 +173,7 @@ pub(crate) fn write_atomically(
 }
 
 /// Writes the figure to `path`: PNG (twice the base resolution) or SVG by extension, atomically
-/// (see [`write_atomically`]).
+/// (see `write_atomically`).
 pub fn write_plot(path: &Path, input: &PlotInput) -> Result<(), PlotError> {
     check_profiles(input.profiles)?;
     if let Some(p) = input.previous {

@@ -25,7 +25,7 @@
 //!    file drew as several collinear edges) are joined again into one crease. A crease that
 //!    passes within the tolerance of a corner is put through it first.
 //! 7. A detected cell is tested for shorter translations where its creases are periodic
-//!    ([`super::finer`]), and cut again with them when they generate its lattice.
+//!    (`super::finer`), and cut again with them when they generate its lattice.
 
 // FxHash: iteration order, and with it every tie broken in that order, is the same on every
 // run (std's RandomState reseeds per process: the same drawing imported to different cells).
@@ -2024,7 +2024,7 @@ fn join(
     out
 }
 
-/// Mesh settings for a cell of this lattice: about [`TARGET_VERTICES`] vertices, at most a
+/// Mesh settings for a cell of this lattice: about `TARGET_VERTICES` vertices, at most a
 /// quarter of the narrowest width, two significant digits.
 pub fn mesh_settings(lattice: &Lattice) -> MeshSettings {
     let area = lattice.signed_area();

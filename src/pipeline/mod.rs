@@ -79,7 +79,7 @@ pub enum PipelineError {
     StudyLevel {
         /// Index of the level, 0 the coarsest.
         level: usize,
-        /// Its far-field edge length [m].
+        /// Its far-field edge length \[m\].
         edge_length: f64,
         /// Its vertex count.
         vertices: usize,

@@ -1,5 +1,5 @@
 //! Solving a finite sheet under a load: the model's energy plus the averaged soft constraints of
-//! [`super::load`], minimized by the project's Newton ([`crate::solve::newton`], the same
+//! [`super::load`], minimized by the project's Newton ([`crate::solve::newton()`], the same
 //! settings as the cell's relaxation) in load increments `f = 1/N, 2/N, .., 1`, after a first
 //! solve at `f = 0` (the native sheet's free edges let the reset cell's residual stress relax;
 //! the plate starts in equilibrium).
