@@ -514,7 +514,8 @@ fn homogenize_with_reset(
     let held = hold_tiling(&system, &mut hess);
     let unknowns = ndofs - held;
 
-    // 4. Macro fields at every corner, right-hand sides -H u_bar (element loop).
+    // 4. Macro fields at every corner, right-hand sides -H u_bar (one product with H and the
+    // elements across the cell's boundary).
     let t = Instant::now();
     let (rhs, force_size) = fluctuation_rhs(&system, mesh, &relaxed, &hess)?;
     timings.solve = t.elapsed().as_secs_f64();
@@ -824,7 +825,7 @@ fn integrate(
     Ok(kmat)
 }
 
-/// Chunks per element kind of the right-hand sides (each holds a dense 6-column copy).
+/// Chunks per element kind of the right-hand sides' boundary elements.
 const RHS_CHUNKS_PER_KIND: usize = 2;
 /// Chunks per element kind of the K integration.
 const INTEGRATE_CHUNKS_PER_KIND: usize = 8;

@@ -131,6 +131,16 @@ fn bent_sheet() -> (PeriodicMesh, ShellEnergy, CellConfig) {
     (mesh, energy, config)
 }
 
+/// The Hessian of `system` at `config` (values in its pattern's order).
+fn assembled_hessian(system: &mut ShellSystem, config: &CellConfig) -> Vec<f64> {
+    let mut g = vec![0.0; system.dofs().len()];
+    let mut h = vec![0.0; system.pattern().nnz()];
+    system
+        .evaluate(config, Order::Hessian, &mut g, Some(&mut h))
+        .unwrap();
+    h
+}
+
 /// The folding-gauge Hessian with its tiling unknowns held is the fluctuation Hessian (tiling
 /// fixed) entry by entry, beside a decoupled positive diagonal block: what lets relaxation and
 /// fluctuation solve share one system.
@@ -139,15 +149,8 @@ fn held_tiling_turns_the_folding_hessian_into_the_fluctuation_hessian() {
     let (mesh, energy, config) = bent_sheet();
     let mut folding = ShellSystem::new(energy.clone(), &mesh, Gauge::Folding);
     let mut fluct = ShellSystem::new(energy, &mesh, Gauge::Fluctuation { pinned: 0 });
-    let hessian = |s: &mut ShellSystem| {
-        let mut g = vec![0.0; s.dofs().len()];
-        let mut h = vec![0.0; s.pattern().nnz()];
-        s.evaluate(&config, Order::Hessian, &mut g, Some(&mut h))
-            .unwrap();
-        h
-    };
-    let mut hf = hessian(&mut folding);
-    let hx = hessian(&mut fluct);
+    let mut hf = assembled_hessian(&mut folding, &config);
+    let hx = assembled_hessian(&mut fluct, &config);
     assert_eq!(hold_tiling(&folding, &mut hf), 3);
     // Fluctuation unknown -> folding unknown, through the vertices and the edge slots.
     let mut map = vec![usize::MAX; fluct.dofs().len()];
@@ -239,11 +242,7 @@ fn the_right_hand_sides_are_the_sums_over_the_elements() {
     for gauge in [Gauge::Folding, Gauge::Fluctuation { pinned: 0 }] {
         let mut system = ShellSystem::new(energy.clone(), &mesh, gauge);
         let n = system.dofs().len();
-        let mut g = vec![0.0; n];
-        let mut h = vec![0.0; system.pattern().nnz()];
-        system
-            .evaluate(&config, Order::Hessian, &mut g, Some(&mut h))
-            .unwrap();
+        let mut h = assembled_hessian(&mut system, &config);
         hold_tiling(&system, &mut h);
         let (rhs, size) = fluctuation_rhs(&system, &mesh, &config, &h).unwrap();
         let fields = MacroFields::new(&system, &mesh, &config);
@@ -318,16 +317,11 @@ fn the_kept_element_hessians_are_the_evaluated_ones() {
                 .unwrap(),
         )
     };
-    let assemble = |s: &mut ShellSystem, c: &CellConfig| {
-        let mut g = vec![0.0; s.dofs().len()];
-        let mut h = vec![0.0; s.pattern().nnz()];
-        s.evaluate(c, Order::Hessian, &mut g, Some(&mut h)).unwrap();
-    };
     // Before any assembly: all evaluated.
     let (before, taken) = local(&system, &config);
     assert_eq!(taken, 0);
     assert_eq!(before, evaluated(&system, &config));
-    assemble(&mut system, &config);
+    assembled_hessian(&mut system, &config);
     let (kept, taken) = local(&system, &config);
     let fresh = evaluated(&system, &config);
     // The interior elements (no lattice offset in the folding gauge, not at the pinned vertex).

@@ -536,15 +536,8 @@ impl ShellEnergy {
         init: impl Fn() -> A + Sync,
         visit: impl Fn(&mut A, &[Corner], &[u32], &[f64], usize) + Sync,
     ) -> Result<Vec<A>, ElementError> {
-        let mut jobs = Vec::new();
-        for kind in HessianKind::ALL {
-            let len = self.kind_len(kind);
-            let size = len.div_ceil(chunks_per_kind.max(1)).max(1);
-            for start in (0..len).step_by(size) {
-                jobs.push((kind, start..(start + size).min(len)));
-            }
-        }
-        jobs.into_par_iter()
+        self.hessian_jobs(chunks_per_kind)
+            .into_par_iter()
             .map(|(kind, range)| {
                 let mut acc = init();
                 self.visit_hessians(config, kind, range, &|_, c| keep(c), &mut |c, s, h, n| {
@@ -553,6 +546,20 @@ impl ShellEnergy {
                 Ok(acc)
             })
             .collect()
+    }
+
+    /// Each kind's elements in at most `chunks_per_kind` consecutive ranges, kinds in
+    /// [`HessianKind::ALL`] order: the fixed split of the chunked element loops.
+    fn hessian_jobs(&self, chunks_per_kind: usize) -> Vec<(HessianKind, std::ops::Range<usize>)> {
+        let mut jobs = Vec::new();
+        for kind in HessianKind::ALL {
+            let len = self.kind_len(kind);
+            let size = len.div_ceil(chunks_per_kind.max(1)).max(1);
+            for start in (0..len).step_by(size) {
+                jobs.push((kind, start..(start + size).min(len)));
+            }
+        }
+        jobs
     }
 
     fn kind_len(&self, kind: HessianKind) -> usize {
@@ -642,6 +649,19 @@ impl ShellEnergy {
     }
 }
 
+/// Copies `config` into `kept`, reusing its buffers (a fold assembles a Hessian every Newton
+/// iteration).
+fn remember(kept: &mut Option<CellConfig>, config: &CellConfig) {
+    match kept {
+        Some(k) => {
+            k.positions.clone_from(&config.positions);
+            k.edges.clone_from(&config.edges);
+            (k.ta, k.tb) = (config.ta, config.tb);
+        }
+        None => *kept = Some(config.clone()),
+    }
+}
+
 /// The element kinds of [`ShellEnergy::for_each_hessian`], in its order.
 #[derive(Clone, Copy, Debug)]
 enum HessianKind {
@@ -690,9 +710,11 @@ pub struct ShellSystem {
     pattern: std::sync::OnceLock<std::sync::Arc<GlobalPattern>>,
     /// Triplet buffer of the Hessian (allocated on the first Hessian evaluation).
     triplets: Vec<f64>,
-    /// The state of the last Hessian evaluation that wrote `triplets` whole (`None` after a
-    /// failed one or a change of the energy).
+    /// The state of the last Hessian evaluation, its buffers reused from one evaluation to
+    /// the next, and whether `triplets` are that state's whole (not after a failed
+    /// evaluation or a change of the energy).
     hessian_at: Option<CellConfig>,
+    triplets_current: bool,
     /// Number of triplets of all plans.
     triplet_count: usize,
 }
@@ -753,6 +775,7 @@ impl ShellSystem {
             pattern: std::sync::OnceLock::new(),
             triplets: Vec::new(),
             hessian_at: None,
+            triplets_current: false,
             triplet_count,
         }
     }
@@ -834,7 +857,7 @@ impl ShellSystem {
     /// Mutable rest data (e.g. to switch the Hessian projection; the last Hessian's blocks
     /// are no longer its elements').
     pub fn energy_mut(&mut self) -> &mut ShellEnergy {
-        self.hessian_at = None;
+        self.triplets_current = false;
         &mut self.energy
     }
 
@@ -853,7 +876,9 @@ impl ShellSystem {
         visit: impl Fn(&mut A, &[Corner], &[u32], &[f64], usize) + Sync,
     ) -> Result<(Vec<A>, usize), ElementError> {
         let e = &self.energy;
-        let kept = e.projection == Projection::None && self.hessian_at.as_ref() == Some(config);
+        let kept = e.projection == Projection::None
+            && self.triplets_current
+            && self.hessian_at.as_ref() == Some(config);
         let slotted_hinges = !e.hinge_slots.is_empty();
         // The plan of each kind's elements, where it holds them all in the same order.
         let block = |kind: HessianKind, i: usize| -> Option<std::ops::Range<usize>> {
@@ -874,15 +899,8 @@ impl ShellSystem {
             };
             (len == e.kind_len(kind)).then_some(range).flatten()
         };
-        let mut jobs = Vec::new();
-        for kind in HessianKind::ALL {
-            let len = e.kind_len(kind);
-            let size = len.div_ceil(chunks_per_kind.max(1)).max(1);
-            for start in (0..len).step_by(size) {
-                jobs.push((kind, start..(start + size).min(len)));
-            }
-        }
-        jobs.into_par_iter()
+        e.hessian_jobs(chunks_per_kind)
+            .into_par_iter()
             .map(|(kind, range)| {
                 let mut acc = init();
                 let mut taken = 0usize;
@@ -971,7 +989,7 @@ impl ShellSystem {
             if self.triplets.len() != total {
                 self.triplets = vec![0.0; total];
             }
-            self.hessian_at = None;
+            self.triplets_current = false;
         }
         let e = &self.energy;
         let (m, p) = (&e.material, e.projection);
@@ -1073,7 +1091,8 @@ impl ShellSystem {
         if let Some(h) = hessian {
             let pattern = self.pattern.get().expect("built for the Hessian above");
             pattern.gather(trip, h);
-            self.hessian_at = Some(config.clone());
+            remember(&mut self.hessian_at, config);
+            self.triplets_current = true;
         }
         Ok((
             EnergySplit {
