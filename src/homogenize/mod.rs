@@ -915,19 +915,27 @@ fn hold_tiling(system: &ShellSystem, hess: &mut [f64]) -> usize {
     let Some(tiling) = system.dofs().tiling_dofs() else {
         return 0;
     };
-    let held = |d: usize| tiling.iter().any(|&t| t as usize == d);
     let (col_ptr, row_idx) = system.pattern().raw();
-    let mut diagonal = 0.0f64;
-    for c in (0..col_ptr.len() - 1).filter(|&c| !held(c)) {
-        if let Some(k) = system.pattern().slot(c, c) {
-            diagonal = diagonal.max(hess[k].abs());
-        }
+    let n = col_ptr.len() - 1;
+    let mut is_held = vec![false; n];
+    for t in tiling {
+        is_held[t as usize] = true;
     }
+    // Each column's rows are sorted and start at the diagonal (lower triangle, every diagonal
+    // entry present).
+    let diagonal_slot = |c: usize| {
+        let k = col_ptr[c];
+        (k < col_ptr[c + 1] && row_idx[k] == c).then_some(k)
+    };
+    let diagonal = (0..n)
+        .filter(|&c| !is_held[c])
+        .filter_map(diagonal_slot)
+        .fold(0.0f64, |m, k| m.max(hess[k].abs()));
     let diagonal = if diagonal > 0.0 { diagonal } else { 1.0 };
-    for c in 0..col_ptr.len() - 1 {
+    for c in 0..n {
         for k in col_ptr[c]..col_ptr[c + 1] {
             let r = row_idx[k];
-            if held(c) || held(r) {
+            if is_held[c] || is_held[r] {
                 hess[k] = if r == c { diagonal } else { 0.0 };
             }
         }

@@ -165,46 +165,67 @@ impl SymmetricPattern {
             .map(|i| (cut(i).min(n), cut(i + 1).min(n)))
             .collect();
         type Rows<const K: usize> = Vec<[f64; K]>;
-        let parts: Vec<(Rows<K>, Rows<K>)> = ranges
+        // A chunk from column `from` touches rows `from..n` only (lower triangle): its own
+        // rows are stored from there, and a column's sum over its rows is kept in registers.
+        let parts: Vec<(usize, Rows<K>, Rows<K>)> = ranges
             .into_par_iter()
             .map(|(from, to)| {
-                let mut y = vec![[0.0; K]; n];
-                let mut a = if sizes { vec![[0.0; K]; n] } else { Vec::new() };
+                let len = n - from;
+                let mut y = vec![[0.0; K]; len];
+                let mut a = if sizes {
+                    vec![[0.0; K]; len]
+                } else {
+                    Vec::new()
+                };
                 for c in from..to {
+                    let xc = x[c];
+                    let (mut yc, mut ac) = ([0.0; K], [0.0; K]);
                     for k in self.col_ptr[c]..self.col_ptr[c + 1] {
                         let (r, v) = (self.row_idx[k], values[k]);
+                        let yr = &mut y[r - from];
                         for j in 0..K {
-                            y[r][j] += v * x[c][j];
-                        }
-                        if r != c {
-                            for j in 0..K {
-                                y[c][j] += v * x[r][j];
-                            }
+                            yr[j] += v * xc[j];
                         }
                         if sizes {
+                            let ar = &mut a[r - from];
                             for j in 0..K {
-                                a[r][j] += (v * x[c][j]).abs();
+                                ar[j] += (v * xc[j]).abs();
                             }
-                            if r != c {
+                        }
+                        if r != c {
+                            let xr = x[r];
+                            for j in 0..K {
+                                yc[j] += v * xr[j];
+                            }
+                            if sizes {
                                 for j in 0..K {
-                                    a[c][j] += (v * x[r][j]).abs();
+                                    ac[j] += (v * xr[j]).abs();
                                 }
                             }
                         }
                     }
+                    let at = c - from;
+                    for j in 0..K {
+                        y[at][j] += yc[j];
+                    }
+                    if sizes {
+                        for j in 0..K {
+                            a[at][j] += ac[j];
+                        }
+                    }
                 }
-                (y, a)
+                (from, y, a)
             })
             .collect();
         let mut parts = parts.into_iter();
-        let (mut y, mut a) = parts.next().unwrap_or_default();
-        for (py, pa) in parts {
-            for (t, s) in y.iter_mut().zip(&py) {
+        let (_, mut y, mut a) = parts.next().unwrap_or((0, Vec::new(), Vec::new()));
+        for (from, py, pa) in parts {
+            for (t, s) in y[from..].iter_mut().zip(&py) {
                 for j in 0..K {
                     t[j] += s[j];
                 }
             }
-            for (t, s) in a.iter_mut().zip(&pa) {
+            for (t, s) in a.iter_mut().skip(from).zip(&pa) {
                 for j in 0..K {
                     t[j] += s[j];
                 }
