@@ -55,6 +55,8 @@ use crate::shell::dofs::DofMap;
 use crate::solve::{Inertia, SolveError, SparseLdlt, SymmetricPattern};
 
 mod reduction;
+#[cfg(test)]
+mod tests;
 
 /// Largest distance of a state from the symmetric states, per cell size (`sqrt(|cell|)`), at
 /// which it is projected onto them and solved by symmetry: a symmetric fold's Newton leaves
@@ -331,6 +333,9 @@ struct Basis {
     /// First reduced column and column count of each node.
     first: Vec<u32>,
     count: Vec<u8>,
+    /// Per system unknown: whether it and the next two are one vertex's coordinates on one
+    /// node (the reduction then takes their entries as 3 x 3 blocks).
+    triple: Vec<bool>,
     /// Sparse reduced columns.
     sparse: usize,
     /// The dense columns (orbit of the pinned vertex), on every system unknown.
@@ -430,6 +435,7 @@ fn basis(
         coef: vec![[0.0; 3]; n],
         first: Vec::new(),
         count: Vec::new(),
+        triple: vec![false; n],
         sparse: 0,
         dense: Vec::new(),
     };
@@ -555,6 +561,12 @@ fn basis(
             b.first.push(b.sparse as u32);
             b.count.push(1);
             b.sparse += 1;
+        }
+    }
+    for v in 0..nv {
+        if let Some(base) = dofs.vertex_dof(v as u32) {
+            let d = base as usize;
+            b.triple[d] = b.node[d] == b.node[d + 1] && b.node[d] == b.node[d + 2];
         }
     }
     b
