@@ -3,8 +3,10 @@
 
 use super::reduction::{reduce, visited};
 use super::*;
+use crate::fold::FoldSettings;
+use crate::mesh::symmetric::mesh_pattern_symmetric;
 use crate::pattern::Pattern;
-use crate::pipeline::{self, RunSettings};
+use crate::pattern::symmetry::{DETECT_REL_TOL, detect};
 use crate::shell::dofs::Gauge;
 use crate::shell::energy::{BendingModel, CreaseModel, ShellEnergy, ShellSystem};
 
@@ -33,14 +35,17 @@ fn values(count: usize, seed: u64) -> Vec<f64> {
 /// be taken (the fast path under test).
 #[test]
 fn a_blocks_reduced_matrix_is_its_basis_projection_of_the_hessian() {
-    let p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
-    let mut s = RunSettings::default();
-    s.mesh.edge_length = Some(3e-3);
-    s.mesh.crease_refinement = Some(1.0);
-    s.mesh.vertex_refinement = Some(1.0);
-    s.fold.target_magnitude_deg = 10.0;
-    let mesh = pipeline::mesh(&p, &s).unwrap().mesh;
-    let folded = pipeline::fold(&mesh, &p.material, &s, &mut |_, _| true).unwrap();
+    let mut p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
+    p.mesh.target_edge_length = 3e-3;
+    p.mesh.crease_refinement = 1.0;
+    p.mesh.vertex_refinement = 1.0;
+    let group = detect(&p, DETECT_REL_TOL).group;
+    let mesh = mesh_pattern_symmetric(&p, &group, 100_000).unwrap().0;
+    let settings = FoldSettings {
+        target_magnitude_deg: 10.0,
+        ..FoldSettings::default()
+    };
+    let folded = crate::fold::fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
     let crease = |e: usize| mesh.edges[e].crease.is_some();
     let (sym, x) = project(&mesh, folded.last_state(), crease).expect("a symmetric fold");
     let energy = ShellEnergy::with_bending(
