@@ -150,19 +150,14 @@ pub(crate) enum NotUsed {
 /// Miura). `two_sided(e)`: edge `e` has an unknown per side (a crease with its own hinge);
 /// the others have one, in slot `2e`. `None` where there is no group, the mesh is not
 /// invariant under it, the state is farther away, or the blocks would not pay
-/// ([`MAX_BLOCK_WORK`]).
+/// ([`MAX_BLOCK_WORK`]). Flat states too: each block's in-plane and out-of-plane unknowns
+/// decouple, and its non-zero part is factored (on the flat 21k-vertex Miura, mid-edge, the
+/// two blocks factor in 0.04 s against 0.20 s for the whole Hessian's non-zero part).
 pub(crate) fn project(
     mesh: &PeriodicMesh,
     state: &CellConfig,
     two_sided: impl Fn(usize) -> bool,
 ) -> Option<(Arc<CellSymmetry>, CellConfig)> {
-    // A flat cell's decoupled Hessian factors faster whole (its non-zero part, 1.0 s against
-    // 1.3 s for the two blocks on the flat 21k-vertex Miura, paper operator; 1.7 against 2.3
-    // s mid-edge): the blocks are for folded cells.
-    let z0 = state.positions.first()?.z;
-    if state.positions.iter().all(|p| p.z == z0) {
-        return None;
-    }
     let group = mesh.symmetry.as_ref().filter(|g| g.order() > 1)?;
     let sym = CellSymmetry::of(mesh, group)?;
     let action = &sym.action;
@@ -596,7 +591,15 @@ fn solve_block(
     let t = Instant::now();
     let b = basis(mesh, dofs, sym, elements, shear);
     let (plan, values) = reduction::reduce(pattern, hess, &b);
-    let mut ldlt = SparseLdlt::new(plan.pattern().clone())?;
+    // A flat cell's blocks decouple further (in-plane and out-of-plane): their non-zero part
+    // factors with less fill.
+    let (mut ldlt, values) = match SparseLdlt::sparser_of(plan.pattern(), &values)? {
+        Some(s) => {
+            let values = s.gather(&values);
+            (s.ldlt, values)
+        }
+        None => (SparseLdlt::new(plan.pattern().clone())?, values),
+    };
     let symbolic_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let inertia = match ldlt.factorize(&values) {

@@ -270,3 +270,62 @@ fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
         );
     }
 }
+
+/// The flat state of a symmetric cell is solved in its symmetry blocks too (their non-zero
+/// parts: in-plane and out-of-plane unknowns decouple, see `SparseLdlt::sparser_of`), and its
+/// K is the full solve's: on the flat Miura-ori (order 4), both bending operators. Bound 1e-9
+/// of sqrt(K_ii K_jj), as for the folded state (the two factorizations order the same matrix
+/// differently; measured 2.4e-12 mid-edge, 2.1e-12 paper).
+#[test]
+fn a_flat_symmetric_cell_is_solved_in_its_blocks_with_the_full_solves_stiffness() {
+    use foldmat::pattern::Pattern;
+    use foldmat::pipeline::{self, RunSettings};
+    use foldmat::shell::energy::BendingModel;
+    let p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
+    let mut s = RunSettings::default();
+    s.mesh.edge_length = Some(1.5e-3);
+    s.mesh.crease_refinement = Some(1.0);
+    s.mesh.vertex_refinement = Some(1.0);
+    let m = pipeline::mesh(&p, &s).unwrap();
+    let flat = foldmat::shell::config::CellConfig::flat(&m.mesh);
+    for bending in [BendingModel::Midedge, BendingModel::Paper] {
+        let mut settings = HomogenizeSettings {
+            bending,
+            ..HomogenizeSettings::default()
+        };
+        let blocked = homogenize(&m.mesh, &p.material, &flat, &settings).unwrap();
+        settings.symmetric_solve = false;
+        let full = homogenize(&m.mesh, &p.material, &flat, &settings).unwrap();
+        let report = blocked.symmetry.as_ref().unwrap_or_else(|| {
+            panic!(
+                "{bending:?}: not solved by symmetry: {:?}",
+                blocked.symmetry_fallback
+            )
+        });
+        assert_eq!(report.order, 4, "{bending:?}");
+        // The blocks factor only their non-zero parts: fewer factor entries than the whole
+        // non-zero part's.
+        assert!(
+            blocked.factor_nnz < full.factor_nnz,
+            "{bending:?}: {} against {}",
+            blocked.factor_nnz,
+            full.factor_nnz
+        );
+        let (kb, kf) = (blocked.stiffness.k, full.stiffness.k);
+        let mut worst = 0.0f64;
+        for i in 0..6 {
+            for j in 0..6 {
+                let scale = (kf[i][i] * kf[j][j]).sqrt();
+                let d = (kb[i][j] - kf[i][j]).abs() / scale;
+                worst = worst.max(d);
+                assert!(
+                    d < 1e-9,
+                    "{bending:?}: K[{i}][{j}] {} vs {} ({d:e})",
+                    kb[i][j],
+                    kf[i][j]
+                );
+            }
+        }
+        eprintln!("{bending:?}: flat K blocked - full {worst:.1e}");
+    }
+}
