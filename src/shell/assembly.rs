@@ -280,20 +280,8 @@ pub struct GlobalPattern {
 impl GlobalPattern {
     /// Builds the pattern from the entries of all plans (in triplet order).
     pub fn new(ndofs: usize, entries: &[(u32, u32)]) -> Self {
-        let (pattern, slots) = SymmetricPattern::from_entries(ndofs, entries);
-        let mut gather_ptr = vec![0usize; pattern.nnz() + 1];
-        for &s in &slots {
-            gather_ptr[s as usize + 1] += 1;
-        }
-        for k in 0..pattern.nnz() {
-            gather_ptr[k + 1] += gather_ptr[k];
-        }
-        let mut fill = gather_ptr.clone();
-        let mut gather_idx = vec![0u32; slots.len()];
-        for (t, &s) in slots.iter().enumerate() {
-            gather_idx[fill[s as usize]] = t as u32;
-            fill[s as usize] += 1;
-        }
+        let (pattern, gather_ptr, gather_idx) =
+            SymmetricPattern::from_entries_gathered(ndofs, entries);
         Self {
             pattern,
             gather_ptr,

@@ -43,6 +43,51 @@ impl SymmetricPattern {
     /// sorted once and every entry finds its slot through a row -> slot marker array, so the
     /// cost is linear in the entries plus a sort of each column's distinct rows.
     pub fn from_entries(n: usize, entries: &[(u32, u32)]) -> (Self, Vec<u32>) {
+        let mut slots = vec![0u32; entries.len()];
+        let pattern = Self::bucketed(n, entries, |_, _, bucket, slot_of| {
+            for &(r, k) in bucket {
+                slots[k as usize] = slot_of[r as usize];
+            }
+        });
+        (pattern, slots)
+    }
+
+    /// As [`Self::from_entries`], with the inverse map instead: slot `s` sums entries
+    /// `gather_idx[gather_ptr[s]..gather_ptr[s + 1]]` (in increasing order). Each column's
+    /// entries are grouped by slot as the column is built, so the lists come out in slot
+    /// order without a pass of scattered writes over all entries.
+    pub fn from_entries_gathered(n: usize, entries: &[(u32, u32)]) -> (Self, Vec<usize>, Vec<u32>) {
+        let mut gather_ptr = vec![0usize];
+        let mut gather_idx = vec![0u32; entries.len()];
+        let mut at = vec![0usize];
+        let pattern = Self::bucketed(n, entries, |first, distinct, bucket, slot_of| {
+            // Slot `first + i`'s entries go to `at[i]..at[i + 1]` of this column's share.
+            at.clear();
+            at.resize(distinct + 1, 0);
+            for &(r, _) in bucket {
+                at[slot_of[r as usize] as usize - first + 1] += 1;
+            }
+            let base = *gather_ptr.last().expect("starts with 0");
+            for i in 0..distinct {
+                at[i + 1] += at[i];
+                gather_ptr.push(base + at[i + 1]);
+            }
+            for &(r, k) in bucket {
+                let i = slot_of[r as usize] as usize - first;
+                gather_idx[base + at[i]] = k;
+                at[i] += 1;
+            }
+        });
+        (pattern, gather_ptr, gather_idx)
+    }
+
+    /// The pattern of `entries`, calling `column_done(first slot, distinct rows, the column's
+    /// entries as (row, entry index) in entry order, row -> slot)` as each column is built.
+    fn bucketed(
+        n: usize,
+        entries: &[(u32, u32)],
+        mut column_done: impl FnMut(usize, usize, &[(u32, u32)], &[u32]),
+    ) -> Self {
         let lower = |&(r, c): &(u32, u32)| if r >= c { (r, c) } else { (c, r) };
         // Entries per column: column c's are bucket[bucket_ptr[c]..bucket_ptr[c + 1]].
         let mut bucket_ptr = vec![0usize; n + 1];
@@ -63,7 +108,6 @@ impl SymmetricPattern {
         drop(fill);
         let mut col_ptr = Vec::with_capacity(n + 1);
         let mut row_idx = Vec::new();
-        let mut slots = vec![0u32; entries.len()];
         // marker[r] = column + 1 when row r was seen in the current column; slot_of[r] its slot.
         let mut marker = vec![0usize; n];
         let mut slot_of = vec![0u32; n];
@@ -80,21 +124,19 @@ impl SymmetricPattern {
                 }
             }
             rows.sort_unstable();
+            let first = row_idx.len();
             for &r in &rows {
                 slot_of[r] = row_idx.len() as u32;
                 row_idx.push(r);
             }
-            for &(r, k) in bucket {
-                slots[k as usize] = slot_of[r as usize];
-            }
+            column_done(first, rows.len(), bucket, &slot_of);
             col_ptr.push(row_idx.len());
         }
-        let pattern = Self {
+        Self {
             n,
             col_ptr,
             row_idx,
-        };
-        (pattern, slots)
+        }
     }
 
     /// The compressed columns: column pointers and row indices of the lower triangle.
@@ -733,6 +775,38 @@ mod tests {
         ldlt.solve_vec(&mut b).unwrap();
         for (bi, xi) in b.iter().zip(&x) {
             assert!((bi - xi).abs() < 1e-12, "{bi} vs {xi}");
+        }
+    }
+
+    /// The gather lists are the inverse of the entries' slots, each slot's entries in
+    /// increasing order (so sums over them add in entry order, as before), on entries in
+    /// both triangles with repeats and an empty column.
+    #[test]
+    fn the_gather_lists_invert_the_entry_slots() {
+        let n = 40;
+        let mut entries = Vec::new();
+        let mut s = 12345u64;
+        for _ in 0..600 {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1);
+            let (r, c) = ((s >> 33) as u32 % n, (s >> 17) as u32 % n);
+            if r != 7 && c != 7 {
+                entries.push((r, c));
+            }
+        }
+        let (p, slots) = SymmetricPattern::from_entries(n as usize, &entries);
+        let (q, ptr, idx) = SymmetricPattern::from_entries_gathered(n as usize, &entries);
+        assert_eq!(p, q);
+        assert_eq!(ptr.len(), p.nnz() + 1);
+        let mut expected = vec![Vec::new(); p.nnz()];
+        for (k, &slot) in slots.iter().enumerate() {
+            expected[slot as usize].push(k as u32);
+        }
+        for (slot, want) in expected.iter().enumerate() {
+            assert_eq!(
+                &idx[ptr[slot]..ptr[slot + 1]],
+                want.as_slice(),
+                "slot {slot}"
+            );
         }
     }
 
