@@ -152,7 +152,7 @@ pub(crate) enum NotUsed {
 /// invariant under it, the state is farther away, or the blocks would not pay
 /// ([`MAX_BLOCK_WORK`]). Flat states too: each block's in-plane and out-of-plane unknowns
 /// decouple, and its non-zero part is factored (on the flat 21k-vertex Miura, mid-edge, the
-/// two blocks factor in 0.03 s against 0.15-0.17 s for the whole Hessian's non-zero part,
+/// two blocks factor in 0.03 s against 0.14-0.17 s for the whole Hessian's non-zero part,
 /// back to back).
 pub(crate) fn project(
     mesh: &PeriodicMesh,

@@ -1,4 +1,5 @@
-//! Hand-made cell states with known geometry, for validation (test fixtures, not public API).
+//! Hand-made cell states with known geometry, and shipped patterns set up for tests, for
+//! validation (test fixtures, not public API).
 
 use glam::{DVec2, DVec3};
 
@@ -78,4 +79,19 @@ pub fn pleat_zigzag(length: f64, fold_angle_deg: f64, n: usize) -> Result<CellSt
         mesh,
         config,
     })
+}
+
+/// The shipped Miura-ori (`patterns/miura.toml`) with default settings and a uniform mesh of
+/// edge length `edge` (no refinement towards creases or vertices; the shipped mesh is graded).
+pub fn uniform_miura(edge: f64) -> (foldmat::pattern::Pattern, foldmat::pipeline::RunSettings) {
+    let p = foldmat::pattern::Pattern::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/patterns/miura.toml"
+    ))
+    .unwrap();
+    let mut s = foldmat::pipeline::RunSettings::default();
+    s.mesh.edge_length = Some(edge);
+    s.mesh.crease_refinement = Some(1.0);
+    s.mesh.vertex_refinement = Some(1.0);
+    (p, s)
 }

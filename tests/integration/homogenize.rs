@@ -190,14 +190,9 @@ fn a_flat_cell_factors_its_decoupled_hessian_and_matches_the_turned_cell() {
 /// times larger, into D; bound 1e-7).
 #[test]
 fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
-    use foldmat::pattern::Pattern;
-    use foldmat::pipeline::{self, RunSettings};
+    use foldmat::pipeline;
     use foldmat::shell::energy::BendingModel;
-    let p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
-    let mut s = RunSettings::default();
-    s.mesh.edge_length = Some(1.5e-3);
-    s.mesh.crease_refinement = Some(1.0);
-    s.mesh.vertex_refinement = Some(1.0);
+    let (p, mut s) = crate::fixtures::uniform_miura(1.5e-3);
     s.fold.target_magnitude_deg = 30.0;
     let m = pipeline::mesh(&p, &s).unwrap();
     let folded = pipeline::fold(&m.mesh, &p.material, &s, &mut |_, _| true).unwrap();
@@ -278,14 +273,9 @@ fn the_symmetry_blocked_solve_gives_the_stiffness_of_the_full_solve() {
 /// differently; measured 2.4e-12 mid-edge, 2.1e-12 paper).
 #[test]
 fn a_flat_symmetric_cell_is_solved_in_its_blocks_with_the_full_solves_stiffness() {
-    use foldmat::pattern::Pattern;
-    use foldmat::pipeline::{self, RunSettings};
+    use foldmat::pipeline;
     use foldmat::shell::energy::BendingModel;
-    let p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
-    let mut s = RunSettings::default();
-    s.mesh.edge_length = Some(1.5e-3);
-    s.mesh.crease_refinement = Some(1.0);
-    s.mesh.vertex_refinement = Some(1.0);
+    let (p, s) = crate::fixtures::uniform_miura(1.5e-3);
     let m = pipeline::mesh(&p, &s).unwrap();
     let flat = foldmat::shell::config::CellConfig::flat(&m.mesh);
     for bending in [BendingModel::Midedge, BendingModel::Paper] {

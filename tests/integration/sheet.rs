@@ -1,6 +1,5 @@
 //! Finite sheets (issue 15): the folded Miura-ori as native tiles and as its homogenized plate.
 
-use foldmat::pattern::Pattern;
 use foldmat::pipeline::{self, RunSettings};
 use foldmat::sheet::{LoadCase, Which};
 
@@ -8,13 +7,9 @@ use foldmat::sheet::{LoadCase, Which};
 /// alike: the curvature it takes across the load has the opposite sign of the imposed one.
 #[test]
 fn miura_bends_anticlastically_native_and_homogenized() {
-    let p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
-    let mut s = RunSettings::default();
     // A coarse uniform mesh (89 vertices; the shipped pattern is graded, 941) and a moderate
     // fold keep the test fast.
-    s.mesh.edge_length = Some(2.5e-3);
-    s.mesh.crease_refinement = Some(1.0);
-    s.mesh.vertex_refinement = Some(1.0);
+    let (p, mut s) = crate::fixtures::uniform_miura(2.5e-3);
     s.fold.target_magnitude_deg = 40.0;
     s.sheet.load_steps = 4;
     s.sheet.plate_triangles = Some(400);

@@ -152,19 +152,15 @@ pub(super) fn reduce(
             c0,
             gr,
             gc,
-            pos,
             diagonal,
+            ..
         } = block;
         // The block's entries, full (a diagonal block's upper triangle mirrored), zero beyond
         // its size.
         let mut hb = [[0.0f64; 3]; 3];
         for j in 0..gc {
             for i in 0..gr {
-                hb[i][j] = match (diagonal, i >= j) {
-                    (false, _) => hess[pos[j] + i],
-                    (true, true) => hess[pos[j] + i - j],
-                    (true, false) => hess[pos[i] + j - i],
-                };
+                hb[i][j] = hess[block.index(i, j)];
             }
         }
         if dense > 0 {
@@ -270,6 +266,17 @@ struct Block {
     diagonal: bool,
 }
 
+impl Block {
+    /// The value index of entry `(i, j)`; of a diagonal block's upper entry, its mirror's.
+    fn index(&self, i: usize, j: usize) -> usize {
+        match (self.diagonal, i >= j) {
+            (false, _) => self.pos[j] + i,
+            (true, true) => self.pos[j] + i - j,
+            (true, false) => self.pos[i] + j - i,
+        }
+    }
+}
+
 /// Visits every entry of `pattern` once, in blocks (see [`Block`]), column group by column
 /// group. `triple[d]`: unknowns `d..d + 3` are one vertex's on one node. A vertex's columns
 /// are visited together where their rows line up (its own 3 x 3 lower triangle, then the same
@@ -349,12 +356,8 @@ pub(super) fn visited(pattern: &SymmetricPattern, triple: &[bool]) -> Visited {
     visit_blocks(pattern, triple, |b| {
         let mut entries = Vec::new();
         for j in 0..b.gc {
-            for i in 0..b.gr {
-                match (b.diagonal, i >= j) {
-                    (false, _) => entries.push((b.r0 + i, b.c0 + j, b.pos[j] + i)),
-                    (true, true) => entries.push((b.r0 + i, b.c0 + j, b.pos[j] + i - j)),
-                    (true, false) => {}
-                }
+            for i in (0..b.gr).filter(|&i| !b.diagonal || i >= j) {
+                entries.push((b.r0 + i, b.c0 + j, b.index(i, j)));
             }
         }
         out.push(((b.gr, b.gc, b.diagonal), entries));
