@@ -189,6 +189,12 @@ impl Default for FoldSettings {
                 min_shift: 1e-9,
                 min_shift_floor: Some(1e-11),
                 reuse_factorization: true,
+                // A reused factorization's step is taken unrefined, so it needs the gradient
+                // alone (no Hessian assembly); the contraction test refactors where that step
+                // falls short. On the uniform Miura-ori to 60 deg (paper operator), against 2
+                // refinement steps: 21k vertices 23.9 -> 17.5 s, 1k 0.57 -> 0.47 s, with 1.09
+                // -> 1.11 factorizations per step.
+                reuse_refinement_steps: 0,
                 refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()
             },

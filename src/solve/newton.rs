@@ -82,7 +82,10 @@ pub struct NewtonSettings {
     /// factorization is kept (with `reuse_factorization`; always refactors above it).
     #[serde(default = "default_reuse_contraction")]
     pub reuse_contraction: f64,
-    /// Most refinement steps of a step computed with a reused factorization.
+    /// Most refinement steps of a step computed with a reused factorization. With 0 such a
+    /// step never reads the current Hessian, so an iteration that keeps the factorization
+    /// evaluates the value and gradient alone ([`Objective::value_gradient`], where the
+    /// objective offers it) and assembles the Hessian only when it refactors.
     #[serde(default = "default_reuse_refinement_steps")]
     pub reuse_refinement_steps: usize,
     /// Refinement stops once the step's linear residual is at most this share of the gradient
@@ -215,10 +218,14 @@ pub struct NewtonReport {
     pub solve_s: f64,
     /// Seconds spent assembling derivatives.
     pub assembly_s: f64,
-    /// States checked with the value and gradient alone
-    /// ([`Objective::value_gradient`]) because the last contraction predicted convergence;
-    /// each check that converged saved a Hessian assembly, each that did not cost a gradient.
+    /// States evaluated with the value and gradient alone ([`Objective::value_gradient`]):
+    /// because the last contraction predicted convergence, or because the next step keeps the
+    /// factorization without refinement. Each one that converged or took that step saved a
+    /// Hessian assembly; each that did neither cost a gradient.
     pub gradient_checks: usize,
+    /// Iterations whose step was taken with a kept factorization and the gradient alone (see
+    /// [`NewtonSettings::reuse_refinement_steps`]).
+    pub gradient_steps: usize,
 }
 
 /// Per-iteration diagnostics on stderr when `FOLDMAT_NEWTON_DEBUG` is set.
@@ -241,9 +248,11 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Each iteration assembles the gradient and Hessian. With
 /// [`NewtonSettings::reuse_factorization`] it is a modified Newton method: the call's last
 /// numeric factorization stays in use while the gradient drops by
-/// [`NewtonSettings::reuse_contraction`] per iteration, and the step is refined against the current Hessian (a preconditioned
-/// Richardson iteration, at most [`NewtonSettings::reuse_refinement_steps`]); a stalled
-/// contraction, a backtracked line search or a failed direction refactors.
+/// [`NewtonSettings::reuse_contraction`] per iteration, and the step is refined against the
+/// current Hessian (a preconditioned Richardson iteration, at most
+/// [`NewtonSettings::reuse_refinement_steps`]; with none, such an iteration needs no Hessian and
+/// evaluates the gradient alone where the objective offers it); a stalled contraction, a
+/// backtracked line search or a failed direction refactors.
 pub fn newton<O: Objective>(
     objective: &mut O,
     state: O::State,
@@ -292,8 +301,16 @@ pub fn newton_counted<O: Objective>(
     // tolerance: the next state is then checked with the gradient alone first (the Hessian
     // at a converged state is never used), and assembled in full only when it is not.
     let mut expect_converged = false;
+    // Whether this iteration's derivatives are the value and gradient alone: a reused
+    // factorization's step that is not refined needs no Hessian (`reuse_refinement_steps`
+    // 0).
+    let mut gradient_only = false;
     loop {
-        if !assembled && expect_converged {
+        // The next step may keep the factorization and take no refinement: its Hessian would
+        // never be read.
+        let hessian_free =
+            reuse && have_factor && !refactor && settings.reuse_refinement_steps == 0;
+        if !assembled && (expect_converged || hessian_free) {
             let t = std::time::Instant::now();
             let checked = objective.value_gradient(&state, &mut grad).map(|r| {
                 r.map_err(|e| NewtonError::Objective {
@@ -309,6 +326,16 @@ pub fn newton_counted<O: Objective>(
                     report.value = v;
                     report.gradient = gradient;
                     return Ok(state);
+                }
+                if hessian_free
+                    && iteration < settings.max_iterations
+                    && gradient <= settings.reuse_contraction * previous_gradient
+                {
+                    value = v;
+                    report.value = v;
+                    report.gradient = gradient;
+                    assembled = true;
+                    gradient_only = true;
                 }
             }
         }
@@ -432,7 +459,7 @@ pub fn newton_counted<O: Objective>(
                 None
             }
         };
-        let refine = !fresh || !factor_exact || rank_one.is_some();
+        let refine = !gradient_only && (!fresh || !factor_exact || rank_one.is_some());
         let steps = if fresh {
             settings.refinement_steps
         } else {
@@ -473,6 +500,10 @@ pub fn newton_counted<O: Objective>(
         if !(slope < 0.0) {
             if !fresh {
                 refactor = true;
+                // A fresh factorization needs this state's Hessian.
+                if gradient_only {
+                    (assembled, gradient_only) = (false, false);
+                }
                 continue;
             }
             return Err(NewtonError::LineSearch { iteration, slope });
@@ -519,9 +550,15 @@ pub fn newton_counted<O: Objective>(
             );
         }
         match accepted {
-            Some(s) => state = s,
+            Some(s) => {
+                state = s;
+                report.gradient_steps += usize::from(gradient_only);
+            }
             None if !fresh => {
                 refactor = true;
+                if gradient_only {
+                    (assembled, gradient_only) = (false, false);
+                }
                 continue;
             }
             None => return Err(NewtonError::LineSearch { iteration, slope }),
@@ -546,6 +583,7 @@ pub fn newton_counted<O: Objective>(
         report.iterations += 1;
         iteration += 1;
         assembled = false;
+        gradient_only = false;
     }
     Err(NewtonError::MaxIterations {
         iterations: report.iterations,
@@ -586,6 +624,43 @@ mod tests {
         assert_eq!((gradients1, checked.gradient_checks), (1, 1));
         assert!(checked.gradient <= 1e-12);
         let mut g = vec![0.0; 4];
+        Quartic::new(b.clone(), false).gradient(&x1, &mut g);
+        assert!(g.iter().all(|g| g.abs() <= 1e-12), "{g:?}");
+    }
+
+    /// With a kept factorization's steps unrefined, those iterations read the gradient alone:
+    /// the same iterates, factorizations and minimizer as the loop that assembles every
+    /// Hessian, and every Hessian assembled is one that is factored. The quartic stiffens
+    /// away from 0, so the third iteration's kept step overshoots, backtracks and refactors
+    /// at the same state (its Hessian assembled then).
+    #[test]
+    fn an_unrefined_kept_factorization_steps_on_the_gradient_alone() {
+        let b = vec![0.5, 2.0, 10.0, -3.0, 40.0];
+        let settings = NewtonSettings {
+            gradient_tolerance: 1e-12,
+            reuse_factorization: true,
+            reuse_refinement_steps: 0,
+            ..NewtonSettings::default()
+        };
+        let solve = |offers| {
+            let mut q = Quartic::new(b.clone(), offers);
+            let mut ldlt = SparseLdlt::new(q.pattern().clone()).unwrap();
+            let (x, report) = newton(&mut q, vec![0.0; 5], &mut ldlt, &settings).unwrap();
+            (x, report, q.hessians)
+        };
+        let (x0, plain, hessians0) = solve(false);
+        let (x1, lean, hessians1) = solve(true);
+        assert_eq!(x0, x1);
+        assert_eq!(
+            (plain.iterations, plain.factorizations),
+            (lean.iterations, lean.factorizations)
+        );
+        assert_eq!(plain.gradient_steps, 0);
+        assert!(lean.gradient_steps >= 2, "{lean:?}");
+        assert_eq!(hessians1, lean.factorizations, "{lean:?}");
+        assert_eq!(hessians0, plain.iterations + 1);
+        assert_eq!(lean.gradient_steps + lean.factorizations, lean.iterations);
+        let mut g = vec![0.0; 5];
         Quartic::new(b.clone(), false).gradient(&x1, &mut g);
         assert!(g.iter().all(|g| g.abs() <= 1e-12), "{g:?}");
     }
