@@ -85,7 +85,9 @@ pub struct NewtonSettings {
     /// Most refinement steps of a step computed with a reused factorization. With 0 such a
     /// step never reads the current Hessian, so an iteration that keeps the factorization
     /// evaluates the value and gradient alone ([`Objective::value_gradient`], where the
-    /// objective offers it) and assembles the Hessian only when it refactors.
+    /// objective offers it) and assembles the Hessian only when it refactors; the line search
+    /// then evaluates its full step with the gradient, which the next iteration reads (for
+    /// convergence, or its kept step).
     #[serde(default = "default_reuse_refinement_steps")]
     pub reuse_refinement_steps: usize,
     /// Refinement stops once the step's linear residual is at most this share of the gradient
@@ -216,12 +218,14 @@ pub struct NewtonReport {
     pub factorize_s: f64,
     /// Seconds spent in triangular solves (Sherman-Morrison, step, refinement).
     pub solve_s: f64,
-    /// Seconds spent assembling derivatives.
+    /// Seconds spent assembling derivatives (gradients alone included, a line search's full
+    /// step evaluated with its gradient too).
     pub assembly_s: f64,
     /// States evaluated with the value and gradient alone ([`Objective::value_gradient`]):
-    /// because the last contraction predicted convergence, or because the next step keeps the
-    /// factorization without refinement. Each one that converged or took that step saved a
-    /// Hessian assembly; each that did neither cost a gradient.
+    /// because the last contraction predicted convergence, because the next step keeps the
+    /// factorization without refinement, or as a line search's full step there (its gradient
+    /// is the next iteration's). Each one that converged or took that step saved a Hessian
+    /// assembly; each that did neither cost a gradient.
     pub gradient_checks: usize,
     /// Iterations whose step was taken with a kept factorization and the gradient alone (see
     /// [`NewtonSettings::reuse_refinement_steps`]).
@@ -305,22 +309,38 @@ pub fn newton_counted<O: Objective>(
     // factorization's step that is not refined needs no Hessian (`reuse_refinement_steps`
     // 0).
     let mut gradient_only = false;
+    // With unrefined kept steps, the line search evaluates its full step with the gradient
+    // (the next iteration reads it first, for convergence or a kept step): `ahead` is that
+    // value, the gradient in `grad`; `trial_grad` its buffer. `offers_gradient` turns false
+    // once the objective says it has no gradient alone.
+    let lean_reuse = reuse && settings.reuse_refinement_steps == 0;
+    let mut offers_gradient = true;
+    let mut ahead: Option<f64> = None;
+    let mut trial_grad = if lean_reuse { vec![0.0; n] } else { Vec::new() };
     loop {
         // The next step may keep the factorization and take no refinement: its Hessian would
         // never be read.
-        let hessian_free =
-            reuse && have_factor && !refactor && settings.reuse_refinement_steps == 0;
-        if !assembled && (expect_converged || hessian_free) {
-            let t = std::time::Instant::now();
-            let checked = objective.value_gradient(&state, &mut grad).map(|r| {
-                r.map_err(|e| NewtonError::Objective {
-                    iteration,
-                    source: Box::new(e),
-                })
-            });
-            report.assembly_s += t.elapsed().as_secs_f64();
-            if let Some(v) = checked.transpose()? {
-                report.gradient_checks += 1;
+        let hessian_free = lean_reuse && have_factor && !refactor;
+        let known = ahead.take();
+        if !assembled && (expect_converged || hessian_free || known.is_some()) {
+            let checked = match known {
+                Some(v) => Some(v),
+                None => {
+                    let t = std::time::Instant::now();
+                    let checked = objective.value_gradient(&state, &mut grad).map(|r| {
+                        r.map_err(|e| NewtonError::Objective {
+                            iteration,
+                            source: Box::new(e),
+                        })
+                    });
+                    report.assembly_s += t.elapsed().as_secs_f64();
+                    let checked = checked.transpose()?;
+                    report.gradient_checks += usize::from(checked.is_some());
+                    offers_gradient &= checked.is_some();
+                    checked
+                }
+            };
+            if let Some(v) = checked {
                 let gradient = inf_norm(&grad);
                 if gradient <= settings.gradient_tolerance {
                     report.value = v;
@@ -517,6 +537,9 @@ pub fn newton_counted<O: Objective>(
         }
         let mut step = 1.0;
         let mut accepted = None;
+        // Whether the objective's last evaluation is a rejected trial's with its gradient
+        // (its rank-one term then is that trial's: a refactorization here re-evaluates).
+        let mut left_behind = false;
         // Near the minimum the predicted decrease drops below the round-off of the objective
         // and Armijo cannot tell; the Newton step is then taken as it is.
         if -slope <= 1e-13 * value.abs() {
@@ -530,13 +553,30 @@ pub fn newton_counted<O: Objective>(
                 break;
             }
             let trial = objective.advance(&state, &dq, step);
-            if let Ok(v) = objective.value(&trial)
+            let with_gradient = lean_reuse && offers_gradient && step == 1.0;
+            let evaluated = if with_gradient {
+                let t = std::time::Instant::now();
+                let e = objective.value_gradient(&trial, &mut trial_grad);
+                report.assembly_s += t.elapsed().as_secs_f64();
+                report.gradient_checks += usize::from(e.is_some());
+                offers_gradient &= e.is_some();
+                e
+            } else {
+                None
+            };
+            let with_gradient = evaluated.is_some();
+            if let Ok(v) = evaluated.unwrap_or_else(|| objective.value(&trial))
                 && v.is_finite()
                 && v <= value + settings.armijo * step * slope
             {
                 accepted = Some(trial);
+                if with_gradient {
+                    std::mem::swap(&mut grad, &mut trial_grad);
+                    ahead = Some(v);
+                }
                 break;
             }
+            left_behind |= with_gradient;
             step *= 0.5;
             if !fresh {
                 // A reused factorization's direction that needs backtracking: refactor.
@@ -556,7 +596,7 @@ pub fn newton_counted<O: Objective>(
             }
             None if !fresh => {
                 refactor = true;
-                if gradient_only {
+                if gradient_only || left_behind {
                     (assembled, gradient_only) = (false, false);
                 }
                 continue;
@@ -632,7 +672,7 @@ mod tests {
     /// the same iterates, factorizations and minimizer as the loop that assembles every
     /// Hessian, and every Hessian assembled is one that is factored. The quartic stiffens
     /// away from 0, so the third iteration's kept step overshoots, backtracks and refactors
-    /// at the same state (its Hessian assembled then).
+    /// at the same state (its Hessian assembled then, the rejected trial's gradient dropped).
     #[test]
     fn an_unrefined_kept_factorization_steps_on_the_gradient_alone() {
         let b = vec![0.5, 2.0, 10.0, -3.0, 40.0];
@@ -646,10 +686,10 @@ mod tests {
             let mut q = Quartic::new(b.clone(), offers);
             let mut ldlt = SparseLdlt::new(q.pattern().clone()).unwrap();
             let (x, report) = newton(&mut q, vec![0.0; 5], &mut ldlt, &settings).unwrap();
-            (x, report, q.hessians)
+            (x, report, q.hessians, q.gradients)
         };
-        let (x0, plain, hessians0) = solve(false);
-        let (x1, lean, hessians1) = solve(true);
+        let (x0, plain, hessians0, _) = solve(false);
+        let (x1, lean, hessians1, gradients1) = solve(true);
         assert_eq!(x0, x1);
         assert_eq!(
             (plain.iterations, plain.factorizations),
@@ -660,6 +700,9 @@ mod tests {
         assert_eq!(hessians1, lean.factorizations, "{lean:?}");
         assert_eq!(hessians0, plain.iterations + 1);
         assert_eq!(lean.gradient_steps + lean.factorizations, lean.iterations);
+        // Each gradient alone is a line search's full step, which the next iteration reads:
+        // one per iteration and the overshooting one (no state's gradient evaluated twice).
+        assert_eq!(gradients1, lean.iterations + 1, "{lean:?}");
         let mut g = vec![0.0; 5];
         Quartic::new(b.clone(), false).gradient(&x1, &mut g);
         assert!(g.iter().all(|g| g.abs() <= 1e-12), "{g:?}");
