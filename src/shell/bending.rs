@@ -51,30 +51,21 @@ use crate::pattern::material::Material;
 /// Stencil points of hinge `i` in dihedral order: (corner i+1, corner i+2, corner i, flap i).
 #[inline]
 /// Adds `sum_i w_i Hess(theta_i)` to a stencil Hessian whose first 18 entries are the six
-/// stencil points: `hesss[i]` is the 12x12 Hessian of edge i's dihedral angle in its hinge
-/// order ([`hinge_points`]); inactive edges and zero weights are skipped. Shared by the
-/// paper's operator and the mid-edge one (whose tilt unknowns follow the points).
+/// stencil points `x`, edge i's dihedral angle taken in its hinge order ([`hinge_points`]);
+/// inactive edges and zero weights are skipped. Shared by the paper's operator and the
+/// mid-edge one (whose tilt unknowns follow the points).
 pub(super) fn add_dihedral_hessians<const N: usize>(
     hessian: &mut [[f64; N]; N],
+    x: &[DVec3; 6],
     active: &[bool; 3],
     w: &[f64; 3],
-    hesss: &[[[f64; 12]; 12]; 3],
-) {
+) -> Result<(), ShellError> {
     for i in 0..3 {
-        if !active[i] || w[i] == 0.0 {
-            continue;
-        }
-        let pts = hinge_points(i);
-        for (a, &pa) in pts.iter().enumerate() {
-            for (b, &pb) in pts.iter().enumerate() {
-                for r in 0..3 {
-                    for c in 0..3 {
-                        hessian[3 * pa + r][3 * pb + c] += w[i] * hesss[i][3 * a + r][3 * b + c];
-                    }
-                }
-            }
+        if active[i] && w[i] != 0.0 {
+            dihedral::add_scaled_hessian(&hinge_of(x, i), w[i], hinge_points(i), hessian)?;
         }
     }
+    Ok(())
 }
 
 pub(super) const fn hinge_points(i: usize) -> [usize; 4] {
@@ -274,24 +265,12 @@ pub fn evaluate(
     let k = rest.stiffness(material);
     let mut phi = [0.0; 3];
     let mut grads = [[0.0; 12]; 3];
-    let mut hesss = [[[0.0; 12]; 12]; 3];
     for i in 0..3 {
         if !rest.active[i] {
             continue;
         }
-        let hx = hinge_of(x, i);
-        let t = match order {
-            Order::Energy | Order::Gradient => {
-                let (t, g) = dihedral::angle_gradient(&hx)?;
-                grads[i] = g;
-                t
-            }
-            Order::Hessian => {
-                let (t, g) = dihedral::angle_gradient_hessian_into(&hx, &mut hesss[i])?;
-                grads[i] = g;
-                t
-            }
-        };
+        let (t, g) = dihedral::angle_gradient(&hinge_of(x, i))?;
+        grads[i] = g;
         phi[i] = wrap_angle(t - rest.rest_angles[i]);
     }
     // K phi (inactive edges have phi_i = 0 and a zero angle Jacobian, so they drop out).
@@ -342,8 +321,8 @@ pub fn evaluate(
             }
         }
     }
-    // sum_i (K phi)_i Hess(theta_i), scattered.
-    add_dihedral_hessians(&mut out.hessian, &rest.active, &kphi, &hesss);
+    // sum_i (K phi)_i Hess(theta_i), each added at its hinge's points.
+    add_dihedral_hessians(&mut out.hessian, x, &rest.active, &kphi)?;
     if projection != Projection::None {
         project(&mut out.hessian, projection);
     }

@@ -208,9 +208,8 @@ pub fn angle_gradient_hessian(x: &[DVec3; 4]) -> Result<AngleDerivatives, ShellE
     Ok((t, g, h))
 }
 
-/// As [`angle_gradient_hessian`], the Hessian written into `h` (the element kernels' own
-/// buffers; returned by value it was copied out twice per edge).
-pub fn angle_gradient_hessian_into(
+/// As [`angle_gradient_hessian`], the Hessian written into `h`.
+fn angle_gradient_hessian_into(
     x: &[DVec3; 4],
     h: &mut [[f64; 12]; 12],
 ) -> Result<(f64, [f64; 12]), ShellError> {
@@ -228,8 +227,59 @@ pub fn angle_gradient_hessian_into(
     Ok((t, g))
 }
 
-#[inline(always)]
 fn hessian_of(f: &Frame, p: &GradParts, x: &[DVec3; 4], h: &mut [[f64; 12]; 12]) {
+    hessian_blocks(f, p, x, |i, j, b| {
+        for c in 0..3 {
+            let col = b.col(c);
+            let col = [col.x, col.y, col.z];
+            for r in 0..3 {
+                h[3 * i + r][3 * j + c] = col[r];
+                h[3 * j + c][3 * i + r] = col[r];
+            }
+        }
+    });
+}
+
+/// Adds `w Hess(theta)` of the hinge `x` to a stencil's Hessian `h`, hinge point `k` (module
+/// order) being stencil point `points[k]` (entries `3 points[k]..3 points[k] + 3`): the
+/// element kernels' weighted sum of their edges' angle Hessians, written straight into their
+/// own matrix (no 12 x 12 copy per edge, no scatter pass). Fails like [`angle`] on a
+/// collapsed hinge; the caller checks its sum for finite values.
+pub(super) fn add_scaled_hessian<const N: usize>(
+    x: &[DVec3; 4],
+    w: f64,
+    points: [usize; 4],
+    h: &mut [[f64; N]; N],
+) -> Result<(), ShellError> {
+    let f = frame(x)?;
+    let p = grad_parts(&f, x);
+    hessian_blocks(&f, &p, x, |i, j, b| {
+        let b = w * b;
+        let (pi, pj) = (3 * points[i], 3 * points[j]);
+        for c in 0..3 {
+            let col = b.col(c);
+            let col = [col.x, col.y, col.z];
+            for r in 0..3 {
+                h[pi + r][pj + c] += col[r];
+                if i != j {
+                    h[pj + c][pi + r] += col[r];
+                }
+            }
+        }
+    });
+    Ok(())
+}
+
+/// The angle Hessian's 3 x 3 blocks on and above the diagonal, `visit(i, j, block)` for
+/// points `j >= i` (module order; a diagonal block symmetrized, one below the diagonal is the
+/// transpose of its mirror).
+#[inline(always)]
+fn hessian_blocks(
+    f: &Frame,
+    p: &GradParts,
+    x: &[DVec3; 4],
+    mut visit: impl FnMut(usize, usize, DMat3),
+) {
     let inv_l2 = 1.0 / f.len2;
     let ehat = f.e / f.len;
     // d a_A / d x_j and d a_B / d x_j.
@@ -277,8 +327,6 @@ fn hessian_of(f: &Frame, p: &GradParts, x: &[DVec3; 4], h: &mut [[f64; 12]; 12])
     // d w_i / d x_j = s_i d a / d x_j with s = (1, -1, 0, 0).
     let sw = [1.0, -1.0, 0.0, 0.0];
 
-    // The blocks on and above the diagonal (j >= i); the ones below are their transposes, and
-    // the diagonal blocks are symmetrized.
     for i in 0..4 {
         for j in i..4 {
             let mut b = wa[i] * dma[j] + wb[i] * dmb[j];
@@ -288,14 +336,7 @@ fn hessian_of(f: &Frame, p: &GradParts, x: &[DVec3; 4], h: &mut [[f64; 12]; 12])
             if i == j {
                 b = 0.5 * (b + b.transpose());
             }
-            for c in 0..3 {
-                let col = b.col(c);
-                let col = [col.x, col.y, col.z];
-                for r in 0..3 {
-                    h[3 * i + r][3 * j + c] = col[r];
-                    h[3 * j + c][3 * i + r] = col[r];
-                }
-            }
+            visit(i, j, b);
         }
     }
 }

@@ -65,11 +65,48 @@ pub(crate) fn check_finite<const N: usize>(
     if !eval.energy.is_finite() {
         return Err(ShellError::NonFinite { what: "energy" });
     }
-    if order >= Order::Gradient && !eval.gradient.iter().all(|g| g.is_finite()) {
+    if order >= Order::Gradient && !all_finite(&eval.gradient) {
         return Err(ShellError::NonFinite { what: "gradient" });
     }
-    if order >= Order::Hessian && !eval.hessian.iter().flatten().all(|h| h.is_finite()) {
+    if order >= Order::Hessian && !all_finite(eval.hessian.as_flattened()) {
         return Err(ShellError::NonFinite { what: "hessian" });
     }
     Ok(())
+}
+
+/// Whether every value is finite, without a branch per value: `v * 0` is a signed zero for a
+/// finite `v` and NaN otherwise, summed in four independent lanes (which vectorize).
+fn all_finite(values: &[f64]) -> bool {
+    let mut lanes = [0.0f64; 4];
+    let mut chunks = values.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            lanes[k] += c[k] * 0.0;
+        }
+    }
+    for (k, v) in chunks.remainder().iter().enumerate() {
+        lanes[k] += v * 0.0;
+    }
+    lanes.iter().sum::<f64>() == 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    /// Finite values of every size pass; one NaN or infinity anywhere (in a full lane group
+    /// or the remainder) fails.
+    #[test]
+    fn all_finite_finds_a_non_finite_value_at_every_position() {
+        let finite = [1.0, -0.0, 1e308, -1e308, 5e-324, 3.5, -2.0];
+        assert!(all_finite(&finite));
+        assert!(all_finite(&[]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for at in 0..finite.len() {
+                let mut v = finite;
+                v[at] = bad;
+                assert!(!all_finite(&v), "{bad} at {at}");
+            }
+        }
+    }
 }

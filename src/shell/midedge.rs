@@ -200,7 +200,6 @@ pub fn evaluate(
     let mut out = LocalEval::zero();
     let mut theta = [0.0; 3];
     let mut grads = [[0.0; 12]; 3];
-    let mut hesss = [[[0.0; 12]; 12]; 3];
     for i in 0..3 {
         if !active[i] {
             continue;
@@ -208,13 +207,8 @@ pub fn evaluate(
         let hx = hinge_of(x, i);
         theta[i] = match order {
             Order::Energy => dihedral::angle(&hx)?,
-            Order::Gradient => {
+            Order::Gradient | Order::Hessian => {
                 let (t, g) = dihedral::angle_gradient(&hx)?;
-                grads[i] = g;
-                t
-            }
-            Order::Hessian => {
-                let (t, g) = dihedral::angle_gradient_hessian_into(&hx, &mut hesss[i])?;
                 grads[i] = g;
                 t
             }
@@ -269,7 +263,7 @@ pub fn evaluate(
         }
     }
     // sum_i (K delta)_i a_i Hess(theta_i), scattered.
-    add_dihedral_hessians(&mut out.hessian, &active, &kd, &hesss);
+    add_dihedral_hessians(&mut out.hessian, x, &active, &kd)?;
     if projection != Projection::None {
         project(&mut out.hessian, projection);
     }
