@@ -16,9 +16,11 @@
 //! the fold's `newton.reuse_factorization`, `predictor` and `exact_penalty_hessian`, and
 //! `FOLDMAT_BENCH_RELAX_REUSE` the homogenization's `relax.reuse_factorization`, and
 //! `FOLDMAT_BENCH_MIN_SHIFT` (a number) fixes the fold's smallest Newton shift
-//! (`newton.min_shift`, no `min_shift_floor` schedule) (to measure each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`;
+//! (`newton.min_shift`, no `min_shift_floor` schedule) and `FOLDMAT_BENCH_FOLD_TOLERANCE` the fold's
+//! `newton.gradient_tolerance` (relative to E h L) (to measure each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`;
 //! `FOLDMAT_BENCH_TRAJECTORY=1` also folds each selected case's whole trajectory (default
-//! settings: to 60 deg) and prints its wall and CPU time, modes included.
+//! settings: to 60 deg) and prints its wall and CPU time, modes included, and its mean step
+//! against the floor of its last state's Hessian.
 
 use std::time::Instant;
 
@@ -232,7 +234,7 @@ fn print_row(r: &Row, homogenize: bool, header: bool) {
         r.factor_nnz as f64 / 1e6
     );
     let fold = format!(
-        " {} | {:.2} | {:.3} | {:.2} |",
+        " {} | {:.2} | {:.4} | {:.2} |",
         r.step,
         r.its,
         r.floor,
@@ -245,6 +247,16 @@ fn print_row(r: &Row, homogenize: bool, header: bool) {
         );
     } else {
         println!("{common}{fold}");
+    }
+}
+
+/// `FOLDMAT_BENCH_FOLD_TOLERANCE`, where set, as the fold's Newton tolerance.
+fn fold_tolerance(settings: &mut RunSettings) {
+    if let Some(v) = std::env::var("FOLDMAT_BENCH_FOLD_TOLERANCE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        settings.fold.newton.gradient_tolerance = v;
     }
 }
 
@@ -273,6 +285,7 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         settings.fold.newton.min_shift = v;
         settings.fold.newton.min_shift_floor = None;
     }
+    fold_tolerance(&mut settings);
     let m = pipeline::mesh(pattern, &settings).unwrap();
     let mesh = m.mesh;
     // CPU seconds at the start and at each observed step (step 0 comes after the modes).
@@ -436,11 +449,8 @@ pub fn floor(
 
 /// Whole trajectories with the default fold settings (to 60 deg), one per selected case.
 fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
-    println!("\n### Whole trajectories (default fold settings), wall / CPU s");
-    println!(
-        "| bending | vertices | steps | reached deg | total s | modes s (of which setup s) | mean step s | Newton its/step | factorizations/step | per step: factorization / solves / assembly / other s (wall) | load before |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    // The rows are printed after the runs: the floor prints its own line as it is measured.
+    let mut rows = Vec::new();
     for &edge in edges {
         for bending in [BendingModel::Paper, BendingModel::Midedge] {
             if only.is_some_and(|o| o != bending.name()) {
@@ -448,6 +458,7 @@ fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
             }
             let mut settings = uniform(edge);
             settings.fold.bending = bending;
+            fold_tolerance(&mut settings);
             let mesh = pipeline::mesh(pattern, &settings).unwrap().mesh;
             let load = uptime();
             let mut first: Option<(f64, f64)> = None;
@@ -465,8 +476,9 @@ fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
             let per = |x: f64| x / steps as f64;
             let its: usize = out.steps[1..].iter().map(|s| s.newton_iterations).sum();
             let step_wall = per(total.wall - mw);
-            println!(
-                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} ({:.3}) | {step_wall:.3} / {:.3} | {:.2} | {:.2} | {:.3} / {:.3} / {:.3} / {:.3} | {load} |",
+            let (_, _, floor_s) = floor(&mesh, pattern, bending, out.last_state());
+            rows.push(format!(
+                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} ({:.3}) | {step_wall:.4} / {:.4} | {:.2} | {:.2} | {:.4} / {:.4} / {:.4} / {:.4} | {floor_s:.4} | {:.2} | {load} |",
                 bending.name(),
                 mesh.vertex_count(),
                 out.last_step().fold_magnitude_deg,
@@ -478,7 +490,16 @@ fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
                 per(out.solve_s),
                 per(out.assembly_s),
                 step_wall - per(out.factorize_s + out.solve_s + out.assembly_s),
-            );
+                step_wall / floor_s,
+            ));
         }
+    }
+    println!("\n### Whole trajectories (default fold settings), wall / CPU s");
+    println!(
+        "| bending | vertices | steps | reached deg | total s | modes s (of which setup s) | mean step s | Newton its/step | factorizations/step | per step: factorization / solves / assembly / other s (wall) | floor s (at the last state) | mean step / floor | load before |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for row in rows {
+        println!("{row}");
     }
 }

@@ -126,13 +126,18 @@ impl Default for HomogenizeSettings {
         Self {
             crease_model: ResetCreaseModel::Hinge,
             bending: BendingModel::Midedge,
-            // The fold's tolerance (1e-9 E h L): the relaxation removes the force the fold's
-            // penalty held, and where that is below the fold's own tolerance (an isometric
-            // fold) there is nothing to relax; 1e-10 cost one more Newton iteration (pattern,
-            // ordering, factorization) there for a change of K of 3e-6 (the 5k-vertex
-            // uniform Miura's homogenization: 1.6 -> 0.85 s, dev profile).
+            // Twice the fold's tolerance (1e-9 E h L): the relaxation removes the force the
+            // fold's penalty held, and where that is below the fold's own tolerance (an
+            // isometric fold) there is nothing to relax. The fold stops with its own
+            // gradient (energy and penalty) under its tolerance, so the energy's gradient
+            // alone is then under twice that. At the fold's tolerance itself, a fold whose
+            // last step ended just under it left 1.27 times it (uniform 21k Miura, 3 steps,
+            // paper operator: one Newton iteration with a full factorization, 0.07 -> 0.9 s);
+            // 1e-10 cost one more Newton iteration (pattern, ordering, factorization) there
+            // for a change of K of 3e-6 (the 5k-vertex uniform Miura's homogenization: 1.6 ->
+            // 0.85 s, dev profile).
             relax: NewtonSettings {
-                gradient_tolerance: 1e-9,
+                gradient_tolerance: 2e-9,
                 reuse_factorization: true,
                 refinement_tolerance: 1e-3,
                 ..NewtonSettings::default()
