@@ -203,28 +203,19 @@ pub type AngleDerivatives = (f64, [f64; 12], [[f64; 12]; 12]);
 
 /// Dihedral angle \[rad\], gradient \[rad/m\] and Hessian \[rad/m^2\] (12 x 12, module order).
 pub fn angle_gradient_hessian(x: &[DVec3; 4]) -> Result<AngleDerivatives, ShellError> {
-    let mut h = [[0.0; 12]; 12];
-    let (t, g) = angle_gradient_hessian_into(x, &mut h)?;
-    Ok((t, g, h))
-}
-
-/// As [`angle_gradient_hessian`], the Hessian written into `h`.
-fn angle_gradient_hessian_into(
-    x: &[DVec3; 4],
-    h: &mut [[f64; 12]; 12],
-) -> Result<(f64, [f64; 12]), ShellError> {
     let f = frame(x)?;
     let p = grad_parts(&f, x);
     let g = flatten(&gradient_of(&p));
     let t = angle_of(&f);
-    hessian_of(&f, &p, x, h);
+    let mut h = [[0.0; 12]; 12];
+    hessian_of(&f, &p, x, &mut h);
     if !t.is_finite() || !g.iter().all(|v| v.is_finite()) {
         return Err(ShellError::NonFinite { what: "gradient" });
     }
     if !h.iter().flatten().all(|v| v.is_finite()) {
         return Err(ShellError::NonFinite { what: "hessian" });
     }
-    Ok((t, g))
+    Ok((t, g, h))
 }
 
 fn hessian_of(f: &Frame, p: &GradParts, x: &[DVec3; 4], h: &mut [[f64; 12]; 12]) {

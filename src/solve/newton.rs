@@ -246,6 +246,24 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// [`Objective::value_gradient`] at `state` into `grad`, its time added to the report's
+/// assembly and counted as a gradient check; `offers` turns false once the objective has no
+/// gradient alone.
+fn gradient_alone<O: Objective>(
+    objective: &mut O,
+    state: &O::State,
+    grad: &mut [f64],
+    report: &mut NewtonReport,
+    offers: &mut bool,
+) -> Option<Result<f64, O::Error>> {
+    let t = std::time::Instant::now();
+    let evaluated = objective.value_gradient(state, grad);
+    report.assembly_s += t.elapsed().as_secs_f64();
+    report.gradient_checks += usize::from(evaluated.is_some());
+    *offers &= evaluated.is_some();
+    evaluated
+}
+
 /// Minimizes `objective` from `state` with a reused symbolic factorization `ldlt` (built once
 /// for `objective.pattern()`). Returns the minimizer and a report.
 ///
@@ -325,20 +343,12 @@ pub fn newton_counted<O: Objective>(
         if !assembled && (expect_converged || hessian_free || known.is_some()) {
             let checked = match known {
                 Some(v) => Some(v),
-                None => {
-                    let t = std::time::Instant::now();
-                    let checked = objective.value_gradient(&state, &mut grad).map(|r| {
-                        r.map_err(|e| NewtonError::Objective {
-                            iteration,
-                            source: Box::new(e),
-                        })
-                    });
-                    report.assembly_s += t.elapsed().as_secs_f64();
-                    let checked = checked.transpose()?;
-                    report.gradient_checks += usize::from(checked.is_some());
-                    offers_gradient &= checked.is_some();
-                    checked
-                }
+                None => gradient_alone(objective, &state, &mut grad, report, &mut offers_gradient)
+                    .transpose()
+                    .map_err(|e| NewtonError::Objective {
+                        iteration,
+                        source: Box::new(e),
+                    })?,
             };
             if let Some(v) = checked {
                 let gradient = inf_norm(&grad);
@@ -553,14 +563,14 @@ pub fn newton_counted<O: Objective>(
                 break;
             }
             let trial = objective.advance(&state, &dq, step);
-            let with_gradient = lean_reuse && offers_gradient && step == 1.0;
-            let evaluated = if with_gradient {
-                let t = std::time::Instant::now();
-                let e = objective.value_gradient(&trial, &mut trial_grad);
-                report.assembly_s += t.elapsed().as_secs_f64();
-                report.gradient_checks += usize::from(e.is_some());
-                offers_gradient &= e.is_some();
-                e
+            let evaluated = if lean_reuse && offers_gradient && step == 1.0 {
+                gradient_alone(
+                    objective,
+                    &trial,
+                    &mut trial_grad,
+                    report,
+                    &mut offers_gradient,
+                )
             } else {
                 None
             };
@@ -645,14 +655,8 @@ mod tests {
             gradient_tolerance: 1e-12,
             ..NewtonSettings::default()
         };
-        let solve = |offers| {
-            let mut q = Quartic::new(b.clone(), offers);
-            let mut ldlt = SparseLdlt::new(q.pattern().clone()).unwrap();
-            let (x, report) = newton(&mut q, vec![0.0; 4], &mut ldlt, &settings).unwrap();
-            (x, report, q.hessians, q.gradients)
-        };
-        let (x0, plain, hessians0, gradients0) = solve(false);
-        let (x1, checked, hessians1, gradients1) = solve(true);
+        let (x0, plain, hessians0, gradients0) = solve_quartic(&b, false, &settings);
+        let (x1, checked, hessians1, gradients1) = solve_quartic(&b, true, &settings);
         assert!(plain.iterations >= 3, "{plain:?}");
         assert_eq!(x0, x1);
         assert_eq!(plain.iterations, checked.iterations);
@@ -663,8 +667,26 @@ mod tests {
         assert_eq!(hessians1, checked.iterations, "{checked:?}");
         assert_eq!((gradients1, checked.gradient_checks), (1, 1));
         assert!(checked.gradient <= 1e-12);
-        let mut g = vec![0.0; 4];
-        Quartic::new(b.clone(), false).gradient(&x1, &mut g);
+        assert_minimizes_quartic(&b, &x1);
+    }
+
+    /// Newton on the quartic with linear terms `b` from 0 (offering the gradient alone or
+    /// not): the minimizer, the report, and the quartic's Hessian and gradient-alone counts.
+    fn solve_quartic(
+        b: &[f64],
+        offers: bool,
+        settings: &NewtonSettings,
+    ) -> (Vec<f64>, NewtonReport, usize, usize) {
+        let mut q = Quartic::new(b.to_vec(), offers);
+        let mut ldlt = SparseLdlt::new(q.pattern().clone()).unwrap();
+        let (x, report) = newton(&mut q, vec![0.0; b.len()], &mut ldlt, settings).unwrap();
+        (x, report, q.hessians, q.gradients)
+    }
+
+    /// Every gradient entry of the quartic with linear terms `b` is at most 1e-12 at `x`.
+    fn assert_minimizes_quartic(b: &[f64], x: &[f64]) {
+        let mut g = vec![0.0; b.len()];
+        Quartic::new(b.to_vec(), false).gradient(x, &mut g);
         assert!(g.iter().all(|g| g.abs() <= 1e-12), "{g:?}");
     }
 
@@ -682,14 +704,8 @@ mod tests {
             reuse_refinement_steps: 0,
             ..NewtonSettings::default()
         };
-        let solve = |offers| {
-            let mut q = Quartic::new(b.clone(), offers);
-            let mut ldlt = SparseLdlt::new(q.pattern().clone()).unwrap();
-            let (x, report) = newton(&mut q, vec![0.0; 5], &mut ldlt, &settings).unwrap();
-            (x, report, q.hessians, q.gradients)
-        };
-        let (x0, plain, hessians0, _) = solve(false);
-        let (x1, lean, hessians1, gradients1) = solve(true);
+        let (x0, plain, hessians0, _) = solve_quartic(&b, false, &settings);
+        let (x1, lean, hessians1, gradients1) = solve_quartic(&b, true, &settings);
         assert_eq!(x0, x1);
         assert_eq!(
             (plain.iterations, plain.factorizations),
@@ -703,9 +719,7 @@ mod tests {
         // Each gradient alone is a line search's full step, which the next iteration reads:
         // one per iteration and the overshooting one (no state's gradient evaluated twice).
         assert_eq!(gradients1, lean.iterations + 1, "{lean:?}");
-        let mut g = vec![0.0; 5];
-        Quartic::new(b.clone(), false).gradient(&x1, &mut g);
-        assert!(g.iter().all(|g| g.abs() <= 1e-12), "{g:?}");
+        assert_minimizes_quartic(&b, &x1);
     }
 
     // f(x) = 1 + sum_i a_i (x_i - 1)^2 / 2 (minimum 1 at x = 1).
