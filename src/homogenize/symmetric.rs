@@ -44,6 +44,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use glam::{DMat3, DVec3};
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::fold::symmetric::StateSymmetry;
@@ -52,8 +53,10 @@ use crate::mesh::torus::EdgeKey;
 use crate::pattern::symmetry::SymmetryGroup;
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::DofMap;
+use crate::solve::ordering::NESTED_DISSECTION_MIN_DIM;
 use crate::solve::{Inertia, SolveError, SparseLdlt, SymmetricPattern};
 
+mod orbit_order;
 mod reduction;
 #[cfg(test)]
 mod tests;
@@ -329,6 +332,9 @@ struct Basis {
     /// First reduced column and column count of each node.
     first: Vec<u32>,
     count: Vec<u8>,
+    /// The orbit of each node, numbered alike in every block of a state (a vertex orbit by
+    /// its first vertex `v`, an edge-unknown orbit by `vertices + ` its first slot).
+    orbit: Vec<u32>,
     /// Per system unknown: whether it and the next two are one vertex's coordinates on one
     /// node (the reduction then takes their entries as 3 x 3 blocks).
     triple: Vec<bool>,
@@ -431,6 +437,7 @@ fn basis(
         coef: vec![[0.0; 3]; n],
         first: Vec::new(),
         count: Vec::new(),
+        orbit: Vec::new(),
         triple: vec![false; n],
         sparse: 0,
         dense: Vec::new(),
@@ -500,6 +507,7 @@ fn basis(
         let node = b.first.len() as u32;
         b.first.push(b.sparse as u32);
         b.count.push(directions.len() as u8);
+        b.orbit.push(v as u32);
         b.sparse += directions.len();
         for &(w, el) in &images {
             let Some(base) = dofs.vertex_dof(w as u32) else {
@@ -556,6 +564,7 @@ fn basis(
         if allowed {
             b.first.push(b.sparse as u32);
             b.count.push(1);
+            b.orbit.push((nv + s) as u32);
             b.sparse += 1;
         }
     }
@@ -577,31 +586,23 @@ struct BlockSolve {
     seconds: [f64; 3],
 }
 
-/// Reduces, analyses, factors and solves the block of character `shear` (see [`solve`]).
-#[allow(clippy::too_many_arguments)]
-fn solve_block(
-    mesh: &PeriodicMesh,
-    sym: &CellSymmetry,
-    dofs: &DofMap,
-    elements: &[Element],
-    pattern: &SymmetricPattern,
-    hess: &[f64],
+/// A block's basis and reduced matrix `C^T H C` (see [`solve`]).
+struct ReducedBlock {
+    basis: Basis,
+    plan: Arc<reduction::ReductionPlan>,
+    values: Vec<f64>,
+}
+
+/// Factors the reduced block with `ldlt` (an analysis of `values`' pattern) and solves its
+/// loads; `analysis_s`: the seconds its analysis took here.
+fn factor_and_solve(
+    block: &ReducedBlock,
+    (mut ldlt, values): (SparseLdlt, Vec<f64>),
+    analysis_s: f64,
     rhs: &faer::Mat<f64>,
-    (shear, loads): (bool, &[usize]),
+    loads: &[usize],
 ) -> Result<Result<BlockSolve, NotUsed>, SolveError> {
-    let t = Instant::now();
-    let b = basis(mesh, dofs, sym, elements, shear);
-    let (plan, values) = reduction::reduce(pattern, hess, &b);
-    // A flat cell's blocks decouple further (in-plane and out-of-plane): their non-zero part
-    // factors with less fill.
-    let (mut ldlt, values) = match SparseLdlt::sparser_of(plan.pattern(), &values)? {
-        Some(s) => {
-            let values = s.gather(&values);
-            (s.ldlt, values)
-        }
-        None => (SparseLdlt::new(plan.pattern().clone())?, values),
-    };
-    let symbolic_s = t.elapsed().as_secs_f64();
+    let b = &block.basis;
     let t = Instant::now();
     let inertia = match ldlt.factorize(&values) {
         Ok(i) => i,
@@ -613,7 +614,7 @@ fn solve_block(
     }
     let factorize_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let n = dofs.len();
+    let n = b.node.len();
     let mut g = faer::Mat::<f64>::zeros(b.dim(), loads.len());
     for (c, &k) in loads.iter().enumerate() {
         let col: Vec<f64> = (0..n).map(|a| rhs[(a, k)]).collect();
@@ -638,7 +639,7 @@ fn solve_block(
         },
         positive: inertia.positive,
         fields,
-        seconds: [symbolic_s, factorize_s, t.elapsed().as_secs_f64()],
+        seconds: [analysis_s, factorize_s, t.elapsed().as_secs_f64()],
     }))
 }
 
@@ -679,28 +680,70 @@ pub(crate) fn solve(
     let mut blocks = Vec::new();
     let mut factor_nnz = 0;
     let (mut symbolic_s, mut factorize_s, mut solve_s) = (t.elapsed().as_secs_f64(), 0.0, 0.0);
-    // The blocks are independent: both at once (two cores; one's factorization overlaps the
-    // other's analysis, whose nested dissection takes one call at a time).
     let t = Instant::now();
-    let run = |(shear, loads): &(bool, Vec<usize>)| {
-        solve_block(
-            mesh,
-            sym,
-            dofs,
-            &elements,
-            pattern,
-            hess,
-            rhs,
-            (*shear, loads),
-        )
+    // The blocks are independent and run at once (two cores), but for their fill-reducing
+    // order: a flat cell's blocks decouple further (in-plane and out-of-plane) and factor
+    // their non-zero part, ordered by minimum degree; the others, where nested dissection
+    // pays ([`NESTED_DISSECTION_MIN_DIM`]), take one dissection of their common orbit graph
+    // ([`orbit_order`]) unless their analyses are kept.
+    let reduced: Vec<ReducedBlock> = classes
+        .par_iter()
+        .map(|(shear, _)| {
+            let basis = basis(mesh, dofs, sym, &elements, *shear);
+            let (plan, values) = reduction::reduce(pattern, hess, &basis);
+            ReducedBlock {
+                basis,
+                plan,
+                values,
+            }
+        })
+        .collect();
+    let sparser = reduced
+        .par_iter()
+        .map(|r| SparseLdlt::sparser_of(r.plan.pattern(), &r.values))
+        .collect::<Result<Vec<_>, _>>()?;
+    let unordered: Vec<usize> = (0..reduced.len())
+        .filter(|&k| {
+            let r = &reduced[k];
+            sparser[k].is_none()
+                && r.basis.dim() >= NESTED_DISSECTION_MIN_DIM
+                && !SparseLdlt::is_analysed(r.plan.pattern())
+        })
+        .collect();
+    let mut orders = if unordered.is_empty() {
+        Vec::new()
+    } else {
+        let blocks: Vec<_> = (unordered.iter())
+            .map(|&k| (&reduced[k].basis, &*reduced[k].plan))
+            .collect();
+        orbit_order::block_orders(&blocks)?
     };
-    let solved = match classes.as_slice() {
-        [a, b] => {
-            let (x, y) = rayon::join(|| run(a), || run(b));
-            vec![x, y]
-        }
-        _ => classes.iter().map(run).collect(),
-    };
+    let mut order = vec![None; reduced.len()];
+    for &k in unordered.iter().rev() {
+        order[k] = orders.pop();
+    }
+    symbolic_s += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let solved: Vec<_> = (reduced.par_iter().zip(sparser).zip(order).zip(&classes))
+        .map(|(((block, sparser), order), (_, loads))| {
+            let t = Instant::now();
+            let ldlt = match sparser {
+                Some(s) => {
+                    let values = s.gather(&block.values);
+                    (s.ldlt, values)
+                }
+                None => {
+                    let pattern = block.plan.pattern().clone();
+                    let ldlt = match &order {
+                        Some(perm) => SparseLdlt::with_permutation(pattern, perm)?,
+                        None => SparseLdlt::new(pattern)?,
+                    };
+                    (ldlt, block.values.clone())
+                }
+            };
+            factor_and_solve(block, ldlt, t.elapsed().as_secs_f64(), rhs, loads)
+        })
+        .collect();
     let wall = t.elapsed().as_secs_f64();
     let mut seconds = [0.0f64; 3];
     for block in solved {

@@ -17,9 +17,10 @@ use super::plate::{self, PlateRest, PlateSide};
 use super::topology::Topology;
 use crate::mesh::Corner;
 use crate::shell::Order;
-use crate::shell::assembly::{ElementError, PlanEntries, ScatterPlan, assemble_kind};
+use crate::shell::assembly::{ElementError, PlanCliques, ScatterPlan, assemble_kind};
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::DofMap;
+use crate::solve::CliqueList;
 use crate::stiffness::PlateStiffness;
 
 /// The homogenized plate of an n x m sheet.
@@ -263,9 +264,9 @@ impl SheetModel for PlateSheet {
         &self.vertex_weight
     }
 
-    fn entries(&self) -> Vec<(u32, u32)> {
-        let mut out = Vec::new();
-        self.plan.push_entries(&mut out);
+    fn cliques(&self) -> CliqueList {
+        let mut out = CliqueList::new();
+        self.plan.push_cliques(&mut out);
         out
     }
 

@@ -6,6 +6,7 @@ use crate::shell::Order;
 use crate::shell::assembly::ElementError;
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::DofMap;
+use crate::solve::CliqueList;
 
 /// A finite sheet's elastic energy over plain (non-periodic) unknowns.
 pub trait SheetModel {
@@ -17,8 +18,9 @@ pub trait SheetModel {
     fn triangles(&self) -> &[[u32; 3]];
     /// Lumped rest area of each vertex \[m^2\]: the weights of region averages.
     fn vertex_weights(&self) -> &[f64];
-    /// Hessian entries (row, col) of the model's triplets, in triplet order.
-    fn entries(&self) -> Vec<(u32, u32)>;
+    /// The cliques of the model's triplets (each element's unique unknowns), in triplet
+    /// order.
+    fn cliques(&self) -> CliqueList;
     /// Number of triplets the model writes (`0..triplet_count()`).
     fn triplet_count(&self) -> usize;
     /// Elastic energy \[J\]; per `order` adds the reduced gradient into `grad` and writes the

@@ -20,7 +20,7 @@ use super::topology::Topology;
 use crate::homogenize::Homogenized;
 use crate::mesh::{Corner, PeriodicMesh, obj};
 use crate::pattern::material::Material;
-use crate::shell::assembly::{ElementError, PlanEntries, ScatterPlan, assemble_kind};
+use crate::shell::assembly::{ElementError, PlanCliques, ScatterPlan, assemble_kind};
 use crate::shell::bending::{self, BendingRest};
 use crate::shell::config::CellConfig;
 use crate::shell::dofs::DofMap;
@@ -29,6 +29,7 @@ use crate::shell::hinge::{self, HingeRest};
 use crate::shell::membrane::{self, MembraneRest};
 use crate::shell::midedge::{self, MidedgeRest};
 use crate::shell::{Order, Projection, midedge_hinge};
+use crate::solve::CliqueList;
 
 /// A tiled native sheet: rest data per element, its scatter plans and its reference state.
 pub struct NativeSheet {
@@ -290,8 +291,8 @@ impl SheetModel for NativeSheet {
         &self.vertex_weight
     }
 
-    fn entries(&self) -> Vec<(u32, u32)> {
-        crate::shell::assembly::plan_entries(&[
+    fn cliques(&self) -> CliqueList {
+        crate::shell::assembly::plan_cliques(&[
             &self.membrane_plan,
             &self.bending_plan,
             &self.midedge_plan,

@@ -205,18 +205,14 @@ impl<'a, M: SheetModel> SheetSystem<'a, M> {
                 t
             })
             .collect();
-        let mut entries = model.entries();
+        let mut cliques = model.cliques();
         let model_triplets = model.triplet_count();
-        debug_assert_eq!(entries.len(), model_triplets);
+        debug_assert_eq!(cliques.triplets(), model_triplets);
         for t in &terms {
-            for a in 0..t.len() {
-                for b in 0..=a {
-                    entries.push((t[a].0, t[b].0));
-                }
-            }
+            cliques.push(t.iter().map(|&(dof, _)| dof));
         }
-        entries.extend((0..dofs.len() as u32).map(|d| (d, d)));
-        let pattern = GlobalPattern::new(dofs.len(), &entries);
+        cliques.push_diagonal(dofs.len());
+        let pattern = GlobalPattern::new(dofs.len(), &cliques);
         let triplets = vec![0.0; pattern.triplets()];
         let targets = constraints
             .iter()

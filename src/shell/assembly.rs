@@ -14,7 +14,8 @@ use rayon::prelude::*;
 use super::dofs::{DofMap, DofTerm};
 use super::{LocalEval, Order};
 use crate::mesh::Corner;
-use crate::solve::SymmetricPattern;
+use crate::solve::cliques::GatherRange;
+use crate::solve::{CliqueList, SymmetricPattern};
 
 /// Most unique reduced DOFs one element can touch: 6 corners x 3 + 3 tiling DOFs + 3 edge
 /// unknowns.
@@ -159,15 +160,10 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
         &self.dofs[self.dof_start[e]..self.dof_start[e + 1]]
     }
 
-    /// The (row, col) entries of all triplets, in triplet order.
-    fn entries(&self, out: &mut Vec<(u32, u32)>) {
+    /// Appends each element's unique unknowns, the cliques its triplets are the pairs of.
+    fn cliques(&self, out: &mut CliqueList) {
         for e in 0..self.len() {
-            let d = self.element_dofs(e);
-            for a in 0..d.len() {
-                for b in 0..=a {
-                    out.push((d[a], d[b]));
-                }
-            }
+            out.push(self.element_dofs(e).iter().copied());
         }
     }
 
@@ -272,21 +268,18 @@ pub struct PlanShape {
 pub struct GlobalPattern {
     /// Lower-triangle pattern of the reduced Hessian.
     pub pattern: SymmetricPattern,
-    gather_ptr: Vec<usize>,
-    gather_idx: Vec<u32>,
+    gather: Vec<GatherRange>,
     triplets: usize,
 }
 
 impl GlobalPattern {
-    /// Builds the pattern from the entries of all plans (in triplet order).
-    pub fn new(ndofs: usize, entries: &[(u32, u32)]) -> Self {
-        let (pattern, gather_ptr, gather_idx) =
-            SymmetricPattern::from_entries_gathered(ndofs, entries);
+    /// Builds the pattern from the cliques of all plans (in triplet order).
+    pub fn new(ndofs: usize, cliques: &CliqueList) -> Self {
+        let (pattern, gather) = SymmetricPattern::from_cliques_gathered(ndofs, cliques);
         Self {
             pattern,
-            gather_ptr,
-            gather_idx,
-            triplets: entries.len(),
+            gather,
+            triplets: cliques.triplets(),
         }
     }
 
@@ -295,41 +288,45 @@ impl GlobalPattern {
         self.triplets
     }
 
-    /// Sums triplet values into the matrix values (pattern order), in parallel over entries.
+    /// Sums triplet values into the matrix values (pattern order), in parallel over the
+    /// gather ranges.
     pub fn gather(&self, trip: &[f64], values: &mut [f64]) {
-        values
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(k, v)| {
-                *v = self.gather_idx[self.gather_ptr[k]..self.gather_ptr[k + 1]]
-                    .iter()
-                    .map(|&t| trip[t as usize])
-                    .sum();
-            });
+        assert_eq!(values.len(), self.pattern.nnz());
+        let mut parts = Vec::with_capacity(self.gather.len());
+        let mut rest = values;
+        for range in &self.gather {
+            let (part, tail) = rest.split_at_mut(range.slots());
+            parts.push((range, part));
+            rest = tail;
+        }
+        parts.into_par_iter().for_each(|(range, part)| {
+            for (s, v) in part.iter_mut().enumerate() {
+                *v = range.list(s).iter().map(|&t| trip[t as usize]).sum();
+            }
+        });
     }
 }
 
-/// Builds the entry list of several plans, in triplet order.
-pub fn plan_entries(plans: &[&dyn PlanEntries]) -> Vec<(u32, u32)> {
-    let mut out = Vec::new();
+/// The cliques of several plans, in triplet order.
+pub fn plan_cliques(plans: &[&dyn PlanCliques]) -> CliqueList {
+    let mut out = CliqueList::new();
     for p in plans {
-        p.push_entries(&mut out);
+        p.push_cliques(&mut out);
     }
     out
 }
 
-/// Object-safe access to a plan's entries and triplet count.
-pub trait PlanEntries {
-    /// Appends the plan's (row, col) entries in triplet order.
-    fn push_entries(&self, out: &mut Vec<(u32, u32)>);
+/// Object-safe access to a plan's cliques and triplet count.
+pub trait PlanCliques {
+    /// Appends the plan's cliques (each element's unique unknowns) in triplet order.
+    fn push_cliques(&self, out: &mut CliqueList);
     /// Number of triplets of the plan.
     fn triplet_count(&self) -> usize;
 }
 
-impl<const C: usize, const S: usize> PlanEntries for ScatterPlan<C, S> {
-    fn push_entries(&self, out: &mut Vec<(u32, u32)>) {
-        self.entries(out)
+impl<const C: usize, const S: usize> PlanCliques for ScatterPlan<C, S> {
+    fn push_cliques(&self, out: &mut CliqueList) {
+        self.cliques(out)
     }
     fn triplet_count(&self) -> usize {
         self.triplets()

@@ -5,7 +5,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::assembly::{
-    ElementError, GlobalPattern, PlanEntries, PlanShape, ScatterPlan, assemble_kind, plan_entries,
+    ElementError, GlobalPattern, PlanCliques, PlanShape, ScatterPlan, assemble_kind, plan_cliques,
 };
 use super::bending::{self, BendingRest};
 use super::config::CellConfig;
@@ -818,7 +818,7 @@ impl ShellSystem {
 
     /// Builds the pattern and gather lists from the plans' entries.
     pub(super) fn build_pattern(&self) -> GlobalPattern {
-        let mut entries = plan_entries(&[
+        let mut cliques = plan_cliques(&[
             &self.membrane_plan,
             &self.bending_plan,
             &self.midedge_plan,
@@ -828,8 +828,8 @@ impl ShellSystem {
         ]);
         // Every unknown gets a diagonal entry, so the pattern is square even where an unknown
         // is untouched (its zero pivot is then reported, not hidden).
-        entries.extend((0..self.dofs.len() as u32).map(|d| (d, d)));
-        let pattern = GlobalPattern::new(self.dofs.len(), &entries);
+        cliques.push_diagonal(self.dofs.len());
+        let pattern = GlobalPattern::new(self.dofs.len(), &cliques);
         debug_assert_eq!(pattern.triplets(), self.triplet_count + self.dofs.len());
         pattern
     }

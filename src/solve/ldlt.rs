@@ -18,7 +18,9 @@ use faer::{Conj, MatMut, Par, Side};
 
 use super::SolveError;
 use super::analysis_cache::AnalysisCache;
-use super::ordering::{NESTED_DISSECTION_MIN_DIM, OrderingMethod, nested_dissection, postordered};
+use super::ordering::{
+    NESTED_DISSECTION_MIN_DIM, OrderingMethod, Permutation, nested_dissection, postordered,
+};
 use super::tree_ldlt::TreeLdlt;
 use std::sync::Arc;
 
@@ -132,6 +134,21 @@ impl SymmetricPattern {
             column_done(first, rows.len(), bucket, &slot_of);
             col_ptr.push(row_idx.len());
         }
+        Self {
+            n,
+            col_ptr,
+            row_idx,
+        }
+    }
+
+    /// The pattern with these compressed columns (each column's rows increasing, from its
+    /// diagonal on).
+    pub(super) fn from_raw_parts(n: usize, col_ptr: Vec<usize>, row_idx: Vec<usize>) -> Self {
+        debug_assert_eq!(col_ptr.len(), n + 1);
+        debug_assert!((0..n).all(|c| {
+            let rows = &row_idx[col_ptr[c]..col_ptr[c + 1]];
+            rows.first().is_none_or(|&r| r >= c) && rows.is_sorted() && rows.last() < Some(&n)
+        }));
         Self {
             n,
             col_ptr,
@@ -366,20 +383,31 @@ impl Analysis {
         ordering: OrderingMethod,
         threshold: SupernodalThreshold,
     ) -> Result<Self, SolveError> {
-        let params = CholeskySymbolicParams {
-            supernodal_flop_ratio_threshold: threshold,
-            ..Default::default()
-        };
         let nd = match ordering {
             OrderingMethod::Amd => false,
             OrderingMethod::NestedDissection => true,
             OrderingMethod::Auto => pattern.dim() >= NESTED_DISSECTION_MIN_DIM,
         };
         let perm = if nd {
-            Some(postordered(pattern, &nested_dissection(pattern)?))
+            Some(nested_dissection(pattern)?)
         } else {
             None
         };
+        Self::ordered(pattern, perm.as_ref(), threshold)
+    }
+
+    /// The analysis with this fill-reducing order (postordered here), or faer's approximate
+    /// minimum degree without one.
+    fn ordered(
+        pattern: &SymmetricPattern,
+        perm: Option<&Permutation>,
+        threshold: SupernodalThreshold,
+    ) -> Result<Self, SolveError> {
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let perm = perm.map(|p| postordered(pattern, p));
         let order = match &perm {
             Some(p) => SymmetricOrdering::Custom(faer::perm::PermRef::new_checked(
                 &p.forward,
@@ -442,6 +470,23 @@ impl SparseLdlt {
             Analysis::new(&pattern, OrderingMethod::Auto, SupernodalThreshold::AUTO)
         })?;
         Ok(Self::from_analysis(pattern, analysis))
+    }
+
+    /// As [`SparseLdlt::new`], with this fill-reducing order where the pattern's analysis is
+    /// not kept already (`perm.forward[k]`: the unknown eliminated k-th; postordered here).
+    pub fn with_permutation(
+        pattern: SymmetricPattern,
+        perm: &Permutation,
+    ) -> Result<Self, SolveError> {
+        let analysis = ANALYSES.get_or_try_insert(&pattern, || {
+            Analysis::ordered(&pattern, Some(perm), SupernodalThreshold::AUTO)
+        })?;
+        Ok(Self::from_analysis(pattern, analysis))
+    }
+
+    /// Whether an analysis of `pattern` is kept ([`SparseLdlt::new`] then needs no ordering).
+    pub fn is_analysed(pattern: &SymmetricPattern) -> bool {
+        ANALYSES.get(pattern).is_some()
     }
 
     /// As [`SparseLdlt::new`], with faer's simplicial/supernodal selection threshold.

@@ -4,12 +4,14 @@
 pub mod analysis_cache;
 #[cfg(test)]
 pub(crate) mod bowl;
+pub mod cliques;
 pub mod eigen;
 pub mod ldlt;
 pub mod newton;
 pub mod ordering;
 pub mod tree_ldlt;
 
+pub use cliques::CliqueList;
 pub use eigen::{
     EigenError, EigenPairs, EigenSettings, SturmCheck, smallest_eigenpairs,
     smallest_eigenpairs_with,

@@ -141,7 +141,17 @@ fn compress(n: usize, ptr: &[usize], adj: &[usize]) -> (Vec<usize>, Vec<Vec<usiz
 
 /// Nested-dissection permutation of a symmetric pattern (see the module docs).
 pub fn nested_dissection(pattern: &SymmetricPattern) -> Result<Permutation, OrderingError> {
+    nested_dissection_weighted(pattern, &vec![1; pattern.dim()])
+}
+
+/// As [`nested_dissection`], on a graph whose node i stands for `weight[i]` unknowns (the
+/// dissection balances the parts' weights).
+pub fn nested_dissection_weighted(
+    pattern: &SymmetricPattern,
+    weight: &[i32],
+) -> Result<Permutation, OrderingError> {
     let n = pattern.dim();
+    assert_eq!(weight.len(), n);
     let (ptr, adj) = full_adjacency(pattern);
     let (group, members) = compress(n, &ptr, &adj);
     let g = members.len();
@@ -188,7 +198,7 @@ pub fn nested_dissection(pattern: &SymmetricPattern) -> Result<Permutation, Orde
         adjncy.extend(q_adj[k].iter().map(|&h| local[h] as i32));
         let len = adjncy.len();
         xadj.push(i32::try_from(len).map_err(|_| OrderingError::TooLarge(len))?);
-        vwgt.push(members[k].len() as i32);
+        vwgt.push(members[k].iter().map(|&i| weight[i]).sum());
     }
     let order = metis_node_nd(&mut xadj, &mut adjncy, &mut vwgt)?;
     let mut forward = Vec::with_capacity(n);

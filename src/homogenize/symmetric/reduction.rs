@@ -37,6 +37,8 @@ pub(super) struct ReductionPlan {
     key: PlanKey,
     /// The reduced matrix's lower triangle (the dense columns' rows last).
     pattern: SymmetricPattern,
+    /// The basis nodes' couplings (lower triangle; a node couples to itself).
+    node_pattern: SymmetricPattern,
     /// Per block of system entries on two nodes ([`visit_blocks`] order): the index into
     /// `slots` of its node block's first scalar entry.
     start: Vec<u32>,
@@ -49,6 +51,12 @@ impl ReductionPlan {
     /// The reduced matrix's pattern.
     pub(super) fn pattern(&self) -> &SymmetricPattern {
         &self.pattern
+    }
+
+    /// The couplings of the basis's nodes (the reduced pattern with each node's columns as
+    /// one).
+    pub(super) fn node_pattern(&self) -> &SymmetricPattern {
+        &self.node_pattern
     }
 
     /// The plan of `b` on `pattern`: a kept one, or built (and kept).
@@ -118,6 +126,7 @@ impl ReductionPlan {
         Self {
             key,
             pattern: reduced,
+            node_pattern,
             start,
             slots,
         }

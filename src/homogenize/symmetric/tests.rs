@@ -35,28 +35,7 @@ fn values(count: usize, seed: u64) -> Vec<f64> {
 /// be taken (the fast path under test).
 #[test]
 fn a_blocks_reduced_matrix_is_its_basis_projection_of_the_hessian() {
-    let mut p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
-    p.mesh.target_edge_length = 3e-3;
-    p.mesh.crease_refinement = 1.0;
-    p.mesh.vertex_refinement = 1.0;
-    let group = detect(&p, DETECT_REL_TOL).group;
-    let mesh = mesh_pattern_symmetric(&p, &group, 100_000).unwrap().0;
-    let settings = FoldSettings {
-        target_magnitude_deg: 10.0,
-        ..FoldSettings::default()
-    };
-    let folded = crate::fold::fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
-    let crease = |e: usize| mesh.edges[e].crease.is_some();
-    let (sym, x) = project(&mesh, folded.last_state(), crease).expect("a symmetric fold");
-    let energy = ShellEnergy::with_bending(
-        &mesh,
-        p.material,
-        CreaseModel::Hinge { stiffness: 1.0 },
-        BendingModel::Midedge,
-        None,
-    )
-    .unwrap();
-    let system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+    let (mesh, sym, x, system) = folded_miura(3e-3);
     let (dofs, pattern) = (system.dofs(), system.pattern());
     let h = values(pattern.nnz(), 7);
     let elements = load_subgroup(&sym.action, &x);
@@ -98,6 +77,93 @@ fn a_blocks_reduced_matrix_is_its_basis_projection_of_the_hessian() {
             .filter(|(shape, _)| *shape == (3, 3, false))
             .count();
         assert!(triples > 0, "no 3 x 3 vertex blocks taken");
+    }
+}
+
+/// The uniform Miura-ori cell at this edge length (symmetric mesh, group of order 4) folded
+/// to 10 degrees and projected onto its symmetric states, with the mid-edge system there.
+fn folded_miura(edge: f64) -> (PeriodicMesh, Arc<CellSymmetry>, CellConfig, ShellSystem) {
+    let mut p = Pattern::load(concat!(env!("CARGO_MANIFEST_DIR"), "/patterns/miura.toml")).unwrap();
+    p.mesh.target_edge_length = edge;
+    p.mesh.crease_refinement = 1.0;
+    p.mesh.vertex_refinement = 1.0;
+    let group = detect(&p, DETECT_REL_TOL).group;
+    let mesh = mesh_pattern_symmetric(&p, &group, 100_000).unwrap().0;
+    let settings = FoldSettings {
+        target_magnitude_deg: 10.0,
+        ..FoldSettings::default()
+    };
+    let folded = crate::fold::fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
+    let crease = |e: usize| mesh.edges[e].crease.is_some();
+    let (sym, x) = project(&mesh, folded.last_state(), crease).expect("a symmetric fold");
+    let energy = ShellEnergy::with_bending(
+        &mesh,
+        p.material,
+        CreaseModel::Hinge { stiffness: 1.0 },
+        BendingModel::Midedge,
+        None,
+    )
+    .unwrap();
+    let system = ShellSystem::new(energy, &mesh, Gauge::Folding);
+    (mesh, sym, x, system)
+}
+
+/// One nested dissection of the orbit graph orders both blocks of a folded Miura-ori cell
+/// (mid-edge, 1,842 and 1,813 unknowns): each order is a permutation that keeps a node's
+/// columns together and the dense columns last, and factors with about the fill of the
+/// block's own dissection. Measured here: 1.016x and 1.019x of it (approximate minimum
+/// degree: 1.035x and 1.015x); at 21,410 vertices 16.08M against 16.04M non-zeros for the
+/// two blocks. The bound, 1.15x, allows a dissection's spread between graphs this small.
+#[test]
+fn one_orbit_dissection_orders_both_blocks() {
+    let (mesh, sym, x, system) = folded_miura(7e-4);
+    let (dofs, pattern) = (system.dofs(), system.pattern());
+    let h = values(pattern.nnz(), 3);
+    let elements = load_subgroup(&sym.action, &x);
+    let reduced: Vec<_> = [false, true]
+        .map(|shear| {
+            let b = basis(&mesh, dofs, &sym, &elements, shear);
+            let (plan, _) = reduce(pattern, &h, &b);
+            (b, plan)
+        })
+        .into_iter()
+        .collect();
+    let blocks: Vec<_> = reduced.iter().map(|(b, plan)| (b, &**plan)).collect();
+    let orders = orbit_order::block_orders(&blocks).unwrap();
+    for ((b, plan), perm) in reduced.iter().zip(&orders) {
+        let dim = b.dim();
+        eprintln!("block of {dim} unknowns");
+        let mut seen = vec![false; dim];
+        for (k, &i) in perm.forward.iter().enumerate() {
+            assert!(!seen[i], "unknown {i} twice");
+            seen[i] = true;
+            assert_eq!(perm.inverse[i], k);
+        }
+        assert_eq!(perm.forward.len(), dim);
+        assert_eq!(
+            &perm.forward[b.sparse..],
+            &(b.sparse..dim).collect::<Vec<_>>()[..]
+        );
+        for k in 0..b.first.len() {
+            let first = b.first[k] as usize;
+            let at = perm.inverse[first];
+            for c in 1..b.count[k] as usize {
+                assert_eq!(perm.inverse[first + c], at + c, "node {k}'s columns apart");
+            }
+        }
+        let shared = SparseLdlt::with_permutation(plan.pattern().clone(), perm).unwrap();
+        let own = SparseLdlt::with_options(
+            plan.pattern().clone(),
+            crate::solve::OrderingMethod::NestedDissection,
+            faer::sparse::linalg::SupernodalThreshold::AUTO,
+        )
+        .unwrap();
+        let ratio = shared.factor_nnz() as f64 / own.factor_nnz() as f64;
+        eprintln!("{dim} unknowns: fill {ratio:.3} of its own dissection's");
+        assert!(
+            ratio <= 1.15,
+            "fill {ratio:.3} of the block's own dissection's"
+        );
     }
 }
 
