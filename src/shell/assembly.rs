@@ -28,8 +28,12 @@ pub struct ScatterPlan<const C: usize, const S: usize = 0> {
     /// Unique reduced DOFs of element e: `dofs[dof_start\[e\]..dof_start\[e + 1\]]`.
     dof_start: Vec<usize>,
     dofs: Vec<u32>,
-    /// Terms of local DOF l of element e: `terms\[e * (3C + S) + l\]`, as (unique index, coef).
-    terms: Vec<([(u8, f64); 3], u8)>,
+    /// Terms of local DOF l of element e, where it is not an identity element (below):
+    /// `terms\[term_at\[e\] + l\]`, as (unique index, coef). Few elements need them (those
+    /// across the cell's boundary or on the pinned vertex), and stored for every element
+    /// they were the plan's largest array (56 bytes per local DOF).
+    terms: Vec<LocalTerms>,
+    term_at: Vec<u32>,
     /// First triplet of element e (its lower-triangle block, row-major over unique DOFs).
     trip_start: Vec<usize>,
     /// Whether element e's local DOF l is its unique DOF l with coefficient 1 for every l (no
@@ -65,58 +69,46 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
         first_triplet: usize,
     ) -> Self {
         assert_eq!(corners.len(), slots.len());
-        let mut dof_start = vec![0];
-        let mut dofs = Vec::new();
-        let mut terms = Vec::with_capacity(corners.len() * (3 * C + S));
-        let mut trip_start = Vec::with_capacity(corners.len() + 1);
-        let mut identity = Vec::with_capacity(corners.len());
-        let mut next_trip = first_triplet;
-        for (cs, ss) in corners.iter().zip(slots) {
-            let start = dofs.len();
-            let unique = |dof: u32, dofs: &mut Vec<u32>| match dofs[start..]
-                .iter()
-                .position(|&d| d == dof)
-            {
-                Some(u) => u,
-                None => {
-                    dofs.push(dof);
-                    dofs.len() - 1 - start
-                }
-            };
-            for c in cs {
-                for axis in 0..3 {
-                    let (ts, k) = map.corner_terms(*c, axis);
-                    let mut local = [(0u8, 0.0); 3];
-                    for (slot, t) in local.iter_mut().zip(&ts[..k]) {
-                        let DofTerm { dof, coef } = *t;
-                        *slot = (unique(dof, &mut dofs) as u8, coef);
-                    }
-                    terms.push((local, k as u8));
-                }
-            }
-            for &slot in ss {
-                let mut local = [(0u8, 0.0); 3];
-                let k = match map.edge_dof(slot) {
-                    Some(dof) => {
-                        local[0] = (unique(dof, &mut dofs) as u8, 1.0);
-                        1
-                    }
-                    None => 0,
+        // Each element's unique unknowns and terms, in parallel chunks (independent), then
+        // numbered in element order.
+        let chunks: Vec<PlannedChunk> = corners
+            .par_chunks(PLAN_CHUNK)
+            .zip(slots.par_chunks(PLAN_CHUNK))
+            .map(|(corners, slots)| {
+                let mut chunk = PlannedChunk {
+                    dof_count: Vec::with_capacity(corners.len()),
+                    dofs: Vec::new(),
+                    terms: Vec::new(),
+                    term_at: Vec::with_capacity(corners.len()),
+                    identity: Vec::with_capacity(corners.len()),
                 };
-                terms.push((local, k));
+                for (cs, ss) in corners.iter().zip(slots) {
+                    chunk.plan_element(cs, ss, map);
+                }
+                chunk
+            })
+            .collect();
+        let mut dof_start = Vec::with_capacity(corners.len() + 1);
+        dof_start.push(0);
+        let mut trip_start = Vec::with_capacity(corners.len() + 1);
+        let mut next_trip = first_triplet;
+        let total = |f: fn(&PlannedChunk) -> usize| chunks.iter().map(f).sum::<usize>();
+        let mut dofs = Vec::with_capacity(total(|c| c.dofs.len()));
+        let mut terms = Vec::with_capacity(total(|c| c.terms.len()));
+        let mut identity = Vec::with_capacity(corners.len());
+        let mut term_at = Vec::with_capacity(corners.len());
+        for chunk in chunks {
+            let base = terms.len() as u32;
+            term_at.extend(chunk.term_at.iter().map(|&at| at + base));
+            for &nd in &chunk.dof_count {
+                let nd = nd as usize;
+                dof_start.push(dof_start.last().expect("starts with 0") + nd);
+                trip_start.push(next_trip);
+                next_trip += nd * (nd + 1) / 2;
             }
-            let nd = dofs.len() - start;
-            assert!(nd <= MAX_ELEMENT_DOFS);
-            let local = &terms[terms.len() - (3 * C + S)..];
-            identity.push(
-                local
-                    .iter()
-                    .enumerate()
-                    .all(|(l, (ts, k))| *k == 1 && ts[0] == (l as u8, 1.0)),
-            );
-            dof_start.push(dofs.len());
-            trip_start.push(next_trip);
-            next_trip += nd * (nd + 1) / 2;
+            dofs.extend_from_slice(&chunk.dofs);
+            terms.extend_from_slice(&chunk.terms);
+            identity.extend_from_slice(&chunk.identity);
         }
         trip_start.push(next_trip);
         Self {
@@ -124,6 +116,7 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
             dof_start,
             dofs,
             terms,
+            term_at,
             trip_start,
             identity,
         }
@@ -184,17 +177,15 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
         debug_assert_eq!(N, 3 * C + S);
         let dofs = self.element_dofs(e);
         let nd = dofs.len();
-        let terms = &self.terms[e * N..(e + 1) * N];
-        if order >= Order::Gradient {
-            for (l, (ts, k)) in terms.iter().enumerate() {
-                for &(u, c) in &ts[..*k as usize] {
-                    grad[dofs[u as usize] as usize] += c * local.gradient[l];
+        if self.identity[e] {
+            // Local DOF l is unique DOF l: the gradient adds as it is and the block is H
+            // itself (its symmetric part, lower triangle row-major).
+            if order >= Order::Gradient {
+                for (&d, g) in dofs.iter().zip(&local.gradient) {
+                    grad[d as usize] += g;
                 }
             }
-        }
-        let Some(trip) = trip else { return };
-        if self.identity[e] {
-            // The block is H itself (its symmetric part, lower triangle row-major).
+            let Some(trip) = trip else { return };
             let mut t = 0;
             for a in 0..N {
                 for b in 0..=a {
@@ -204,6 +195,16 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
             }
             return;
         }
+        let at = self.term_at[e] as usize;
+        let terms = &self.terms[at..at + N];
+        if order >= Order::Gradient {
+            for (l, (ts, k)) in terms.iter().enumerate() {
+                for &(u, c) in &ts[..*k as usize] {
+                    grad[dofs[u as usize] as usize] += c * local.gradient[l];
+                }
+            }
+        }
+        let Some(trip) = trip else { return };
         // block = T^T H T on the unique DOFs, lower triangle row-major (entry (a, b), a >= b,
         // at a (a + 1) / 2 + b), accumulated straight into the element's own triplets: each
         // unordered local pair {l1, l2} once, from the symmetric part of H, its term products
@@ -237,6 +238,78 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
             }
         }
         debug_assert_eq!(trip.len(), nd * (nd + 1) / 2);
+    }
+}
+
+/// Elements planned per parallel task.
+const PLAN_CHUNK: usize = 2048;
+
+/// A local DOF's terms: (unique index, coefficient) pairs and their count.
+type LocalTerms = ([(u8, f64); 3], u8);
+
+/// The plan of a run of elements: each one's unique unknowns and local DOFs' terms.
+struct PlannedChunk {
+    dof_count: Vec<u8>,
+    dofs: Vec<u32>,
+    /// Non-identity elements' terms, from `term_at` of each element.
+    terms: Vec<LocalTerms>,
+    term_at: Vec<u32>,
+    identity: Vec<bool>,
+}
+
+impl PlannedChunk {
+    /// Plans one element with these corners and edge-unknown slots.
+    fn plan_element<const C: usize, const S: usize>(
+        &mut self,
+        cs: &[Corner; C],
+        ss: &[u32; S],
+        map: &DofMap,
+    ) {
+        let (dofs, terms) = (&mut self.dofs, &mut self.terms);
+        let start = dofs.len();
+        let first_term = terms.len();
+        let unique =
+            |dof: u32, dofs: &mut Vec<u32>| match dofs[start..].iter().position(|&d| d == dof) {
+                Some(u) => u,
+                None => {
+                    dofs.push(dof);
+                    dofs.len() - 1 - start
+                }
+            };
+        for c in cs {
+            for axis in 0..3 {
+                let (ts, k) = map.corner_terms(*c, axis);
+                let mut local = [(0u8, 0.0); 3];
+                for (slot, t) in local.iter_mut().zip(&ts[..k]) {
+                    let DofTerm { dof, coef } = *t;
+                    *slot = (unique(dof, dofs) as u8, coef);
+                }
+                terms.push((local, k as u8));
+            }
+        }
+        for &slot in ss {
+            let mut local = [(0u8, 0.0); 3];
+            let k = match map.edge_dof(slot) {
+                Some(dof) => {
+                    local[0] = (unique(dof, dofs) as u8, 1.0);
+                    1
+                }
+                None => 0,
+            };
+            terms.push((local, k));
+        }
+        let nd = dofs.len() - start;
+        assert!(nd <= MAX_ELEMENT_DOFS);
+        let identity = terms[first_term..]
+            .iter()
+            .enumerate()
+            .all(|(l, (ts, k))| *k == 1 && ts[0] == (l as u8, 1.0));
+        if identity {
+            terms.truncate(first_term);
+        }
+        self.term_at.push(first_term as u32);
+        self.identity.push(identity);
+        self.dof_count.push(nd as u8);
     }
 }
 
