@@ -608,7 +608,7 @@ pub fn fold(
     let edges = system.crease_edges().to_vec();
     let state_symmetry = match &mesh.symmetry {
         Some(g) => {
-            Some(symmetric::StateSymmetry::new(mesh, g, &edges).map_err(FoldError::NotSymmetric)?)
+            Some(symmetric::StateSymmetry::kept(mesh, g, &edges).map_err(FoldError::NotSymmetric)?)
         }
         None => None,
     };

@@ -18,6 +18,8 @@
 //! `Q^-1 (x_pi(v) + o_v . T - d)` and `Q^-1 T N` over the group, then restores the folding
 //! gauge (vertex 0 at its flat position, `t_a` along `a`).
 
+use std::sync::{Arc, Mutex};
+
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
 use crate::mesh::PeriodicMesh;
@@ -67,7 +69,67 @@ fn lift(q: DMat2) -> DMat3 {
     )
 }
 
+/// What a mesh's group action depends on, compared whole: the mesh's lattice, rest positions,
+/// triangles and crease edges (with their assignments) and the group.
+#[derive(PartialEq)]
+pub(crate) struct MeshKey {
+    lattice: crate::pattern::lattice::Lattice,
+    rest_positions: Vec<DVec2>,
+    triangles: Vec<[crate::mesh::Corner; 3]>,
+    creases: Vec<(usize, crate::mesh::torus::CreaseTag)>,
+    group: SymmetryGroup,
+}
+
+impl MeshKey {
+    /// The key of `mesh` under `group`.
+    pub(crate) fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Self {
+        Self {
+            lattice: mesh.lattice,
+            rest_positions: mesh.rest_positions.clone(),
+            triangles: mesh.triangles.clone(),
+            creases: (mesh.edges.iter().enumerate())
+                .filter_map(|(e, edge)| edge.crease.map(|tag| (e, tag)))
+                .collect(),
+            group: group.clone(),
+        }
+    }
+}
+
+/// How many meshes' actions [`StateSymmetry::kept`] keeps.
+const KEPT_ACTIONS: usize = 2;
+
+/// The kept actions with their meshes and crease-edge lists, least recently used first.
+type KeptActions = Vec<((MeshKey, Vec<u32>), Arc<StateSymmetry>)>;
+static ACTIONS: Mutex<KeptActions> = Mutex::new(Vec::new());
+
 impl StateSymmetry {
+    /// [`StateSymmetry::new`], kept for the mesh's later folds and homogenizations (a fold
+    /// and the homogenization of its states act with one group on one mesh: mapping every
+    /// vertex and checking every triangle's image took 0.04-0.08 s at 21k vertices, each
+    /// time).
+    pub fn kept(
+        mesh: &PeriodicMesh,
+        group: &SymmetryGroup,
+        crease_edges: &[u32],
+    ) -> Result<Arc<Self>, String> {
+        let key = (MeshKey::of(mesh, group), crease_edges.to_vec());
+        let mut kept = ACTIONS.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(at) = kept.iter().position(|(k, _)| *k == key) {
+            let entry = kept.remove(at);
+            let found = entry.1.clone();
+            kept.push(entry);
+            return Ok(found);
+        }
+        drop(kept);
+        let action = Arc::new(Self::new(mesh, group, crease_edges)?);
+        let mut kept = ACTIONS.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.len() >= KEPT_ACTIONS {
+            kept.remove(0);
+        }
+        kept.push((key, action.clone()));
+        Ok(action)
+    }
+
     /// The action of `group` on `mesh`; `crease_edges` is the fold system's crease-edge list
     /// (mesh edge indices). Fails when the mesh is not invariant under the group.
     pub fn new(

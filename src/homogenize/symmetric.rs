@@ -47,7 +47,7 @@ use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::fold::symmetric::StateSymmetry;
+use crate::fold::symmetric::{MeshKey, StateSymmetry};
 use crate::mesh::PeriodicMesh;
 use crate::mesh::torus::EdgeKey;
 use crate::pattern::symmetry::SymmetryGroup;
@@ -212,37 +212,12 @@ pub(crate) fn project(
 /// element, per edge, the image edge and whether the edge's first side maps onto the image's
 /// first side (which fixes how the mid-edge unknowns map).
 pub(crate) struct CellSymmetry {
-    action: StateSymmetry,
+    action: Arc<StateSymmetry>,
     edges: Vec<Vec<(u32, bool)>>,
 }
 
 /// How many meshes' [`CellSymmetry`] are kept.
 const KEPT_SYMMETRIES: usize = 2;
-
-/// What a mesh's [`CellSymmetry`] depends on, compared whole: the mesh's lattice, rest
-/// positions, triangles and crease edges (with their assignments) and the group.
-#[derive(PartialEq)]
-struct MeshKey {
-    lattice: crate::pattern::lattice::Lattice,
-    rest_positions: Vec<glam::DVec2>,
-    triangles: Vec<[crate::mesh::Corner; 3]>,
-    creases: Vec<(usize, crate::mesh::torus::CreaseTag)>,
-    group: SymmetryGroup,
-}
-
-impl MeshKey {
-    fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Self {
-        Self {
-            lattice: mesh.lattice,
-            rest_positions: mesh.rest_positions.clone(),
-            triangles: mesh.triangles.clone(),
-            creases: (mesh.edges.iter().enumerate())
-                .filter_map(|(e, edge)| edge.crease.map(|tag| (e, tag)))
-                .collect(),
-            group: group.clone(),
-        }
-    }
-}
 
 /// The kept actions, least recently used first.
 static SYMMETRIES: Mutex<Vec<(MeshKey, Arc<CellSymmetry>)>> = Mutex::new(Vec::new());
@@ -250,7 +225,8 @@ static SYMMETRIES: Mutex<Vec<(MeshKey, Arc<CellSymmetry>)>> = Mutex::new(Vec::ne
 impl CellSymmetry {
     /// The action of `group` on `mesh`: kept for the mesh's later homogenizations (mapping
     /// every vertex and edge through every element took 0.03-0.05 s at 21k vertices, each
-    /// time).
+    /// time), its action on states the one the fold on the mesh used
+    /// ([`StateSymmetry::kept`]).
     fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Option<Arc<Self>> {
         let key = MeshKey::of(mesh, group);
         let mut kept = SYMMETRIES.lock().unwrap_or_else(|e| e.into_inner());
@@ -261,7 +237,7 @@ impl CellSymmetry {
             return Some(found);
         }
         drop(kept);
-        let action = StateSymmetry::new(mesh, group, &mesh.crease_edges()).ok()?;
+        let action = StateSymmetry::kept(mesh, group, &mesh.crease_edges()).ok()?;
         let sym = Arc::new(Self {
             edges: edge_images(mesh, &action).ok()?,
             action,

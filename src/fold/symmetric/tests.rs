@@ -109,3 +109,30 @@ fn the_assignment_response_is_symmetric_on_a_symmetric_mesh() {
     assert!(f > 1.0 - 1e-9, "{f}");
     assert!(response.agreement > 0.8, "{}", response.agreement);
 }
+
+/// The kept action is the one built for the same mesh, group and crease list, and another is
+/// built where any of them differs: a mesh whose crease assignment changed (a valley made a
+/// mountain: same geometry, another fold) and another crease list.
+#[test]
+fn the_kept_action_is_the_meshs_own() {
+    let (_, mesh) = coarse_spiral();
+    let group = mesh.symmetry.clone().unwrap();
+    let creases = mesh.crease_edges();
+    let first = StateSymmetry::kept(&mesh, &group, &creases).unwrap();
+    let again = StateSymmetry::kept(&mesh, &group, &creases).unwrap();
+    assert!(Arc::ptr_eq(&first, &again), "built twice for one mesh");
+    let fewer = StateSymmetry::kept(&mesh, &group, &creases[..0]).unwrap();
+    assert!(!Arc::ptr_eq(&first, &fewer), "kept for another crease list");
+    let mut flipped = mesh.clone();
+    let e = creases[0] as usize;
+    let tag = flipped.edges[e].crease.as_mut().unwrap();
+    tag.assignment = match tag.assignment {
+        crate::pattern::Assignment::Mountain => crate::pattern::Assignment::Valley,
+        _ => crate::pattern::Assignment::Mountain,
+    };
+    assert!(
+        !StateSymmetry::kept(&flipped, &group, &creases)
+            .is_ok_and(|other| Arc::ptr_eq(&first, &other)),
+        "kept for a mesh with another assignment"
+    );
+}
