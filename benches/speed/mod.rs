@@ -6,7 +6,9 @@
 //! (factorization, solves, assembly, other) and the crease-mode computation against a step, with
 //! and without the setup it shares with the steps (patterns, symbolic analyses); and the
 //! homogenization stages of the flat and of the folded state, the first time on the mesh and
-//! again (its patterns, symmetry action, reduction plans and analyses kept from the first).
+//! again (its patterns, symmetry action, reduction plans and analyses kept from the first),
+//! and on the paper operator's row the default pipeline's pair: its folded state homogenized
+//! with the mid-edge operator, the first time (no mid-edge pattern on the mesh yet) and again.
 //! Wall and CPU seconds (`getrusage`, all threads) side by side; `uptime` before and after.
 //!
 //! Environment: `FOLDMAT_BENCH_QUICK=1` skips ~20k; `FOLDMAT_BENCH_SIZES=0,2` picks sizes (0:
@@ -99,6 +101,11 @@ struct Row {
     /// The flat state's, the first time and again.
     flat_split: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
     flat_again: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
+    /// The default pipeline's pair on the paper operator's row: its folded state homogenized
+    /// with the mid-edge operator (the default), the first time (before the mid-edge row
+    /// builds that operator's patterns on the mesh) and again.
+    default_first: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
+    default_again: Option<(foldmat::homogenize::HomogenizeTimings, bool)>,
 }
 
 fn uptime() -> String {
@@ -189,6 +196,8 @@ pub fn issue_table(homogenize: bool) {
             ("flat, again", &r.flat_again),
             ("folded, first", &r.homogenize_split),
             ("folded, again", &r.homogenize_again),
+            ("folded, mid-edge homogenization, first", &r.default_first),
+            ("folded, mid-edge homogenization, again", &r.default_again),
         ];
         for (run, (t, fallback)) in runs
             .into_iter()
@@ -317,6 +326,7 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
     let mut homogenize_split = None;
     let mut homogenize_again = None;
     let (mut flat_split, mut flat_again) = (None, None);
+    let (mut default_first, mut default_again) = (None, None);
     let (homogenize_flat, homogenize_folded) = if homog {
         let h = |state: &CellConfig| {
             WallCpu::measure(|| {
@@ -338,6 +348,17 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
             h(out.last_state());
         }
         homogenize_again = Some((again.timings, again.reset_fallback.is_some()));
+        if bending == BendingModel::Paper {
+            let mut default = settings.clone();
+            default.homogenize.bending = BendingModel::Midedge;
+            let h = || {
+                let h = pipeline::homogenize(&mesh, &pattern.material, out.last_state(), &default);
+                let h = h.unwrap();
+                Some((h.timings, h.reset_fallback.is_some()))
+            };
+            default_first = h();
+            default_again = h();
+        }
         (flat, t)
     } else {
         Default::default()
@@ -363,6 +384,8 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
         homogenize_again,
         flat_split,
         flat_again,
+        default_first,
+        default_again,
     }
 }
 
