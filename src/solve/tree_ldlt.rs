@@ -78,8 +78,9 @@ pub struct TreeLdlt {
     subtree_flops: Vec<f64>,
     /// Flops of the updates into s.
     update_flops: Vec<f64>,
-    /// (L value index, A value slot) for every stored entry of A, grouped by supernode.
-    scatter: Vec<(usize, usize)>,
+    /// (L value index, A value slot) for every stored entry of A, grouped by supernode (32-bit:
+    /// the largest array of the analysis, built and read once per factorization).
+    scatter: Vec<(u32, u32)>,
     /// Supernode s's entries: `scatter[scatter_ptr[s]..scatter_ptr[s + 1]]`.
     scatter_ptr: Vec<usize>,
     /// Work arrays kept between tasks and factorizations (one per thread in use).
@@ -208,7 +209,10 @@ impl TreeLdlt {
             Some((s, val_ptr[s] + (c - begin[s]) * nrows + local))
         };
         // Grouped by supernode: supernodes lo..=hi own scatter[scatter_ptr[lo]..scatter_ptr[hi + 1]].
-        let mut placed = Vec::with_capacity(a_row_idx.len());
+        if val_ptr[ns] > u32::MAX as usize || a_row_idx.len() > u32::MAX as usize {
+            return None;
+        }
+        let mut placed: Vec<(u32, (u32, u32))> = Vec::with_capacity(a_row_idx.len());
         for j in 0..n {
             for (slot, &i) in a_row_idx
                 .iter()
@@ -217,10 +221,11 @@ impl TreeLdlt {
                 .skip(a_col_ptr[j])
             {
                 let (s, at) = place(i, j)?;
-                placed.push((s, (at, slot)));
+                placed.push((s as u32, (at as u32, slot as u32)));
             }
         }
-        let (scatter_ptr, scatter) = group_by_key(ns, placed.iter().copied());
+        let (scatter_ptr, scatter) =
+            group_by_key(ns, placed.iter().map(|&(s, entry)| (s as usize, entry)));
         Some(Self {
             n,
             begin,
@@ -353,7 +358,7 @@ impl TreeLdlt {
         l[from - offset..to - offset].fill(0.0);
         let entries = &self.scatter[self.scatter_ptr[lo]..self.scatter_ptr[hi + 1]];
         for &(k, slot) in entries {
-            l[k - offset] += a[slot];
+            l[k as usize - offset] += a[slot as usize];
         }
         let mut scratch = self
             .pool
