@@ -225,7 +225,7 @@ static SYMMETRIES: Mutex<Vec<(MeshKey, Arc<CellSymmetry>)>> = Mutex::new(Vec::ne
 impl CellSymmetry {
     /// The action of `group` on `mesh`: kept for the mesh's later homogenizations (mapping
     /// every vertex and edge through every element took 0.03-0.05 s at 21k vertices, each
-    /// time), its action on states the one the fold on the mesh used
+    /// time). Its action on states is the one the mesh's fold kept
     /// ([`StateSymmetry::kept`]).
     fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Option<Arc<Self>> {
         let key = MeshKey::of(mesh, group);
@@ -309,7 +309,7 @@ struct Basis {
     first: Vec<u32>,
     count: Vec<u8>,
     /// The orbit of each node, numbered alike in every block of a state (a vertex orbit by
-    /// its first vertex `v`, an edge-unknown orbit by `vertices + ` its first slot).
+    /// its first vertex, an edge-unknown orbit by the vertex count plus its first slot).
     orbit: Vec<u32>,
     /// Per system unknown: whether it and the next two are one vertex's coordinates on one
     /// node (the reduction then takes their entries as 3 x 3 blocks).
@@ -569,16 +569,15 @@ struct ReducedBlock {
     values: Vec<f64>,
 }
 
-/// Factors the reduced block with `ldlt` (an analysis of `values`' pattern) and solves its
+/// Factors a block of basis `b` with `ldlt` (an analysis of `values`' pattern) and solves its
 /// loads; `analysis_s`: the seconds its analysis took here.
 fn factor_and_solve(
-    block: &ReducedBlock,
+    b: &Basis,
     (mut ldlt, values): (SparseLdlt, Vec<f64>),
     analysis_s: f64,
     rhs: &faer::Mat<f64>,
     loads: &[usize],
 ) -> Result<Result<BlockSolve, NotUsed>, SolveError> {
-    let b = &block.basis;
     let t = Instant::now();
     let inertia = match ldlt.factorize(&values) {
         Ok(i) => i,
@@ -700,26 +699,30 @@ pub(crate) fn solve(
     }
     symbolic_s += t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let solved: Vec<_> = (reduced.par_iter().zip(sparser).zip(order).zip(&classes))
-        .map(|(((block, sparser), order), (_, loads))| {
-            let t = Instant::now();
-            let ldlt = match sparser {
-                Some(s) => {
-                    let values = s.gather(&block.values);
-                    (s.ldlt, values)
-                }
-                None => {
-                    let pattern = block.plan.pattern().clone();
-                    let ldlt = match &order {
-                        Some(perm) => SparseLdlt::with_permutation(pattern, perm)?,
-                        None => SparseLdlt::new(pattern)?,
-                    };
-                    (ldlt, block.values.clone())
-                }
-            };
-            factor_and_solve(block, ldlt, t.elapsed().as_secs_f64(), rhs, loads)
-        })
-        .collect();
+    let solved: Vec<_> = (reduced
+        .into_par_iter()
+        .zip(sparser)
+        .zip(order)
+        .zip(&classes))
+    .map(|(((block, sparser), order), (_, loads))| {
+        let t = Instant::now();
+        let ldlt = match sparser {
+            Some(s) => {
+                let values = s.gather(&block.values);
+                (s.ldlt, values)
+            }
+            None => {
+                let pattern = block.plan.pattern().clone();
+                let ldlt = match &order {
+                    Some(perm) => SparseLdlt::with_permutation(pattern, perm)?,
+                    None => SparseLdlt::new(pattern)?,
+                };
+                (ldlt, block.values)
+            }
+        };
+        factor_and_solve(&block.basis, ldlt, t.elapsed().as_secs_f64(), rhs, loads)
+    })
+    .collect();
     let wall = t.elapsed().as_secs_f64();
     let mut seconds = [0.0f64; 3];
     for block in solved {
