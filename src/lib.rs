@@ -14,6 +14,7 @@ pub mod app;
 pub mod exchange;
 pub mod fold;
 pub mod homogenize;
+pub mod kept;
 pub mod library;
 pub mod log;
 pub mod mesh;

@@ -18,10 +18,11 @@
 //! `Q^-1 (x_pi(v) + o_v . T - d)` and `Q^-1 T N` over the group, then restores the folding
 //! gauge (vertex 0 at its flat position, `t_a` along `a`).
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
+use crate::kept::Kept;
 use crate::mesh::PeriodicMesh;
 use crate::mesh::symmetric::vertex_maps;
 use crate::mesh::torus::EdgeKey;
@@ -95,12 +96,8 @@ impl MeshKey {
     }
 }
 
-/// How many meshes' actions [`StateSymmetry::kept`] keeps.
-const KEPT_ACTIONS: usize = 2;
-
-/// The kept actions with their meshes and crease-edge lists, least recently used first.
-type KeptActions = Vec<((MeshKey, Vec<u32>), Arc<StateSymmetry>)>;
-static ACTIONS: Mutex<KeptActions> = Mutex::new(Vec::new());
+/// The kept actions (two meshes'), by mesh and crease-edge list.
+static ACTIONS: Kept<(MeshKey, Vec<u32>), StateSymmetry> = Kept::new(2);
 
 impl StateSymmetry {
     /// [`StateSymmetry::new`], kept for the mesh's later folds and homogenizations (a fold
@@ -113,21 +110,7 @@ impl StateSymmetry {
         crease_edges: &[u32],
     ) -> Result<Arc<Self>, String> {
         let key = (MeshKey::of(mesh, group), crease_edges.to_vec());
-        let mut kept = ACTIONS.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(at) = kept.iter().position(|(k, _)| *k == key) {
-            let entry = kept.remove(at);
-            let found = entry.1.clone();
-            kept.push(entry);
-            return Ok(found);
-        }
-        drop(kept);
-        let action = Arc::new(Self::new(mesh, group, crease_edges)?);
-        let mut kept = ACTIONS.lock().unwrap_or_else(|e| e.into_inner());
-        if kept.len() >= KEPT_ACTIONS {
-            kept.remove(0);
-        }
-        kept.push((key, action.clone()));
-        Ok(action)
+        ACTIONS.get_or_try_insert(key, || Self::new(mesh, group, crease_edges))
     }
 
     /// The action of `group` on `mesh`; `crease_edges` is the fold system's crease-edge list

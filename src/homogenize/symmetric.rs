@@ -40,7 +40,7 @@
 //! forces). The six fields are checked in the full system: where `|H u - f| >
 //! RESIDUAL_TOL |f|` in any column the caller solves the full system instead.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{DMat3, DVec3};
@@ -48,6 +48,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::fold::symmetric::{MeshKey, StateSymmetry};
+use crate::kept::Kept;
 use crate::mesh::PeriodicMesh;
 use crate::mesh::torus::EdgeKey;
 use crate::pattern::symmetry::SymmetryGroup;
@@ -216,11 +217,8 @@ pub(crate) struct CellSymmetry {
     edges: Vec<Vec<(u32, bool)>>,
 }
 
-/// How many meshes' [`CellSymmetry`] are kept.
-const KEPT_SYMMETRIES: usize = 2;
-
-/// The kept actions, least recently used first.
-static SYMMETRIES: Mutex<Vec<(MeshKey, Arc<CellSymmetry>)>> = Mutex::new(Vec::new());
+/// The kept actions (two meshes').
+static SYMMETRIES: Kept<MeshKey, CellSymmetry> = Kept::new(2);
 
 impl CellSymmetry {
     /// The action of `group` on `mesh`: kept for the mesh's later homogenizations (mapping
@@ -228,26 +226,14 @@ impl CellSymmetry {
     /// time). Its action on states is the one the mesh's fold kept
     /// ([`StateSymmetry::kept`]).
     fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Option<Arc<Self>> {
-        let key = MeshKey::of(mesh, group);
-        let mut kept = SYMMETRIES.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(at) = kept.iter().position(|(k, _)| *k == key) {
-            let entry = kept.remove(at);
-            let found = entry.1.clone();
-            kept.push(entry);
-            return Some(found);
-        }
-        drop(kept);
-        let action = StateSymmetry::kept(mesh, group, &mesh.crease_edges()).ok()?;
-        let sym = Arc::new(Self {
-            edges: edge_images(mesh, &action).ok()?,
-            action,
-        });
-        let mut kept = SYMMETRIES.lock().unwrap_or_else(|e| e.into_inner());
-        if kept.len() >= KEPT_SYMMETRIES {
-            kept.remove(0);
-        }
-        kept.push((key, sym.clone()));
-        Some(sym)
+        SYMMETRIES
+            .get_or_try_insert(MeshKey::of(mesh, group), || {
+                let action =
+                    StateSymmetry::kept(mesh, group, &mesh.crease_edges()).map_err(|_| ())?;
+                let edges = edge_images(mesh, &action)?;
+                Ok::<_, ()>(Self { action, edges })
+            })
+            .ok()
     }
 }
 

@@ -1,6 +1,7 @@
 //! The total discrete-shell energy of a periodic cell (DESIGN §4): membrane + bending + crease,
 //! its rest data, and its evaluation over the reduced unknowns of a gauge.
 
+use crate::kept::Kept;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -683,15 +684,11 @@ impl HessianKind {
 /// What decides a system's Hessian pattern: its unknown count and its plans' shapes.
 type PatternKey = (usize, [PlanShape; 6]);
 
-/// How many recent Hessian patterns are kept for later systems on the same mesh, operator and
-/// gauge (homogenizing a mesh again, sweeps, the app): at 21k vertices a pattern takes 0.3 s
+/// The two most recent Hessian patterns, kept for later systems on the same mesh, operator and
+/// gauge (homogenizing a mesh again, sweeps, the app): at 21k vertices a pattern took 0.3 s
 /// (paper operator) to 0.5 s (mid-edge) to build, and keeping one holds at most 91 MB (paper)
 /// or 167 MB (mid-edge) of resident memory (the growth measured once its system was dropped).
-const KEPT_PATTERN_COUNT: usize = 2;
-
-/// The kept patterns, least recently used first.
-static KEPT_PATTERNS: std::sync::Mutex<Vec<(PatternKey, std::sync::Arc<GlobalPattern>)>> =
-    std::sync::Mutex::new(Vec::new());
+static KEPT_PATTERNS: Kept<PatternKey, GlobalPattern> = Kept::new(2);
 
 /// A shell energy bound to the reduced unknowns of a gauge, with its fixed Hessian pattern.
 pub struct ShellSystem {
@@ -781,7 +778,7 @@ impl ShellSystem {
     }
 
     /// The fixed pattern and gather lists, built on first use, or taken from a recent system
-    /// with the same plans (see [`KEPT_PATTERN_COUNT`]).
+    /// with the same plans (see [`KEPT_PATTERNS`]).
     fn global_pattern(&self) -> &GlobalPattern {
         self.pattern.get_or_init(|| {
             let key = (
@@ -795,28 +792,11 @@ impl ShellSystem {
                     self.crease_plan.shape(),
                 ],
             );
-            let kept = KEPT_PATTERNS.lock().ok().and_then(|mut kept| {
-                let at = kept.iter().position(|(k, _)| *k == key)?;
-                let entry = kept.remove(at);
-                let found = entry.1.clone();
-                kept.push(entry);
-                Some(found)
-            });
-            if let Some(found) = kept {
-                return found;
-            }
-            let pattern = std::sync::Arc::new(self.build_pattern());
-            if let Ok(mut kept) = KEPT_PATTERNS.lock() {
-                if kept.len() >= KEPT_PATTERN_COUNT {
-                    kept.remove(0);
-                }
-                kept.push((key, pattern.clone()));
-            }
-            pattern
+            KEPT_PATTERNS.get_or_insert(key, || self.build_pattern())
         })
     }
 
-    /// Builds the pattern and gather lists from the plans' entries.
+    /// Builds the pattern and gather lists from the plans' cliques.
     pub(super) fn build_pattern(&self) -> GlobalPattern {
         let mut cliques = plan_cliques(&[
             &self.membrane_plan,

@@ -5,41 +5,31 @@
 //! times: at 21k vertices the analysis costs about as much as one numeric factorization. A few
 //! recent analyses are kept (least recently used dropped first), matched by the whole pattern.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use super::ldlt::SymmetricPattern;
+use crate::kept::Kept;
 
 /// How many analyses are kept.
 const KEPT: usize = 3;
 
-/// A kept analysis: the pattern's fingerprint, the pattern and its analysis.
-type Entry<T> = (u64, Arc<SymmetricPattern>, Arc<T>);
-
-/// A cache of analyses of type `T` keyed by pattern.
+/// A cache of analyses of type `T` keyed by pattern (its fingerprint compared first).
 pub struct AnalysisCache<T> {
-    /// Least recently used first.
-    entries: Mutex<Vec<Entry<T>>>,
+    entries: Kept<(u64, SymmetricPattern), T>,
 }
 
 impl<T> AnalysisCache<T> {
     /// An empty cache.
     pub const fn new() -> Self {
         Self {
-            entries: Mutex::new(Vec::new()),
+            entries: Kept::new(KEPT),
         }
     }
 
     /// The kept analysis of `pattern`, if there is one (then the most recently used).
     pub fn get(&self, pattern: &SymmetricPattern) -> Option<Arc<T>> {
         let key = fingerprint(pattern);
-        let mut entries = self.entries.lock().ok()?;
-        let at = entries
-            .iter()
-            .position(|(k, p, _)| *k == key && **p == *pattern)?;
-        let entry = entries.remove(at);
-        let found = entry.2.clone();
-        entries.push(entry);
-        Some(found)
+        self.entries.find(|(k, p)| *k == key && p == pattern)
     }
 
     /// The analysis of `pattern`, computed by `analyse` unless a kept one matches.
@@ -51,14 +41,9 @@ impl<T> AnalysisCache<T> {
         if let Some(found) = self.get(pattern) {
             return Ok(found);
         }
-        let key = fingerprint(pattern);
         let analysis = Arc::new(analyse()?);
-        if let Ok(mut entries) = self.entries.lock() {
-            if entries.len() >= KEPT {
-                entries.remove(0);
-            }
-            entries.push((key, Arc::new(pattern.clone()), analysis.clone()));
-        }
+        let key = (fingerprint(pattern), pattern.clone());
+        self.entries.insert(key, analysis.clone());
         Ok(analysis)
     }
 }

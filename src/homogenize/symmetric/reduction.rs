@@ -5,20 +5,18 @@
 //! (`M = Q_r^T H_b Q_c`, one write per reduced entry), the dense columns' products `H c_d`
 //! summed in the same pass (at 21k vertices, mid-edge: 3.6M system entries in 0.93M blocks).
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use super::Basis;
+use crate::kept::Kept;
 use crate::solve::SymmetricPattern;
 use crate::solve::analysis_cache::fingerprint;
 
 /// Most dense columns of a basis (the pinned vertex's orbit has at most three directions).
 const MAX_DENSE: usize = 3;
 
-/// How many plans are kept: one per block of a two-block solve.
-const KEPT_PLANS: usize = 2;
-
-/// The kept plans, least recently used first.
-static PLANS: Mutex<Vec<Arc<ReductionPlan>>> = Mutex::new(Vec::new());
+/// The kept plans: one per block of a two-block solve.
+static PLANS: Kept<PlanKey, ReductionPlan> = Kept::new(2);
 
 /// What a plan depends on: the system's pattern and the basis's shape (which system unknown
 /// lies on which node, the nodes' column counts, the dense columns).
@@ -34,7 +32,6 @@ struct PlanKey {
 
 /// The reduced pattern and where each system entry's contributions go in it.
 pub(super) struct ReductionPlan {
-    key: PlanKey,
     /// The reduced matrix's lower triangle (the dense columns' rows last).
     pattern: SymmetricPattern,
     /// The basis nodes' couplings (lower triangle; a node couples to itself).
@@ -68,23 +65,10 @@ impl ReductionPlan {
             triple: b.triple.clone(),
             dense: b.dense.len(),
         };
-        let mut kept = PLANS.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some(at) = kept.iter().position(|p| p.key == key) {
-            let plan = kept.remove(at);
-            kept.push(plan.clone());
-            return plan;
-        }
-        drop(kept);
-        let plan = Arc::new(Self::build(pattern, b, key));
-        let mut kept = PLANS.lock().unwrap_or_else(|e| e.into_inner());
-        if kept.len() >= KEPT_PLANS {
-            kept.remove(0);
-        }
-        kept.push(plan.clone());
-        plan
+        PLANS.get_or_insert(key, || Self::build(pattern, b))
     }
 
-    fn build(pattern: &SymmetricPattern, b: &Basis, key: PlanKey) -> Self {
+    fn build(pattern: &SymmetricPattern, b: &Basis) -> Self {
         let nodes = b.first.len();
         // Node pairs of the blocks, and their node-level slots.
         let mut pairs: Vec<(u32, u32)> = Vec::new();
@@ -124,7 +108,6 @@ impl ReductionPlan {
             .map(|s| block_start[s as usize])
             .collect();
         Self {
-            key,
             pattern: reduced,
             node_pattern,
             start,
