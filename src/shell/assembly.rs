@@ -28,18 +28,20 @@ pub struct ScatterPlan<const C: usize, const S: usize = 0> {
     /// Unique reduced DOFs of element e: `dofs[dof_start\[e\]..dof_start\[e + 1\]]`.
     dof_start: Vec<usize>,
     dofs: Vec<u32>,
-    /// Terms of local DOF l of element e, where it is not an identity element (below):
-    /// `terms\[term_at\[e\] + l\]`, as (unique index, coef). Few elements need them (those
-    /// across the cell's boundary or on the pinned vertex), and stored for every element
-    /// they were the plan's largest array (56 bytes per local DOF).
+    /// Terms of local DOF l of element e: `terms\[term_at\[e\] + l\]`, as (unique index,
+    /// coef), or `term_at\[e\] == IDENTITY` where local DOF l is unique DOF l with coefficient 1
+    /// for every l (no lattice-offset term, no repeated or missing unknown: the block is the
+    /// local Hessian). Few elements need terms (those across the cell's boundary or on the
+    /// pinned vertex), and stored for every element they were the plan's largest array (56
+    /// bytes per local DOF).
     terms: Vec<LocalTerms>,
     term_at: Vec<u32>,
     /// First triplet of element e (its lower-triangle block, row-major over unique DOFs).
     trip_start: Vec<usize>,
-    /// Whether element e's local DOF l is its unique DOF l with coefficient 1 for every l (no
-    /// lattice-offset term, no repeated or missing unknown): its block is its local Hessian.
-    identity: Vec<bool>,
 }
+
+/// `term_at` of an element whose local DOFs are its unique DOFs in order.
+const IDENTITY: u32 = u32::MAX;
 
 impl<const C: usize> ScatterPlan<C, 0> {
     /// Plans the scatter of elements with the given corners, triplets numbered from
@@ -80,7 +82,6 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
                     dofs: Vec::new(),
                     terms: Vec::new(),
                     term_at: Vec::with_capacity(corners.len()),
-                    identity: Vec::with_capacity(corners.len()),
                 };
                 for (cs, ss) in corners.iter().zip(slots) {
                     chunk.plan_element(cs, ss, map);
@@ -95,11 +96,11 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
         let total = |f: fn(&PlannedChunk) -> usize| chunks.iter().map(f).sum::<usize>();
         let mut dofs = Vec::with_capacity(total(|c| c.dofs.len()));
         let mut terms = Vec::with_capacity(total(|c| c.terms.len()));
-        let mut identity = Vec::with_capacity(corners.len());
         let mut term_at = Vec::with_capacity(corners.len());
         for chunk in chunks {
             let base = terms.len() as u32;
-            term_at.extend(chunk.term_at.iter().map(|&at| at + base));
+            let shifted = |at: u32| if at == IDENTITY { at } else { at + base };
+            term_at.extend(chunk.term_at.iter().map(|&at| shifted(at)));
             for &nd in &chunk.dof_count {
                 let nd = nd as usize;
                 dof_start.push(dof_start.last().expect("starts with 0") + nd);
@@ -108,7 +109,6 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
             }
             dofs.extend_from_slice(&chunk.dofs);
             terms.extend_from_slice(&chunk.terms);
-            identity.extend_from_slice(&chunk.identity);
         }
         trip_start.push(next_trip);
         Self {
@@ -118,7 +118,6 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
             terms,
             term_at,
             trip_start,
-            identity,
         }
     }
 
@@ -141,7 +140,13 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
     /// symmetric part of it, lower triangle row-major: local unknown l is its unique unknown
     /// l, with no lattice-offset term and no repeated or held unknown).
     pub fn local_block(&self, e: usize) -> Option<std::ops::Range<usize>> {
-        self.identity[e].then(|| self.trip_start[e]..self.trip_start[e + 1])
+        self.is_identity(e)
+            .then(|| self.trip_start[e]..self.trip_start[e + 1])
+    }
+
+    /// Whether element e's local DOFs are its unique DOFs in order (see `term_at`).
+    fn is_identity(&self, e: usize) -> bool {
+        self.term_at[e] == IDENTITY
     }
 
     /// Corners of element e.
@@ -177,7 +182,7 @@ impl<const C: usize, const S: usize> ScatterPlan<C, S> {
         debug_assert_eq!(N, 3 * C + S);
         let dofs = self.element_dofs(e);
         let nd = dofs.len();
-        if self.identity[e] {
+        if self.is_identity(e) {
             // Local DOF l is unique DOF l: the gradient adds as it is and the block is H
             // itself (its symmetric part, lower triangle row-major).
             if order >= Order::Gradient {
@@ -251,10 +256,10 @@ type LocalTerms = ([(u8, f64); 3], u8);
 struct PlannedChunk {
     dof_count: Vec<u8>,
     dofs: Vec<u32>,
-    /// Non-identity elements' terms, from `term_at` of each element.
+    /// Non-identity elements' terms, from `term_at` of each element ([`IDENTITY`] for the
+    /// others).
     terms: Vec<LocalTerms>,
     term_at: Vec<u32>,
-    identity: Vec<bool>,
 }
 
 impl PlannedChunk {
@@ -307,8 +312,11 @@ impl PlannedChunk {
         if identity {
             terms.truncate(first_term);
         }
-        self.term_at.push(first_term as u32);
-        self.identity.push(identity);
+        self.term_at.push(if identity {
+            IDENTITY
+        } else {
+            first_term as u32
+        });
         self.dof_count.push(nd as u8);
     }
 }

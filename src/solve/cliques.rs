@@ -94,8 +94,9 @@ impl CliqueList {
     }
 }
 
-/// Columns built per parallel task, at least (a column takes about a microsecond).
-const MIN_COLUMNS_PER_TASK: usize = 1024;
+/// Columns built per parallel task, at least (a column takes about a microsecond); its range
+/// of slots is then one task of each gather ([`GatherRange`]).
+const MIN_COLUMNS_PER_TASK: usize = 256;
 
 /// The gather lists of a range of consecutive slots (one range of columns'): slot
 /// `first_slot + s` sums triplets `triplets[start[s]..start[s + 1]]`, in increasing order.
