@@ -1,7 +1,7 @@
 //! A few recent results kept for reuse, least recently used dropped first: the one mechanism
 //! behind the kept Hessian patterns, symbolic analyses, reduction plans and symmetry actions
-//! (a session folds, homogenizes and re-analyses the same mesh many times, and each of these
-//! costs about as much as one numeric factorization at 21k vertices the first time).
+//! (a session folds, homogenizes and re-analyses the same mesh many times; what each result
+//! costs to build is measured where it is kept).
 //!
 //! Entries are matched whole (a key that differs anywhere is another entry), so a kept result
 //! is never one of another mesh. The lock is not held while a missing result is built: two

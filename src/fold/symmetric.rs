@@ -102,8 +102,8 @@ static ACTIONS: Kept<(MeshKey, Vec<u32>), StateSymmetry> = Kept::new(2);
 impl StateSymmetry {
     /// [`StateSymmetry::new`], kept for the mesh's later folds and homogenizations (a fold
     /// and the homogenization of its states act with one group on one mesh: mapping every
-    /// vertex and checking every triangle's image took 0.04-0.08 s at 21k vertices, each
-    /// time).
+    /// vertex and checking every triangle's image took 0.08 s at 21k vertices, each time, in
+    /// a slow phase of the 2-core machine).
     pub fn kept(
         mesh: &PeriodicMesh,
         group: &SymmetryGroup,

@@ -221,10 +221,9 @@ pub(crate) struct CellSymmetry {
 static SYMMETRIES: Kept<MeshKey, CellSymmetry> = Kept::new(2);
 
 impl CellSymmetry {
-    /// The action of `group` on `mesh`: kept for the mesh's later homogenizations (mapping
-    /// every vertex and edge through every element took 0.03-0.05 s at 21k vertices, each
-    /// time). Its action on states is the one the mesh's fold kept
-    /// ([`StateSymmetry::kept`]).
+    /// The action of `group` on `mesh`: kept for the mesh's later homogenizations. Its action
+    /// on states is the one the mesh's fold kept ([`StateSymmetry::kept`]); its edge images
+    /// took 0.02 s at 21k vertices (a slow phase of the 2-core machine), each time.
     fn of(mesh: &PeriodicMesh, group: &SymmetryGroup) -> Option<Arc<Self>> {
         SYMMETRIES
             .get_or_try_insert(MeshKey::of(mesh, group), || {
