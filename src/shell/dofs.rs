@@ -57,6 +57,8 @@ pub struct DofMap {
     /// Reduced DOF of each edge-unknown slot, `None` when the energy does not use it (empty
     /// without edge unknowns).
     edge_slots: Vec<Option<u32>>,
+    /// The first edge unknown: edge unknowns follow every vertex and tiling unknown.
+    first_edge_dof: usize,
     len: usize,
 }
 
@@ -106,6 +108,7 @@ impl DofMap {
             }
             Gauge::Fluctuation { .. } | Gauge::Free => (None, None),
         };
+        let first_edge_dof = next as usize;
         let edge_slots = used
             .iter()
             .map(|&u| {
@@ -122,6 +125,7 @@ impl DofMap {
             tb_base,
             a_dir,
             edge_slots,
+            first_edge_dof,
             len: next as usize,
         }
     }
@@ -138,8 +142,7 @@ impl DofMap {
 
     /// Whether reduced DOF `d` is an edge unknown (massless in the crease-mode eigenproblem).
     pub fn is_edge_dof(&self, d: usize) -> bool {
-        let first = self.len - self.edge_slots.iter().flatten().count();
-        d >= first
+        d >= self.first_edge_dof && d < self.len
     }
 
     /// The gauge.
@@ -238,6 +241,40 @@ impl DofMap {
             out[ta as usize] = ga.dot(self.a_dir);
             out[tb as usize] = gb.x;
             out[tb as usize + 1] = gb.y;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The edge unknowns are exactly the DOFs `edge_dof` hands out, whichever slots are used,
+    /// in every gauge; nothing past the last unknown is one.
+    #[test]
+    fn the_edge_unknowns_are_the_ones_the_slots_map_to() {
+        let used = [true, false, true, true, false, false, true];
+        for (map, vertices) in [
+            (DofMap::plain(5, &used), 5),
+            (DofMap::build(5, DVec3::X, Gauge::Folding, &used), 5),
+            (
+                DofMap::build(5, DVec3::X, Gauge::Fluctuation { pinned: 2 }, &used),
+                5,
+            ),
+            (DofMap::plain(4, &[]), 4),
+        ] {
+            let from_slots: Vec<usize> = (0..map.edge_slot_count() as u32)
+                .filter_map(|s| map.edge_dof(s))
+                .map(|d| d as usize)
+                .collect();
+            let flagged: Vec<usize> = (0..map.len() + 3).filter(|&d| map.is_edge_dof(d)).collect();
+            assert_eq!(flagged, from_slots);
+            let vertex_unknowns = (0..vertices as u32)
+                .filter_map(|v| map.vertex_dof(v))
+                .count()
+                * 3;
+            let tiling = map.tiling_dofs().map_or(0, |t| t.len());
+            assert_eq!(map.len(), vertex_unknowns + tiling + from_slots.len());
         }
     }
 }
