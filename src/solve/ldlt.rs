@@ -8,6 +8,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
+use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, LdltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
@@ -22,6 +23,7 @@ use super::ordering::{
     NESTED_DISSECTION_MIN_DIM, OrderingMethod, Permutation, nested_dissection, postordered,
 };
 use super::tree_ldlt::TreeLdlt;
+use super::tree_solve::MAX_SWEEP_COLUMNS;
 use std::sync::Arc;
 
 /// Column ranges [`SymmetricPattern::mul_rows`] splits a product into (fixed, for the same bits
@@ -370,9 +372,11 @@ pub struct SparseLdlt {
     factored: bool,
     /// Parallelism of the numeric factorization and the solves.
     par: Par,
-    /// Factor with the tree-parallel schedule where the analysis has one (else faer's own
-    /// sequential factorization).
+    /// Factor and solve with the tree-parallel schedule where the analysis has one (else
+    /// faer's own sequential factorization and solve).
     tree_parallel: bool,
+    /// The tree solve's right-hand sides, permuted and interleaved (kept between solves).
+    interleaved: Vec<f64>,
     /// Relative pivot threshold: |d_i| <= threshold * max|A_ii| counts as a zero pivot.
     pub zero_pivot_threshold: f64,
 }
@@ -520,6 +524,7 @@ impl SparseLdlt {
             factored: false,
             par,
             tree_parallel: rayon::current_num_threads() > 1,
+            interleaved: Vec::new(),
             zero_pivot_threshold: 1e-13,
         }
     }
@@ -547,8 +552,9 @@ impl SparseLdlt {
         }
     }
 
-    /// Whether to factor with the tree-parallel schedule where there is one (default: when
-    /// rayon has more than one thread); `false` uses faer's sequential factorization.
+    /// Whether to factor and solve with the tree-parallel schedule where there is one
+    /// (default: when rayon has more than one thread); `false` uses faer's sequential
+    /// factorization and solve.
     pub fn set_tree_parallel(&mut self, on: bool) {
         self.tree_parallel = on;
     }
@@ -744,6 +750,16 @@ impl SparseLdlt {
         if !self.factored {
             return Err(SolveError::NotFactored);
         }
+        if let Some(tree) = self.analysis.tree.as_ref().filter(|_| self.tree_parallel) {
+            solve_with_tree(
+                tree,
+                self.analysis.symbolic.perm().map(|p| p.arrays().0),
+                &self.l_values,
+                &mut self.interleaved,
+                rhs,
+            );
+            return Ok(());
+        }
         let need = self
             .analysis
             .symbolic
@@ -765,6 +781,40 @@ impl SparseLdlt {
     pub fn solve_vec(&mut self, b: &mut [f64]) -> Result<(), SolveError> {
         let n = b.len();
         self.solve_in_place(MatMut::from_column_major_slice_mut(b, n, 1))
+    }
+}
+
+/// `rhs <- A^-1 rhs` with a tree-parallel factor `l` of A (`forward[p]`: the unknown at
+/// position p of the factor's order), in groups of at most
+/// [`MAX_SWEEP_COLUMNS`] columns, each permuted into `buffer` with its columns interleaved.
+fn solve_with_tree(
+    tree: &TreeLdlt,
+    forward: Option<&[usize]>,
+    l: &[f64],
+    buffer: &mut Vec<f64>,
+    mut rhs: MatMut<'_, f64>,
+) {
+    let n = rhs.nrows();
+    let at = |p: usize| forward.map_or(p, |f| f[p]);
+    let mut c0 = 0;
+    while c0 < rhs.ncols() {
+        let k = (rhs.ncols() - c0).min(MAX_SWEEP_COLUMNS);
+        buffer.clear();
+        buffer.resize(n * k, 0.0);
+        for c in 0..k {
+            let col = rhs.rb().col(c0 + c);
+            for p in 0..n {
+                buffer[p * k + c] = col[at(p)];
+            }
+        }
+        tree.solve_interleaved(l, buffer, k);
+        for c in 0..k {
+            let mut col = rhs.rb_mut().col_mut(c0 + c);
+            for p in 0..n {
+                col[at(p)] = buffer[p * k + c];
+            }
+        }
+        c0 += k;
     }
 }
 

@@ -10,6 +10,7 @@ pub mod ldlt;
 pub mod newton;
 pub mod ordering;
 pub mod tree_ldlt;
+pub mod tree_solve;
 
 pub use cliques::CliqueList;
 pub use eigen::{

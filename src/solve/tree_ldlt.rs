@@ -20,7 +20,8 @@
 //! postordered). The chain of supernodes above a split (the top separators of nested
 //! dissection) runs after both: the updates into a large one are split between two threads, and
 //! its dense kernels use two threads (the cores of this project's machines). The values land in faer's own
-//! layout, so faer's supernodal solve and the inertia read them unchanged. The arithmetic of each
+//! layout, so the inertia and faer's supernodal solve read them unchanged; the solves of a
+//! factor with this schedule run on its tree as well ([`super::tree_solve`]). The arithmetic of each
 //! supernode is fixed (descendants in increasing order), whatever the threads' timing.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -46,10 +47,10 @@ const PARALLEL_UPDATE_FLOPS: f64 = 4e6;
 /// One descendant update of a supernode: descendant `d`, whose rows `pattern[start..mid]` fall in
 /// the supernode's columns and `pattern[start..]` are the rows it updates.
 #[derive(Clone, Copy, Debug)]
-struct Update {
-    d: usize,
-    start: usize,
-    mid: usize,
+pub(super) struct Update {
+    pub(super) d: usize,
+    pub(super) start: usize,
+    pub(super) mid: usize,
     /// Its flops.
     flops: f64,
 }
@@ -58,22 +59,22 @@ struct Update {
 /// the elimination tree, each supernode's descendant updates and where each entry of A lands in
 /// L.
 pub struct TreeLdlt {
-    n: usize,
+    pub(super) n: usize,
     /// Supernode s has columns `begin[s]..begin[s + 1]`.
-    begin: Vec<usize>,
+    pub(super) begin: Vec<usize>,
     /// Its values are `val_ptr[s]..val_ptr[s + 1]` (column major, rows = columns + pattern).
-    val_ptr: Vec<usize>,
+    pub(super) val_ptr: Vec<usize>,
     /// Its rows below the diagonal block: `rows[row_ptr[s]..row_ptr[s + 1]]`, increasing.
-    row_ptr: Vec<usize>,
-    rows: Vec<usize>,
+    pub(super) row_ptr: Vec<usize>,
+    pub(super) rows: Vec<usize>,
     /// First supernode of s's subtree (the subtree is `first[s]..=s`).
-    first: Vec<usize>,
+    pub(super) first: Vec<usize>,
     /// Children of s: `child[child_ptr[s]..child_ptr[s + 1]]`, increasing.
     child_ptr: Vec<usize>,
     child: Vec<usize>,
     /// Updates into s: `updates[update_ptr[s]..update_ptr[s + 1]]`, by increasing descendant.
-    update_ptr: Vec<usize>,
-    updates: Vec<Update>,
+    pub(super) update_ptr: Vec<usize>,
+    pub(super) updates: Vec<Update>,
     /// Flops of s's subtree (its updates and dense kernels included).
     subtree_flops: Vec<f64>,
     /// Flops of the updates into s.
@@ -253,27 +254,30 @@ impl TreeLdlt {
             .sum()
     }
 
-    fn n_supernodes(&self) -> usize {
+    pub(super) fn n_supernodes(&self) -> usize {
         self.begin.len() - 1
     }
 
-    fn children(&self, s: usize) -> &[usize] {
+    pub(super) fn children(&self, s: usize) -> &[usize] {
         &self.child[self.child_ptr[s]..self.child_ptr[s + 1]]
     }
 
     /// Factors A (lower-triangle values in the pattern's order) into `l` (faer's supernodal
     /// layout), independent subtrees at once.
     pub fn factorize(&self, a: &[f64], l: &mut [f64]) -> Result<(), PivotFailure> {
-        let ns = self.n_supernodes();
-        let roots: Vec<usize> = (0..ns)
+        self.forest(&self.roots(), a, l, 0)
+    }
+
+    /// The roots of the supernodal elimination forest, in postorder.
+    pub(super) fn roots(&self) -> Vec<usize> {
+        (0..self.n_supernodes())
             .filter(|&s| self.row_ptr[s + 1] == self.row_ptr[s])
-            .collect();
-        self.forest(&roots, a, l, 0)
+            .collect()
     }
 
     /// The first supernode with several children (or none) down the single-child chain from
     /// `root`.
-    fn chain_bottom(&self, root: usize) -> usize {
+    pub(super) fn chain_bottom(&self, root: usize) -> usize {
         let mut t = root;
         while let [only] = self.children(t) {
             t = *only;
@@ -599,14 +603,14 @@ impl Scratch {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::super::ldlt::{SparseLdlt, SymmetricPattern};
 
     /// A 2D periodic grid of `m x m` points with `b` coupled unknowns each and a 9-point
     /// stencil, with deterministic pseudo-random values, symmetric and diagonally dominant
     /// (off-diagonal row sums below 15, diagonal 40); `indefinite` makes every third point's
     /// diagonal -40 (indefinite, and still far from singular).
-    fn grid(m: usize, b: usize, indefinite: bool) -> (SymmetricPattern, Vec<f64>) {
+    pub(crate) fn grid(m: usize, b: usize, indefinite: bool) -> (SymmetricPattern, Vec<f64>) {
         let node = |i: usize, j: usize| (i % m) + m * (j % m);
         let mut entries = vec![];
         let mut vals = vec![];
