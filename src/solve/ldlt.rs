@@ -167,6 +167,10 @@ impl SymmetricPattern {
     pub fn slot(&self, row: usize, col: usize) -> Option<usize> {
         let (r, c) = if row >= col { (row, col) } else { (col, row) };
         let range = self.col_ptr[c]..self.col_ptr[c + 1];
+        if r == c {
+            // Rows increase and none is above the diagonal: it is the column's first, if stored.
+            return (!range.is_empty() && self.row_idx[range.start] == c).then_some(range.start);
+        }
         self.row_idx[range.clone()]
             .binary_search(&r)
             .ok()
@@ -950,6 +954,24 @@ mod tests {
         }
         let (_, none) = p.mul_rows(&values, &x, false);
         assert!(none.is_empty());
+    }
+
+    /// Every slot, diagonal ones included (a column's first entry), is found where a scan of
+    /// the column finds it, and absent entries (a missing diagonal among them) are `None`.
+    #[test]
+    fn slots_are_where_a_scan_finds_them() {
+        let entries = [(0, 0), (2, 0), (3, 1), (2, 2), (3, 2), (4, 4), (4, 3), (1, 4)];
+        let (p, _) = SymmetricPattern::from_entries(5, &entries);
+        let (col_ptr, row_idx) = p.raw();
+        for r in 0..5 {
+            for c in 0..5 {
+                let (row, col) = if r >= c { (r, c) } else { (c, r) };
+                let scanned = (col_ptr[col]..col_ptr[col + 1]).find(|&k| row_idx[k] == row);
+                assert_eq!(p.slot(r, c), scanned, "({r}, {c})");
+            }
+        }
+        assert_eq!(p.slot(1, 1), None, "column 1 has no diagonal");
+        assert_eq!(p.slot(3, 3), None, "column 3 has no diagonal");
     }
 
     #[test]
