@@ -960,7 +960,16 @@ mod tests {
     /// the column finds it, and absent entries (a missing diagonal among them) are `None`.
     #[test]
     fn slots_are_where_a_scan_finds_them() {
-        let entries = [(0, 0), (2, 0), (3, 1), (2, 2), (3, 2), (4, 4), (4, 3), (1, 4)];
+        let entries = [
+            (0, 0),
+            (2, 0),
+            (3, 1),
+            (2, 2),
+            (3, 2),
+            (4, 4),
+            (4, 3),
+            (1, 4),
+        ];
         let (p, _) = SymmetricPattern::from_entries(5, &entries);
         let (col_ptr, row_idx) = p.raw();
         for r in 0..5 {
