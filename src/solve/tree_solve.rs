@@ -41,8 +41,10 @@ const GRAIN_VALUES: usize = 1 << 17;
 /// Columns from which a supernode's dense work goes to faer's kernels.
 const DENSE_COLUMNS: usize = 16;
 
-/// Most nested splits of the forward sweep (each a buffer of the rows above the forest).
-const MAX_FORWARD_SPLITS: usize = 4;
+/// Most nested splits of the forward sweep: up to four tasks keep two cores busy when a split
+/// is uneven, and each side of a split zeroes and adds a buffer of the rows above its forest
+/// (for a deep left forest nearly every row). Four levels were no faster here.
+const MAX_FORWARD_SPLITS: usize = 2;
 
 /// Most right-hand sides solved in one sweep (more are solved in groups).
 pub const MAX_SWEEP_COLUMNS: usize = 6;
