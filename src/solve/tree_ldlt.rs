@@ -19,10 +19,11 @@
 //! recursively down to a grain of work; [`TreeLdlt::new`] declines a structure that is not
 //! postordered). The chain of supernodes above a split (the top separators of nested
 //! dissection) runs after both: the updates into a large one are split between two threads, and
-//! its dense kernels use two threads (the cores of this project's machines). The values land in faer's own
-//! layout, so the inertia and faer's supernodal solve read them unchanged; the solves of a
-//! factor with this schedule run on its tree as well ([`super::tree_solve`]). The arithmetic of each
-//! supernode is fixed (descendants in increasing order), whatever the threads' timing.
+//! its dense kernels use two threads (the cores of this project's machines). The values land in
+//! faer's own layout, so the inertia and faer's supernodal solve read them unchanged; the solves
+//! of a factor with this schedule run on its tree as well ([`super::tree_solve`]). The
+//! arithmetic of each supernode is fixed (descendants in increasing order), whatever the
+//! threads' timing.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::{LdltRegularization, cholesky_in_place};
