@@ -4,7 +4,8 @@
 //! step with its Newton iterations and factorizations, its ratio to the floor (one numeric
 //! factorization + one solve of the same Hessian, best of 3), the step's time split
 //! (factorization, solves, assembly, other) and the crease-mode computation against a step, with
-//! and without the setup it shares with the steps (patterns, symbolic analyses); and the
+//! and without the setup it shares with the steps (patterns, symbolic analyses; the flat modes
+//! run beside the symbolic analysis, so "without" is what they add to it); and the
 //! homogenization stages of the flat and of the folded state, the first time on the mesh and
 //! again (its patterns, symmetry action, reduction plans and analyses kept from the first),
 //! and on the paper operator's row the default pipeline's pair: its folded state homogenized

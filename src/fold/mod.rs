@@ -28,7 +28,7 @@ use crate::solve::{
     NewtonError, NewtonReport, NewtonSettings, Objective, SparseLdlt, newton_counted,
 };
 pub use metrics::{StrainStats, folding_magnitude_deg};
-pub use modes::{CreaseMode, ModeError, crease_modes, crease_modes_with};
+pub use modes::{CreaseMode, ModeError, crease_modes, crease_modes_at_rest, crease_modes_with};
 use objective::{StepObjective, crease_functional};
 
 /// How the fold is driven.
@@ -294,9 +294,11 @@ pub struct FoldOutcome {
     pub assembly_s: f64,
     /// Seconds from the start to the flat step 0: crease modes and the fold system's setup.
     pub modes_s: f64,
-    /// Of `modes_s`, the setup that every step shares: the free-crease and fold systems'
-    /// element plans, Hessian patterns and symbolic factorizations (the rest is the mode
-    /// computation itself: its assembly, factorizations and Lanczos solves).
+    /// The setup that every step shares: the free-crease and fold systems' element plans,
+    /// Hessian patterns and symbolic factorizations. The flat state's modes (their assembly,
+    /// factorizations and Lanczos solves) run beside the symbolic factorization where they
+    /// factor only the Hessian's non-zero part, so `modes_s - setup_s` is what the modes add
+    /// to the setup, not their own time.
     pub setup_s: f64,
 }
 
@@ -568,11 +570,25 @@ pub fn fold(
     if free_system.crease_edges().is_empty() {
         return Err(ModeError::NoCreases.into());
     }
-    // One symbolic factorization for the modes and (when the patterns agree, as they do for
-    // free creases) for every step.
-    let mut ldlt = SparseLdlt::new(free_system.pattern().clone()).map_err(FoldError::Symbolic)?;
-    let mut setup_s = t_total.elapsed().as_secs_f64();
-    let modes = crease_modes_with(mesh, &mut free_system, &flat, s.mode_count, &mut ldlt)?;
+    // One symbolic factorization for the steps (the patterns agree, as they do for free
+    // creases). The flat state's modes factor only the Hessian's non-zero part, so they run
+    // beside its analysis (nested dissection is one thread's work); where that part is not
+    // sparse enough they follow it, on the full factorization.
+    let pattern = free_system.pattern().clone();
+    let setup_start = t_total.elapsed().as_secs_f64();
+    let (analysed, at_rest) = rayon::join(
+        || {
+            let t = Instant::now();
+            SparseLdlt::new(pattern).map(|l| (l, t.elapsed().as_secs_f64()))
+        },
+        || crease_modes_at_rest(mesh, &mut free_system, &flat, s.mode_count),
+    );
+    let (mut ldlt, analysis_s) = analysed.map_err(FoldError::Symbolic)?;
+    let mut setup_s = setup_start + analysis_s;
+    let modes = match at_rest? {
+        Some(modes) => modes,
+        None => crease_modes_with(mesh, &mut free_system, &flat, s.mode_count, &mut ldlt)?,
+    };
     let mode = modes.get(s.mode).ok_or(FoldError::NoSuchMode {
         requested: s.mode,
         available: modes.len(),

@@ -282,21 +282,79 @@ pub fn crease_modes_with(
     if system.crease_edges().is_empty() {
         return Err(ModeError::NoCreases);
     }
-    let n = system.dofs().len();
-    let mut grad = vec![0.0; n];
-    let mut hess = vec![0.0; system.pattern().nnz()];
-    system.evaluate(config, Order::Hessian, &mut grad, Some(&mut hess))?;
-    let mass = lumped_mass(mesh, system);
+    let hess = hessian(system, config)?;
     // At the flat rest state the in-plane and out-of-plane unknowns decouple exactly: the
     // eigensolver's factorizations (two or three) then run on the Hessian's non-zero part.
-    let mut sparser = ldlt.sparser_for(&hess)?;
-    let (ldlt, solver_hess) = match &mut sparser {
-        Some(s) => {
-            let values = s.gather(&hess);
-            (&mut s.ldlt, std::borrow::Cow::Owned(values))
+    match ldlt.sparser_for(&hess)? {
+        Some(mut sparser) => {
+            let values = sparser.gather(&hess);
+            modes_from(
+                mesh,
+                system,
+                config,
+                count,
+                &hess,
+                &mut sparser.ldlt,
+                &values,
+            )
         }
-        None => (ldlt, std::borrow::Cow::Borrowed(&hess[..])),
+        None => modes_from(mesh, system, config, count, &hess, ldlt, &hess),
+    }
+}
+
+/// As [`crease_modes_with`] at a state whose Hessian's non-zero part is sparse enough to
+/// factor alone without comparing it with the full pattern's factor
+/// ([`SparseLdlt::sparser_of`]: the flat rest state), needing no analysis of the full
+/// pattern; `None` where it is not (then call [`crease_modes_with`]). The fold runs it beside
+/// the full pattern's analysis, which its steps need.
+pub fn crease_modes_at_rest(
+    mesh: &PeriodicMesh,
+    system: &mut ShellSystem,
+    config: &CellConfig,
+    count: usize,
+) -> Result<Option<Vec<CreaseMode>>, ModeError> {
+    if system.crease_edges().is_empty() {
+        return Err(ModeError::NoCreases);
+    }
+    let hess = hessian(system, config)?;
+    let Some(mut sparser) = SparseLdlt::sparser_of(system.pattern(), &hess)? else {
+        return Ok(None);
     };
+    let values = sparser.gather(&hess);
+    modes_from(
+        mesh,
+        system,
+        config,
+        count,
+        &hess,
+        &mut sparser.ldlt,
+        &values,
+    )
+    .map(Some)
+}
+
+/// The Hessian of `system` at `config`, in its pattern's order.
+fn hessian(system: &mut ShellSystem, config: &CellConfig) -> Result<Vec<f64>, ModeError> {
+    let mut grad = vec![0.0; system.dofs().len()];
+    let mut hess = vec![0.0; system.pattern().nnz()];
+    system.evaluate(config, Order::Hessian, &mut grad, Some(&mut hess))?;
+    Ok(hess)
+}
+
+/// The crease modes from the Hessian `hess` of `system` at `config`, its eigenproblem solved
+/// with `ldlt`, a symbolic factorization of the matrix `solver_hess` (`hess` itself or its
+/// non-zero part).
+fn modes_from(
+    mesh: &PeriodicMesh,
+    system: &ShellSystem,
+    config: &CellConfig,
+    count: usize,
+    hess: &[f64],
+    ldlt: &mut SparseLdlt,
+    solver_hess: &[f64],
+) -> Result<Vec<CreaseMode>, ModeError> {
+    let n = system.dofs().len();
+    let mass = lumped_mass(mesh, system);
     // The assignment response (H - sigma M)^-1 J^T L s is solved with the eigensolver's own
     // factorization at its shift sigma.
     let moments = assignment_moments(mesh, system);
@@ -304,13 +362,13 @@ pub fn crease_modes_with(
     let mut extra = [forces.clone()];
     let pairs = smallest_eigenpairs_with(
         ldlt,
-        &solver_hess,
+        solver_hess,
         &mass,
         &EigenSettings::with_count(count.min(n)),
         &mut extra,
     )?;
     let [shifted_response] = extra;
-    let response = static_response(ldlt, &solver_hess, &pairs, forces).unwrap_or(shifted_response);
+    let response = static_response(ldlt, solver_hess, &pairs, forces).unwrap_or(shifted_response);
     let edges: Vec<_> = system
         .crease_edges()
         .iter()
@@ -387,7 +445,7 @@ pub fn crease_modes_with(
             });
         }
     }
-    if let Some(quotient) = rayleigh_quotient(system, &hess, &mass, &response) {
+    if let Some(quotient) = rayleigh_quotient(system, hess, &mass, &response) {
         let c = crease_rates(system, config, &response)?;
         candidates.push(Candidate {
             eigen_index: 0,

@@ -105,6 +105,34 @@ fn shell_modes_match_a_dense_generalized_eigensolver() {
     }
 }
 
+/// The flat state's modes without the full pattern's analysis (what the fold runs beside that
+/// analysis) are the modes computed with it: the same factor of the Hessian's non-zero part,
+/// so the same bits.
+#[test]
+fn the_rest_state_modes_need_no_full_analysis() {
+    use super::modes::{crease_modes_at_rest, crease_modes_with};
+    for name in ["curved-pleat", "miura"] {
+        let p = coarse(name);
+        let (mesh, _) = mesh_pattern(&p).unwrap();
+        let mut system = free_crease_system(&p, &mesh);
+        let flat = CellConfig::flat(&mesh);
+        let at_rest = crease_modes_at_rest(&mesh, &mut system, &flat, 6)
+            .unwrap()
+            .expect("the flat Hessian's non-zero part is sparse");
+        let mut ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
+        let with_full = crease_modes_with(&mesh, &mut system, &flat, 6, &mut ldlt).unwrap();
+        assert_eq!(at_rest.len(), with_full.len(), "{name}");
+        for (a, b) in at_rest.iter().zip(&with_full) {
+            assert_eq!(a.eigenvalue.to_bits(), b.eigenvalue.to_bits(), "{name}");
+            assert!(
+                a.c.iter()
+                    .zip(&b.c)
+                    .all(|(x, y)| x.to_bits() == y.to_bits())
+            );
+        }
+    }
+}
+
 /// `crease_moment_forces` is the transpose of `crease_rates`: w . (J v) = (J^T w) . v for
 /// arbitrary v and w on a folded-looking (perturbed) state, to round-off.
 #[test]
