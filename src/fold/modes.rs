@@ -9,7 +9,9 @@ use crate::shell::Order;
 use crate::shell::config::CellConfig;
 use crate::shell::dihedral;
 use crate::shell::energy::ShellSystem;
-use crate::solve::{EigenError, EigenSettings, SolveError, SparseLdlt, smallest_eigenpairs_with};
+use crate::solve::{
+    EigenError, EigenSettings, SolveError, SparseLdlt, SparserLdlt, smallest_eigenpairs_with,
+};
 
 /// Lumped (diagonal) mass in the reduced unknowns of a system: each vertex carries a third of
 /// the area of its triangles divided by the cell area (so the sheet has unit mass), each of the
@@ -286,18 +288,7 @@ pub fn crease_modes_with(
     // At the flat rest state the in-plane and out-of-plane unknowns decouple exactly: the
     // eigensolver's factorizations (two or three) then run on the Hessian's non-zero part.
     match ldlt.sparser_for(&hess)? {
-        Some(mut sparser) => {
-            let values = sparser.gather(&hess);
-            modes_from(
-                mesh,
-                system,
-                config,
-                count,
-                &hess,
-                &mut sparser.ldlt,
-                &values,
-            )
-        }
+        Some(sparser) => modes_on_part(mesh, system, config, count, &hess, sparser),
         None => modes_from(mesh, system, config, count, &hess, ldlt, &hess),
     }
 }
@@ -317,20 +308,31 @@ pub fn crease_modes_at_rest(
         return Err(ModeError::NoCreases);
     }
     let hess = hessian(system, config)?;
-    let Some(mut sparser) = SparseLdlt::sparser_of(system.pattern(), &hess)? else {
-        return Ok(None);
-    };
-    let values = sparser.gather(&hess);
+    match SparseLdlt::sparser_of(system.pattern(), &hess)? {
+        Some(sparser) => modes_on_part(mesh, system, config, count, &hess, sparser).map(Some),
+        None => Ok(None),
+    }
+}
+
+/// [`modes_from`] with the factorization `sparser` of the Hessian's non-zero part.
+fn modes_on_part(
+    mesh: &PeriodicMesh,
+    system: &ShellSystem,
+    config: &CellConfig,
+    count: usize,
+    hess: &[f64],
+    mut sparser: SparserLdlt,
+) -> Result<Vec<CreaseMode>, ModeError> {
+    let values = sparser.gather(hess);
     modes_from(
         mesh,
         system,
         config,
         count,
-        &hess,
+        hess,
         &mut sparser.ldlt,
         &values,
     )
-    .map(Some)
 }
 
 /// The Hessian of `system` at `config`, in its pattern's order.
