@@ -17,13 +17,14 @@
 //! run at once at any depth. Going forward, a subtree also pushes into rows of the ancestors
 //! above the forest it belongs to, which its sibling pushes into as well: each side of a split
 //! pushes those into a buffer of its own, added in a fixed order after both finish. The
-//! arithmetic of every entry is fixed, whatever the threads' timing, and each column of the
-//! right-hand side has its own.
+//! arithmetic of every entry is fixed, whatever the threads' timing (a column solved alone and
+//! in a group agree to round-off: faer's dense kernels may order a group's sums otherwise).
 //!
-//! Why: faer's supernodal solve pays a dense-kernel dispatch per supernode. On the factors of
-//! this project's Hessians (tens of thousands of small supernodes) one solve of the 21k-vertex
-//! mid-edge flat Hessian's factor (13M values) took 0.034 s, 2.7x the time to stream its
-//! values twice from memory on this machine.
+//! Why: faer's supernodal solve runs on one core and pays a dense-kernel dispatch per
+//! supernode. One solve of the 21k-vertex mid-edge flat Hessian's non-zero part (13M values,
+//! 26,467 supernodes) took 0.034 s, 2.7x the time to stream its values twice from memory on
+//! this machine; of the paper fold's factor (28.7M values, 3,008 supernodes) 0.051-0.053 s
+//! against 0.031-0.033 s here.
 
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{
@@ -252,46 +253,36 @@ impl<const K: usize> Sweep<'_, K> {
         unsafe { std::slice::from_raw_parts_mut(self.x.0.add(b * K), len * K) }
     }
 
+    /// Supernode s's values (column major, its columns' rows then the rows below them), its
+    /// height and its column count.
+    fn block(&self, s: usize) -> (&[f64], usize, usize) {
+        let t = self.tree;
+        let ncols = t.begin[s + 1] - t.begin[s];
+        let nrows = ncols + t.row_ptr[s + 1] - t.row_ptr[s];
+        (&self.l[t.val_ptr[s]..t.val_ptr[s + 1]], nrows, ncols)
+    }
+
     /// y_s = L_ss^-1 y_s, then y[R_s] -= L[R_s, J_s] y_s.
     fn forward(&self, s: usize, own_end: usize, outside: &mut Outside, temp: &mut Vec<f64>) {
         let t = self.tree;
-        let l = self.l;
-        let (b, ncols) = (t.begin[s], t.begin[s + 1] - t.begin[s]);
         let pattern = &t.rows[t.row_ptr[s]..t.row_ptr[s + 1]];
-        let (m, nrows) = (pattern.len(), ncols + pattern.len());
+        let (values, nrows, ncols) = self.block(s);
         temp.clear();
-        temp.resize(m * K, 0.0);
+        temp.resize(pattern.len() * K, 0.0);
         // SAFETY: s's own columns.
-        let xs = unsafe { self.own_rows(b, ncols) };
+        let xs = unsafe { self.own_rows(t.begin[s], ncols) };
         if ncols >= DENSE_COLUMNS {
-            let vp = t.val_ptr[s];
-            let block = MatRef::from_column_major_slice(&l[vp..vp + nrows * ncols], nrows, ncols);
+            let block = MatRef::from_column_major_slice(values, nrows, ncols);
             let (top, bot) = block.split_at_row(ncols);
             let mut ys = MatMut::from_row_major_slice_mut(xs, ncols, K);
             solve_unit_lower_triangular_in_place(top, ys.rb_mut(), Par::Seq);
-            let w = MatMut::from_row_major_slice_mut(&mut temp[..], m, K);
+            let w = MatMut::from_row_major_slice_mut(&mut temp[..], pattern.len(), K);
             matmul(w, Accum::Replace, bot, ys.rb(), 1.0, Par::Seq);
         } else {
-            self.forward_small(s, xs, temp);
+            forward_small::<K>(values, nrows, ncols, xs, temp);
         }
         for (&r, w) in pattern.iter().zip(temp.chunks_exact(K)) {
             self.push(r, w, own_end, outside, -1.0);
-        }
-    }
-
-    /// The dense part of [`Self::forward`] for a narrow supernode, in plain loops (faer's
-    /// kernels cost more to dispatch than a few columns take).
-    fn forward_small(&self, s: usize, xs: &mut [f64], temp: &mut [f64]) {
-        let t = self.tree;
-        let l = self.l;
-        let ncols = t.begin[s + 1] - t.begin[s];
-        let nrows = ncols + t.row_ptr[s + 1] - t.row_ptr[s];
-        for j in 0..ncols {
-            let col = &l[t.val_ptr[s] + j * nrows..t.val_ptr[s] + (j + 1) * nrows];
-            let (done, rest) = xs.split_at_mut((j + 1) * K);
-            let yj: [f64; K] = done[j * K..].try_into().expect("K values");
-            axpy::<K>(&col[j + 1..ncols], yj, rest, -1.0);
-            axpy::<K>(&col[ncols..], yj, temp, 1.0);
         }
     }
 
@@ -338,24 +329,21 @@ impl<const K: usize> Sweep<'_, K> {
     /// x_s = L_ss^-T (D_s^-1 y_s - L[R_s, J_s]^T x[R_s]), the ancestors' x final.
     fn backward(&self, s: usize, temp: &mut Vec<f64>) {
         let t = self.tree;
-        let l = self.l;
-        let (b, ncols) = (t.begin[s], t.begin[s + 1] - t.begin[s]);
         let pattern = &t.rows[t.row_ptr[s]..t.row_ptr[s + 1]];
-        let nrows = ncols + pattern.len();
+        let (values, nrows, ncols) = self.block(s);
         temp.clear();
         // SAFETY: the rows of s's ancestors, final (see `Sweep`).
         temp.extend(pattern.iter().flat_map(|&r| unsafe { self.get(r) }));
         // SAFETY: s's own columns.
-        let xs = unsafe { self.own_rows(b, ncols) };
+        let xs = unsafe { self.own_rows(t.begin[s], ncols) };
         if ncols >= DENSE_COLUMNS {
-            let vp = t.val_ptr[s];
             for j in 0..ncols {
-                let inv = 1.0 / l[vp + j * nrows + j];
+                let inv = 1.0 / values[j * nrows + j];
                 for c in 0..K {
                     xs[j * K + c] *= inv;
                 }
             }
-            let block = MatRef::from_column_major_slice(&l[vp..vp + nrows * ncols], nrows, ncols);
+            let block = MatRef::from_column_major_slice(values, nrows, ncols);
             let (top, bot) = block.split_at_row(ncols);
             let mut zs = MatMut::from_row_major_slice_mut(xs, ncols, K);
             let w = MatRef::from_row_major_slice(&temp[..], pattern.len(), K);
@@ -364,7 +352,7 @@ impl<const K: usize> Sweep<'_, K> {
             return;
         }
         for j in 0..ncols {
-            let col = &l[t.val_ptr[s] + j * nrows..t.val_ptr[s] + (j + 1) * nrows];
+            let col = &values[j * nrows..(j + 1) * nrows];
             let acc = dot::<K>(&col[ncols..], temp);
             let inv = 1.0 / col[j];
             for c in 0..K {
@@ -372,13 +360,32 @@ impl<const K: usize> Sweep<'_, K> {
             }
         }
         for j in (0..ncols).rev() {
-            let col = &l[t.val_ptr[s] + j * nrows..t.val_ptr[s] + (j + 1) * nrows];
+            let col = &values[j * nrows..(j + 1) * nrows];
             let (head, done) = xs.split_at_mut((j + 1) * K);
             let acc = dot::<K>(&col[j + 1..ncols], done);
             for c in 0..K {
                 head[j * K + c] -= acc[c];
             }
         }
+    }
+}
+
+/// The dense part of [`Sweep::forward`] for a narrow supernode (`values`, `nrows` x `ncols`,
+/// column major) in plain loops, where faer's kernels cost more to dispatch than a few columns
+/// take: `xs <- L_ss^-1 xs` and `temp += L[R_s, J_s] xs`.
+fn forward_small<const K: usize>(
+    values: &[f64],
+    nrows: usize,
+    ncols: usize,
+    xs: &mut [f64],
+    temp: &mut [f64],
+) {
+    for j in 0..ncols {
+        let col = &values[j * nrows..(j + 1) * nrows];
+        let (done, rest) = xs.split_at_mut((j + 1) * K);
+        let yj: [f64; K] = done[j * K..].try_into().expect("K values");
+        axpy::<K>(&col[j + 1..ncols], yj, rest, -1.0);
+        axpy::<K>(&col[ncols..], yj, temp, 1.0);
     }
 }
 
