@@ -25,6 +25,7 @@ pub mod shell;
 pub mod solve;
 pub mod state;
 pub mod stiffness;
+pub mod worker;
 
 pub use pattern::{Lattice, Material};
 pub use stiffness::PlateStiffness;

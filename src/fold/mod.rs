@@ -27,6 +27,7 @@ use crate::shell::{Order, Projection};
 use crate::solve::{
     NewtonError, NewtonReport, NewtonSettings, Objective, SparseLdlt, newton_counted,
 };
+use crate::worker::on_worker;
 pub use metrics::{StrainStats, folding_magnitude_deg};
 pub use modes::{CreaseMode, ModeError, crease_modes, crease_modes_at_rest, crease_modes_with};
 use objective::{StepObjective, crease_functional};
@@ -520,7 +521,9 @@ fn crease_angles(system: &ShellSystem, config: &CellConfig) -> Result<Vec<f64>, 
 }
 
 /// Folds a flat pattern from its flat state. `observer` sees every accepted step and the state
-/// it reached; returning `false` stops the fold (reported as [`StopReason::Cancelled`]).
+/// it reached; returning `false` stops the fold (reported as [`StopReason::Cancelled`]). Each
+/// step runs on a rayon worker thread ([`on_worker`]) and `observer` on the calling thread
+/// between steps, so an observer that waits (a paused app) holds none of the pool's threads.
 pub fn fold(
     mesh: &PeriodicMesh,
     material: &Material,
@@ -696,295 +699,304 @@ pub fn fold(
     // The baselines' target parameter (growing by s mrad per step).
     let mut target_t = 0.0;
     for step in 1..=s.max_steps {
-        let t_step = Instant::now();
-        let m_prev = outcome.last_step().fold_magnitude_deg;
-        if s.method == FoldMethod::CreaseMode
-            && s.renew_every > 0
-            && step > 1
-            && (step - 1) % s.renew_every == 0
-        {
-            let renewed =
-                crease_modes(mesh, &mut free_system, &x, s.mode_count).map_err(FoldError::Modes)?;
-            let dot = |a: &[f64], b: &[f64]| -> f64 {
-                a.iter()
-                    .zip(b)
-                    .zip(&lengths)
-                    .map(|((x, y), l)| x * y * l)
-                    .sum()
-            };
-            let norm = |a: &[f64]| dot(a, a).sqrt();
-            let best = renewed
-                .iter()
-                .map(|m| {
-                    let mut cm = m.c.clone();
-                    if let Some(sym) = &state_symmetry
-                        && (s.branch == Branch::Symmetric
-                            || sym.symmetric_fraction(&cm) > NEARLY_SYMMETRIC_MODE)
-                    {
-                        cm = sym.symmetrize_crease(&cm);
-                    }
-                    let o = dot(&cm, &c) / (norm(&cm) * norm(&c)).max(f64::MIN_POSITIVE);
-                    (o, m.rank, cm)
-                })
-                .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()));
-            if let Some((o, rank, mut cm)) = best {
-                if o < 0.0 {
-                    for v in cm.iter_mut() {
-                        *v = -*v;
-                    }
-                }
-                // Keep the RMS of the previous mode, so the step size means the same.
-                let scale = norm(&c) / norm(&cm).max(f64::MIN_POSITIVE);
-                c = cm.into_iter().map(|v| v * scale).collect();
-                c2 = c.iter().map(|x| x * x).sum();
-                weight = s.penalty * k_ref / (c2 * c2);
-                outcome.renewals.push(Renewal {
-                    step,
-                    magnitude_deg: m_prev,
-                    overlap: o.abs(),
-                    rank,
-                });
-            }
-        }
-        let mut scale = s.step_scale;
-        let mut halvings = 0;
-        let mut newton_iterations = 0;
-        let mut landing_tries = 0;
-        let mut snapped = false;
-        // Only the flat state's mechanisms need the larger first shift, its scale bounded so
-        // that it is at most `FIRST_STEP_DAMPING` of the soft plate curvature; a later step
-        // starts at the floor of the shift schedule.
-        let mut step_newton = match (step, newton_settings.min_shift_floor) {
-            (1, _) if newton_settings.min_shift > 0.0 => NewtonSettings {
-                max_shift_scale: Some(
-                    (FIRST_STEP_DAMPING * soft_plate_curvature(mesh, material)
-                        / newton_settings.min_shift)
-                        .min(newton_settings.max_shift_scale.unwrap_or(f64::INFINITY)),
-                ),
-                ..newton_settings
-            },
-            (1, _) | (_, None) => newton_settings,
-            (_, Some(floor)) => NewtonSettings {
-                min_shift: floor.min(newton_settings.min_shift),
-                ..newton_settings
-            },
-        };
-        let (x_new, penalty_energy, m_new, scale_used) = loop {
-            // One try of this step with step scale `scale`, from the predicted state.
-            let start = match &previous {
-                Some((xp, sp)) if s.predictor => {
-                    let p = x.extrapolate(xp, scale / sp);
-                    if p.is_finite() { p } else { x.clone() }
-                }
-                _ => x.clone(),
-            };
-            // The try's work, counted whether it converges or not.
-            let mut rep = NewtonReport::default();
-            let attempt = match s.method {
-                FoldMethod::CreaseMode => {
-                    let phi_n = crease_functional(&system, &x, &c)
-                        .map_err(|e| step_failed(mesh, t_total, step, 0, e.into(), &outcome))?;
-                    let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
-                    let mut obj = StepObjective::new(&mut system, &c, weight, target);
-                    obj.exact_penalty_hessian = s.exact_penalty_hessian;
-                    newton_counted(&mut obj, start, &mut ldlt, &step_newton, &mut rep).map(|xn| {
-                        let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN) - target;
-                        (xn, 0.5 * weight * r * r)
-                    })
-                }
-                FoldMethod::TargetAngles | FoldMethod::ModalTargets => {
-                    let t = target_t + scale * 1e-3;
-                    let method = s.method;
-                    system.energy_mut().set_hinge_rest_angles(|e| {
-                        let i = index[&e];
-                        match method {
-                            FoldMethod::TargetAngles => signs[i] * t,
-                            _ => t * c[i] / crate::fold::modes::MODE_RMS,
+        // The step's work runs on a rayon worker (its many short parallel loops then cost no
+        // wake-up of this thread; see `crate::worker`), the observer here, between steps.
+        let record = on_worker(|| -> Result<FoldStep, FoldError> {
+            let t_step = Instant::now();
+            let m_prev = outcome.last_step().fold_magnitude_deg;
+            if s.method == FoldMethod::CreaseMode
+                && s.renew_every > 0
+                && step > 1
+                && (step - 1) % s.renew_every == 0
+            {
+                let renewed = crease_modes(mesh, &mut free_system, &x, s.mode_count)
+                    .map_err(FoldError::Modes)?;
+                let dot = |a: &[f64], b: &[f64]| -> f64 {
+                    a.iter()
+                        .zip(b)
+                        .zip(&lengths)
+                        .map(|((x, y), l)| x * y * l)
+                        .sum()
+                };
+                let norm = |a: &[f64]| dot(a, a).sqrt();
+                let best = renewed
+                    .iter()
+                    .map(|m| {
+                        let mut cm = m.c.clone();
+                        if let Some(sym) = &state_symmetry
+                            && (s.branch == Branch::Symmetric
+                                || sym.symmetric_fraction(&cm) > NEARLY_SYMMETRIC_MODE)
+                        {
+                            cm = sym.symmetrize_crease(&cm);
                         }
-                    });
-                    let mut obj = ShellObjective {
-                        system: &mut system,
-                    };
-                    let r = newton_counted(&mut obj, start, &mut ldlt, &step_newton, &mut rep);
-                    r.map(|xn| {
-                        let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
-                        (xn, crease)
+                        let o = dot(&cm, &c) / (norm(&cm) * norm(&c)).max(f64::MIN_POSITIVE);
+                        (o, m.rank, cm)
                     })
-                }
-            };
-            outcome.linear_solve_s += rep.linear_solve_s;
-            outcome.factorizations += rep.factorizations;
-            outcome.factorize_s += rep.factorize_s;
-            outcome.solve_s += rep.solve_s;
-            outcome.assembly_s += rep.assembly_s;
-            match attempt {
-                Ok((xn, pen)) => {
-                    newton_iterations += rep.iterations;
-                    let angles = crease_angles(&system, &xn).map_err(|e| {
-                        step_failed(mesh, t_total, step, halvings, e.into(), &outcome)
-                    })?;
-                    let m = folding_magnitude_deg(&lengths, &angles);
-                    let over = m - s.target_magnitude_deg;
-                    if s.land_on_target && over > 0.05 && landing_tries < 4 && m > m_prev {
-                        // Secant on the step scale towards the target magnitude.
-                        let f = ((s.target_magnitude_deg - m_prev) / (m - m_prev)).clamp(0.05, 1.0);
-                        scale *= f;
-                        landing_tries += 1;
-                        continue;
+                    .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()));
+                if let Some((o, rank, mut cm)) = best {
+                    if o < 0.0 {
+                        for v in cm.iter_mut() {
+                            *v = -*v;
+                        }
                     }
-                    break (xn, pen, m, scale);
-                }
-                Err(e) => {
-                    if halvings >= s.max_step_halvings
-                        && !snapped
-                        && s.snap_iterations > step_newton.max_iterations
-                    {
-                        // The whole step once more, with room to reach another branch.
-                        snapped = true;
-                        step_newton.max_iterations = s.snap_iterations;
-                        scale = s.step_scale;
-                        continue;
-                    }
-                    if halvings >= s.max_step_halvings {
-                        return Err(step_failed(
-                            mesh,
-                            t_total,
-                            step,
-                            halvings,
-                            e.into(),
-                            &outcome,
-                        ));
-                    }
-                    halvings += 1;
-                    scale *= 0.5;
+                    // Keep the RMS of the previous mode, so the step size means the same.
+                    let scale = norm(&c) / norm(&cm).max(f64::MIN_POSITIVE);
+                    c = cm.into_iter().map(|v| v * scale).collect();
+                    c2 = c.iter().map(|x| x * x).sum();
+                    weight = s.penalty * k_ref / (c2 * c2);
+                    outcome.renewals.push(Renewal {
+                        step,
+                        magnitude_deg: m_prev,
+                        overlap: o.abs(),
+                        rank,
+                    });
                 }
             }
-        };
-        if driving_hinges {
-            target_t += scale_used * 1e-3;
-        }
-        let asymmetry = state_symmetry.as_ref().map(|sym| sym.asymmetry(&x_new));
-        if s.branch == Branch::Free
-            && let Some(a) = asymmetry
-        {
-            let before = outcome
-                .steps
-                .last()
-                .and_then(|r| r.asymmetry)
-                .unwrap_or(0.0);
-            if a > DEPARTURE_ASYMMETRY * l_cell && before <= DEPARTURE_ASYMMETRY * l_cell {
-                outcome.departures.push(Departure {
+            let mut scale = s.step_scale;
+            let mut halvings = 0;
+            let mut newton_iterations = 0;
+            let mut landing_tries = 0;
+            let mut snapped = false;
+            // Only the flat state's mechanisms need the larger first shift, its scale bounded so
+            // that it is at most `FIRST_STEP_DAMPING` of the soft plate curvature; a later step
+            // starts at the floor of the shift schedule.
+            let mut step_newton = match (step, newton_settings.min_shift_floor) {
+                (1, _) if newton_settings.min_shift > 0.0 => NewtonSettings {
+                    max_shift_scale: Some(
+                        (FIRST_STEP_DAMPING * soft_plate_curvature(mesh, material)
+                            / newton_settings.min_shift)
+                            .min(newton_settings.max_shift_scale.unwrap_or(f64::INFINITY)),
+                    ),
+                    ..newton_settings
+                },
+                (1, _) | (_, None) => newton_settings,
+                (_, Some(floor)) => NewtonSettings {
+                    min_shift: floor.min(newton_settings.min_shift),
+                    ..newton_settings
+                },
+            };
+            let (x_new, penalty_energy, m_new, scale_used) = loop {
+                // One try of this step with step scale `scale`, from the predicted state.
+                let start = match &previous {
+                    Some((xp, sp)) if s.predictor => {
+                        let p = x.extrapolate(xp, scale / sp);
+                        if p.is_finite() { p } else { x.clone() }
+                    }
+                    _ => x.clone(),
+                };
+                // The try's work, counted whether it converges or not.
+                let mut rep = NewtonReport::default();
+                let attempt = match s.method {
+                    FoldMethod::CreaseMode => {
+                        let phi_n = crease_functional(&system, &x, &c)
+                            .map_err(|e| step_failed(mesh, t_total, step, 0, e.into(), &outcome))?;
+                        let target = phi_n + scale * 1e-3 * c2 / crate::fold::modes::MODE_RMS;
+                        let mut obj = StepObjective::new(&mut system, &c, weight, target);
+                        obj.exact_penalty_hessian = s.exact_penalty_hessian;
+                        newton_counted(&mut obj, start, &mut ldlt, &step_newton, &mut rep).map(
+                            |xn| {
+                                let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN)
+                                    - target;
+                                (xn, 0.5 * weight * r * r)
+                            },
+                        )
+                    }
+                    FoldMethod::TargetAngles | FoldMethod::ModalTargets => {
+                        let t = target_t + scale * 1e-3;
+                        let method = s.method;
+                        system.energy_mut().set_hinge_rest_angles(|e| {
+                            let i = index[&e];
+                            match method {
+                                FoldMethod::TargetAngles => signs[i] * t,
+                                _ => t * c[i] / crate::fold::modes::MODE_RMS,
+                            }
+                        });
+                        let mut obj = ShellObjective {
+                            system: &mut system,
+                        };
+                        let r = newton_counted(&mut obj, start, &mut ldlt, &step_newton, &mut rep);
+                        r.map(|xn| {
+                            let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
+                            (xn, crease)
+                        })
+                    }
+                };
+                outcome.linear_solve_s += rep.linear_solve_s;
+                outcome.factorizations += rep.factorizations;
+                outcome.factorize_s += rep.factorize_s;
+                outcome.solve_s += rep.solve_s;
+                outcome.assembly_s += rep.assembly_s;
+                match attempt {
+                    Ok((xn, pen)) => {
+                        newton_iterations += rep.iterations;
+                        let angles = crease_angles(&system, &xn).map_err(|e| {
+                            step_failed(mesh, t_total, step, halvings, e.into(), &outcome)
+                        })?;
+                        let m = folding_magnitude_deg(&lengths, &angles);
+                        let over = m - s.target_magnitude_deg;
+                        if s.land_on_target && over > 0.05 && landing_tries < 4 && m > m_prev {
+                            // Secant on the step scale towards the target magnitude.
+                            let f =
+                                ((s.target_magnitude_deg - m_prev) / (m - m_prev)).clamp(0.05, 1.0);
+                            scale *= f;
+                            landing_tries += 1;
+                            continue;
+                        }
+                        break (xn, pen, m, scale);
+                    }
+                    Err(e) => {
+                        if halvings >= s.max_step_halvings
+                            && !snapped
+                            && s.snap_iterations > step_newton.max_iterations
+                        {
+                            // The whole step once more, with room to reach another branch.
+                            snapped = true;
+                            step_newton.max_iterations = s.snap_iterations;
+                            scale = s.step_scale;
+                            continue;
+                        }
+                        if halvings >= s.max_step_halvings {
+                            return Err(step_failed(
+                                mesh,
+                                t_total,
+                                step,
+                                halvings,
+                                e.into(),
+                                &outcome,
+                            ));
+                        }
+                        halvings += 1;
+                        scale *= 0.5;
+                    }
+                }
+            };
+            if driving_hinges {
+                target_t += scale_used * 1e-3;
+            }
+            let asymmetry = state_symmetry.as_ref().map(|sym| sym.asymmetry(&x_new));
+            if s.branch == Branch::Free
+                && let Some(a) = asymmetry
+            {
+                let before = outcome
+                    .steps
+                    .last()
+                    .and_then(|r| r.asymmetry)
+                    .unwrap_or(0.0);
+                if a > DEPARTURE_ASYMMETRY * l_cell && before <= DEPARTURE_ASYMMETRY * l_cell {
+                    outcome.departures.push(Departure {
+                        step,
+                        from_deg: m_prev,
+                        to_deg: m_new,
+                        asymmetry: a / l_cell,
+                    });
+                }
+            }
+            let x_new = match (&state_symmetry, s.branch) {
+                (Some(sym), Branch::Symmetric) => sym.symmetrize(&x_new),
+                _ => x_new,
+            };
+            let mut kicked: Option<CellConfig> = None;
+            let negative_eigenvalues = if watch && s.method == FoldMethod::CreaseMode {
+                let phi_n = crease_functional(&system, &x_new, &c).unwrap_or(0.0);
+                let mut obj = StepObjective::new(&mut system, &c, weight, phi_n);
+                match stability::constrained_inertia(&mut obj, &x_new, &mut ldlt) {
+                    Ok(st) => {
+                        outcome.factorizations += 1;
+                        if let Some(prev) = last_negative
+                            && st.negative > prev
+                        {
+                            let mode = stability::critical_mode(&mut obj, &x_new, &mut ldlt).ok();
+                            let fraction = match (&state_symmetry, &mode) {
+                                (Some(sym), Some(dq)) => {
+                                    Some(stability::mode_symmetric_fraction(sym, &obj, &x_new, dq))
+                                }
+                                _ => None,
+                            };
+                            // On the free branch, leave a symmetric state along a
+                            // symmetry-breaking critical mode, to the side of lower energy (as a
+                            // real sheet would, pushed by any imperfection).
+                            let mut followed = None;
+                            if s.branch == Branch::Free
+                                && let (Some(f), Some(dq)) = (fraction, &mode)
+                                && f < 0.5
+                            {
+                                let vmax = dq.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+                                let e = BRANCH_KICK * l_cell / vmax.max(f64::MIN_POSITIVE);
+                                let plus = obj.advance(&x_new, dq, e);
+                                let minus = obj.advance(&x_new, dq, -e);
+                                let (vp, vm) = (
+                                    obj.value(&plus).unwrap_or(f64::INFINITY),
+                                    obj.value(&minus).unwrap_or(f64::INFINITY),
+                                );
+                                let (sign, state) = if vp <= vm { (1, plus) } else { (-1, minus) };
+                                kicked = Some(state);
+                                followed = Some(sign);
+                            }
+                            outcome.bifurcations.push(Bifurcation {
+                                step,
+                                from_deg: m_prev,
+                                to_deg: m_new,
+                                negative: [prev, st.negative],
+                                symmetric_fraction: fraction,
+                                followed,
+                            });
+                        }
+                        last_negative = Some(st.negative);
+                        Some(st.negative)
+                    }
+                    Err(_) => None,
+                }
+            } else {
+                None
+            };
+            let x_new = kicked.unwrap_or(x_new);
+            let split = elastic(&mut system, &x_new)
+                .map_err(|e| step_failed(mesh, t_total, step, halvings, e.into(), &outcome))?;
+            // The baselines' hinges are the driving springs: report their energy as penalty.
+            let (energy, penalty_energy) = if driving_hinges {
+                (
+                    EnergySplit {
+                        crease: 0.0,
+                        ..split
+                    },
+                    penalty_energy,
+                )
+            } else {
+                (split, penalty_energy)
+            };
+            let beta = crease_functional(&system, &x_new, &c).unwrap_or(f64::NAN);
+            let record = FoldStep {
+                step,
+                fold_magnitude_deg: m_new,
+                beta,
+                energy,
+                penalty_energy,
+                strain: metrics::membrane_strain(&membrane_rest, mesh, &x_new),
+                newton_iterations,
+                step_scale: scale_used,
+                time_s: t_step.elapsed().as_secs_f64(),
+                asymmetry,
+                negative_eigenvalues,
+            };
+            if snapped {
+                outcome.snaps.push(Snap {
                     step,
                     from_deg: m_prev,
                     to_deg: m_new,
-                    asymmetry: a / l_cell,
+                    energy_j: [outcome.last_step().energy.total(), record.energy.total()],
+                    newton_iterations,
                 });
             }
-        }
-        let x_new = match (&state_symmetry, s.branch) {
-            (Some(sym), Branch::Symmetric) => sym.symmetrize(&x_new),
-            _ => x_new,
-        };
-        let mut kicked: Option<CellConfig> = None;
-        let negative_eigenvalues = if watch && s.method == FoldMethod::CreaseMode {
-            let phi_n = crease_functional(&system, &x_new, &c).unwrap_or(0.0);
-            let mut obj = StepObjective::new(&mut system, &c, weight, phi_n);
-            match stability::constrained_inertia(&mut obj, &x_new, &mut ldlt) {
-                Ok(st) => {
-                    outcome.factorizations += 1;
-                    if let Some(prev) = last_negative
-                        && st.negative > prev
-                    {
-                        let mode = stability::critical_mode(&mut obj, &x_new, &mut ldlt).ok();
-                        let fraction = match (&state_symmetry, &mode) {
-                            (Some(sym), Some(dq)) => {
-                                Some(stability::mode_symmetric_fraction(sym, &obj, &x_new, dq))
-                            }
-                            _ => None,
-                        };
-                        // On the free branch, leave a symmetric state along a
-                        // symmetry-breaking critical mode, to the side of lower energy (as a
-                        // real sheet would, pushed by any imperfection).
-                        let mut followed = None;
-                        if s.branch == Branch::Free
-                            && let (Some(f), Some(dq)) = (fraction, &mode)
-                            && f < 0.5
-                        {
-                            let vmax = dq.iter().fold(0.0f64, |m, a| m.max(a.abs()));
-                            let e = BRANCH_KICK * l_cell / vmax.max(f64::MIN_POSITIVE);
-                            let plus = obj.advance(&x_new, dq, e);
-                            let minus = obj.advance(&x_new, dq, -e);
-                            let (vp, vm) = (
-                                obj.value(&plus).unwrap_or(f64::INFINITY),
-                                obj.value(&minus).unwrap_or(f64::INFINITY),
-                            );
-                            let (sign, state) = if vp <= vm { (1, plus) } else { (-1, minus) };
-                            kicked = Some(state);
-                            followed = Some(sign);
-                        }
-                        outcome.bifurcations.push(Bifurcation {
-                            step,
-                            from_deg: m_prev,
-                            to_deg: m_new,
-                            negative: [prev, st.negative],
-                            symmetric_fraction: fraction,
-                            followed,
-                        });
-                    }
-                    last_negative = Some(st.negative);
-                    Some(st.negative)
-                }
-                Err(_) => None,
-            }
-        } else {
-            None
-        };
-        let x_new = kicked.unwrap_or(x_new);
-        let split = elastic(&mut system, &x_new)
-            .map_err(|e| step_failed(mesh, t_total, step, halvings, e.into(), &outcome))?;
-        // The baselines' hinges are the driving springs: report their energy as penalty.
-        let (energy, penalty_energy) = if driving_hinges {
-            (
-                EnergySplit {
-                    crease: 0.0,
-                    ..split
-                },
-                penalty_energy,
-            )
-        } else {
-            (split, penalty_energy)
-        };
-        let beta = crease_functional(&system, &x_new, &c).unwrap_or(f64::NAN);
-        let record = FoldStep {
-            step,
-            fold_magnitude_deg: m_new,
-            beta,
-            energy,
-            penalty_energy,
-            strain: metrics::membrane_strain(&membrane_rest, mesh, &x_new),
-            newton_iterations,
-            step_scale: scale_used,
-            time_s: t_step.elapsed().as_secs_f64(),
-            asymmetry,
-            negative_eigenvalues,
-        };
-        if snapped {
-            outcome.snaps.push(Snap {
-                step,
-                from_deg: m_prev,
-                to_deg: m_new,
-                energy_j: [outcome.last_step().energy.total(), record.energy.total()],
-                newton_iterations,
-            });
-        }
-        previous = Some((std::mem::replace(&mut x, x_new), scale_used));
-        outcome.steps.push(record);
-        outcome.states.push(x.clone());
+            previous = Some((std::mem::replace(&mut x, x_new), scale_used));
+            outcome.steps.push(record);
+            outcome.states.push(x.clone());
+            Ok(record)
+        })?;
         if !observer(&record, &x) {
             outcome.stop = StopReason::Cancelled;
             break;
         }
-        if m_new >= s.target_magnitude_deg - 0.05 {
+        if record.fold_magnitude_deg >= s.target_magnitude_deg - 0.05 {
             outcome.stop = StopReason::ReachedMagnitude;
             break;
         }
