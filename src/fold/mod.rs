@@ -775,7 +775,9 @@ pub fn fold(
                     ..newton_settings
                 },
             };
-            let (x_new, penalty_energy, m_new, scale_used) = loop {
+            // `reached`: the elastic energy split at `x_new`, where the step's last evaluation
+            // gave it.
+            let (x_new, penalty_energy, m_new, scale_used, reached) = loop {
                 // One try of this step with step scale `scale`, from the predicted state.
                 let start = match &previous {
                     Some((xp, sp)) if s.predictor => {
@@ -797,7 +799,8 @@ pub fn fold(
                             |xn| {
                                 let r = crease_functional(obj.system, &xn, &c).unwrap_or(f64::NAN)
                                     - target;
-                                (xn, 0.5 * weight * r * r)
+                                // Newton's last evaluation is at the state it returns.
+                                (xn, 0.5 * weight * r * r, Some(obj.last_split))
                             },
                         )
                     }
@@ -816,8 +819,8 @@ pub fn fold(
                         };
                         let r = newton_counted(&mut obj, start, &mut ldlt, &step_newton, &mut rep);
                         r.map(|xn| {
-                            let crease = elastic(&mut system, &xn).map(|e| e.crease).unwrap_or(0.0);
-                            (xn, crease)
+                            let split = elastic(&mut system, &xn).ok();
+                            (xn, split.map_or(0.0, |e| e.crease), split)
                         })
                     }
                 };
@@ -827,7 +830,7 @@ pub fn fold(
                 outcome.solve_s += rep.solve_s;
                 outcome.assembly_s += rep.assembly_s;
                 match attempt {
-                    Ok((xn, pen)) => {
+                    Ok((xn, pen, split)) => {
                         newton_iterations += rep.iterations;
                         let angles = crease_angles(&system, &xn).map_err(|e| {
                             step_failed(mesh, t_total, step, halvings, e.into(), &outcome)
@@ -842,7 +845,7 @@ pub fn fold(
                             landing_tries += 1;
                             continue;
                         }
-                        break (xn, pen, m, scale);
+                        break (xn, pen, m, scale, split);
                     }
                     Err(e) => {
                         if halvings >= s.max_step_halvings
@@ -891,9 +894,9 @@ pub fn fold(
                     });
                 }
             }
-            let x_new = match (&state_symmetry, s.branch) {
-                (Some(sym), Branch::Symmetric) => sym.symmetrize(&x_new),
-                _ => x_new,
+            let (x_new, reached) = match (&state_symmetry, s.branch) {
+                (Some(sym), Branch::Symmetric) => (sym.symmetrize(&x_new), None),
+                _ => (x_new, reached),
             };
             let mut kicked: Option<CellConfig> = None;
             let negative_eigenvalues = if watch && s.method == FoldMethod::CreaseMode {
@@ -949,9 +952,15 @@ pub fn fold(
             } else {
                 None
             };
-            let x_new = kicked.unwrap_or(x_new);
-            let split = elastic(&mut system, &x_new)
-                .map_err(|e| step_failed(mesh, t_total, step, halvings, e.into(), &outcome))?;
+            let (x_new, reached) = match kicked {
+                Some(k) => (k, None),
+                None => (x_new, reached),
+            };
+            let split = match reached {
+                Some(split) => split,
+                None => elastic(&mut system, &x_new)
+                    .map_err(|e| step_failed(mesh, t_total, step, halvings, e.into(), &outcome))?,
+            };
             // The baselines' hinges are the driving springs: report their energy as penalty.
             let (energy, penalty_energy) = if driving_hinges {
                 (
