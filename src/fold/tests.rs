@@ -184,3 +184,66 @@ fn the_folds_shift_schedule_keeps_steps_along_soft_directions() {
     assert!(report.iterations <= 10, "{report:?}");
     assert!(x.iter().all(|v| (v - 1.0).abs() < 1e-3), "{x:?}");
 }
+
+/// Asserts that each step of `out` reports the elastic energy of the state it reached: the
+/// record takes the split of Newton's last evaluation, which must be at the state Newton
+/// returns. Against a fresh energy evaluation of every state; the same energy through the
+/// gradient's code path agrees to round-off, so relative 1e-12 of the step's total (a split
+/// off by 1e-9 fails it). The symmetric branch's states move by round-off when symmetrized
+/// after Newton, so this cannot tell whether they were re-evaluated (they are). The baselines
+/// report their driving hinges' energy as the penalty: their crease term is not compared.
+pub(super) fn assert_reported_energies_are_fresh(
+    mesh: &crate::mesh::PeriodicMesh,
+    material: crate::Material,
+    settings: &super::FoldSettings,
+    out: &super::FoldOutcome,
+) {
+    assert!(out.steps.len() > 2, "{} steps", out.steps.len());
+    let crease_model = CreaseModel::Hinge {
+        stiffness: settings.crease_stiffness,
+    };
+    let mut energy =
+        ShellEnergy::with_bending(mesh, material, crease_model, settings.bending, None).unwrap();
+    energy.projection = settings.projection;
+    let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
+    for (step, state) in out.steps.iter().zip(&out.states).skip(1) {
+        let fresh = system
+            .evaluate(state, Order::Energy, &mut [], None)
+            .unwrap();
+        let reported = step.energy;
+        let scale = fresh.total().abs().max(f64::MIN_POSITIVE);
+        let mut pairs = vec![
+            (reported.membrane, fresh.membrane),
+            (reported.bending, fresh.bending),
+        ];
+        if settings.method == super::FoldMethod::CreaseMode {
+            pairs.push((reported.crease, fresh.crease));
+        }
+        for (r, f) in pairs {
+            assert!(
+                (r - f).abs() <= 1e-12 * scale,
+                "step {}: reported {reported:?}, fresh {fresh:?}",
+                step.step
+            );
+        }
+    }
+}
+
+/// Each step reports the energy of the state it reached, on the default fold and on the
+/// target-angle baseline (the symmetric branch: its own test).
+#[test]
+fn each_step_reports_the_energy_of_the_state_it_reached() {
+    use super::{FoldMethod, FoldSettings, fold};
+    let p = coarse("miura");
+    let (mesh, _) = mesh_pattern(&p).unwrap();
+    for method in [FoldMethod::CreaseMode, FoldMethod::TargetAngles] {
+        let settings = FoldSettings {
+            target_magnitude_deg: 30.0,
+            max_steps: 6,
+            method,
+            ..FoldSettings::default()
+        };
+        let out = fold(&mesh, &p.material, &settings, &mut |_, _| true).unwrap();
+        assert_reported_energies_are_fresh(&mesh, p.material, &settings, &out);
+    }
+}

@@ -69,6 +69,7 @@ fn the_symmetric_branch_stays_symmetric_and_watches_stability() {
         assert!(sym.asymmetry(x) < 1e-12 * l);
         assert!(s.negative_eigenvalues.is_some());
     }
+    crate::fold::tests::assert_reported_energies_are_fresh(&mesh, p.material, &settings, &out);
     // Without symmetry the symmetric branch is refused.
     let mut plain = mesh.clone();
     plain.symmetry = None;
