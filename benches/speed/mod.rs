@@ -23,7 +23,9 @@
 //! `newton.gradient_tolerance` (relative to E h L) (to measure each lever); `FOLDMAT_BENCH_PAR=1` also times the floor with faer's `Par::rayon(2)`;
 //! `FOLDMAT_BENCH_TRAJECTORY=1` also folds each selected case's whole trajectory (default
 //! settings: to 60 deg) and prints its wall and CPU time, modes included, and its mean step
-//! against the floor of its last state's Hessian.
+//! against the floor of its last state's Hessian; then folds it again with the floor measured
+//! between steps (at six states along the run) and prints that run's mean step against the
+//! mean of those floors, the two measured in the same stretch of time.
 
 use std::time::Instant;
 
@@ -390,6 +392,67 @@ fn case(pattern: &Pattern, edge: f64, bending: BendingModel, steps: usize, homog
     }
 }
 
+/// The floor's system: the fold Hessian of a mesh (free creases), its analysis, and the
+/// Hessian of the state last loaded, shifted by 1e-9 of its largest diagonal entry.
+struct FloorProbe {
+    system: ShellSystem,
+    ldlt: SparseLdlt,
+    g: Vec<f64>,
+    h: Vec<f64>,
+}
+
+impl FloorProbe {
+    fn new(mesh: &foldmat::mesh::PeriodicMesh, pattern: &Pattern, bending: BendingModel) -> Self {
+        let energy = ShellEnergy::with_bending(
+            mesh,
+            pattern.material,
+            CreaseModel::Hinge { stiffness: 0.0 },
+            bending,
+            None,
+        )
+        .unwrap();
+        let system = ShellSystem::new(energy, mesh, Gauge::Folding);
+        let n = system.dofs().len();
+        let nnz = system.pattern().nnz();
+        let ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
+        Self {
+            system,
+            ldlt,
+            g: vec![0.0; n],
+            h: vec![0.0; nnz],
+        }
+    }
+
+    /// Assembles the shifted Hessian at `state`.
+    fn load(&mut self, state: &CellConfig) {
+        self.system
+            .evaluate(state, Order::Hessian, &mut self.g, Some(&mut self.h))
+            .unwrap();
+        let pattern = self.system.pattern();
+        let diag: Vec<usize> = (0..self.g.len())
+            .map(|i| pattern.slot(i, i).unwrap())
+            .collect();
+        let scale = diag.iter().fold(0.0f64, |m, &k| m.max(self.h[k]));
+        for &k in &diag {
+            self.h[k] += 1e-9 * scale;
+        }
+    }
+
+    /// One numeric factorization and one solve of the loaded Hessian, best of 3 (wall, CPU).
+    fn best_of_3(&mut self) -> (f64, f64) {
+        let mut best = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..3 {
+            let (_, t) = WallCpu::measure(|| {
+                let _ = self.ldlt.factorize(&self.h);
+                let mut b = self.g.clone();
+                self.ldlt.solve_vec(&mut b).unwrap();
+            });
+            best = (best.0.min(t.wall), best.1.min(t.cpu));
+        }
+        best
+    }
+}
+
 /// Unknowns, nnz(L) and the floor (one numeric factorization + one solve of the fold Hessian at
 /// `state`, best of 3, wall s) of the fold system.
 pub fn floor(
@@ -398,55 +461,24 @@ pub fn floor(
     bending: BendingModel,
     state: &CellConfig,
 ) -> (usize, usize, f64) {
-    let energy = ShellEnergy::with_bending(
-        mesh,
-        pattern.material,
-        CreaseModel::Hinge { stiffness: 0.0 },
-        bending,
-        None,
-    )
-    .unwrap();
-    let mut system = ShellSystem::new(energy, mesh, Gauge::Folding);
-    let n = system.dofs().len();
-    let mut g = vec![0.0; n];
-    let mut h = vec![0.0; system.pattern().nnz()];
-    system
-        .evaluate(state, Order::Hessian, &mut g, Some(&mut h))
-        .unwrap();
-    let diag: Vec<usize> = (0..n)
-        .map(|i| system.pattern().slot(i, i).unwrap())
-        .collect();
-    let scale = diag.iter().fold(0.0f64, |m, &k| m.max(h[k]));
-    for &k in &diag {
-        h[k] += 1e-9 * scale;
-    }
-    let mut ldlt = SparseLdlt::new(system.pattern().clone()).unwrap();
-    let time = |ldlt: &mut SparseLdlt| {
-        let mut best = (f64::INFINITY, f64::INFINITY);
-        for _ in 0..3 {
-            let (_, t) = WallCpu::measure(|| {
-                let _ = ldlt.factorize(&h);
-                let mut b = g.clone();
-                ldlt.solve_vec(&mut b).unwrap();
-            });
-            best = (best.0.min(t.wall), best.1.min(t.cpu));
-        }
-        best
-    };
+    let mut probe = FloorProbe::new(mesh, pattern, bending);
+    probe.load(state);
+    let n = probe.g.len();
     // faer's sequential factorization, then the default (the tree-parallel one where the
     // factor allows it).
-    ldlt.set_tree_parallel(false);
-    let faer_seq = time(&mut ldlt);
+    probe.ldlt.set_tree_parallel(false);
+    let faer_seq = probe.best_of_3();
     let mut par_line = String::new();
     if std::env::var_os("FOLDMAT_BENCH_PAR").is_some() {
         // faer's own parallel dense kernels on 2 threads.
-        ldlt.set_parallelism(faer::Par::rayon(2));
-        let t = time(&mut ldlt);
+        probe.ldlt.set_parallelism(faer::Par::rayon(2));
+        let t = probe.best_of_3();
         par_line = format!(", faer Par::rayon(2) {:.3} / {:.3}", t.0, t.1);
-        ldlt.set_parallelism(faer::Par::Seq);
+        probe.ldlt.set_parallelism(faer::Par::Seq);
     }
-    ldlt.set_tree_parallel(true);
-    let best = time(&mut ldlt);
+    probe.ldlt.set_tree_parallel(true);
+    let best = probe.best_of_3();
+    let ldlt = &probe.ldlt;
     let rate = match ldlt.factor_flops() {
         Some(flops) => format!(
             "{:.2} GFlop, {:.1} GFlop/s",
@@ -467,8 +499,34 @@ pub fn floor(
         best.0,
         best.1,
     );
-    let best = best.0;
-    (n, ldlt.factor_nnz(), best)
+    (n, ldlt.factor_nnz(), best.0)
+}
+
+/// The trajectory of `settings` again, the floor (as [`floor`], default factorization)
+/// measured at every `every`-th state from the observer, between steps: its mean step (the
+/// steps' own times) against the mean of those floors, both taken in the same stretch of
+/// time. On a shared machine whose speed drifts (2x over minutes here) a floor measured once,
+/// after the run, can land in another phase than the steps it is compared with.
+fn interleaved_ratio(
+    mesh: &foldmat::mesh::PeriodicMesh,
+    pattern: &Pattern,
+    settings: &RunSettings,
+    every: usize,
+) -> (f64, f64, usize) {
+    let mut probe = FloorProbe::new(mesh, pattern, settings.fold.bending);
+    let mut floors = Vec::new();
+    let out = pipeline::fold(mesh, &pattern.material, settings, &mut |step, state| {
+        if step.step > 0 && step.step % every == 0 {
+            probe.load(state);
+            floors.push(probe.best_of_3().0);
+        }
+        true
+    })
+    .unwrap();
+    let steps = &out.steps[1..];
+    let mean_step = steps.iter().map(|s| s.time_s).sum::<f64>() / steps.len() as f64;
+    let mean_floor = floors.iter().sum::<f64>() / floors.len().max(1) as f64;
+    (mean_step, mean_floor, floors.len())
 }
 
 /// Whole trajectories with the default fold settings (to 60 deg), one per selected case.
@@ -501,8 +559,10 @@ fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
             let its: usize = out.steps[1..].iter().map(|s| s.newton_iterations).sum();
             let step_wall = per(total.wall - mw);
             let (_, _, floor_s) = floor(&mesh, pattern, bending, out.last_state());
+            let (again_step, again_floor, samples) =
+                interleaved_ratio(&mesh, pattern, &settings, (steps / 6).max(1));
             rows.push(format!(
-                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} ({:.3}) | {step_wall:.4} / {:.4} | {:.2} | {:.2} | {:.4} / {:.4} / {:.4} / {:.4} | {floor_s:.4} | {:.2} | {load} |",
+                "| {} | {} | {steps} | {:.2} | {total} | {mw:.3} / {mc:.3} ({:.3}) | {step_wall:.4} / {:.4} | {:.2} | {:.2} | {:.4} / {:.4} / {:.4} / {:.4} | {floor_s:.4} | {:.2} | {again_step:.4} / {again_floor:.4} ({samples}) = {:.2} | {load} |",
                 bending.name(),
                 mesh.vertex_count(),
                 out.last_step().fold_magnitude_deg,
@@ -515,14 +575,15 @@ fn trajectories(pattern: &Pattern, edges: &[f64], only: Option<&str>) {
                 per(out.assembly_s),
                 step_wall - per(out.factorize_s + out.solve_s + out.assembly_s),
                 step_wall / floor_s,
+                again_step / again_floor,
             ));
         }
     }
     println!("\n### Whole trajectories (default fold settings), wall / CPU s");
     println!(
-        "| bending | vertices | steps | reached deg | total s | modes s (of which setup s) | mean step s | Newton its/step | factorizations/step | per step: factorization / solves / assembly / other s (wall) | floor s (at the last state) | mean step / floor | load before |"
+        "| bending | vertices | steps | reached deg | total s | modes s (of which setup s) | mean step s | Newton its/step | factorizations/step | per step: factorization / solves / assembly / other s (wall) | floor s (at the last state) | mean step / floor | again: mean step / mean floor between steps (samples) | load before |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for row in rows {
         println!("{row}");
     }
