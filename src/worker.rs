@@ -29,6 +29,8 @@ pub fn on_worker<R: Send>(work: impl FnOnce() -> R + Send) -> R {
 
 #[cfg(test)]
 mod tests {
+    use rayon::prelude::*;
+
     use super::*;
 
     #[test]
@@ -39,9 +41,7 @@ mod tests {
             "tests run outside the pool"
         );
         let (index, sum) = on_worker(|| {
-            let sum: u64 = rayon::iter::ParallelIterator::sum(
-                rayon::iter::IntoParallelIterator::into_par_iter(1..=100u64),
-            );
+            let sum: u64 = (1..=100u64).into_par_iter().sum();
             (rayon::current_thread_index(), sum)
         });
         assert!(index.is_some(), "the work ran outside the pool");

@@ -24,7 +24,7 @@
 //! `FOLDMAT_BENCH_TRAJECTORY=1` also folds each selected case's whole trajectory (default
 //! settings: to 60 deg) and prints its wall and CPU time, modes included, and its mean step
 //! against the floor of its last state's Hessian; then folds it again with the floor measured
-//! between steps (at six states along the run) and prints that run's mean step against the
+//! between steps (at every (steps / 6)-th state: six or seven) and prints that run's mean step against the
 //! mean of those floors, the two measured in the same stretch of time.
 
 use std::time::Instant;

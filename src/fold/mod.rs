@@ -952,10 +952,8 @@ pub fn fold(
             } else {
                 None
             };
-            let (x_new, reached) = match kicked {
-                Some(k) => (k, None),
-                None => (x_new, reached),
-            };
+            let reached = reached.filter(|_| kicked.is_none());
+            let x_new = kicked.unwrap_or(x_new);
             let split = match reached {
                 Some(split) => split,
                 None => elastic(&mut system, &x_new)
